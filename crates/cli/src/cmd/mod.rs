@@ -1,0 +1,5 @@
+//! One module per verb. Convention: a clap `Args`/`Subcommand` type and
+//! `pub fn run(args, json: bool) -> anyhow::Result<std::process::ExitCode>`; errors bubble
+//! up to `main`, which prints them and exits 1. A failed check returns `ExitCode::from(2)`.
+
+pub mod motion;
