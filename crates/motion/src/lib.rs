@@ -10,7 +10,12 @@
 //! axis-angle, GCDance order) plus root translation, y-up metres, at a fixed frame rate.
 
 pub mod error;
+pub mod fk;
+pub mod frame319;
+pub mod genre;
+pub mod rotation;
 pub mod segments;
+pub mod skeleton;
 
 pub use error::MotionError;
 pub use segments::{Segment, SegmentFrame, SegmentPose, SegmentView, SEGMENTS};
