@@ -1,2 +1,20 @@
 //! dancebot-servo: Dynamixel Protocol 2.0 and Feetech STS/SCS buses, the safe real-time
 //! player, calibration, and a servo emulator on a pseudo-terminal.
+//!
+//! Layers: [`protocol`] is pure bytes; [`ServoBus`] is the seam the player sees, implemented
+//! by [`DynamixelBus`] (through `dynamixel2`) and [`FeetechBus`] (over `serialport`); the
+//! [`emulator`] serves virtual servos on a pty with the same codecs.
+
+pub mod bus;
+pub mod clock;
+mod dxl;
+pub mod emulator;
+mod feetech;
+pub mod protocol;
+pub mod table;
+
+pub use bus::{BusError, BusOptions, FoundServo, ServoBus};
+pub use clock::{Clock, RealClock, VirtualClock};
+pub use dxl::DynamixelBus;
+pub use feetech::FeetechBus;
+pub use table::{ControlTable, HwFault, Protocol, ServoState};

@@ -1,0 +1,231 @@
+//! The [`ServoBus`] trait: the seam between the player and a wire protocol.
+//!
+//! Implementations provide raw register access and the group instructions; the typed
+//! operations (scan, torque, goals, states) are built on those here, once, from the
+//! [`ControlTable`].
+
+use crate::table::{self, ControlTable, Protocol, ServoState};
+use std::time::Duration;
+
+/// A bus failure. `NoResponse` and `Corrupt` are worth a retry; `Port` is not.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum BusError {
+    #[error("servo {motor_id}: no status packet")]
+    NoResponse { motor_id: u8 },
+    #[error("servo {motor_id}: corrupt status packet ({detail})")]
+    Corrupt { motor_id: u8, detail: String },
+    #[error("servo {motor_id}: instruction error {code:#04x}")]
+    Instruction { motor_id: u8, code: u8 },
+    #[error("serial port: {0}")]
+    Port(String),
+    #[error("{0}")]
+    Unsupported(String),
+}
+
+impl BusError {
+    /// Whether this error means the port itself is gone (unplugged adapter, closed pty).
+    pub fn is_port(&self) -> bool {
+        matches!(self, BusError::Port(_))
+    }
+}
+
+/// Convert an I/O error: timeouts are a missing packet, anything else is the port.
+pub(crate) fn io_error(motor_id: u8, e: &std::io::Error) -> BusError {
+    match e.kind() {
+        std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock => {
+            BusError::NoResponse { motor_id }
+        }
+        _ => BusError::Port(e.to_string()),
+    }
+}
+
+/// A servo that answered a ping.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct FoundServo {
+    pub motor_id: u8,
+    pub model_number: u16,
+    /// Model name when the table knows it.
+    pub model: Option<String>,
+}
+
+/// One status reply of a group read: the data and the status error byte.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Reply {
+    pub motor_id: u8,
+    pub data: Vec<u8>,
+    /// Feetech: the fault bits; Dynamixel: the alert bit (0x80) and the instruction error.
+    pub status: u8,
+}
+
+/// Timing knobs shared by the buses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BusOptions {
+    pub baud: u32,
+    /// How long to wait for a status packet beyond its wire time. A USB adapter adds up to
+    /// its latency timer (set FTDI's to 1 ms); 34 ms is the ROBOTIS SDK's figure for scans.
+    pub response_timeout: Duration,
+}
+
+impl BusOptions {
+    pub fn new(baud: u32) -> Self {
+        Self {
+            baud,
+            response_timeout: Duration::from_millis(5),
+        }
+    }
+}
+
+/// Wire time of `bytes` at `baud` (1 start, 8 data, 1 stop bit).
+pub fn wire_time(bytes: usize, baud: u32) -> Duration {
+    Duration::from_secs_f64(bytes as f64 * 10.0 / f64::from(baud.max(1)))
+}
+
+/// A half-duplex servo bus.
+pub trait ServoBus: Send {
+    fn protocol(&self) -> Protocol;
+    fn baud(&self) -> u32;
+
+    /// Ping one id; `Ok(None)` when nothing answers.
+    fn ping(&mut self, motor_id: u8) -> Result<Option<u16>, BusError>;
+    /// Read `len` bytes at `addr`; the reply's status byte is returned with it.
+    fn read(&mut self, motor_id: u8, addr: u16, len: u16) -> Result<Reply, BusError>;
+    /// Write bytes at `addr` and wait for the acknowledgement.
+    fn write(&mut self, motor_id: u8, addr: u16, data: &[u8]) -> Result<(), BusError>;
+    /// Broadcast write of `len` bytes at `addr` to several servos; no replies.
+    fn sync_write(
+        &mut self,
+        addr: u16,
+        len: u16,
+        records: &[(u8, Vec<u8>)],
+    ) -> Result<(), BusError>;
+    /// Group read; one result per id, in order. Without a sync read instruction this falls
+    /// back to one read per servo.
+    fn sync_read(
+        &mut self,
+        addr: u16,
+        len: u16,
+        ids: &[u8],
+    ) -> Result<Vec<Result<Reply, BusError>>, BusError>;
+
+    /// Ping every id in `ids` (or the bus's broadcast scan when it has one).
+    fn scan(&mut self, ids: std::ops::RangeInclusive<u8>) -> Result<Vec<FoundServo>, BusError> {
+        let mut found = Vec::new();
+        for id in ids {
+            if let Some(model_number) = self.ping(id)? {
+                found.push(found_servo(self.protocol(), id, model_number));
+            }
+        }
+        Ok(found)
+    }
+
+    /// Torque on or off, one servo at a time (acknowledged). Feetech also sets Lock, as
+    /// LeRobot does: locked with torque on, unlocked with torque off.
+    fn set_torque(&mut self, table: &ControlTable, ids: &[u8], on: bool) -> Result<(), BusError> {
+        for &id in ids {
+            self.write(id, table.torque_enable.addr, &[u8::from(on)])?;
+            if let Some(lock) = table.lock {
+                self.write(id, lock.addr, &[u8::from(on)])?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Sync write of goal positions in ticks.
+    fn write_goals(&mut self, table: &ControlTable, goals: &[(u8, i32)]) -> Result<(), BusError> {
+        let reg = table.goal_position;
+        let records: Vec<(u8, Vec<u8>)> = goals
+            .iter()
+            .map(|&(id, ticks)| (id, table.encode(reg, ticks)))
+            .collect();
+        self.sync_write(reg.addr, u16::from(reg.size), &records)
+    }
+
+    /// Read the state block of each servo. A Dynamixel alert bit triggers a read of the
+    /// hardware-error register when the block does not include it.
+    fn read_states(
+        &mut self,
+        table: &ControlTable,
+        ids: &[u8],
+    ) -> Result<Vec<Result<ServoState, BusError>>, BusError> {
+        let (addr, len) = table.state_block();
+        let replies = self.sync_read(addr, len, ids)?;
+        let mut out = Vec::with_capacity(ids.len());
+        for (reply, &id) in replies.into_iter().zip(ids) {
+            let state = reply.and_then(|r| {
+                let status_bits = if table.protocol == Protocol::Dynamixel {
+                    0
+                } else {
+                    r.status
+                };
+                let mut st = table
+                    .decode_state(id, &r.data, status_bits)
+                    .ok_or_else(|| BusError::Corrupt {
+                        motor_id: id,
+                        detail: format!("{} bytes, expected {len}", r.data.len()),
+                    })?;
+                if table.protocol == Protocol::Dynamixel
+                    && r.status & 0x80 != 0
+                    && !table.state_block_has_fault_register()
+                {
+                    if let Some(hw) = table.hardware_error {
+                        let e = self.read(id, hw.addr, 1)?;
+                        st.fault_bits = e.data.first().copied().unwrap_or(0xFF);
+                    }
+                }
+                Ok(st)
+            });
+            out.push(state);
+        }
+        Ok(out)
+    }
+}
+
+pub(crate) fn found_servo(protocol: Protocol, motor_id: u8, model_number: u16) -> FoundServo {
+    FoundServo {
+        motor_id,
+        model_number,
+        model: table::by_model(protocol, model_number).map(|t| t.name.to_string()),
+    }
+}
+
+/// Bytes on the wire for one player cycle: a sync write of goals and a group read of the
+/// state block, for `n` servos of `table`. Returns `(sent, received)`.
+pub fn cycle_bytes(table: &ControlTable, n: usize) -> (usize, usize) {
+    let (_, block) = table.state_block();
+    let block = usize::from(block);
+    let goal = usize::from(table.goal_position.size);
+    match table.protocol {
+        Protocol::Dynamixel => {
+            use crate::protocol::dynamixel::{INSTRUCTION_OVERHEAD, STATUS_OVERHEAD};
+            let write = INSTRUCTION_OVERHEAD + 4 + n * (1 + goal);
+            let read = INSTRUCTION_OVERHEAD + 4 + n;
+            (write + read, n * (STATUS_OVERHEAD + block))
+        }
+        Protocol::Feetech => {
+            use crate::protocol::feetech::OVERHEAD;
+            let write = OVERHEAD + 2 + n * (1 + goal);
+            let read = OVERHEAD + 2 + n;
+            (write + read, n * (OVERHEAD + block))
+        }
+        Protocol::FeetechScs => {
+            use crate::protocol::feetech::OVERHEAD;
+            let write = OVERHEAD + 2 + n * (1 + goal);
+            (write + n * (OVERHEAD + 2), n * (OVERHEAD + block))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn op3_budget_matches_anchor() {
+        // anchors §2: 20 XM430 at 2 Mbaud, sync write of 4-byte positions = 114 bytes.
+        let xm = table::by_name("XM430-W350").unwrap();
+        let (sent, _) = cycle_bytes(&xm, 20);
+        assert_eq!(sent - (10 + 4 + 20), 114);
+        assert!((wire_time(114, 2_000_000).as_secs_f64() - 0.57e-3).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,253 @@
+//! Dynamixel Protocol 2.0 bus through `dynamixel2` (which owns its serial2 port).
+//!
+//! The instructions are sent with `dynamixel2`'s raw `write_instruction` and read back with
+//! our own deadlines: its built-in timeout adds 34 ms per packet, which alone would blow a
+//! 20 ms cycle when one servo stays silent.
+
+use crate::bus::{io_error, wire_time, BusError, BusOptions, FoundServo, Reply, ServoBus};
+use crate::protocol::dynamixel::{instruction, BROADCAST_ID, STATUS_OVERHEAD};
+use crate::table::Protocol;
+use dynamixel2::{ReadError, TransferError, WriteError};
+use std::path::Path;
+use std::time::Instant;
+
+pub struct DynamixelBus {
+    bus: dynamixel2::Bus<Vec<u8>, Vec<u8>>,
+    opts: BusOptions,
+}
+
+impl std::fmt::Debug for DynamixelBus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DynamixelBus")
+            .field("baud", &self.opts.baud)
+            .finish()
+    }
+}
+
+fn write_err(e: WriteError) -> BusError {
+    match e {
+        WriteError::BufferTooSmall(b) => BusError::Unsupported(format!(
+            "packet of {} bytes exceeds the {}-byte buffer",
+            b.required_size, b.total_size
+        )),
+        WriteError::DiscardBuffer(e) | WriteError::Write(e) => BusError::Port(e.to_string()),
+    }
+}
+
+fn read_err(motor_id: u8, e: ReadError) -> BusError {
+    match e {
+        ReadError::Io(e) => io_error(motor_id, &e),
+        ReadError::InvalidMessage(m) => BusError::Corrupt {
+            motor_id,
+            detail: format!("{m:?}"),
+        },
+        ReadError::MotorError(m) => BusError::Instruction {
+            motor_id,
+            code: m.raw,
+        },
+        ReadError::BufferFull(b) => BusError::Corrupt {
+            motor_id,
+            detail: format!("reply needs {} bytes", b.required_size),
+        },
+    }
+}
+
+impl DynamixelBus {
+    /// Open a port. Buffers are sized for a sync write to 253 servos.
+    pub fn open(path: &Path, opts: BusOptions) -> Result<Self, BusError> {
+        let bus = dynamixel2::Bus::open_with_buffers(path, opts.baud, vec![0; 4096], vec![0; 4096])
+            .map_err(|e| BusError::Port(format!("{}: {e}", path.display())))?;
+        Ok(Self { bus, opts })
+    }
+
+    fn deadline(&self, params: usize) -> Instant {
+        Instant::now()
+            + wire_time(STATUS_OVERHEAD + params, self.opts.baud)
+            + self.opts.response_timeout
+    }
+
+    /// Read one status packet addressed from `motor_id`; returns (error byte, params).
+    fn status(&mut self, motor_id: u8, params: usize) -> Result<(u8, Vec<u8>), BusError> {
+        let deadline = self.deadline(params);
+        let p = self
+            .bus
+            .read_status_response_deadline(deadline)
+            .map_err(|e| read_err(motor_id, e))?;
+        if p.packet_id() != motor_id {
+            return Err(BusError::Corrupt {
+                motor_id,
+                detail: format!("reply from id {}", p.packet_id()),
+            });
+        }
+        Ok((p.error(), p.parameters().to_vec()))
+    }
+
+    fn send(&mut self, id: u8, instr: u8, params: &[u8]) -> Result<(), BusError> {
+        self.bus
+            .write_instruction(id, instr, params.len(), |buf| buf.copy_from_slice(params))
+            .map_err(write_err)
+    }
+}
+
+impl ServoBus for DynamixelBus {
+    fn protocol(&self) -> Protocol {
+        Protocol::Dynamixel
+    }
+    fn baud(&self) -> u32 {
+        self.opts.baud
+    }
+
+    fn ping(&mut self, motor_id: u8) -> Result<Option<u16>, BusError> {
+        self.send(motor_id, instruction::PING, &[])?;
+        match self.status(motor_id, 3) {
+            Ok((_, p)) if p.len() == 3 => Ok(Some(u16::from_le_bytes([p[0], p[1]]))),
+            Ok((_, p)) => Err(BusError::Corrupt {
+                motor_id,
+                detail: format!("ping reply has {} parameters", p.len()),
+            }),
+            Err(BusError::NoResponse { .. }) => Ok(None),
+            Err(e) => Err(e),
+        }
+    }
+
+    fn read(&mut self, motor_id: u8, addr: u16, len: u16) -> Result<Reply, BusError> {
+        let mut p = addr.to_le_bytes().to_vec();
+        p.extend_from_slice(&len.to_le_bytes());
+        self.send(motor_id, instruction::READ, &p)?;
+        let (status, data) = self.status(motor_id, usize::from(len))?;
+        if data.len() != usize::from(len) {
+            return Err(BusError::Corrupt {
+                motor_id,
+                detail: format!("{} bytes, expected {len}", data.len()),
+            });
+        }
+        Ok(Reply {
+            motor_id,
+            data,
+            status,
+        })
+    }
+
+    fn write(&mut self, motor_id: u8, addr: u16, data: &[u8]) -> Result<(), BusError> {
+        let mut p = addr.to_le_bytes().to_vec();
+        p.extend_from_slice(data);
+        self.send(motor_id, instruction::WRITE, &p)?;
+        self.status(motor_id, 0).map(|_| ())
+    }
+
+    fn sync_write(
+        &mut self,
+        addr: u16,
+        len: u16,
+        records: &[(u8, Vec<u8>)],
+    ) -> Result<(), BusError> {
+        let data: Vec<dynamixel2::instructions::SyncWriteData<&[u8]>> = records
+            .iter()
+            .map(|(id, d)| dynamixel2::instructions::SyncWriteData {
+                motor_id: *id,
+                data: d.as_slice(),
+            })
+            .collect();
+        if let Some((id, d)) = records.iter().find(|(_, d)| d.len() != usize::from(len)) {
+            return Err(BusError::Unsupported(format!(
+                "servo {id}: {} bytes for a {len}-byte sync write",
+                d.len()
+            )));
+        }
+        self.bus.sync_write(addr, len, &data).map_err(write_err)
+    }
+
+    fn sync_read(
+        &mut self,
+        addr: u16,
+        len: u16,
+        ids: &[u8],
+    ) -> Result<Vec<Result<Reply, BusError>>, BusError> {
+        let mut p = addr.to_le_bytes().to_vec();
+        p.extend_from_slice(&len.to_le_bytes());
+        p.extend_from_slice(ids);
+        self.send(BROADCAST_ID, instruction::SYNC_READ, &p)?;
+        let deadline = Instant::now()
+            + wire_time(
+                ids.len() * (STATUS_OVERHEAD + usize::from(len)),
+                self.opts.baud,
+            )
+            + self.opts.response_timeout;
+        let mut got: Vec<Option<Result<Reply, BusError>>> = vec![None; ids.len()];
+        // Errors whose sender is unknown (bad CRC): blamed, in order, on the silent ids.
+        let mut anonymous = std::collections::VecDeque::new();
+        while got.iter().any(Option::is_none) {
+            match self.bus.read_status_response_deadline(deadline) {
+                Ok(p) => {
+                    let id = p.packet_id();
+                    if let Some(i) = ids
+                        .iter()
+                        .position(|&x| x == id)
+                        .filter(|&i| got[i].is_none())
+                    {
+                        let data = p.parameters().to_vec();
+                        got[i] = Some(if data.len() == usize::from(len) {
+                            Ok(Reply {
+                                motor_id: id,
+                                data,
+                                status: p.error(),
+                            })
+                        } else {
+                            Err(BusError::Corrupt {
+                                motor_id: id,
+                                detail: format!("{} bytes, expected {len}", data.len()),
+                            })
+                        });
+                    }
+                }
+                Err(ReadError::Io(e)) if e.kind() == std::io::ErrorKind::TimedOut => break,
+                Err(ReadError::Io(e)) => return Err(BusError::Port(e.to_string())),
+                Err(e) => anonymous.push_back(read_err(0, e)),
+            }
+        }
+        Ok(got
+            .into_iter()
+            .zip(ids)
+            .map(|(r, &id)| {
+                r.unwrap_or_else(|| {
+                    Err(match anonymous.pop_front() {
+                        Some(BusError::Corrupt { detail, .. }) => BusError::Corrupt {
+                            motor_id: id,
+                            detail,
+                        },
+                        Some(BusError::Instruction { code, .. }) => {
+                            BusError::Instruction { motor_id: id, code }
+                        }
+                        _ => BusError::NoResponse { motor_id: id },
+                    })
+                })
+            })
+            .collect())
+    }
+
+    /// Broadcast ping: every servo answers in turn.
+    fn scan(&mut self, ids: std::ops::RangeInclusive<u8>) -> Result<Vec<FoundServo>, BusError> {
+        let mut found = Vec::new();
+        match self.bus.scan_cb(|r| {
+            found.push(crate::bus::found_servo(
+                Protocol::Dynamixel,
+                r.motor_id,
+                r.data.model,
+            ))
+        }) {
+            Ok(()) => {}
+            Err(TransferError::WriteError(e)) => return Err(write_err(e)),
+            Err(TransferError::ReadError(ReadError::Io(e)))
+                if e.kind() != std::io::ErrorKind::TimedOut =>
+            {
+                return Err(BusError::Port(e.to_string()))
+            }
+            // A garbled reply ends dynamixel2's scan early; the ids seen so far still count.
+            Err(TransferError::ReadError(_)) => {}
+        }
+        found.retain(|f| ids.contains(&f.motor_id));
+        found.sort_by_key(|f| f.motor_id);
+        found.dedup_by_key(|f| f.motor_id);
+        Ok(found)
+    }
+}

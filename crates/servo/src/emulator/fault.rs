@@ -1,0 +1,120 @@
+//! Fault injection specs: `KIND[=VALUE][:ID][@SECONDS]`, e.g. `drop:3@2`, `error=overload:5@1`,
+//! `delay=30:2@1`, `overheat=85:4@1.5`, `corrupt:2@0.5`, `unplug@3`. The time counts from the
+//! first goal-position write the emulator receives; no id means every servo.
+
+use crate::table::HwFault;
+use std::time::Duration;
+
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FaultKind {
+    /// The servo stops answering.
+    Drop,
+    /// Replies arrive with a wrong checksum.
+    Corrupt,
+    /// Replies are held back this long.
+    Delay(Duration),
+    /// A hardware-error bit is latched.
+    Error(HwFault),
+    /// The temperature register reads this value (°C).
+    Overheat(f64),
+    /// The adapter disappears: the pseudo-terminal closes.
+    Unplug,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct FaultSpec {
+    pub kind: FaultKind,
+    pub motor_id: Option<u8>,
+    pub at_s: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("fault spec {spec:?}: {problem} (expected KIND[=VALUE][:ID][@SECONDS], KIND one of drop, corrupt, delay=MS, error=overload|overheat|voltage, overheat=CELSIUS, unplug)")]
+pub struct FaultSpecError {
+    pub spec: String,
+    pub problem: String,
+}
+
+impl std::str::FromStr for FaultSpec {
+    type Err = FaultSpecError;
+    fn from_str(spec: &str) -> Result<Self, Self::Err> {
+        let err = |p: &str| FaultSpecError {
+            spec: spec.to_string(),
+            problem: p.to_string(),
+        };
+        let (rest, at_s) = match spec.split_once('@') {
+            Some((r, t)) => (
+                r,
+                t.trim_end_matches('s')
+                    .parse::<f64>()
+                    .map_err(|_| err("bad time"))?,
+            ),
+            None => (spec, 0.0),
+        };
+        if !at_s.is_finite() || at_s < 0.0 {
+            return Err(err("time must be ≥ 0"));
+        }
+        let (rest, motor_id) = match rest.split_once(':') {
+            Some((r, id)) => (r, Some(id.parse::<u8>().map_err(|_| err("bad servo id"))?)),
+            None => (rest, None),
+        };
+        let (kind, value) = match rest.split_once('=') {
+            Some((k, v)) => (k, Some(v)),
+            None => (rest, None),
+        };
+        let kind = match (kind, value) {
+            ("drop", None) => FaultKind::Drop,
+            ("corrupt", None) => FaultKind::Corrupt,
+            ("unplug", None) => FaultKind::Unplug,
+            ("delay", Some(ms)) => FaultKind::Delay(Duration::from_millis(
+                ms.parse().map_err(|_| err("bad delay"))?,
+            )),
+            ("error", Some(name)) => FaultKind::Error(match name {
+                "overload" => HwFault::Overload,
+                "overheat" | "overheating" => HwFault::Overheat,
+                "voltage" => HwFault::Voltage,
+                "encoder" => HwFault::Encoder,
+                _ => return Err(err("unknown error bit")),
+            }),
+            ("overheat", Some(c)) => {
+                FaultKind::Overheat(c.parse().map_err(|_| err("bad temperature"))?)
+            }
+            _ => return Err(err("unknown kind or missing value")),
+        };
+        Ok(FaultSpec {
+            kind,
+            motor_id,
+            at_s,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_specs() {
+        let f: FaultSpec = "drop:3@2.5".parse().unwrap();
+        assert_eq!(
+            f,
+            FaultSpec {
+                kind: FaultKind::Drop,
+                motor_id: Some(3),
+                at_s: 2.5
+            }
+        );
+        let f: FaultSpec = "error=overload:5@1".parse().unwrap();
+        assert_eq!(f.kind, FaultKind::Error(HwFault::Overload));
+        let f: FaultSpec = "unplug".parse().unwrap();
+        assert_eq!((f.kind, f.motor_id, f.at_s), (FaultKind::Unplug, None, 0.0));
+        assert_eq!(
+            "delay=30:2@1s".parse::<FaultSpec>().unwrap().kind,
+            FaultKind::Delay(Duration::from_millis(30))
+        );
+        assert!("explode:1".parse::<FaultSpec>().is_err());
+        assert!("drop:300".parse::<FaultSpec>().is_err());
+        assert!("drop@-1".parse::<FaultSpec>().is_err());
+    }
+}

@@ -1,0 +1,612 @@
+//! A bus of virtual servos behind a pseudo-terminal. Clients open [`Emulator::path`] like a
+//! USB adapter and talk real Dynamixel 2.0 or Feetech bytes; the emulator decodes them with
+//! the same codecs as the host side, logs every goal position it receives, and injects
+//! faults on request.
+
+mod fault;
+mod servo;
+
+pub use fault::{FaultKind, FaultSpec, FaultSpecError};
+pub use servo::VirtualServo;
+
+use crate::bus::wire_time;
+use crate::clock::Clock;
+use crate::protocol::{dynamixel as dxl, feetech as ft};
+use crate::table::Protocol;
+use serialport::SerialPort;
+use std::io::{Read, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// One goal position as the emulator received it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GoalRecord {
+    pub t: Duration,
+    pub motor_id: u8,
+    pub ticks: i32,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EmulatorOptions {
+    pub protocol: Protocol,
+    /// When set, replies wait for the wire time of every byte at this baud rate (and the
+    /// servo's return delay), so bus timing can be measured on a pty that has none.
+    pub wire_baud: Option<u32>,
+}
+
+/// State shared between the emulator thread and its owner.
+#[derive(Debug, Default)]
+pub struct EmulatorState {
+    pub servos: Vec<VirtualServo>,
+    pub goals: Vec<GoalRecord>,
+    /// Clock time of the first goal-position write; fault times count from here.
+    pub first_goal_at: Option<Duration>,
+    pub faults: Vec<FaultSpec>,
+    /// When each fault first took effect (same order as `faults`).
+    pub onsets: Vec<Option<Duration>>,
+    pub frames_in: u64,
+    pub corrupt_in: u64,
+}
+
+pub struct Emulator {
+    path: String,
+    state: Arc<Mutex<EmulatorState>>,
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl std::fmt::Debug for Emulator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Emulator")
+            .field("path", &self.path)
+            .finish()
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+#[error("emulator: {0}")]
+pub struct EmulatorError(String);
+
+impl Emulator {
+    /// Open a pty pair and serve `servos` on its master side from a named thread.
+    pub fn start(
+        servos: Vec<VirtualServo>,
+        faults: Vec<FaultSpec>,
+        opts: EmulatorOptions,
+        clock: Arc<dyn Clock>,
+    ) -> Result<Self, EmulatorError> {
+        let (mut master, slave) = serialport::TTYPort::pair()
+            .map_err(|e| EmulatorError(format!("opening a pseudo-terminal: {e}")))?;
+        let path = slave
+            .name()
+            .ok_or_else(|| EmulatorError("pseudo-terminal has no name".into()))?;
+        master
+            .set_timeout(Duration::from_millis(20))
+            .map_err(|e| EmulatorError(e.to_string()))?;
+        let n = faults.len();
+        let state = Arc::new(Mutex::new(EmulatorState {
+            servos,
+            faults,
+            onsets: vec![None; n],
+            ..Default::default()
+        }));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (st, sp) = (state.clone(), stop.clone());
+        let thread = std::thread::Builder::new()
+            .name("servo-emulator".into())
+            .spawn(move || {
+                // Holding the slave open keeps the master readable between client sessions.
+                let slave = Some(slave);
+                serve(&mut master, slave, &st, &sp, opts, clock.as_ref());
+            })
+            .map_err(|e| EmulatorError(e.to_string()))?;
+        Ok(Self {
+            path,
+            state,
+            stop,
+            thread: Some(thread),
+        })
+    }
+
+    /// The device path clients open.
+    pub fn path(&self) -> &str {
+        &self.path
+    }
+
+    pub fn state(&self) -> MutexGuard<'_, EmulatorState> {
+        self.state.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Whether the serving thread is still running (false after an unplug).
+    pub fn running(&self) -> bool {
+        self.thread.as_ref().is_some_and(|t| !t.is_finished())
+    }
+}
+
+impl Drop for Emulator {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::SeqCst);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// What a fault does to the next reply of one servo.
+#[derive(Default)]
+struct Effects {
+    drop: bool,
+    corrupt: bool,
+    delay: Duration,
+    unplug: bool,
+}
+
+fn serve(
+    port: &mut serialport::TTYPort,
+    mut slave: Option<serialport::TTYPort>,
+    state: &Mutex<EmulatorState>,
+    stop: &AtomicBool,
+    opts: EmulatorOptions,
+    clock: &dyn Clock,
+) {
+    let mut rx: Vec<u8> = Vec::with_capacity(4096);
+    let mut buf = [0u8; 1024];
+    // Simulated line: when the half-duplex wire becomes free.
+    let mut line_free = Instant::now();
+    while !stop.load(Ordering::SeqCst) {
+        match port.read(&mut buf) {
+            Ok(0) => continue,
+            Ok(n) => rx.extend_from_slice(&buf[..n]),
+            Err(e)
+                if e.kind() == std::io::ErrorKind::TimedOut
+                    || e.kind() == std::io::ErrorKind::Interrupted =>
+            {
+                continue
+            }
+            // EIO: no client has the slave open (only when we dropped ours); keep waiting.
+            Err(_) => {
+                std::thread::sleep(Duration::from_millis(5));
+                continue;
+            }
+        }
+        let arrived = Instant::now();
+        loop {
+            let (frame_len, replies, unplug) = {
+                let mut st = state.lock().unwrap_or_else(|p| p.into_inner());
+                match next_request(opts.protocol, &mut rx) {
+                    Request::NeedMore => break,
+                    Request::Corrupt => {
+                        st.corrupt_in += 1;
+                        continue;
+                    }
+                    Request::Dxl(len, p) => {
+                        st.frames_in += 1;
+                        let (r, u) = handle_dxl(&mut st, &p, clock.now());
+                        (len, r, u)
+                    }
+                    Request::Ft(len, f) => {
+                        st.frames_in += 1;
+                        let (r, u) = handle_ft(&mut st, opts.protocol, &f, clock.now());
+                        (len, r, u)
+                    }
+                }
+            };
+            if unplug {
+                // Pull the adapter: close both ends so the client sees the port vanish.
+                slave.take();
+                return;
+            }
+            if let Some(baud) = opts.wire_baud {
+                line_free = line_free.max(arrived) + wire_time(frame_len, baud);
+            }
+            for (reply, delay, return_delay) in replies {
+                if let Some(baud) = opts.wire_baud {
+                    line_free += return_delay + wire_time(reply.len(), baud);
+                    spin_until(line_free);
+                }
+                if !delay.is_zero() {
+                    std::thread::sleep(delay);
+                }
+                if port.write_all(&reply).is_err() {
+                    break;
+                }
+            }
+        }
+    }
+}
+
+fn spin_until(t: Instant) {
+    while Instant::now() < t {
+        std::hint::spin_loop();
+    }
+}
+
+enum Request {
+    NeedMore,
+    Corrupt,
+    Dxl(usize, dxl::Packet),
+    Ft(usize, ft::Frame),
+}
+
+fn next_request(protocol: Protocol, rx: &mut Vec<u8>) -> Request {
+    if protocol == Protocol::Dynamixel {
+        match dxl::find_packet(rx) {
+            dxl::Found::Packet { start, end, packet } => {
+                rx.drain(..end);
+                Request::Dxl(end - start, packet)
+            }
+            dxl::Found::Corrupt { start, .. } => {
+                rx.drain(..=start);
+                Request::Corrupt
+            }
+            dxl::Found::NeedMore { garbage } => {
+                rx.drain(..garbage);
+                Request::NeedMore
+            }
+        }
+    } else {
+        match ft::find_frame(rx) {
+            ft::Found::Frame { start, end, frame } => {
+                rx.drain(..end);
+                Request::Ft(end - start, frame)
+            }
+            ft::Found::Corrupt { start, .. } => {
+                rx.drain(..=start);
+                Request::Corrupt
+            }
+            ft::Found::NeedMore { garbage } => {
+                rx.drain(..garbage);
+                Request::NeedMore
+            }
+        }
+    }
+}
+
+/// (reply bytes, extra delay, the servo's return delay)
+type Replies = Vec<(Vec<u8>, Duration, Duration)>;
+
+/// Apply faults that are due; returns the per-reply effects for `motor_id`.
+fn effects(st: &mut EmulatorState, motor_id: u8, now: Duration) -> Effects {
+    let mut fx = Effects::default();
+    let Some(t0) = st.first_goal_at else {
+        return fx;
+    };
+    for i in 0..st.faults.len() {
+        let f = st.faults[i];
+        if now < t0 + Duration::from_secs_f64(f.at_s) || f.motor_id.is_some_and(|id| id != motor_id)
+        {
+            continue;
+        }
+        if st.onsets[i].is_none() {
+            st.onsets[i] = Some(now);
+        }
+        match f.kind {
+            FaultKind::Drop => fx.drop = true,
+            FaultKind::Corrupt => fx.corrupt = true,
+            FaultKind::Delay(d) => fx.delay = fx.delay.max(d),
+            FaultKind::Unplug => fx.unplug = true,
+            FaultKind::Error(e) => {
+                if let Some(s) = st.servos.iter_mut().find(|s| s.motor_id == motor_id) {
+                    s.inject(e);
+                }
+            }
+            FaultKind::Overheat(c) => {
+                if let Some(s) = st.servos.iter_mut().find(|s| s.motor_id == motor_id) {
+                    s.force_temperature(c);
+                }
+            }
+        }
+    }
+    fx
+}
+
+fn return_delay(s: &VirtualServo) -> Duration {
+    let r = s.table.return_delay;
+    let v = s
+        .read(r.addr, 1)
+        .and_then(|b| b.first().copied())
+        .unwrap_or(0);
+    Duration::from_micros(2 * u64::from(v))
+}
+
+/// Record goal-position writes and start the fault clock.
+fn log_goal(st: &mut EmulatorState, motor_id: u8, addr: u16, data: &[u8], now: Duration) {
+    let Some(s) = st.servos.iter().find(|s| s.motor_id == motor_id) else {
+        return;
+    };
+    let reg = s.table.goal_position;
+    if addr == reg.addr && data.len() >= usize::from(reg.size) {
+        let ticks = s.table.decode(reg, &data[..usize::from(reg.size)]);
+        st.goals.push(GoalRecord {
+            t: now,
+            motor_id,
+            ticks,
+        });
+        st.first_goal_at.get_or_insert(now);
+    }
+}
+
+/// Build one servo's reply, or none, after faults. Returns true in `.1` to unplug.
+fn reply(
+    st: &mut EmulatorState,
+    motor_id: u8,
+    now: Duration,
+    build: impl FnOnce(&VirtualServo) -> Vec<u8>,
+    out: &mut Replies,
+) -> bool {
+    let fx = effects(st, motor_id, now);
+    if fx.unplug {
+        return true;
+    }
+    let Some(s) = st.servos.iter().find(|s| s.motor_id == motor_id) else {
+        return false;
+    };
+    if fx.drop {
+        return false;
+    }
+    let mut bytes = build(s);
+    if fx.corrupt {
+        if let Some(last) = bytes.last_mut() {
+            *last ^= 0x5A;
+        }
+    }
+    out.push((bytes, fx.delay, return_delay(s)));
+    false
+}
+
+fn handle_dxl(st: &mut EmulatorState, p: &dxl::Packet, now: Duration) -> (Replies, bool) {
+    use dxl::instruction as i;
+    for s in st.servos.iter_mut() {
+        s.advance(now);
+    }
+    let mut out = Replies::new();
+    let u16_at = |b: &[u8], o: usize| b.get(o..o + 2).map(|x| u16::from_le_bytes([x[0], x[1]]));
+    let ids: Vec<u8> = st.servos.iter().map(|s| s.motor_id).collect();
+    let targets: Vec<u8> = if p.id == dxl::BROADCAST_ID {
+        ids.clone()
+    } else {
+        ids.iter().copied().filter(|&id| id == p.id).collect()
+    };
+    let broadcast = p.id == dxl::BROADCAST_ID;
+    let status = |s: &VirtualServo, err: u8, params: &[u8]| {
+        dxl::encode_status(s.motor_id, err | s.status_byte(), params)
+    };
+    let mut unplug = false;
+    match p.instruction {
+        i::PING => {
+            for id in targets {
+                unplug |= reply(
+                    st,
+                    id,
+                    now,
+                    |s| {
+                        status(
+                            s,
+                            0,
+                            &[
+                                s.table.model_number as u8,
+                                (s.table.model_number >> 8) as u8,
+                                45,
+                            ],
+                        )
+                    },
+                    &mut out,
+                );
+            }
+        }
+        i::READ => {
+            let (Some(addr), Some(len)) = (u16_at(&p.params, 0), u16_at(&p.params, 2)) else {
+                return (out, false);
+            };
+            for id in targets.into_iter().filter(|_| !broadcast) {
+                unplug |= reply(
+                    st,
+                    id,
+                    now,
+                    |s| match s.read(addr, len) {
+                        Some(d) => status(s, 0, &d),
+                        None => status(s, 0x07, &[]),
+                    },
+                    &mut out,
+                );
+            }
+        }
+        i::WRITE | i::REG_WRITE => {
+            let Some(addr) = u16_at(&p.params, 0) else {
+                return (out, false);
+            };
+            let data = p.params[2..].to_vec();
+            for id in targets {
+                if p.instruction == i::WRITE {
+                    log_goal(st, id, addr, &data, now);
+                }
+                let ok = st
+                    .servos
+                    .iter_mut()
+                    .find(|s| s.motor_id == id)
+                    .is_some_and(|s| {
+                        if p.instruction == i::WRITE {
+                            s.write(addr, &data)
+                        } else {
+                            s.reg_write(addr, &data)
+                        }
+                    });
+                if !broadcast {
+                    unplug |= reply(
+                        st,
+                        id,
+                        now,
+                        |s| status(s, if ok { 0 } else { 0x07 }, &[]),
+                        &mut out,
+                    );
+                }
+            }
+        }
+        i::ACTION => {
+            for id in targets {
+                if let Some(s) = st.servos.iter_mut().find(|s| s.motor_id == id) {
+                    s.action();
+                }
+                if !broadcast {
+                    unplug |= reply(st, id, now, |s| status(s, 0, &[]), &mut out);
+                }
+            }
+        }
+        i::SYNC_WRITE => {
+            let (Some(addr), Some(len)) = (u16_at(&p.params, 0), u16_at(&p.params, 2)) else {
+                return (out, false);
+            };
+            let stride = 1 + usize::from(len);
+            for rec in p.params[4..].chunks_exact(stride) {
+                log_goal(st, rec[0], addr, &rec[1..], now);
+                if let Some(s) = st.servos.iter_mut().find(|s| s.motor_id == rec[0]) {
+                    s.write(addr, &rec[1..]);
+                }
+            }
+            // Faults are timed from the first goal; let a due unplug fire on writes too.
+            for &id in &ids {
+                if effects(st, id, now).unplug {
+                    unplug = true;
+                }
+            }
+        }
+        i::SYNC_READ => {
+            let (Some(addr), Some(len)) = (u16_at(&p.params, 0), u16_at(&p.params, 2)) else {
+                return (out, false);
+            };
+            for &id in &p.params[4..] {
+                unplug |= reply(
+                    st,
+                    id,
+                    now,
+                    |s| match s.read(addr, len) {
+                        Some(d) => status(s, 0, &d),
+                        None => status(s, 0x07, &[]),
+                    },
+                    &mut out,
+                );
+            }
+        }
+        i::REBOOT => {
+            for id in targets {
+                if let Some(s) = st.servos.iter_mut().find(|s| s.motor_id == id) {
+                    if let Some(hw) = s.table.hardware_error {
+                        s.mem[usize::from(hw.addr)] = 0;
+                    }
+                }
+                if !broadcast {
+                    unplug |= reply(st, id, now, |s| status(s, 0, &[]), &mut out);
+                }
+            }
+        }
+        _ => {
+            for id in targets.into_iter().filter(|_| !broadcast) {
+                unplug |= reply(st, id, now, |s| status(s, 0x02, &[]), &mut out);
+            }
+        }
+    }
+    (out, unplug)
+}
+
+fn handle_ft(
+    st: &mut EmulatorState,
+    protocol: Protocol,
+    f: &ft::Frame,
+    now: Duration,
+) -> (Replies, bool) {
+    use ft::instruction as i;
+    for s in st.servos.iter_mut() {
+        s.advance(now);
+    }
+    let mut out = Replies::new();
+    let ids: Vec<u8> = st.servos.iter().map(|s| s.motor_id).collect();
+    let broadcast = f.id == ft::BROADCAST_ID;
+    let targets: Vec<u8> = if broadcast {
+        ids.clone()
+    } else {
+        ids.iter().copied().filter(|&id| id == f.id).collect()
+    };
+    let status = |s: &VirtualServo, params: &[u8]| {
+        ft::encode_frame(s.motor_id, s.status_byte(), params).unwrap_or_default()
+    };
+    let mut unplug = false;
+    match f.code {
+        i::PING => {
+            for id in targets {
+                unplug |= reply(st, id, now, |s| status(s, &[]), &mut out);
+            }
+        }
+        i::READ if f.params.len() == 2 && !broadcast => {
+            let (addr, len) = (u16::from(f.params[0]), u16::from(f.params[1]));
+            for id in targets {
+                unplug |= reply(
+                    st,
+                    id,
+                    now,
+                    |s| status(s, &s.read(addr, len).unwrap_or_default()),
+                    &mut out,
+                );
+            }
+        }
+        i::WRITE | i::REG_WRITE if !f.params.is_empty() => {
+            let addr = u16::from(f.params[0]);
+            let data = f.params[1..].to_vec();
+            for id in targets {
+                if f.code == i::WRITE {
+                    log_goal(st, id, addr, &data, now);
+                }
+                if let Some(s) = st.servos.iter_mut().find(|s| s.motor_id == id) {
+                    if f.code == i::WRITE {
+                        s.write(addr, &data);
+                    } else {
+                        s.reg_write(addr, &data);
+                    }
+                }
+                if !broadcast {
+                    unplug |= reply(st, id, now, |s| status(s, &[]), &mut out);
+                }
+            }
+        }
+        i::ACTION => {
+            for id in targets {
+                if let Some(s) = st.servos.iter_mut().find(|s| s.motor_id == id) {
+                    s.action();
+                }
+                if !broadcast {
+                    unplug |= reply(st, id, now, |s| status(s, &[]), &mut out);
+                }
+            }
+        }
+        i::SYNC_WRITE if f.params.len() >= 2 => {
+            let (addr, len) = (u16::from(f.params[0]), usize::from(f.params[1]));
+            for rec in f.params[2..].chunks_exact(1 + len) {
+                log_goal(st, rec[0], addr, &rec[1..], now);
+                if let Some(s) = st.servos.iter_mut().find(|s| s.motor_id == rec[0]) {
+                    s.write(addr, &rec[1..]);
+                }
+            }
+            for &id in &ids {
+                if effects(st, id, now).unplug {
+                    unplug = true;
+                }
+            }
+        }
+        // SCS servos have no sync read: they stay silent, as the real ones do.
+        i::SYNC_READ if f.params.len() >= 2 && protocol.has_sync_read() => {
+            let (addr, len) = (u16::from(f.params[0]), u16::from(f.params[1]));
+            for &id in &f.params[2..] {
+                unplug |= reply(
+                    st,
+                    id,
+                    now,
+                    |s| status(s, &s.read(addr, len).unwrap_or_default()),
+                    &mut out,
+                );
+            }
+        }
+        _ => {}
+    }
+    (out, unplug)
+}
