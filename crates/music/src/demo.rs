@@ -95,7 +95,10 @@ pub fn demo_song(tempo_bpm: f64, bars: usize) -> DemoSong {
             for i in 0..at(beat * 4.0).min(len - start) {
                 let t = i as f32 / sr as f32;
                 let env = (t * 20.0).min(1.0) * (-t * 0.6).exp();
-                let s: f32 = notes.iter().map(|&n| (TAU * midi_hz(n + 12) * t).sin()).sum();
+                let s: f32 = notes
+                    .iter()
+                    .map(|&n| (TAU * midi_hz(n + 12) * t).sin())
+                    .sum();
                 out[start + i] += 0.06 * s * env;
             }
         }
@@ -123,7 +126,10 @@ mod tests {
         assert!((s.beat_times[1] - 0.5).abs() < 1e-12);
         let dur = s.samples.len() as f64 / s.sample_rate as f64;
         assert!((dur - 17.0).abs() < 0.01, "duration {dur}");
-        assert!(s.samples.iter().all(|v| v.is_finite() && v.abs() <= 0.9 + 1e-6));
+        assert!(s
+            .samples
+            .iter()
+            .all(|v| v.is_finite() && v.abs() <= 0.9 + 1e-6));
     }
 
     #[test]
@@ -137,7 +143,10 @@ mod tests {
             (s.samples[i..j].iter().map(|v| v * v).sum::<f32>() / (j - i) as f32).sqrt()
         };
         for &t in &s.beat_times[1..] {
-            assert!(rms(t, t + 0.05) > 1.5 * rms(t - 0.06, t - 0.01), "beat at {t}");
+            assert!(
+                rms(t, t + 0.05) > 1.5 * rms(t - 0.06, t - 0.01),
+                "beat at {t}"
+            );
         }
     }
 

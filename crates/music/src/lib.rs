@@ -3,30 +3,77 @@
 //! Owns decoding (symphonia), resampling to the model rate 15 360 Hz, GCDance's STFT
 //! feature, onset strength, tempo, the beat tracker, downbeats and 8-count phrases, beat
 //! metrics (F-measure, BAS), and the [`Song`] value the generators consume.
+//!
+//! The signal path matches librosa 0.11 step by step (see each module), so GCDance's
+//! features and beats computed here agree with the Python reference.
 
+mod analyse;
+mod bars;
+mod beat;
+mod decode;
+pub mod demo;
 mod error;
+mod hpss;
+mod metrics;
+mod onset;
+mod resample;
 mod song;
+mod stft;
+mod tempo;
 
+pub use analyse::{MAX_SAMPLE_RATE, MIN_DURATION_S};
+pub use bars::bars_and_phrases;
+pub use beat::{beat_track, BeatOptions};
+pub use decode::{decode_file, Decoded};
 pub use error::MusicError;
+pub use hpss::{bas_music_beats, hpss_percussive, percussive_onset_strength};
+pub use metrics::{
+    beat_alignment_score, beat_f_measure, fraction_within, match_events, mir_eval_f_measure,
+    trim_beats, F_MEASURE_WINDOW_S, MIR_EVAL_MIN_BEAT_TIME_S,
+};
+pub use onset::{
+    energy_envelope, log_mel_spectrogram, onset_strength, Aggregate, MelFilterbank, N_MELS,
+    ONSET_N_FFT,
+};
+pub use resample::resample;
 pub use song::{Phrase, Song, BEATS_PER_BAR, BEATS_PER_PHRASE, FPS, HOP, MODEL_SR, STFT_DIM};
+pub use stft::{hann_periodic, n_frames, stft_feature, stft_real, Stft, StftKind, GC_N_FFT};
+pub use tempo::{tempo, TempoOptions};
+
+use std::path::Path;
 
 impl Song {
     /// Decode an audio file (wav, flac, mp3, ogg/vorbis), mix to mono, resample to
-    /// 15 360 Hz and analyse it.
-    pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Song, MusicError> {
-        let path = path.as_ref();
-        Err(MusicError::Unsupported {
-            path: path.to_path_buf(),
-            detail: "analysis not implemented yet".into(),
-        })
+    /// 15 360 Hz and analyse it. Errors name the file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Song, MusicError> {
+        analyse::analyse_file(path.as_ref())
     }
 
     /// Analyse mono samples at any rate; `name` labels errors and the result.
     pub fn from_samples(samples: &[f32], sample_rate: u32, name: &str) -> Result<Song, MusicError> {
-        let _ = (samples, sample_rate);
-        Err(MusicError::Unsupported {
-            path: name.into(),
-            detail: "analysis not implemented yet".into(),
-        })
+        analyse::analyse(samples, sample_rate, name, Path::new(name))
+    }
+
+    /// Analyse mono samples already at 15 360 Hz, without resampling (e.g. librosa's
+    /// `y_15360`); `source_sample_rate` is set to 15 360.
+    pub fn from_model_rate_samples(samples: Vec<f32>, name: &str) -> Result<Song, MusicError> {
+        let path = Path::new(name);
+        let duration_s = samples.len() as f64 / MODEL_SR as f64;
+        if samples.is_empty() {
+            return Err(MusicError::Empty { path: path.into() });
+        }
+        if samples.iter().any(|s| !s.is_finite()) {
+            return Err(MusicError::NonFinite { path: path.into() });
+        }
+        if duration_s < MIN_DURATION_S {
+            return Err(MusicError::TooShort {
+                path: path.into(),
+                duration_s,
+                min_s: MIN_DURATION_S,
+            });
+        }
+        Ok(analyse::analyse_model_rate(
+            samples, MODEL_SR, duration_s, name,
+        ))
     }
 }
