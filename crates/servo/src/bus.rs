@@ -81,6 +81,18 @@ pub fn wire_time(bytes: usize, baud: u32) -> Duration {
     Duration::from_secs_f64(bytes as f64 * 10.0 / f64::from(baud.max(1)))
 }
 
+/// Open the bus for `protocol` on a serial device.
+pub fn open(
+    protocol: Protocol,
+    path: &std::path::Path,
+    opts: BusOptions,
+) -> Result<Box<dyn ServoBus>, BusError> {
+    Ok(match protocol {
+        Protocol::Dynamixel => Box::new(crate::DynamixelBus::open(path, opts)?),
+        p => Box::new(crate::FeetechBus::open(path, p, opts)?),
+    })
+}
+
 /// A half-duplex servo bus.
 pub trait ServoBus: Send {
     fn protocol(&self) -> Protocol;

@@ -10,6 +10,7 @@ pub mod clock;
 mod dxl;
 pub mod emulator;
 mod feetech;
+pub mod player;
 pub mod protocol;
 pub mod table;
 
@@ -17,4 +18,5 @@ pub use bus::{BusError, BusOptions, FoundServo, ServoBus};
 pub use clock::{Clock, RealClock, VirtualClock};
 pub use dxl::DynamixelBus;
 pub use feetech::FeetechBus;
+pub use player::{PlayError, PlayOptions, PlayReport, Player, StopCause};
 pub use table::{ControlTable, HwFault, Protocol, ServoState};

@@ -110,6 +110,37 @@ impl Emulator {
         })
     }
 
+    /// Serve one virtual servo per joint of `robot`, starting near its rest pose (each
+    /// joint offset by up to 0.1 rad, alternating, so the ramp-in has work to do). The
+    /// servos track at the robot's no-load speed.
+    pub fn for_robot(
+        robot: &dancebot_retarget::Robot,
+        faults: Vec<FaultSpec>,
+        wire_baud: Option<u32>,
+        clock: Arc<dyn Clock>,
+    ) -> Result<Self, EmulatorError> {
+        let protocol = crate::player::protocol_of(robot.bus);
+        let mut servos = Vec::with_capacity(robot.joints.len());
+        for (i, j) in robot.joints.iter().enumerate() {
+            let mut table =
+                crate::player::table_of(robot, j).map_err(|e| EmulatorError(e.to_string()))?;
+            table.max_speed_rad_s = robot.no_load_speed_rad_s(i);
+            let (lo, hi) = j.limits_rad;
+            let offset = if i % 2 == 0 { 0.1 } else { -0.1 };
+            let q = (robot.rest_pose[i] + offset).clamp(lo, hi);
+            servos.push(VirtualServo::new(j.motor_id, table, j.rad_to_ticks(q)));
+        }
+        Self::start(
+            servos,
+            faults,
+            EmulatorOptions {
+                protocol,
+                wire_baud,
+            },
+            clock,
+        )
+    }
+
     /// The device path clients open.
     pub fn path(&self) -> &str {
         &self.path

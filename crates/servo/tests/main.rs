@@ -1,0 +1,6 @@
+//! Servo tests over the emulator's pseudo-terminal, with real bytes on the line.
+
+mod common;
+mod faults;
+mod play;
+mod scan;

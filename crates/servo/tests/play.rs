@@ -1,0 +1,213 @@
+use crate::common::*;
+use dancebot_servo::player::{sample, StopCause};
+use dancebot_servo::{Clock, PlayOptions, Player};
+use std::collections::HashMap;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+/// A 60-s dance at 50 Hz on the virtual clock: every goal the emulator received during the
+/// dance is the interpolated trajectory to within 1 tick, and no goal, ramp and safe stop
+/// included, leaves the joint limits or moves faster than the servo.
+fn sixty_seconds(name: &str) {
+    let robot = robot(name);
+    let clock = virtual_clock();
+    let emu = emulator(&robot, &[], clock.clone());
+    let mut bus = open(&robot, &emu);
+    let traj = dance(&robot, 60.0);
+    let opts = PlayOptions::default();
+    let player = Player::new(bus.as_mut(), &robot, &traj, opts.clone(), clock.as_ref()).unwrap();
+    let stop = AtomicBool::new(false);
+    let mut music = None;
+    let report = player.run(&traj, &stop, &mut |t| music = Some(t)).unwrap();
+    assert_eq!(report.stop, StopCause::Finished, "{:?}", report.events);
+    let t0 = music.unwrap().as_secs_f64();
+    assert!(t0 - report.events[0].t_s >= 2.0, "ramp shorter than 2 s");
+    assert_eq!(report.clamped_goals, 0);
+
+    let st = emu.state();
+    let by_id: HashMap<u8, usize> = robot
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| (j.motor_id, i))
+        .collect();
+    let mut dance_goals = 0;
+    let mut last: HashMap<u8, (f64, i32)> = HashMap::new();
+    let dt = 1.0 / opts.rate_hz;
+    for g in &st.goals {
+        let i = by_id[&g.motor_id];
+        let j = &robot.joints[i];
+        let (a, b) = (
+            j.rad_to_ticks(j.limits_rad.0),
+            j.rad_to_ticks(j.limits_rad.1),
+        );
+        assert!(
+            g.ticks >= a.min(b) && g.ticks <= a.max(b),
+            "{name} servo {}: {} outside {a}..{b}",
+            g.motor_id,
+            g.ticks
+        );
+        let t = g.t.as_secs_f64();
+        if let Some((tp, prev)) = last.insert(g.motor_id, (t, g.ticks)) {
+            let steps = ((t - tp) / dt).round().max(1.0);
+            let max = robot.no_load_speed_rad_s(i) * dt * steps * j.ticks_per_rad() + 1.0;
+            assert!(
+                f64::from((g.ticks - prev).abs()) <= max,
+                "{name} servo {}: jump {} -> {} at {t}",
+                g.motor_id,
+                prev,
+                g.ticks
+            );
+        }
+        if t >= t0 - 1e-9 && t < report.stop_at_s - 1e-9 {
+            dance_goals += 1;
+            let col = traj.joint_index(&j.name).unwrap();
+            let want = j.rad_to_ticks(sample(&traj, col, t - t0));
+            assert!(
+                (g.ticks - want).abs() <= 1,
+                "{name} servo {} at {t}: got {}, want {want}",
+                g.motor_id,
+                g.ticks
+            );
+        }
+    }
+    let expected = (60.0 * opts.rate_hz) as usize * robot.joints.len();
+    assert!(
+        dance_goals + robot.joints.len() >= expected,
+        "{dance_goals} dance goals, expected {expected}"
+    );
+    // The safe stop of both profiles ramps to rest then switches torque off.
+    assert!(
+        st.servos.iter().all(|s| !s.torque_on()),
+        "{name}: torque still on after the stop"
+    );
+}
+
+#[test]
+fn op3_sixty_second_dance_at_50_hz() {
+    sixty_seconds("op3");
+}
+
+#[test]
+fn sts18_sixty_second_dance_at_50_hz() {
+    sixty_seconds("sts18");
+}
+
+#[test]
+fn fast_trajectory_is_clamped_to_speed_and_limits() {
+    let robot = robot("sts18");
+    let clock = virtual_clock();
+    let emu = emulator(&robot, &[], clock.clone());
+    let mut bus = open(&robot, &emu);
+    // Square wave between far outside both limits: every frame is an illegal jump.
+    let mut traj = dance(&robot, 4.0);
+    for (k, row) in traj.angles.iter_mut().enumerate() {
+        for v in row.iter_mut() {
+            *v = if (k / 5) % 2 == 0 { 10.0 } else { -10.0 };
+        }
+    }
+    let player = Player::new(
+        bus.as_mut(),
+        &robot,
+        &traj,
+        PlayOptions::default(),
+        clock.as_ref(),
+    )
+    .unwrap();
+    let report = player
+        .run(&traj, &AtomicBool::new(false), &mut |_| {})
+        .unwrap();
+    assert!(report.clamped_goals > 0);
+    let st = emu.state();
+    for j in &robot.joints {
+        let (a, b) = (
+            j.rad_to_ticks(j.limits_rad.0),
+            j.rad_to_ticks(j.limits_rad.1),
+        );
+        let goals: Vec<i32> = st
+            .goals
+            .iter()
+            .filter(|g| g.motor_id == j.motor_id)
+            .map(|g| g.ticks)
+            .collect();
+        assert!(goals.iter().all(|&g| g >= a.min(b) && g <= a.max(b)));
+        let max_step = (0.1f64)
+            .min(robot.no_load_speed_rad_s(robot.joint_index(&j.name).unwrap()) / 50.0)
+            * j.ticks_per_rad()
+            + 1.0;
+        assert!(
+            goals
+                .windows(2)
+                .all(|w| f64::from((w[1] - w[0]).abs()) <= max_step),
+            "{}",
+            j.name
+        );
+    }
+}
+
+#[test]
+fn rate_the_bus_cannot_carry_is_refused() {
+    // 18 STS3215 at 1 Mbaud need about 2.9 ms a cycle; force a slow bus to break 125 Hz.
+    let mut robot = robot("sts18");
+    robot.baud = 115_200;
+    let clock = virtual_clock();
+    let emu = emulator(&robot, &[], clock.clone());
+    let mut bus = open(&robot, &emu);
+    let traj = dance(&robot, 1.0);
+    let opts = PlayOptions {
+        rate_hz: 125.0,
+        ..Default::default()
+    };
+    let err = Player::new(bus.as_mut(), &robot, &traj, opts, clock.as_ref())
+        .err()
+        .unwrap();
+    let msg = err.to_string();
+    assert!(
+        msg.contains("refusing 125 Hz") && msg.contains("bytes out"),
+        "{msg}"
+    );
+    let ok = Player::new(
+        bus.as_mut(),
+        &robot,
+        &traj,
+        PlayOptions {
+            rate_hz: 10.0,
+            ..Default::default()
+        },
+        clock.as_ref(),
+    );
+    assert!(ok.is_ok());
+    assert!(clock.now().is_zero());
+}
+
+#[test]
+fn wrong_model_number_refuses_to_start() {
+    let robot = robot("op3");
+    let mut liar = robot.clone();
+    // The profile now expects an XL430 on joint 0, the bus has an XM430.
+    liar.joints[0].servo = dancebot_retarget::ServoModel::find("XL430-W250").unwrap();
+    let clock = virtual_clock();
+    let emu = emulator(&robot, &[], clock.clone());
+    let mut bus = open(&robot, &emu);
+    let traj = dance(&liar, 3.0);
+    let player = Player::new(
+        bus.as_mut(),
+        &liar,
+        &traj,
+        PlayOptions::default(),
+        clock.as_ref(),
+    )
+    .unwrap();
+    let err = player
+        .run(&traj, &AtomicBool::new(false), &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("model number 1020") && err.contains("XL430"),
+        "{err}"
+    );
+    assert!(emu.state().goals.is_empty(), "nothing may move");
+}
+
+#[allow(dead_code)]
+fn _clock_is_object_safe(_: Arc<dyn Clock>) {}
