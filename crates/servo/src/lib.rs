@@ -6,6 +6,7 @@
 //! [`emulator`] serves virtual servos on a pty with the same codecs.
 
 pub mod bus;
+pub mod calibration;
 pub mod clock;
 mod dxl;
 pub mod emulator;
@@ -14,6 +15,7 @@ pub mod player;
 pub mod protocol;
 pub mod table;
 
+pub use calibration::{Calibration, CalibrationError};
 pub use bus::{BusError, BusOptions, FoundServo, ServoBus};
 pub use clock::{Clock, RealClock, VirtualClock};
 pub use dxl::DynamixelBus;

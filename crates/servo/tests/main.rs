@@ -1,5 +1,6 @@
 //! Servo tests over the emulator's pseudo-terminal, with real bytes on the line.
 
+mod calibrate;
 mod common;
 mod faults;
 mod play;

@@ -121,6 +121,14 @@ impl VirtualServo {
         self.set(t.present_temperature, self.temperature_c().round() as i32);
     }
 
+    /// Turn the horn by hand (ignored while torque is on: the servo holds).
+    pub fn move_by_hand(&mut self, ticks: i32) {
+        if !self.torque_on() {
+            self.position = f64::from(ticks);
+            self.sync_registers(0.0, 0.0);
+        }
+    }
+
     /// Latch a hardware fault.
     pub fn inject(&mut self, fault: HwFault) {
         let Some(&(bit, _)) = self.table.fault_bits.iter().find(|(_, f)| *f == fault) else {

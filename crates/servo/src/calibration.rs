@@ -1,0 +1,195 @@
+//! Calibration: record the zero pose, check each joint's direction, store one file per
+//! robot, and refuse a bus whose ids or model numbers differ from the profile.
+
+use crate::bus::{BusError, ServoBus};
+use crate::player::{protocol_of, table_of};
+use dancebot_retarget::Robot;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Smallest hand movement (ticks) accepted as "moved" in the direction check.
+pub const MIN_MOVE_TICKS: i32 = 20;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CalibratedJoint {
+    pub name: String,
+    pub motor_id: u8,
+    pub model_number: u16,
+    /// Ticks from the servo's centre tick to URDF angle 0.
+    pub zero_offset_ticks: i32,
+    /// +1 when a positive URDF angle is a positive tick change.
+    pub direction: i8,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Calibration {
+    pub robot: String,
+    pub joints: Vec<CalibratedJoint>,
+}
+
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CalibrationError {
+    #[error("robot {robot}: the bus does not match the profile: {problems}")]
+    Mismatch { robot: String, problems: String },
+    #[error("{path}: {problem}")]
+    File { path: PathBuf, problem: String },
+    #[error("joint {joint} (servo {motor_id}) moved {ticks} ticks; move it at least {MIN_MOVE_TICKS} ticks")]
+    NotMoved { joint: String, motor_id: u8, ticks: i32 },
+    #[error("zero pose of joint {joint} (servo {motor_id}) is at tick {ticks}, outside the servo's range")]
+    ZeroOutOfRange { joint: String, motor_id: u8, ticks: i32 },
+    #[error("calibration aborted: {0}")]
+    Aborted(String),
+    #[error("bus: {0}")]
+    Bus(#[from] BusError),
+}
+
+/// The person at the robot.
+pub trait Operator {
+    /// Show `prompt` and wait until the operator confirms.
+    fn wait(&mut self, prompt: &str) -> Result<(), CalibrationError>;
+    fn tell(&mut self, message: &str);
+}
+
+/// Scan the bus and compare ids and model numbers with the profile.
+pub fn check_bus(bus: &mut dyn ServoBus, robot: &Robot) -> Result<(), CalibrationError> {
+    let found = bus.scan(0..=252)?;
+    let mut problems = Vec::new();
+    for j in &robot.joints {
+        match found.iter().find(|f| f.motor_id == j.motor_id) {
+            None => problems.push(format!("servo {} ({}) is missing", j.motor_id, j.name)),
+            Some(f) if f.model_number != j.servo.model_number => problems.push(format!(
+                "servo {} ({}) is model {} ({}), the profile says {} ({})",
+                j.motor_id,
+                j.name,
+                f.model_number,
+                f.model.as_deref().unwrap_or("unknown"),
+                j.servo.model_number,
+                j.servo.name
+            )),
+            Some(_) => {}
+        }
+    }
+    for f in &found {
+        if !robot.joints.iter().any(|j| j.motor_id == f.motor_id) {
+            problems.push(format!("servo {} on the bus is not in the profile", f.motor_id));
+        }
+    }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(CalibrationError::Mismatch { robot: robot.name.clone(), problems: problems.join("; ") })
+    }
+}
+
+fn present_ticks(bus: &mut dyn ServoBus, robot: &Robot) -> Result<Vec<i32>, CalibrationError> {
+    let mut out = Vec::with_capacity(robot.joints.len());
+    for j in &robot.joints {
+        let t = table_of(robot, j).map_err(|e| CalibrationError::Aborted(e.to_string()))?;
+        let r = bus.read(j.motor_id, t.present_position.addr, u16::from(t.present_position.size))?;
+        out.push(t.decode(t.present_position, &r.data));
+    }
+    Ok(out)
+}
+
+/// Interactive calibration with torque off: zero pose, then one direction check per joint.
+pub fn calibrate(bus: &mut dyn ServoBus, robot: &Robot, op: &mut dyn Operator) -> Result<Calibration, CalibrationError> {
+    if bus.protocol() != protocol_of(robot.bus) {
+        return Err(CalibrationError::Aborted(format!("robot {} uses {}, the bus speaks {:?}", robot.name, robot.bus.as_str(), bus.protocol())));
+    }
+    check_bus(bus, robot)?;
+    for j in &robot.joints {
+        let t = table_of(robot, j).map_err(|e| CalibrationError::Aborted(e.to_string()))?;
+        bus.set_torque(&t, &[j.motor_id], false)?;
+    }
+    op.tell("torque is off on every servo");
+    op.wait("put the robot in its zero pose (every joint at URDF angle 0), then press Enter")?;
+    let zero = present_ticks(bus, robot)?;
+    let mut joints = Vec::with_capacity(robot.joints.len());
+    for (i, j) in robot.joints.iter().enumerate() {
+        let (lo, hi) = j.servo.position_range;
+        if zero[i] < lo || zero[i] > hi {
+            return Err(CalibrationError::ZeroOutOfRange { joint: j.name.clone(), motor_id: j.motor_id, ticks: zero[i] });
+        }
+        op.wait(&format!("move {} (servo {}) a little in its positive direction, then press Enter", j.name, j.motor_id))?;
+        let now = present_ticks(bus, robot)?[i];
+        let moved = now - zero[i];
+        if moved.abs() < MIN_MOVE_TICKS {
+            return Err(CalibrationError::NotMoved { joint: j.name.clone(), motor_id: j.motor_id, ticks: moved });
+        }
+        let direction: i8 = if moved > 0 { 1 } else { -1 };
+        if direction != j.direction {
+            op.tell(&format!("{}: direction is {direction:+}, the profile says {:+}; the calibration file keeps the measured one", j.name, j.direction));
+        }
+        op.wait(&format!("put {} back in the zero pose, then press Enter", j.name))?;
+        joints.push(CalibratedJoint {
+            name: j.name.clone(),
+            motor_id: j.motor_id,
+            model_number: j.servo.model_number,
+            zero_offset_ticks: zero[i] - j.servo.center_tick,
+            direction,
+        });
+    }
+    Ok(Calibration { robot: robot.name.clone(), joints })
+}
+
+impl Calibration {
+    /// `$DANCEBOT_CALIBRATION_DIR/<robot>.toml`, else `~/.config/dancebot/calibration/`.
+    pub fn default_path(robot: &str) -> PathBuf {
+        let dir = std::env::var_os("DANCEBOT_CALIBRATION_DIR").map(PathBuf::from).unwrap_or_else(|| {
+            let base = std::env::var_os("XDG_CONFIG_HOME")
+                .map(PathBuf::from)
+                .unwrap_or_else(|| PathBuf::from(std::env::var_os("HOME").unwrap_or_default()).join(".config"));
+            base.join("dancebot").join("calibration")
+        });
+        dir.join(format!("{robot}.toml"))
+    }
+
+    pub fn save(&self, path: &Path) -> Result<(), CalibrationError> {
+        let file = |problem: String| CalibrationError::File { path: path.to_path_buf(), problem };
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| file(e.to_string()))?;
+        }
+        let text = toml::to_string(self).map_err(|e| file(e.to_string()))?;
+        std::fs::write(path, text).map_err(|e| file(e.to_string()))
+    }
+
+    pub fn load(path: &Path) -> Result<Self, CalibrationError> {
+        let file = |problem: String| CalibrationError::File { path: path.to_path_buf(), problem };
+        let text = std::fs::read_to_string(path).map_err(|e| file(e.to_string()))?;
+        let c: Calibration = toml::from_str(&text).map_err(|e| file(e.to_string().trim_end().to_string()))?;
+        if c.joints.iter().any(|j| j.direction != 1 && j.direction != -1) {
+            return Err(file("a direction is not +1 or -1".into()));
+        }
+        Ok(c)
+    }
+
+    /// The robot with this calibration's offsets and directions, refused when the joints,
+    /// ids or model numbers differ from the profile. Limits must still map into range.
+    pub fn apply(&self, robot: &Robot) -> Result<Robot, CalibrationError> {
+        let mismatch = |p: String| CalibrationError::Mismatch { robot: robot.name.clone(), problems: p };
+        if self.robot != robot.name {
+            return Err(mismatch(format!("calibration is for robot {}", self.robot)));
+        }
+        if self.joints.len() != robot.joints.len() {
+            return Err(mismatch(format!("calibration has {} joints, the profile {}", self.joints.len(), robot.joints.len())));
+        }
+        let mut out = robot.clone();
+        for (spec, cal) in out.joints.iter_mut().zip(&self.joints) {
+            if spec.name != cal.name || spec.motor_id != cal.motor_id || spec.servo.model_number != cal.model_number {
+                return Err(mismatch(format!(
+                    "calibration joint {} (servo {}, model {}) vs profile {} (servo {}, model {})",
+                    cal.name, cal.motor_id, cal.model_number, spec.name, spec.motor_id, spec.servo.model_number
+                )));
+            }
+            spec.zero_offset_ticks = cal.zero_offset_ticks;
+            spec.direction = cal.direction;
+            let (a, b) = (spec.rad_to_ticks(spec.limits_rad.0), spec.rad_to_ticks(spec.limits_rad.1));
+            let (lo, hi) = spec.servo.position_range;
+            if a.min(b) < lo || a.max(b) > hi {
+                return Err(mismatch(format!("{}: with offset {} its limits map to ticks {}..{}, outside {lo}..{hi}", spec.name, cal.zero_offset_ticks, a.min(b), a.max(b))));
+            }
+        }
+        Ok(out)
+    }
+}
