@@ -1,5 +1,34 @@
 //! dancebot-retarget: robots and retargeting.
 //!
 //! Owns the robot model (URDF + TOML profile + servo table, proportions measured from the
-//! URDF), the whole-clip constrained solve from a human `Motion` to a robot [`Trajectory`]
-//! and its report.
+//! URDF), the whole-clip constrained solve from a human `Motion` (as its key-segment
+//! [`SegmentView`](dancebot_motion::SegmentView)) to a robot [`Trajectory`] and its report.
+//!
+//! Boundary types: [`Robot`] (immutable once loaded; [`Robot::load`] takes a shipped name
+//! or a profile path), [`ServoModel`] (the servo table), [`JointSpec`] (the one place
+//! ticks ↔ radians lives) and [`Trajectory`] (JSON/CSV).
+//!
+//! ```
+//! let op3 = dancebot_retarget::Robot::load("op3").unwrap();
+//! assert_eq!(op3.joints.len(), 20);
+//! let knee = &op3.joints[op3.joint_index("l_knee").unwrap()];
+//! assert_eq!(knee.ticks_to_rad(knee.rad_to_ticks(0.5)), 2.0 * std::f64::consts::PI * 326.0 / 4096.0);
+//! ```
+
+mod error;
+mod model;
+mod proportions;
+mod robot;
+mod servo;
+mod trajectory;
+
+pub use error::RetargetError;
+pub use proportions::Proportions;
+pub use robot::{shipped_robots, Foot, JointSpec, Robot, SafeStop};
+pub use servo::{BusKind, Rating, ServoModel, SERVO_TABLE};
+pub use trajectory::{Provenance, Trajectory};
+
+/// nalgebra as used in this crate's public API (0.30, the version `k` uses).
+pub mod external {
+    pub use nalgebra;
+}

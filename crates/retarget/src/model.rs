@@ -1,0 +1,327 @@
+//! The kinematic and mass model built from a URDF: a link tree with joint origins, axes,
+//! inertials and collision capsules, and pure forward kinematics over it.
+//!
+//! Written on nalgebra directly rather than on `k::Chain` because `k`'s chain is mutable
+//! (`set_joint_positions`) and the solver evaluates thousands of poses per second from
+//! several threads; `k` is used in the tests as an independent check of this FK.
+
+use crate::error::RetargetError;
+use nalgebra::{Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use std::path::Path;
+
+/// A capsule in a link's frame: segment `a`–`b` swept by `radius`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Capsule {
+    pub a: Point3<f64>,
+    pub b: Point3<f64>,
+    pub radius: f64,
+}
+
+#[derive(Debug, Clone)]
+pub(crate) struct Link {
+    pub name: String,
+    /// Index of the joint whose child this link is (`None` for the root).
+    pub parent_joint: Option<usize>,
+    pub mass_kg: f64,
+    pub com_in_link: Point3<f64>,
+    pub capsules: Vec<Capsule>,
+}
+
+#[derive(Debug, Clone)]
+pub(crate) struct Joint {
+    pub name: String,
+    pub parent_link: usize,
+    pub child_link: usize,
+    pub parent_from_joint: Isometry3<f64>,
+    /// Rotation axis in the joint frame; `None` for a fixed joint.
+    pub axis: Option<Unit<Vector3<f64>>>,
+    /// Index into the robot's actuated-joint order (the profile's order).
+    pub dof: Option<usize>,
+    pub urdf_limits: (f64, f64),
+}
+
+/// The URDF as a tree, joints sorted parent before child.
+#[derive(Debug, Clone)]
+pub(crate) struct Model {
+    pub links: Vec<Link>,
+    pub joints: Vec<Joint>,
+    pub root: usize,
+    pub total_mass_kg: f64,
+    /// Movable URDF joints the profile does not list (an error once the profile's own
+    /// names have been checked, so a typo is reported at the profile entry).
+    pub unmapped: Vec<String>,
+}
+
+fn pose_iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
+    let [x, y, z] = p.xyz.0;
+    let [r, pi, ya] = p.rpy.0;
+    Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_euler_angles(r, pi, ya),
+    )
+}
+
+impl Model {
+    /// Builds the tree from URDF text. `dof_of` maps a movable joint name to its index in
+    /// the profile; every revolute/continuous joint must have one.
+    pub fn from_urdf(
+        xml: &str,
+        path: &Path,
+        dof_of: &dyn Fn(&str) -> Option<usize>,
+    ) -> Result<Model, RetargetError> {
+        let urdf = urdf_rs::read_from_string(xml).map_err(|e| RetargetError::Parse {
+            path: path.to_path_buf(),
+            problem: format!("not a valid URDF: {e}"),
+        })?;
+        let link_index = |name: &str, field: &str| {
+            urdf.links
+                .iter()
+                .position(|l| l.name == name)
+                .ok_or_else(|| {
+                    RetargetError::field(path, field, format!("link {name:?} is not defined"))
+                })
+        };
+        let mut links = Vec::with_capacity(urdf.links.len());
+        for (i, l) in urdf.links.iter().enumerate() {
+            if urdf.links[..i].iter().any(|o| o.name == l.name) {
+                return Err(RetargetError::field(
+                    path,
+                    format!("link {}", l.name),
+                    "defined twice",
+                ));
+            }
+            let field = format!("link {}: inertial", l.name);
+            let mass = l.inertial.mass.value;
+            let has_geometry = !l.visual.is_empty() || !l.collision.is_empty();
+            if !mass.is_finite() || mass < 0.0 || (has_geometry && mass <= 0.0) {
+                return Err(RetargetError::field(
+                    path,
+                    field,
+                    format!("missing or non-positive mass ({mass}); every link with geometry needs an <inertial>"),
+                ));
+            }
+            let it = &l.inertial.inertia;
+            if mass > 0.0 {
+                let inertia = Matrix3::new(
+                    it.ixx, it.ixy, it.ixz, it.ixy, it.iyy, it.iyz, it.ixz, it.iyz, it.izz,
+                );
+                check_inertia(&inertia)
+                    .map_err(|p| RetargetError::field(path, format!("{field}: inertia"), p))?;
+            }
+            let com = pose_iso(&l.inertial.origin) * Point3::origin();
+            let mut capsules = Vec::new();
+            for c in &l.collision {
+                if let Some(cap) = capsule_of(&c.geometry, &pose_iso(&c.origin)) {
+                    capsules.push(cap);
+                }
+            }
+            links.push(Link {
+                name: l.name.clone(),
+                parent_joint: None,
+                mass_kg: mass,
+                com_in_link: com,
+                capsules,
+            });
+        }
+        let mut joints = Vec::with_capacity(urdf.joints.len());
+        let mut unmapped = Vec::new();
+        for j in &urdf.joints {
+            let field = format!("joint {}", j.name);
+            let parent = link_index(&j.parent.link, &format!("{field}: parent"))?;
+            let child = link_index(&j.child.link, &format!("{field}: child"))?;
+            if links[child].parent_joint.is_some() {
+                return Err(RetargetError::field(
+                    path,
+                    field,
+                    format!("link {:?} has two parents", j.child.link),
+                ));
+            }
+            links[child].parent_joint = Some(joints.len());
+            let (axis, dof) = match j.joint_type {
+                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+                    let a = Vector3::from(j.axis.xyz.0);
+                    if a.norm() <= 1e-9 || a.iter().any(|v| !v.is_finite()) {
+                        return Err(RetargetError::field(
+                            path,
+                            format!("{field}: axis"),
+                            "zero or invalid axis",
+                        ));
+                    }
+                    let d = dof_of(&j.name);
+                    if d.is_none() {
+                        unmapped.push(j.name.clone());
+                    }
+                    (Some(Unit::new_normalize(a)), d)
+                }
+                urdf_rs::JointType::Fixed => (None, None),
+                ref other => {
+                    return Err(RetargetError::field(
+                        path,
+                        field,
+                        format!(
+                            "joint type {other:?} is not supported (revolute, continuous, fixed)"
+                        ),
+                    ))
+                }
+            };
+            joints.push(Joint {
+                name: j.name.clone(),
+                parent_link: parent,
+                child_link: child,
+                parent_from_joint: pose_iso(&j.origin),
+                axis,
+                dof,
+                urdf_limits: (j.limit.lower, j.limit.upper),
+            });
+        }
+        let roots: Vec<usize> = (0..links.len())
+            .filter(|&i| links[i].parent_joint.is_none())
+            .collect();
+        let [root] = roots[..] else {
+            let names: Vec<&str> = roots.iter().map(|&i| links[i].name.as_str()).collect();
+            return Err(RetargetError::field(
+                path,
+                "robot",
+                format!("expected one root link, found {names:?}"),
+            ));
+        };
+        // Sort joints parent-before-child by walking from the root (also detects cycles).
+        let mut order = Vec::with_capacity(joints.len());
+        let mut stack = vec![root];
+        while let Some(l) = stack.pop() {
+            for (ji, j) in joints.iter().enumerate() {
+                if j.parent_link == l {
+                    order.push(ji);
+                    stack.push(j.child_link);
+                }
+            }
+        }
+        if order.len() != joints.len() {
+            return Err(RetargetError::field(
+                path,
+                "robot",
+                "joint graph is not a tree rooted at one link",
+            ));
+        }
+        let mut remap = vec![0; joints.len()];
+        for (new, &old) in order.iter().enumerate() {
+            remap[old] = new;
+        }
+        let mut sorted: Vec<Joint> = order.iter().map(|&o| joints[o].clone()).collect();
+        sorted.shrink_to_fit();
+        for l in links.iter_mut() {
+            l.parent_joint = l.parent_joint.map(|j| remap[j]);
+        }
+        joints = sorted;
+        let total_mass_kg = links.iter().map(|l| l.mass_kg).sum();
+        Ok(Model {
+            links,
+            joints,
+            root,
+            total_mass_kg,
+            unmapped,
+        })
+    }
+
+    pub fn link(&self, name: &str) -> Option<usize> {
+        self.links.iter().position(|l| l.name == name)
+    }
+
+    /// World poses of every link for base pose `world_from_root` and joint angles `q`
+    /// (profile order). `out` is indexed like `links`.
+    pub fn fk_into(&self, world_from_root: &Isometry3<f64>, q: &[f64], out: &mut [Isometry3<f64>]) {
+        out[self.root] = *world_from_root;
+        for j in &self.joints {
+            let mut t = out[j.parent_link] * j.parent_from_joint;
+            if let (Some(axis), Some(d)) = (j.axis, j.dof) {
+                t *= UnitQuaternion::from_axis_angle(&axis, q[d]);
+            }
+            out[j.child_link] = t;
+        }
+    }
+
+    pub fn fk(&self, world_from_root: &Isometry3<f64>, q: &[f64]) -> Vec<Isometry3<f64>> {
+        let mut out = vec![Isometry3::identity(); self.links.len()];
+        self.fk_into(world_from_root, q, &mut out);
+        out
+    }
+
+    /// Centre of mass in the world from link poses.
+    pub fn com(&self, poses: &[Isometry3<f64>]) -> Point3<f64> {
+        let mut acc = Vector3::zeros();
+        for (l, p) in self.links.iter().zip(poses) {
+            acc += (p * l.com_in_link).coords * l.mass_kg;
+        }
+        Point3::from(acc / self.total_mass_kg)
+    }
+
+    /// Joints (indices into `joints`) on the path from the root to `link`, root first.
+    pub fn path_to(&self, link: usize) -> Vec<usize> {
+        let mut path = Vec::new();
+        let mut l = link;
+        while let Some(j) = self.links[l].parent_joint {
+            path.push(j);
+            l = self.joints[j].parent_link;
+        }
+        path.reverse();
+        path
+    }
+
+    /// Number of joints between two links in the tree.
+    pub fn tree_distance(&self, a: usize, b: usize) -> usize {
+        let pa = self.path_to(a);
+        let pb = self.path_to(b);
+        let common = pa.iter().zip(&pb).take_while(|(x, y)| x == y).count();
+        pa.len() + pb.len() - 2 * common
+    }
+}
+
+/// A symmetric inertia tensor is physical when it is positive definite and its principal
+/// moments satisfy the triangle inequality.
+fn check_inertia(i: &Matrix3<f64>) -> Result<(), String> {
+    if i.iter().any(|v| !v.is_finite()) {
+        return Err("not finite".into());
+    }
+    let eig = i.symmetric_eigenvalues();
+    let (a, b, c) = (eig[0], eig[1], eig[2]);
+    if a <= 0.0 || b <= 0.0 || c <= 0.0 {
+        return Err(format!(
+            "not positive definite (principal moments {a:.3e}, {b:.3e}, {c:.3e})"
+        ));
+    }
+    let tol = 1e-9 + 1e-6 * (a + b + c);
+    if a + b + tol < c || a + c + tol < b || b + c + tol < a {
+        return Err(format!(
+            "principal moments {a:.3e}, {b:.3e}, {c:.3e} break the triangle inequality"
+        ));
+    }
+    Ok(())
+}
+
+/// One capsule per collision shape: cylinders and capsules map exactly, a box becomes a
+/// capsule along its longest side with the larger remaining half-extent as radius, a
+/// sphere a zero-length capsule. Meshes are skipped (this project ships simple shapes).
+fn capsule_of(g: &urdf_rs::Geometry, link_from_shape: &Isometry3<f64>) -> Option<Capsule> {
+    let (half, radius, axis) = match g {
+        urdf_rs::Geometry::Cylinder { radius, length }
+        | urdf_rs::Geometry::Capsule { radius, length } => {
+            ((length / 2.0 - radius).max(0.0), *radius, Vector3::z())
+        }
+        urdf_rs::Geometry::Sphere { radius } => (0.0, *radius, Vector3::z()),
+        urdf_rs::Geometry::Box { size } => {
+            let s = size.0;
+            let k = (0..3).max_by(|&a, &b| s[a].total_cmp(&s[b])).unwrap_or(0);
+            let others: Vec<f64> = (0..3).filter(|&i| i != k).map(|i| s[i] / 2.0).collect();
+            let r = others.iter().cloned().fold(0.0, f64::max);
+            let mut ax = Vector3::zeros();
+            ax[k] = 1.0;
+            ((s[k] / 2.0 - r).max(0.0), r, ax)
+        }
+        urdf_rs::Geometry::Mesh { .. } => return None,
+    };
+    Some(Capsule {
+        a: link_from_shape * Point3::from(-axis * half),
+        b: link_from_shape * Point3::from(axis * half),
+        radius,
+    })
+}

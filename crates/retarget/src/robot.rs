@@ -1,0 +1,508 @@
+//! [`Robot`]: a URDF plus a short TOML profile, validated at load so a `Robot` that exists
+//! is known good. Proportions are measured from the URDF at the zero pose, never typed in.
+
+use crate::error::RetargetError;
+use crate::model::Model;
+use crate::proportions::{measure, Chains, Proportions};
+use crate::servo::{BusKind, ServoModel};
+use nalgebra::{Isometry3, Point3};
+use serde::Deserialize;
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+
+/// Profiles and URDFs shipped in the repo, embedded so the binary works from any cwd.
+const SHIPPED: &[(&str, &str, &str)] = &[
+    (
+        "op3",
+        include_str!("../../../robots/op3.toml"),
+        include_str!("../../../urdf/op3.urdf"),
+    ),
+    (
+        "sts18",
+        include_str!("../../../robots/sts18.toml"),
+        include_str!("../../../urdf/sts18.urdf"),
+    ),
+];
+
+/// Names of the shipped robot profiles.
+pub fn shipped_robots() -> Vec<&'static str> {
+    SHIPPED.iter().map(|s| s.0).collect()
+}
+
+/// One actuated joint: its servo and how servo ticks map to the URDF joint angle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointSpec {
+    /// URDF joint name.
+    pub name: String,
+    /// Bus id of the servo.
+    pub motor_id: u8,
+    /// Servo model, from the servo table.
+    pub servo: &'static ServoModel,
+    /// +1 when a positive URDF angle is a positive tick change, −1 when mounted mirrored.
+    pub direction: i8,
+    /// Ticks added to the servo's centre tick to reach URDF angle 0 (calibration).
+    pub zero_offset_ticks: i32,
+    /// Soft limits (rad, URDF convention), lower < upper. The retargeter keeps a margin
+    /// inside these.
+    pub limits_rad: (f64, f64),
+}
+
+impl JointSpec {
+    /// URDF angle (rad) → servo goal position (ticks). The one place this mapping lives.
+    pub fn rad_to_ticks(&self, rad: f64) -> i32 {
+        let t = self.servo.center_tick as f64
+            + self.zero_offset_ticks as f64
+            + self.direction as f64 * rad * self.servo.ticks_per_turn / (2.0 * PI);
+        t.round() as i32
+    }
+
+    /// Servo position (ticks) → URDF angle (rad); inverse of [`JointSpec::rad_to_ticks`].
+    pub fn ticks_to_rad(&self, ticks: i32) -> f64 {
+        (ticks - self.servo.center_tick - self.zero_offset_ticks) as f64 * 2.0 * PI
+            / self.servo.ticks_per_turn
+            * self.direction as f64
+    }
+
+    /// Ticks/(rad/s) for converting speed limits (always positive).
+    pub fn ticks_per_rad(&self) -> f64 {
+        self.servo.ticks_per_turn / (2.0 * PI)
+    }
+}
+
+/// What the player does when it stops (end of dance, fault, Ctrl-C).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum SafeStop {
+    /// Keep torque on and hold the last commanded pose.
+    Hold,
+    /// Move to the rest pose within the speed limits over at least `ramp_s` seconds, then
+    /// switch torque off.
+    RampToRest { ramp_s: f64 },
+}
+
+/// A foot: its link and sole rectangle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Foot {
+    /// URDF link of the foot.
+    pub link: String,
+    /// Sole centre in the foot link's frame (m).
+    pub sole_center_in_link: Point3<f64>,
+    /// Sole length (along the robot's forward axis at the zero pose) and width (m).
+    pub sole_size_m: (f64, f64),
+}
+
+/// A robot, loaded and validated. Immutable; kinematics are pure.
+#[derive(Debug, Clone)]
+pub struct Robot {
+    /// Profile name.
+    pub name: String,
+    /// One-line description from the profile (design notes for our own robots).
+    pub description: String,
+    /// Where the profile came from (`<shipped>/op3.toml` for embedded ones).
+    pub profile_path: PathBuf,
+    /// Where the URDF came from.
+    pub urdf_path: PathBuf,
+    /// Bus protocol family.
+    pub bus: BusKind,
+    /// Bus baud rate.
+    pub baud: u32,
+    /// Supply voltage (V); servo speeds are taken at this voltage.
+    pub supply_voltage_v: f64,
+    /// Actuated joints in profile order (the order of trajectory columns).
+    pub joints: Vec<JointSpec>,
+    /// Stop behaviour.
+    pub safe_stop: SafeStop,
+    /// Rest pose (rad, profile order), inside the soft limits.
+    pub rest_pose: Vec<f64>,
+    /// Left and right foot.
+    pub feet: [Foot; 2],
+    /// Left and right hand links.
+    pub hands: [String; 2],
+    /// Head link, if the robot has one.
+    pub head: Option<String>,
+    /// Torso link (the URDF root is the floating base; the torso is usually the same).
+    pub torso: String,
+    /// Measured at the zero pose.
+    pub proportions: Proportions,
+    pub(crate) model: Model,
+    pub(crate) chains: Chains,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProfileToml {
+    name: String,
+    #[serde(default)]
+    description: String,
+    urdf: String,
+    bus: String,
+    baud: u32,
+    supply_voltage: f64,
+    links: LinksToml,
+    feet: FeetToml,
+    safe_stop: SafeStop,
+    #[serde(default)]
+    rest_pose: std::collections::BTreeMap<String, f64>,
+    joints: Vec<JointToml>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LinksToml {
+    torso: String,
+    head: Option<String>,
+    left_hand: String,
+    right_hand: String,
+    left_foot: String,
+    right_foot: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FeetToml {
+    /// Sole centre in the left foot link frame; the right one is given separately.
+    left_sole_center: [f64; 3],
+    right_sole_center: [f64; 3],
+    /// Length, width (m).
+    sole_size: [f64; 2],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JointToml {
+    name: String,
+    id: u8,
+    servo: String,
+    #[serde(default = "one")]
+    direction: i8,
+    #[serde(default)]
+    zero_offset: i32,
+    limits: [f64; 2],
+}
+
+fn one() -> i8 {
+    1
+}
+
+impl Robot {
+    /// Loads a shipped profile by name (`op3`, `sts18`) or a profile file by path (its
+    /// `urdf` is resolved relative to the profile's folder).
+    pub fn load(name_or_path: &str) -> Result<Robot, RetargetError> {
+        if let Some((name, profile, urdf)) = SHIPPED.iter().find(|s| s.0 == name_or_path) {
+            let ppath = PathBuf::from(format!("<shipped>/robots/{name}.toml"));
+            return Robot::from_strs(profile, &ppath, |rel| {
+                let upath = PathBuf::from("<shipped>/robots").join(rel);
+                Ok((urdf.to_string(), upath))
+            });
+        }
+        let path = Path::new(name_or_path);
+        if path.is_file() {
+            return Robot::from_file(path);
+        }
+        Err(RetargetError::UnknownRobot {
+            name: name_or_path.to_string(),
+            known: shipped_robots().join(", "),
+        })
+    }
+
+    /// Loads a profile file and the URDF it names.
+    pub fn from_file(path: &Path) -> Result<Robot, RetargetError> {
+        let text = std::fs::read_to_string(path).map_err(|source| RetargetError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        Robot::from_strs(&text, path, |rel| {
+            let upath = dir.join(rel);
+            let xml = std::fs::read_to_string(&upath).map_err(|source| RetargetError::Io {
+                path: upath.clone(),
+                source,
+            })?;
+            Ok((xml, upath))
+        })
+    }
+
+    /// Builds a robot from profile text and a URDF resolver (given the profile's `urdf`
+    /// field, returns the URDF text and its path for messages).
+    pub fn from_strs(
+        profile: &str,
+        profile_path: &Path,
+        urdf_for: impl FnOnce(&str) -> Result<(String, PathBuf), RetargetError>,
+    ) -> Result<Robot, RetargetError> {
+        let p: ProfileToml = toml::from_str(profile).map_err(|e| RetargetError::Parse {
+            path: profile_path.to_path_buf(),
+            problem: e.to_string().trim_end().to_string(),
+        })?;
+        let perr =
+            |field: String, problem: String| RetargetError::field(profile_path, field, problem);
+        let bus = match p.bus.as_str() {
+            "dynamixel2" => BusKind::Dynamixel2,
+            "feetech-sts" => BusKind::FeetechSts,
+            "feetech-scs" => BusKind::FeetechScs,
+            other => {
+                return Err(perr(
+                    "bus".into(),
+                    format!("unknown bus {other:?} (dynamixel2, feetech-sts, feetech-scs)"),
+                ))
+            }
+        };
+        if p.baud == 0 {
+            return Err(perr("baud".into(), "must be positive".into()));
+        }
+        if !(p.supply_voltage.is_finite() && p.supply_voltage > 0.0) {
+            return Err(perr(
+                "supply_voltage".into(),
+                format!("{} is not a positive voltage", p.supply_voltage),
+            ));
+        }
+        if p.joints.is_empty() {
+            return Err(perr("joints".into(), "no joints".into()));
+        }
+        let mut joints = Vec::with_capacity(p.joints.len());
+        for (i, j) in p.joints.iter().enumerate() {
+            let f = |k: &str| format!("joints[{i}] ({}).{k}", j.name);
+            if p.joints[..i].iter().any(|o| o.name == j.name) {
+                return Err(perr(f("name"), "joint listed twice".into()));
+            }
+            if let Some(o) = p.joints[..i].iter().find(|o| o.id == j.id) {
+                return Err(perr(
+                    f("id"),
+                    format!("servo id {} already used by {}", j.id, o.name),
+                ));
+            }
+            let Some(servo) = ServoModel::find(&j.servo) else {
+                return Err(perr(
+                    f("servo"),
+                    format!(
+                        "unknown servo model {:?} (known: {})",
+                        j.servo,
+                        ServoModel::known_names()
+                    ),
+                ));
+            };
+            if servo.bus != bus {
+                return Err(perr(
+                    f("servo"),
+                    format!(
+                        "{} speaks {}, but the bus is {}",
+                        servo.name,
+                        servo.bus.as_str(),
+                        bus.as_str()
+                    ),
+                ));
+            }
+            let (lo, hi) = (servo.voltage_range_v.0, servo.voltage_range_v.1);
+            if p.supply_voltage < lo || p.supply_voltage > hi {
+                return Err(perr(
+                    "supply_voltage".into(),
+                    format!(
+                        "{} V is outside {}'s range {lo}–{hi} V (joint {})",
+                        p.supply_voltage, servo.name, j.name
+                    ),
+                ));
+            }
+            if j.direction != 1 && j.direction != -1 {
+                return Err(perr(
+                    f("direction"),
+                    format!("{} must be +1 or -1", j.direction),
+                ));
+            }
+            let [l, u] = j.limits;
+            if !(l.is_finite() && u.is_finite()) || l >= u {
+                return Err(perr(
+                    f("limits"),
+                    format!("[{l}, {u}] is not an increasing range (lower < upper, radians)"),
+                ));
+            }
+            let spec = JointSpec {
+                name: j.name.clone(),
+                motor_id: j.id,
+                servo,
+                direction: j.direction,
+                zero_offset_ticks: j.zero_offset,
+                limits_rad: (l, u),
+            };
+            let (t0, t1) = (spec.rad_to_ticks(l), spec.rad_to_ticks(u));
+            let (pmin, pmax) = servo.position_range;
+            if t0.min(t1) < pmin || t0.max(t1) > pmax {
+                return Err(perr(
+                    f("limits"),
+                    format!(
+                        "limits map to ticks {}..{}, outside {}'s range {pmin}..{pmax}",
+                        t0.min(t1),
+                        t0.max(t1),
+                        servo.name
+                    ),
+                ));
+            }
+            joints.push(spec);
+        }
+        let mut rest_pose = vec![0.0; joints.len()];
+        for (name, v) in &p.rest_pose {
+            let Some(i) = joints.iter().position(|j| &j.name == name) else {
+                return Err(perr(format!("rest_pose.{name}"), "unknown joint".into()));
+            };
+            let (l, u) = joints[i].limits_rad;
+            if !(v.is_finite() && *v >= l && *v <= u) {
+                return Err(perr(
+                    format!("rest_pose.{name}"),
+                    format!("{v} is outside the soft limits [{l}, {u}]"),
+                ));
+            }
+            rest_pose[i] = *v;
+        }
+        for (i, j) in joints.iter().enumerate() {
+            let (l, u) = j.limits_rad;
+            if !p.rest_pose.contains_key(&j.name) && (0.0 < l || 0.0 > u) {
+                return Err(perr(
+                    format!("rest_pose.{}", j.name),
+                    "missing, and 0 is outside the soft limits".into(),
+                ));
+            }
+            let _ = i;
+        }
+        if let SafeStop::RampToRest { ramp_s } = p.safe_stop {
+            if !(ramp_s.is_finite() && ramp_s > 0.0) {
+                return Err(perr(
+                    "safe_stop.ramp_s".into(),
+                    format!("{ramp_s} must be a positive duration"),
+                ));
+            }
+        }
+        let [a, b] = p.feet.sole_size;
+        if !(a > 0.0 && b > 0.0 && a.is_finite() && b.is_finite()) {
+            return Err(perr(
+                "feet.sole_size".into(),
+                format!("[{a}, {b}] must be positive (length, width in m)"),
+            ));
+        }
+
+        let (xml, urdf_path) = urdf_for(&p.urdf)?;
+        let names: Vec<String> = joints.iter().map(|j| j.name.clone()).collect();
+        let model = Model::from_urdf(&xml, &urdf_path, &|n| names.iter().position(|m| m == n))?;
+        for (i, j) in joints.iter().enumerate() {
+            if !model.joints.iter().any(|mj| mj.dof == Some(i)) {
+                return Err(perr(
+                    format!("joints[{i}] ({}).name", j.name),
+                    format!(
+                        "unknown joint: not a movable joint in {}",
+                        urdf_path.display()
+                    ),
+                ));
+            }
+        }
+        if let Some(u) = model.unmapped.first() {
+            return Err(RetargetError::field(
+                &urdf_path,
+                format!("joint {u}"),
+                "movable joint has no entry in the profile's [[joints]]",
+            ));
+        }
+        let link_field = |field: &str, name: &str| -> Result<usize, RetargetError> {
+            model.link(name).ok_or_else(|| {
+                perr(
+                    format!("links.{field}"),
+                    format!("unknown link {name:?} (not in {})", urdf_path.display()),
+                )
+            })
+        };
+        let torso = link_field("torso", &p.links.torso)?;
+        let lf = link_field("left_foot", &p.links.left_foot)?;
+        let rf = link_field("right_foot", &p.links.right_foot)?;
+        let lh = link_field("left_hand", &p.links.left_hand)?;
+        let rh = link_field("right_hand", &p.links.right_hand)?;
+        let head = match &p.links.head {
+            Some(h) => Some(link_field("head", h)?),
+            None => None,
+        };
+        let feet = [
+            Foot {
+                link: p.links.left_foot.clone(),
+                sole_center_in_link: Point3::from(p.feet.left_sole_center),
+                sole_size_m: (a, b),
+            },
+            Foot {
+                link: p.links.right_foot.clone(),
+                sole_center_in_link: Point3::from(p.feet.right_sole_center),
+                sole_size_m: (a, b),
+            },
+        ];
+        let chains = Chains::build(&model, torso, [lf, rf], [lh, rh], head, &feet)
+            .map_err(|problem| perr("links".into(), problem))?;
+        let proportions = measure(&model, &chains);
+        Ok(Robot {
+            name: p.name,
+            description: p.description,
+            profile_path: profile_path.to_path_buf(),
+            urdf_path,
+            bus,
+            baud: p.baud,
+            supply_voltage_v: p.supply_voltage,
+            joints,
+            safe_stop: p.safe_stop,
+            rest_pose,
+            feet,
+            hands: [p.links.left_hand, p.links.right_hand],
+            head: p.links.head,
+            torso: p.links.torso,
+            proportions,
+            model,
+            chains,
+        })
+    }
+
+    /// Joint names in trajectory column order.
+    pub fn joint_names(&self) -> Vec<String> {
+        self.joints.iter().map(|j| j.name.clone()).collect()
+    }
+
+    /// Index of a joint by name.
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+
+    /// Total mass from the URDF inertials (kg).
+    pub fn total_mass_kg(&self) -> f64 {
+        self.model.total_mass_kg
+    }
+
+    /// Speed limit of joint `i` at the supply voltage: the servo's no-load speed (rad/s).
+    pub fn no_load_speed_rad_s(&self, i: usize) -> f64 {
+        self.joints[i].servo.speed_at(self.supply_voltage_v)
+    }
+
+    /// World poses of links for a base pose and joint angles, by link name.
+    pub fn link_pose(
+        &self,
+        world_from_base: &Isometry3<f64>,
+        q: &[f64],
+        link: &str,
+    ) -> Option<Isometry3<f64>> {
+        let i = self.model.link(link)?;
+        Some(self.model.fk(world_from_base, q)[i])
+    }
+
+    /// Centre of mass in the world for a base pose and joint angles.
+    pub fn com(&self, world_from_base: &Isometry3<f64>, q: &[f64]) -> Point3<f64> {
+        self.model.com(&self.model.fk(world_from_base, q))
+    }
+
+    /// Names of all URDF links.
+    pub fn link_names(&self) -> Vec<String> {
+        self.model.links.iter().map(|l| l.name.clone()).collect()
+    }
+
+    /// The URDF's root link (the floating base the trajectory's base pose refers to).
+    pub fn base_link(&self) -> &str {
+        &self.model.links[self.model.root].name
+    }
+
+    /// Sole rectangle corners of foot `side` (0 left, 1 right) in the world.
+    pub fn sole_corners(
+        &self,
+        poses_world_from_link: &Isometry3<f64>,
+        side: usize,
+    ) -> [Point3<f64>; 4] {
+        self.chains.feet[side].corners(poses_world_from_link)
+    }
+}

@@ -1,0 +1,2 @@
+//! Integration tests of dancebot-retarget, one binary.
+mod robots;
