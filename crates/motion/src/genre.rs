@@ -8,12 +8,14 @@
 use std::fmt;
 use std::str::FromStr;
 
-/// A FineDance `style2` genre. Names are spelled exactly as in the dataset.
+/// A FineDance `style2` genre. Names are spelled exactly as in the dataset. The
+/// discriminant is the row of a genre-embedding table: alphabetical, as in the spec's §3
+/// table (the official code has no integer labels, so this order is ours).
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
 )]
 pub enum Genre {
-    Breaking,
+    Breaking = 0,
     Chinese,
     Choreography,
     Dai,
@@ -31,6 +33,9 @@ pub enum Genre {
     Wei,
 }
 
+/// Number of genres.
+pub const N_GENRES: usize = 16;
+
 /// The coarse grouping of the genres used by the choreographer's move vocabulary.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum GenreFamily {
@@ -42,15 +47,17 @@ pub enum GenreFamily {
     Folk,
 }
 
-/// A genre name that is not one of the 16.
+/// A genre name that is not one of the 16 labels or their common spellings.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown genre {0:?}; expected one of {names}", names = Genre::names())]
-pub struct UnknownGenreError(pub String);
+#[error("unknown genre {given:?}; expected one of: {names}", names = Genre::names())]
+pub struct UnknownGenre {
+    pub given: String,
+}
 
 impl Genre {
     /// All 16 genres, alphabetical (the order of the GCDance spec table). The code has no
     /// integer label mapping, so this order is ours, not upstream's.
-    pub const ALL: [Genre; 16] = [
+    pub const ALL: [Genre; N_GENRES] = [
         Genre::Breaking,
         Genre::Chinese,
         Genre::Choreography,
@@ -68,6 +75,21 @@ impl Genre {
         Genre::Urban,
         Genre::Wei,
     ];
+
+    /// Row in a genre table (`Genre::ALL[g.index()] == g`).
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// Inverse of [`Genre::index`].
+    pub fn from_index(i: usize) -> Option<Genre> {
+        Genre::ALL.get(i).copied()
+    }
+
+    /// The dataset spelling ("HanTang", "DunHuang", ...), as it appears in the prompt.
+    pub fn label(self) -> &'static str {
+        self.name()
+    }
 
     /// The dataset spelling ("HanTang", "DunHuang", ...).
     pub fn name(self) -> &'static str {
@@ -114,6 +136,28 @@ impl Genre {
         format!("This is a {} type of music.", self.name())
     }
 
+    /// A one-line human description (what the label means in FineDance).
+    pub fn summary(self) -> &'static str {
+        match self {
+            Genre::Breaking => "b-boying: toprock, footwork, power moves and freezes",
+            Genre::Chinese => "Chinese folk-style stage dance (fans, ribbons, umbrellas)",
+            Genre::Choreography => "contemporary / lyrical choreography",
+            Genre::Dai => "Dai ethnic dance from Yunnan (peacock dance)",
+            Genre::DunHuang => "Dunhuang mural dance (flying apsaras)",
+            Genre::HanTang => "Han-Tang classical court dance with long sleeves",
+            Genre::Hiphop => "hip-hop grooves, bounce and rock",
+            Genre::Jazz => "jazz / jazz-funk: kicks, turns, isolations",
+            Genre::Korean => "K-pop idol choreography",
+            Genre::Kun => "Kunqu opera movement",
+            Genre::Locking => "funk locking: locks, points, wrist rolls",
+            Genre::Miao => "Miao ethnic dance from Guizhou (silver, lusheng)",
+            Genre::Popping => "popping, boogaloo and robot: hits and isolations",
+            Genre::ShenYun => "Shenyun: Chinese classical dance body rhyme",
+            Genre::Urban => "urban dance choreography",
+            Genre::Wei => "Uyghur (Weizu) dance from Xinjiang",
+        }
+    }
+
     /// All names, comma separated, for error messages and `--help`.
     pub fn names() -> String {
         Genre::ALL.map(Genre::name).join(", ")
@@ -127,20 +171,42 @@ impl fmt::Display for Genre {
 }
 
 impl FromStr for Genre {
-    type Err = UnknownGenreError;
+    type Err = UnknownGenre;
 
-    /// Case-insensitive; also accepts "hip-hop", "hip hop", "dun_huang" and the like
-    /// (separators are ignored).
+    /// Case-insensitive, ignoring spaces and punctuation; accepts the label and common
+    /// spellings ("hip-hop", "k-pop", "b-boy", "Shen Yun", "Uyghur", "kunqu", ...).
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let key: String = s
             .chars()
-            .filter(|c| !matches!(c, '-' | '_' | ' '))
+            .filter(|c| c.is_alphanumeric())
             .flat_map(char::to_lowercase)
             .collect();
-        Genre::ALL
-            .into_iter()
-            .find(|g| g.name().to_lowercase() == key)
-            .ok_or_else(|| UnknownGenreError(s.to_string()))
+        let g = match key.as_str() {
+            "breaking" | "breakdance" | "breakdancing" | "bboy" | "bgirl" | "bboying" => {
+                Genre::Breaking
+            }
+            "chinese" => Genre::Chinese,
+            "choreography" | "contemporary" => Genre::Choreography,
+            "dai" => Genre::Dai,
+            "dunhuang" => Genre::DunHuang,
+            "hantang" => Genre::HanTang,
+            "hiphop" => Genre::Hiphop,
+            "jazz" => Genre::Jazz,
+            "korean" | "kpop" => Genre::Korean,
+            "kun" | "kunqu" => Genre::Kun,
+            "locking" => Genre::Locking,
+            "miao" | "hmong" => Genre::Miao,
+            "popping" => Genre::Popping,
+            "shenyun" => Genre::ShenYun,
+            "urban" => Genre::Urban,
+            "wei" | "weizu" | "uyghur" | "uighur" => Genre::Wei,
+            _ => {
+                return Err(UnknownGenre {
+                    given: s.to_string(),
+                })
+            }
+        };
+        Ok(g)
     }
 }
 
@@ -150,13 +216,17 @@ mod tests {
 
     #[test]
     fn names_round_trip_case_insensitively() {
-        for g in Genre::ALL {
+        for (i, g) in Genre::ALL.into_iter().enumerate() {
+            assert_eq!(g.index(), i);
+            assert_eq!(Genre::from_index(i), Some(g));
             assert_eq!(g.name().parse::<Genre>().unwrap(), g);
             assert_eq!(g.name().to_uppercase().parse::<Genre>().unwrap(), g);
             assert_eq!(g.to_string(), g.name());
         }
         assert_eq!("hip-hop".parse::<Genre>().unwrap(), Genre::Hiphop);
         assert_eq!("dun_huang".parse::<Genre>().unwrap(), Genre::DunHuang);
+        assert_eq!("K-pop".parse::<Genre>().unwrap(), Genre::Korean);
+        assert_eq!(Genre::from_index(N_GENRES), None);
     }
 
     #[test]
