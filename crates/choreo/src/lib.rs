@@ -2,3 +2,137 @@
 //!
 //! Owns the move vocabulary (keyframed in beats, grouped by genre family) and the
 //! phrase-level sequencer that turns a `Song` and a genre into a `Motion`.
+//!
+//! [`choreograph`] is the whole stage: it reads the song's beats, 8-count phrases and
+//! loudness, picks one move per phrase from the genre's mix (energy-matched, never the
+//! same move twice in a row, mirrored at random), keys every move on the tracked beats,
+//! plans the feet so a standing foot never slides, and solves the legs with SMPL-X
+//! inverse kinematics so the pelvis height always matches them. Same song, genre and
+//! seed give the same dance.
+//!
+//! ```no_run
+//! use dancebot_choreo::choreograph;
+//! use dancebot_motion::genre::Genre;
+//! let song = dancebot_music::Song::from_file("song.ogg")?;
+//! let dance = choreograph(&song, Genre::Popping, 7)?;
+//! assert_eq!(dance.fps, 30.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod error;
+mod ik;
+mod plan;
+mod pose;
+mod render;
+mod rhythm;
+mod style;
+mod vocab;
+
+pub use dancebot_motion::genre::{Genre, GenreFamily};
+pub use error::ChoreoError;
+
+use dancebot_motion::Motion;
+use dancebot_music::Song;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// One move of the finished dance, for reports and tests.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PlannedMove {
+    pub name: &'static str,
+    pub family: GenreFamily,
+    pub mirrored: bool,
+    /// Start and end on the song's clock, seconds.
+    pub start_s: f64,
+    pub end_s: f64,
+    /// Relative loudness of the phrase, 0..=1, and the intensity of the chosen move.
+    pub energy: f64,
+    pub intensity: f64,
+}
+
+/// A dance and the plan it was made from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Choreography {
+    pub motion: Motion,
+    pub moves: Vec<PlannedMove>,
+}
+
+/// Name and family of every move in the vocabulary, and the genres that use it.
+pub fn vocabulary() -> Vec<(&'static str, GenreFamily, Vec<Genre>)> {
+    vocab::vocabulary()
+        .iter()
+        .map(|m| {
+            let genres = Genre::ALL
+                .into_iter()
+                .filter(|g| style::style(*g).mix.iter().any(|(n, _)| *n == m.name))
+                .collect();
+            (m.name, m.family, genres)
+        })
+        .collect()
+}
+
+/// Dances `song` in `genre`: SMPL-X 52-joint axis-angle at 30 fps, one frame per song
+/// feature frame, with foot contacts for joints 7, 8, 10, 11.
+pub fn choreograph(song: &Song, genre: Genre, seed: u64) -> Result<Motion, ChoreoError> {
+    choreograph_detailed(song, genre, seed).map(|c| c.motion)
+}
+
+/// [`choreograph`], also returning the move plan.
+pub fn choreograph_detailed(
+    song: &Song,
+    genre: Genre,
+    seed: u64,
+) -> Result<Choreography, ChoreoError> {
+    let rhythm = rhythm::Rhythm::from_song(song)?;
+    let n_frames = if song.n_frames > 0 {
+        song.n_frames
+    } else {
+        (song.duration_s * dancebot_motion::GCDANCE_FPS).ceil() as usize
+    };
+    let tempo = if song.tempo_bpm.is_finite() && song.tempo_bpm > 0.0 {
+        song.tempo_bpm
+    } else {
+        60.0 / rhythm.period_s()
+    };
+    let out = dance(&rhythm, tempo, n_frames, genre, seed);
+    out.motion
+        .validate("dancebot-choreo")
+        .map_err(|e| ChoreoError::Internal(e.to_string()))?;
+    Ok(out)
+}
+
+/// The choreographer on an already-built rhythm.
+fn dance(
+    rhythm: &rhythm::Rhythm,
+    tempo_bpm: f64,
+    n_frames: usize,
+    genre: Genre,
+    seed: u64,
+) -> Choreography {
+    let vocab = vocab::vocabulary();
+    let style = style::style(genre);
+    // Mix the genre into the seed so seed N of two genres are unrelated streams.
+    let mut rng = ChaCha8Rng::seed_from_u64(
+        seed ^ (genre.index() as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+    );
+    let placed = plan::plan(rhythm, &vocab, &style, &mut rng);
+    let keys = render::timeline(rhythm, &vocab, &placed, &style, tempo_bpm);
+    let generator = format!("dancebot-choreo (genre {genre}, seed {seed})");
+    let motion = render::render(rhythm, &keys, &style, n_frames, &generator);
+    let moves = placed
+        .iter()
+        .map(|p| {
+            let m = &vocab[p.move_id];
+            PlannedMove {
+                name: m.name,
+                family: m.family,
+                mirrored: p.mirrored,
+                start_s: rhythm.time_at(p.start_beat),
+                end_s: rhythm.time_at(p.start_beat + p.n_beats),
+                energy: p.energy,
+                intensity: m.intensity,
+            }
+        })
+        .collect();
+    Choreography { motion, moves }
+}

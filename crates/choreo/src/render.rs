@@ -1,0 +1,425 @@
+//! Turns placed moves into frames: a global key timeline on the beat clock, a foot
+//! planner that keeps a foot fixed whenever it stands, and leg IK so the pelvis and
+//! legs agree.
+
+use dancebot_motion::skeleton::smplx_rest_joints_f64;
+use dancebot_motion::{Motion, MotionFormat, N_JOINTS};
+use nalgebra::{Rotation3, Vector3};
+use std::f64::consts::PI;
+
+use crate::ik::{Leg, LEFT_LEG, RIGHT_LEG};
+use crate::plan::Placed;
+use crate::pose::{
+    left_arm_rotations, mirror, neck_rotations, pelvis_rotation, right_arm_rotations, ry, rz,
+    spine_rotations, Foot, Pose,
+};
+use crate::rhythm::Rhythm;
+use crate::style::Style;
+use crate::vocab::Move;
+
+/// How far the pelvis moves over the standing foot when the other one is off the floor,
+/// as a fraction of the half distance between the feet.
+const WEIGHT_SHIFT: f64 = 0.8;
+/// Keys closer than this (beats) are merged: the later one wins.
+const MIN_KEY_GAP: f64 = 0.2;
+/// Softness of the pelvis-height limit (m): the pelvis eases into the legs' reach
+/// instead of hitting it.
+const REACH_SOFTNESS: f64 = 0.04;
+
+/// A key on the song's beat clock.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Key {
+    pub beat: f64,
+    pub pose: Pose,
+    /// Bounce depth (m) around this key.
+    pub bounce: f64,
+}
+
+/// The key timeline of a whole song: intro from neutral, every placed move's keys (the
+/// first key of the next move closes the previous one, which makes the transition), and
+/// a return to neutral at the end.
+pub fn timeline(
+    rhythm: &Rhythm,
+    vocab: &[Move],
+    placed: &[Placed],
+    style: &Style,
+    tempo_bpm: f64,
+) -> Vec<Key> {
+    let unit = if tempo_bpm > style.half_time_above_bpm {
+        2.0
+    } else {
+        1.0
+    };
+    let (u0, u_end) = rhythm.beat_span();
+    let mut keys = vec![Key {
+        beat: u0.min(0.0) - 1.0,
+        pose: Pose::NEUTRAL,
+        bounce: 0.0,
+    }];
+    let mut push = |keys: &mut Vec<Key>, k: Key| {
+        let last = keys.last().expect("timeline starts with a key");
+        if k.beat - last.beat < MIN_KEY_GAP {
+            if keys.len() > 1 {
+                keys.pop();
+            } else {
+                return;
+            }
+        }
+        keys.push(k);
+    };
+    for p in placed {
+        let m = &vocab[p.move_id];
+        let src = if p.mirrored {
+            m.mirrored_keys()
+        } else {
+            m.keys.clone()
+        };
+        let bounce = style.bounce * (0.6 + 0.8 * p.energy);
+        let end = p.start_beat + p.n_beats - 1e-9;
+        'cycles: for rep in 0.. {
+            for (kb, pose) in &src {
+                let beat = p.start_beat + (rep as f64 * m.beats + kb) * unit;
+                if beat >= end {
+                    break 'cycles;
+                }
+                push(
+                    &mut keys,
+                    Key {
+                        beat,
+                        pose: pose.scaled(p.size),
+                        bounce,
+                    },
+                );
+            }
+        }
+    }
+    let last = keys.last().map(|k| k.beat).unwrap_or(u0);
+    push(
+        &mut keys,
+        Key {
+            beat: u_end.max(last + 1.0) + 0.5,
+            pose: Pose::NEUTRAL,
+            bounce: 0.0,
+        },
+    );
+    split_double_steps(keys)
+}
+
+/// A foot is busy between two keys unless it stays planted on the same spot.
+fn busy(a: &Foot, b: &Foot) -> bool {
+    !(a.same_place(b) && a.grounded() && b.grounded())
+}
+
+fn grounded(f: Foot) -> Foot {
+    Foot { lift: 0.0, ..f }
+}
+
+/// Where both feet would leave the floor between two keys (at a move change), insert
+/// keys so that they step one after the other and the dancer always stands on one.
+fn split_double_steps(keys: Vec<Key>) -> Vec<Key> {
+    let mut out: Vec<Key> = Vec::with_capacity(keys.len());
+    for (i, b) in keys.iter().enumerate() {
+        if i > 0 {
+            let a = &keys[i - 1];
+            let (al, ar, bl, br) = (a.pose.left, a.pose.right, b.pose.left, b.pose.right);
+            if busy(&al, &bl) && busy(&ar, &br) {
+                // The foot in the air lands first; else the foot that will be lifted
+                // goes last; else the left goes first.
+                let left_first = if !al.grounded() {
+                    true
+                } else if !ar.grounded() {
+                    false
+                } else {
+                    bl.grounded()
+                };
+                let (first_a, first_b, second_a, second_b) = if left_first {
+                    (al, bl, ar, br)
+                } else {
+                    (ar, br, al, bl)
+                };
+                let _ = first_a;
+                let third = !first_b.grounded();
+                let phases = if third { 3.0 } else { 2.0 };
+                let mut mids: Vec<(Foot, Foot)> = vec![(grounded(first_b), second_a)];
+                if third {
+                    mids.push((grounded(first_b), second_b));
+                }
+                for (j, (f, s)) in mids.into_iter().enumerate() {
+                    let frac = (j + 1) as f64 / phases;
+                    let mut pose = a.pose.lerp_upper(&b.pose, frac);
+                    let (l, r) = if left_first { (f, s) } else { (s, f) };
+                    pose.left = l;
+                    pose.right = r;
+                    out.push(Key {
+                        beat: a.beat + frac * (b.beat - a.beat),
+                        pose,
+                        bounce: a.bounce + frac * (b.bounce - a.bounce),
+                    });
+                }
+            }
+        }
+        out.push(b.clone());
+    }
+    out
+}
+
+fn smoothstep(s: f64) -> f64 {
+    s * s * (3.0 - 2.0 * s)
+}
+
+/// Key-to-key easing: zero velocity at every key (so movement accents land on the
+/// beats); `sharpness` 1 dwells on the keys and snaps between them.
+fn ease(s: f64, sharpness: f64) -> f64 {
+    let a = smoothstep(s);
+    a + (smoothstep(a) - a) * sharpness
+}
+
+/// One foot at one instant.
+#[derive(Debug, Clone, Copy)]
+struct FootNow {
+    foot: Foot,
+    planted: bool,
+}
+
+fn foot_now(a: &Foot, b: &Foot, s: f64, step_height: f64) -> FootNow {
+    if !busy(a, b) {
+        return FootNow {
+            foot: *a,
+            planted: true,
+        };
+    }
+    let e = smoothstep(s);
+    let lerp = |x: f64, y: f64| x + (y - x) * e;
+    let dist = ((b.dx - a.dx).powi(2) + (b.dz - a.dz).powi(2)).sqrt();
+    let turn = (b.yaw - a.yaw).abs();
+    let clearance = if a.same_place(b) {
+        0.0
+    } else {
+        step_height * (dist / 0.15 + turn / 0.6).clamp(0.35, 1.0)
+    };
+    FootNow {
+        foot: Foot {
+            dx: lerp(a.dx, b.dx),
+            dz: lerp(a.dz, b.dz),
+            yaw: lerp(a.yaw, b.yaw),
+            lift: lerp(a.lift, b.lift) + clearance * (PI * s).sin().powi(2),
+        },
+        planted: false,
+    }
+}
+
+/// Which way the weight leans at a key: +1 over the left foot, −1 over the right.
+fn key_weight(p: &Pose) -> f64 {
+    match (p.left.grounded(), p.right.grounded()) {
+        (true, false) => 1.0,
+        (false, true) => -1.0,
+        _ => 0.0,
+    }
+}
+
+/// Polynomial smooth minimum: never above `min(a, b)`, smooth where they cross.
+fn smooth_min(a: f64, b: f64, k: f64) -> f64 {
+    let h = (k - (a - b).abs()).max(0.0) / k;
+    a.min(b) - h * h * k * 0.25
+}
+
+/// Renders `n_frames` frames at 30 fps.
+pub fn render(
+    rhythm: &Rhythm,
+    keys: &[Key],
+    style: &Style,
+    n_frames: usize,
+    generator: &str,
+) -> Motion {
+    let rest = smplx_rest_joints_f64().map(Vector3::from);
+    let legs = [Leg::new(LEFT_LEG), Leg::new(RIGHT_LEG)];
+    let fps = dancebot_motion::GCDANCE_FPS;
+    let mut poses = Vec::with_capacity(n_frames);
+    let mut trans = Vec::with_capacity(n_frames);
+    let mut contacts = Vec::with_capacity(n_frames);
+    let hands = hand_rotations(style.finger_curl);
+
+    for f in 0..n_frames {
+        let u = rhythm
+            .beat_at(f as f64 / fps)
+            .clamp(keys[0].beat, keys[keys.len() - 1].beat);
+        let i = (keys.partition_point(|k| k.beat <= u)).clamp(1, keys.len() - 1) - 1;
+        let (a, b) = (&keys[i], &keys[i + 1]);
+        let s = ((u - a.beat) / (b.beat - a.beat)).clamp(0.0, 1.0);
+        let e = ease(s, style.sharpness);
+        let up = a.pose.lerp_upper(&b.pose, e);
+
+        let lf = foot_now(&a.pose.left, &b.pose.left, s, style.step_height);
+        let rf = foot_now(&a.pose.right, &b.pose.right, s, style.step_height);
+        let ankle = |leg: &Leg, ft: &Foot| leg.rest_ankle + Vector3::new(ft.dx, ft.lift, ft.dz);
+        let ank = [ankle(&legs[0], &lf.foot), ankle(&legs[1], &rf.foot)];
+
+        // Weight over the standing foot, plus a lean away from a stepping foot.
+        let base_w = {
+            let (wa, wb) = (key_weight(&a.pose), key_weight(&b.pose));
+            wa + (wb - wa) * smoothstep(s)
+        };
+        let bump = (PI * s).sin().powi(2) * (1.0 - base_w.abs());
+        let w = base_w
+            + match (lf.planted, rf.planted) {
+                (false, true) => -bump,
+                (true, false) => bump,
+                _ => 0.0,
+            };
+        let rest_mid = 0.5 * (legs[0].rest_ankle + legs[1].rest_ankle);
+        let mid = 0.5 * (ank[0] + ank[1]);
+        let half = 0.5 * (ank[0] - ank[1]);
+        let facing = 0.5 * (lf.foot.yaw + rf.foot.yaw);
+        let offset = ry(facing) * Vector3::new(up.sway, 0.0, up.fwd);
+        let px = rest[0].x + (mid.x - rest_mid.x) + WEIGHT_SHIFT * w * half.x + offset.x;
+        let pz = rest[0].z + (mid.z - rest_mid.z) + WEIGHT_SHIFT * w * half.z + offset.z;
+        let prot = pelvis_rotation(up.hip, facing);
+
+        let bounce_depth = a.bounce + (b.bounce - a.bounce) * e;
+        let phase = (2.0 * PI * u).cos();
+        let bounce = bounce_depth
+            * if style.bounce_down_on_beat {
+                0.5 * (1.0 + phase)
+            } else {
+                0.5 * (1.0 - phase)
+            };
+        let y_want = rest[0].y - style.stance_drop - up.drop - bounce;
+        let y_reach = legs
+            .iter()
+            .zip(&ank)
+            .map(|(leg, t)| leg.max_pelvis_y((px, pz), &prot, t))
+            .fold(f64::INFINITY, f64::min);
+        let py = smooth_min(y_want, y_reach - 0.005, REACH_SOFTNESS);
+        let pelvis = Vector3::new(px, py, pz);
+
+        let mut local = [Rotation3::identity(); N_JOINTS];
+        local[0] = prot;
+        for (leg, (ft, target)) in legs.iter().zip([(&lf.foot, &ank[0]), (&rf.foot, &ank[1])]) {
+            let knee_dir = ry(0.5 * (facing + ft.yaw)) * Vector3::z();
+            let sol = leg.solve(&pelvis, &prot, target, &ry(ft.yaw), &knee_dir);
+            local[leg.joints.hip] = sol.hip;
+            local[leg.joints.knee] = sol.knee;
+            local[leg.joints.ankle] = sol.ankle;
+        }
+        let [s1, s2, s3] = spine_rotations(up.chest);
+        local[3] = s1;
+        local[6] = s2;
+        local[9] = s3;
+        let [neck, head] = neck_rotations(up.head);
+        local[12] = neck;
+        local[15] = head;
+        let [lc, ls, le, lw] = left_arm_rotations(&up.l_arm);
+        let [rc, rs, re, rw] = right_arm_rotations(&up.r_arm);
+        for (j, r) in [
+            (13, lc),
+            (16, ls),
+            (18, le),
+            (20, lw),
+            (14, rc),
+            (17, rs),
+            (19, re),
+            (21, rw),
+        ] {
+            local[j] = r;
+        }
+        local[22..].copy_from_slice(&hands);
+
+        poses.push(local.map(|r| {
+            let v = r.scaled_axis();
+            [v.x, v.y, v.z]
+        }));
+        let t = pelvis - rest[0];
+        trans.push([t.x, t.y, t.z]);
+        let (cl, cr) = (
+            f32::from(u8::from(lf.planted)),
+            f32::from(u8::from(rf.planted)),
+        );
+        contacts.push([cl, cr, cl, cr]);
+    }
+    Motion {
+        fps,
+        poses,
+        trans,
+        contacts,
+        format: MotionFormat::Generated {
+            generator: generator.to_string(),
+        },
+    }
+}
+
+/// Finger joints (GCDance 22..51: left index, middle, pinky, ring, thumb × 3, then the
+/// right hand): a relaxed curl, more at the middle knuckle.
+fn hand_rotations(curl: f64) -> [Rotation3<f64>; 30] {
+    let share = [0.7, 1.0, 0.8];
+    let mut out = [Rotation3::identity(); 30];
+    for finger in 0..5 {
+        for seg in 0..3 {
+            let c = curl * share[seg] * if finger == 4 { 0.3 } else { 1.0 };
+            // Left fingers point along +x with the palm down: flexion turns them to −y.
+            let left = rz(-c);
+            out[finger * 3 + seg] = left;
+            out[15 + finger * 3 + seg] = mirror(&left);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn easing_hits_the_keys_with_zero_velocity() {
+        for sharp in [0.0, 0.5, 1.0] {
+            assert_eq!(ease(0.0, sharp), 0.0);
+            assert!((ease(1.0, sharp) - 1.0).abs() < 1e-12);
+            let h = 1e-6;
+            assert!(ease(h, sharp) / h < 1e-3);
+            assert!((1.0 - ease(1.0 - h, sharp)) / h < 1e-3);
+            // Monotonic.
+            let mut prev = 0.0;
+            for k in 1..=100 {
+                let v = ease(k as f64 / 100.0, sharp);
+                assert!(v >= prev);
+                prev = v;
+            }
+        }
+    }
+
+    #[test]
+    fn smooth_min_never_exceeds_min() {
+        for (a, b) in [(0.0, 0.0), (1.0, 0.99), (-0.3, 0.2), (0.5, -0.5)] {
+            let m = smooth_min(a, b, 0.04);
+            assert!(m <= a.min(b) + 1e-15);
+            assert!(m >= a.min(b) - 0.01);
+        }
+    }
+
+    #[test]
+    fn double_steps_are_split_so_one_foot_always_stands() {
+        let k = |beat: f64, l: Foot, r: Foot| Key {
+            beat,
+            pose: Pose {
+                left: l,
+                right: r,
+                ..Pose::NEUTRAL
+            },
+            bounce: 0.0,
+        };
+        let keys = vec![
+            k(0.0, Foot::at(0.0, 0.0).lifted(0.2), Foot::at(0.0, 0.0)),
+            k(1.0, Foot::at(0.2, 0.0), Foot::at(-0.1, 0.0).lifted(0.1)),
+            k(2.0, Foot::at(0.0, 0.3).lifted(0.2), Foot::at(0.0, 0.1)),
+        ];
+        let out = split_double_steps(keys);
+        assert!(out.len() > 3);
+        for w in out.windows(2) {
+            let (a, b) = (&w[0].pose, &w[1].pose);
+            assert!(
+                !(busy(&a.left, &b.left) && busy(&a.right, &b.right)),
+                "{w:?}"
+            );
+            assert!(w[0].beat < w[1].beat);
+        }
+    }
+}
