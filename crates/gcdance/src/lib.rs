@@ -3,3 +3,5 @@
 //! Owns the SeqModel denoiser (body and hand FiLM transformer decoders), checkpoint
 //! loading, the cosine diffusion schedule with DDIM/DDPM sampling, inpainting and
 //! long-form generation, genre embeddings and the free-text genre classifier.
+
+pub mod train;

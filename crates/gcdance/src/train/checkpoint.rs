@@ -1,0 +1,165 @@
+//! Training checkpoints: a folder `step-NNNNNNNN/` with
+//!
+//! - `model.safetensors`: live weights, official state-dict names, model config JSON in the
+//!   `config` metadata entry (what the model loader reads);
+//! - `ema.safetensors`: EMA weights, same names and metadata (load this one for inference;
+//!   upstream's `ema_state_dict`);
+//! - `optimizer.safetensors`: every optimizer moment, keyed `<param>/<m|v|n|prev_grad>`;
+//! - `config.json`: [`CheckpointState`]: training config, step, data cursor, random stream
+//!   position, MTL state and per-parameter optimizer step counts.
+//!
+//! Resume restores all four, fixing upstream's resume (spec §9.15: it loaded the EMA weights
+//! into the live model, restarted the EMA from the fresh init and dropped the optimizer
+//! state). The folder is written under a temporary name and renamed, so a crash mid-write
+//! never leaves a half checkpoint under the final name.
+
+use super::mtl::MtlState;
+use super::optim::Optimizer;
+use super::trainer::{DataCursor, Denoiser, RngState, TrainConfig, Trainer};
+use super::TrainError;
+use candle_core::{Device, Tensor};
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+
+/// Bumped when the layout changes.
+pub const CHECKPOINT_FORMAT: u32 = 1;
+
+/// `config.json` of a checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CheckpointState {
+    pub format: u32,
+    pub step: u64,
+    pub train: TrainConfig,
+    /// The model's own config JSON (opaque here; the model code parses it).
+    pub model_config: serde_json::Value,
+    pub cursor: DataCursor,
+    pub rng: RngState,
+    pub mtl: MtlState,
+    pub optimizer_steps: BTreeMap<String, u64>,
+}
+
+/// A checkpoint read back from disk.
+pub struct Checkpoint {
+    pub dir: PathBuf,
+    pub state: CheckpointState,
+    pub model: HashMap<String, Tensor>,
+    pub ema: HashMap<String, Tensor>,
+    pub optimizer: HashMap<String, Tensor>,
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
+    move |source| TrainError::Io { path: path.to_path_buf(), source }
+}
+
+fn bad(path: &Path, problem: impl Into<String>) -> TrainError {
+    TrainError::Checkpoint { path: path.to_path_buf(), problem: problem.into() }
+}
+
+fn write_safetensors(path: &Path, tensors: &HashMap<String, Tensor>, meta: Option<HashMap<String, String>>) -> Result<(), TrainError> {
+    let mut sorted: Vec<(&String, &Tensor)> = tensors.iter().collect();
+    sorted.sort_by(|a, b| a.0.cmp(b.0));
+    safetensors::serialize_to_file(sorted, meta, path).map_err(|e| bad(path, e.to_string()))
+}
+
+fn read_safetensors(path: &Path, device: &Device) -> Result<HashMap<String, Tensor>, TrainError> {
+    if !path.exists() {
+        return Err(bad(path, "missing"));
+    }
+    candle_core::safetensors::load(path, device).map_err(|e| bad(path, e.to_string()))
+}
+
+/// Name of the checkpoint folder for a step.
+pub fn checkpoint_name(step: u64) -> String {
+    format!("step-{step:08}")
+}
+
+/// Writes a checkpoint of `trainer` into `out/step-NNNNNNNN/` and returns that folder.
+/// `model_config` is the model's config JSON string (stored as safetensors metadata too).
+pub fn save<M: Denoiser>(trainer: &Trainer<M>, model_config: &str, out: &Path) -> Result<PathBuf, TrainError> {
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    let final_dir = out.join(checkpoint_name(trainer.step));
+    let tmp = out.join(format!(".{}.tmp", checkpoint_name(trainer.step)));
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
+    }
+    std::fs::create_dir_all(&tmp).map_err(io(&tmp))?;
+    let meta = Some(HashMap::from([("config".to_string(), model_config.to_string())]));
+    let weights: HashMap<String, Tensor> = trainer.params().iter().map(|(n, v)| (n.clone(), v.as_tensor().clone())).collect();
+    write_safetensors(&tmp.join("model.safetensors"), &weights, meta.clone())?;
+    write_safetensors(&tmp.join("ema.safetensors"), &trainer.ema.tensors(), meta)?;
+    write_safetensors(&tmp.join("optimizer.safetensors"), &trainer.optim.state_tensors(), None)?;
+    let model_config: serde_json::Value =
+        serde_json::from_str(model_config).map_err(|e| bad(&tmp, format!("model config is not JSON: {e}")))?;
+    let state = CheckpointState {
+        format: CHECKPOINT_FORMAT,
+        step: trainer.step,
+        train: trainer.cfg.clone(),
+        model_config,
+        cursor: trainer.cursor,
+        rng: trainer.rng_state(),
+        mtl: trainer.mtl_state.clone(),
+        optimizer_steps: trainer.optim.steps(),
+    };
+    let json = serde_json::to_string_pretty(&state).map_err(|e| bad(&tmp, e.to_string()))?;
+    let cfg_path = tmp.join("config.json");
+    std::fs::write(&cfg_path, json).map_err(io(&cfg_path))?;
+    if final_dir.exists() {
+        std::fs::remove_dir_all(&final_dir).map_err(io(&final_dir))?;
+    }
+    std::fs::rename(&tmp, &final_dir).map_err(io(&final_dir))?;
+    Ok(final_dir)
+}
+
+/// Reads a checkpoint folder.
+pub fn load(dir: &Path, device: &Device) -> Result<Checkpoint, TrainError> {
+    let cfg_path = dir.join("config.json");
+    let text = std::fs::read_to_string(&cfg_path).map_err(io(&cfg_path))?;
+    let state: CheckpointState = serde_json::from_str(&text).map_err(|e| bad(&cfg_path, e.to_string()))?;
+    if state.format != CHECKPOINT_FORMAT {
+        return Err(bad(&cfg_path, format!("checkpoint format {} (this build reads {CHECKPOINT_FORMAT})", state.format)));
+    }
+    Ok(Checkpoint {
+        dir: dir.to_path_buf(),
+        model: read_safetensors(&dir.join("model.safetensors"), device)?,
+        ema: read_safetensors(&dir.join("ema.safetensors"), device)?,
+        optimizer: read_safetensors(&dir.join("optimizer.safetensors"), device)?,
+        state,
+    })
+}
+
+/// The newest `step-*` checkpoint under `out`, if any.
+pub fn latest(out: &Path) -> Option<PathBuf> {
+    let rd = std::fs::read_dir(out).ok()?;
+    rd.filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with("step-") && e.path().join("config.json").exists())
+        .map(|e| e.path())
+        .max()
+}
+
+impl<M: Denoiser> Trainer<M> {
+    /// Restores live weights, EMA, optimizer, step, data cursor, random stream and MTL state
+    /// from `ckpt` into a trainer built with the same model shape.
+    pub fn restore(&mut self, ckpt: &Checkpoint) -> Result<(), TrainError> {
+        let dir = &ckpt.dir;
+        for (name, var) in self.params() {
+            let t = ckpt.model.get(name).ok_or_else(|| bad(dir, format!("model.safetensors has no tensor {name}")))?;
+            if t.dims() != var.as_tensor().dims() {
+                return Err(bad(dir, format!("{name} has shape {:?} in the checkpoint, {:?} in the model", t.dims(), var.as_tensor().dims())));
+            }
+            var.set(&t.to_device(var.device())?)?;
+        }
+        if ckpt.model.len() != self.params().len() {
+            return Err(bad(dir, format!("checkpoint has {} tensors, the model {}", ckpt.model.len(), self.params().len())));
+        }
+        let params = self.params().to_vec();
+        self.ema = super::ema::Ema::restore(&params, ckpt.state.train.ema_decay, &ckpt.ema).map_err(|e| bad(dir, e))?;
+        self.optim = Optimizer::restore(ckpt.state.train.optimizer.clone(), &ckpt.optimizer, &ckpt.state.optimizer_steps).map_err(|e| bad(dir, e))?;
+        self.cfg = ckpt.state.train.clone();
+        self.step = ckpt.state.step;
+        self.cursor = ckpt.state.cursor;
+        self.mtl_state = ckpt.state.mtl.clone();
+        self.set_rng_state(&ckpt.state.rng).map_err(|e| bad(dir, e))?;
+        Ok(())
+    }
+}
