@@ -1,0 +1,506 @@
+//! MJCF generated from a robot's URDF and profile, placed in the scene from `sim/scene.xml`.
+//!
+//! Bodies and joints keep their URDF names; each profile joint gets a position actuator
+//! named after it with gains, force range, damping, armature and friction loss matched to
+//! its servo. Feet get a thin box on the profile's sole rectangle, with sites at its centre
+//! and corners so slip can be measured.
+
+use std::fmt::Write as _;
+use std::path::{Component, Path, PathBuf};
+
+use dancebot_retarget::{Robot, ServoModel};
+use nalgebra::{Isometry3, Matrix3, Point3, UnitQuaternion, Vector3};
+
+use crate::SimError;
+
+/// The scene the robot is put in (floor, light, cameras); loadable on its own.
+pub const SCENE_XML: &str = include_str!("../../../sim/scene.xml");
+
+/// Simulation settings baked into the model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MjcfOptions {
+    /// Physics time step (s).
+    pub timestep_s: f64,
+    /// Thickness of the sole boxes (m).
+    pub sole_thickness_m: f64,
+    /// Links this many joints apart or closer never collide with each other (1 = parent and
+    /// child only, MuJoCo's own rule; 2 also skips the tiny links of a hip or ankle cluster).
+    pub adjacent_links: usize,
+}
+
+impl Default for MjcfOptions {
+    fn default() -> Self {
+        MjcfOptions {
+            timestep_s: 0.002,
+            sole_thickness_m: 0.004,
+            adjacent_links: 2,
+        }
+    }
+}
+
+/// Actuator and joint dynamics for one servo, in MuJoCo's terms.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ServoDynamics {
+    /// Position gain (N·m/rad).
+    pub kp: f64,
+    /// Joint damping (N·m·s/rad), armature (kg·m²), friction loss (N·m).
+    pub damping: f64,
+    pub armature: f64,
+    pub frictionloss: f64,
+    /// Force limit: the stall torque at the supply voltage (N·m).
+    pub force_limit_nm: f64,
+}
+
+/// Identified references: Menagerie's OP3 for the XM430-W350 (kp 21.1, damping 1.084,
+/// armature 0.045, frictionloss 0.03) and Open Duck Mini v2's sysid for the STS3215 (kp
+/// 13.37, damping 0.56, armature 0.027, frictionloss 0.068); anchors-robotics.md §5/§4b.
+/// Other servos scale the closest reference by stall torque (bigger gearbox, bigger motor).
+pub fn servo_dynamics(servo: &ServoModel, supply_voltage_v: f64) -> ServoDynamics {
+    const XM430: (f64, f64, f64, f64, f64) = (21.1, 1.084, 0.045, 0.03, 3.8);
+    const STS3215: (f64, f64, f64, f64, f64) = (13.37, 0.56, 0.027, 0.068, 1.91);
+    let name = servo.name.to_ascii_uppercase();
+    let (kp, damping, armature, friction, ref_torque) = if name.starts_with("XM430") {
+        XM430
+    } else if name.starts_with("STS3215") {
+        STS3215
+    } else if name.starts_with('X') {
+        XM430
+    } else {
+        STS3215
+    };
+    let torque = servo.torque_at(supply_voltage_v);
+    let scale = if name.starts_with("XM430") || name.starts_with("STS3215") {
+        1.0
+    } else {
+        torque / ref_torque
+    };
+    ServoDynamics {
+        kp: kp * scale,
+        damping: damping * scale,
+        armature: armature * scale,
+        frictionloss: friction * scale,
+        force_limit_nm: torque,
+    }
+}
+
+/// A generated model and the names the simulation reads back.
+#[derive(Debug, Clone)]
+pub struct RobotMjcf {
+    pub xml: String,
+    /// Root body (the URDF root link) and its free joint.
+    pub root_body: String,
+    pub free_joint: String,
+    /// Actuators in profile joint order (named after the joints).
+    pub actuators: Vec<String>,
+    /// Per foot (left, right): sole centre site and 4 corner sites.
+    pub sole_sites: [[String; 5]; 2],
+    /// Robot geoms with the body each belongs to (for telling self-contacts apart).
+    pub geoms: Vec<(String, String)>,
+    pub dynamics: Vec<ServoDynamics>,
+    /// Profile joint index of each hinge in model order: hinge k sits at qpos[7 + k].
+    pub hinge_order: Vec<usize>,
+    pub timestep_s: f64,
+}
+
+/// The URDF text of a robot. Shipped profiles report `<shipped>/...` paths; those resolve
+/// inside this repository.
+pub fn urdf_text(robot: &Robot) -> Result<String, SimError> {
+    let p = &robot.urdf_path;
+    if let Ok(t) = std::fs::read_to_string(p) {
+        return Ok(t);
+    }
+    let rel: PathBuf = p
+        .components()
+        .skip_while(|c| !matches!(c, Component::Normal(n) if n.to_str() == Some("<shipped>")))
+        .skip(1)
+        .collect();
+    let in_repo = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel);
+    std::fs::read_to_string(&in_repo).map_err(|e| SimError::Io {
+        path: p.clone(),
+        reason: e.to_string(),
+    })
+}
+
+/// Shortest text that reads back as the same f64 (small inertias need every digit).
+fn f(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else {
+        format!("{v}")
+    }
+}
+
+fn v3(v: [f64; 3]) -> String {
+    format!("{} {} {}", f(v[0]), f(v[1]), f(v[2]))
+}
+
+fn quat(q: &UnitQuaternion<f64>) -> String {
+    format!("{} {} {} {}", f(q.w), f(q.i), f(q.j), f(q.k))
+}
+
+fn pose_attrs(p: &urdf_rs::Pose) -> String {
+    let q = UnitQuaternion::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]);
+    format!(r#"pos="{}" quat="{}""#, v3(p.xyz.0), quat(&q))
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('"', "&quot;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// Build the MJCF for `robot`.
+pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimError> {
+    let text = urdf_text(robot)?;
+    let urdf = urdf_rs::read_from_string(&text).map_err(|e| SimError::Model {
+        what: robot.urdf_path.display().to_string(),
+        problem: e.to_string(),
+    })?;
+    let root = robot.base_link().to_string();
+    let foot_side = |link: &str| robot.feet.iter().position(|ft| ft.link == link);
+    let dynamics: Vec<ServoDynamics> = robot
+        .joints
+        .iter()
+        .map(|j| servo_dynamics(j.servo, robot.supply_voltage_v))
+        .collect();
+
+    // Parent link of every link, for the adjacency rule.
+    let parent_of = |link: &str| {
+        urdf.joints
+            .iter()
+            .find(|j| j.child.link == link)
+            .map(|j| j.parent.link.clone())
+    };
+    let ancestors = |link: &str| {
+        let mut out = vec![link.to_string()];
+        let mut cur = link.to_string();
+        while let Some(p) = parent_of(&cur) {
+            out.push(p.clone());
+            cur = p;
+        }
+        out
+    };
+
+    let mut body = String::new();
+    let mut geoms = Vec::new();
+    let mut sole_sites: [[String; 5]; 2] = Default::default();
+    let free_joint = format!("{root}_free");
+
+    fn write_link(
+        ctx: &mut Ctx,
+        link_name: &str,
+        depth: usize,
+        body_attrs: &str,
+        joint_xml: &str,
+    ) -> Result<(), SimError> {
+        let ind = "  ".repeat(depth + 2);
+        let _ = writeln!(
+            ctx.out,
+            r#"{ind}<body name="{}" {body_attrs}>"#,
+            esc(link_name)
+        );
+        if !joint_xml.is_empty() {
+            let _ = writeln!(ctx.out, "{ind}  {joint_xml}");
+        }
+        let link = ctx
+            .urdf
+            .links
+            .iter()
+            .find(|l| l.name == link_name)
+            .ok_or_else(|| SimError::Model {
+                what: ctx.what.clone(),
+                problem: format!("link {link_name:?} is not defined"),
+            })?;
+        let m = link.inertial.mass.value;
+        if m > 0.0 {
+            // MJCF takes fullinertia only without an orientation: rotate the tensor into
+            // the body frame (R I Rᵀ).
+            let i = &link.inertial.inertia;
+            let o = &link.inertial.origin;
+            let r = UnitQuaternion::from_euler_angles(o.rpy[0], o.rpy[1], o.rpy[2])
+                .to_rotation_matrix();
+            let it = Matrix3::new(
+                i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+            );
+            let b = r.matrix() * it * r.matrix().transpose();
+            let _ = writeln!(
+                ctx.out,
+                r#"{ind}  <inertial pos="{}" mass="{}" fullinertia="{} {} {} {} {} {}"/>"#,
+                v3(o.xyz.0),
+                f(m),
+                f(b[(0, 0)]),
+                f(b[(1, 1)]),
+                f(b[(2, 2)]),
+                f(b[(0, 1)]),
+                f(b[(0, 2)]),
+                f(b[(1, 2)])
+            );
+        }
+        let side = (ctx.foot_side)(link_name);
+        if let Some(s) = side {
+            // The sole box replaces the foot's own collision shapes so floor contact happens
+            // exactly on the profile's sole rectangle.
+            let c = ctx.robot.sole_corners(&Isometry3::identity(), s);
+            let center =
+                Point3::from((c[0].coords + c[1].coords + c[2].coords + c[3].coords) / 4.0);
+            let ex = (c[0] - c[3]).normalize();
+            let ey = (c[0] - c[1]).normalize();
+            let mut ez = ex.cross(&ey).normalize();
+            // The box grows from the sole towards the foot link, never below the sole.
+            if ez.dot(&(Point3::origin() - center)) < 0.0 {
+                ez = -ez;
+            }
+            let ey = ez.cross(&ex);
+            let (hl, hw) = ((c[0] - c[3]).norm() / 2.0, (c[0] - c[1]).norm() / 2.0);
+            let h = ctx.opts.sole_thickness_m / 2.0;
+            let box_c = center + ez * h;
+            let name = format!("{link_name}_sole");
+            let _ = writeln!(
+                ctx.out,
+                r#"{ind}  <geom name="{}" type="box" size="{} {} {}" pos="{}" xyaxes="{} {}" class="sole"/>"#,
+                esc(&name),
+                f(hl),
+                f(hw),
+                f(h),
+                v3([box_c.x, box_c.y, box_c.z]),
+                v3([ex.x, ex.y, ex.z]),
+                v3([ey.x, ey.y, ey.z])
+            );
+            ctx.geoms.push((name, link_name.to_string()));
+            let mut names: [String; 5] = Default::default();
+            let pts = [center, c[0], c[1], c[2], c[3]];
+            for (k, p) in pts.iter().enumerate() {
+                let n = if k == 0 {
+                    format!("{link_name}_sole_c")
+                } else {
+                    format!("{link_name}_sole_{}", k - 1)
+                };
+                let _ = writeln!(
+                    ctx.out,
+                    r#"{ind}  <site name="{}" pos="{}" size="0.003"/>"#,
+                    esc(&n),
+                    v3([p.x, p.y, p.z])
+                );
+                names[k] = n;
+            }
+            ctx.sole_sites[s] = names;
+        } else {
+            for (k, col) in link.collision.iter().enumerate() {
+                let shape = match &col.geometry {
+                    urdf_rs::Geometry::Box { size } => {
+                        format!(
+                            r#"type="box" size="{} {} {}""#,
+                            f(size[0] / 2.0),
+                            f(size[1] / 2.0),
+                            f(size[2] / 2.0)
+                        )
+                    }
+                    urdf_rs::Geometry::Cylinder { radius, length } => {
+                        format!(
+                            r#"type="cylinder" size="{} {}""#,
+                            f(*radius),
+                            f(length / 2.0)
+                        )
+                    }
+                    urdf_rs::Geometry::Capsule { radius, length } => {
+                        format!(
+                            r#"type="capsule" size="{} {}""#,
+                            f(*radius),
+                            f(length / 2.0)
+                        )
+                    }
+                    urdf_rs::Geometry::Sphere { radius } => {
+                        format!(r#"type="sphere" size="{}""#, f(*radius))
+                    }
+                    // Meshes would need the files; the shipped robots use primitives.
+                    urdf_rs::Geometry::Mesh { .. } => continue,
+                };
+                let name = format!("{link_name}_col{k}");
+                let _ = writeln!(
+                    ctx.out,
+                    r#"{ind}  <geom name="{}" {shape} {} class="link"/>"#,
+                    esc(&name),
+                    pose_attrs(&col.origin)
+                );
+                ctx.geoms.push((name, link_name.to_string()));
+            }
+        }
+        let children: Vec<urdf_rs::Joint> = ctx
+            .urdf
+            .joints
+            .iter()
+            .filter(|j| j.parent.link == link_name)
+            .cloned()
+            .collect();
+        for j in children {
+            let attrs = pose_attrs(&j.origin);
+            let jx = match j.joint_type {
+                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+                    let Some(d) = ctx.robot.joint_index(&j.name) else {
+                        return Err(SimError::Model {
+                            what: ctx.what.clone(),
+                            problem: format!("movable joint {:?} is not in the profile", j.name),
+                        });
+                    };
+                    ctx.hinges.push(d);
+                    let dy = ctx.dynamics[d];
+                    let (lo, hi) = ctx.robot.joints[d].limits_rad;
+                    let a = Vector3::from(j.axis.xyz.0).normalize();
+                    format!(
+                        r#"<joint name="{}" type="hinge" axis="{}" range="{} {}" damping="{}" armature="{}" frictionloss="{}"/>"#,
+                        esc(&j.name),
+                        v3([a.x, a.y, a.z]),
+                        f(lo),
+                        f(hi),
+                        f(dy.damping),
+                        f(dy.armature),
+                        f(dy.frictionloss)
+                    )
+                }
+                _ => String::new(),
+            };
+            write_link(ctx, &j.child.link, depth + 1, &attrs, &jx)?;
+        }
+        let _ = writeln!(ctx.out, "{ind}</body>");
+        Ok(())
+    }
+
+    struct Ctx<'a> {
+        out: &'a mut String,
+        urdf: &'a urdf_rs::Robot,
+        robot: &'a Robot,
+        opts: &'a MjcfOptions,
+        dynamics: &'a [ServoDynamics],
+        geoms: &'a mut Vec<(String, String)>,
+        sole_sites: &'a mut [[String; 5]; 2],
+        foot_side: &'a dyn Fn(&str) -> Option<usize>,
+        hinges: &'a mut Vec<usize>,
+        what: String,
+    }
+    let mut hinge_order = Vec::new();
+    {
+        let mut ctx = Ctx {
+            out: &mut body,
+            urdf: &urdf,
+            robot,
+            opts,
+            dynamics: &dynamics,
+            geoms: &mut geoms,
+            sole_sites: &mut sole_sites,
+            foot_side: &foot_side,
+            hinges: &mut hinge_order,
+            what: robot.urdf_path.display().to_string(),
+        };
+        let free = format!(r#"<freejoint name="{}"/>"#, esc(&free_joint));
+        let cam = r#"pos="0 0 0""#;
+        write_link(&mut ctx, &root, 0, cam, &free)?;
+    }
+    // A camera that follows the robot's centre of mass, for previews.
+    let track = format!(
+        r#"    <camera name="track" mode="targetbodycom" target="{}" pos="0.9 -0.9 0.55"/>"#,
+        esc(&root)
+    );
+
+    // Exclusions: link pairs within `adjacent_links` joints of each other.
+    let links: Vec<String> = geoms
+        .iter()
+        .map(|(_, b)| b.clone())
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    let mut excludes = String::new();
+    for (i, a) in links.iter().enumerate() {
+        let aa = ancestors(a);
+        for b in &links[i + 1..] {
+            let bb = ancestors(b);
+            let common = aa.iter().find(|x| bb.contains(x));
+            let dist = match common {
+                Some(c) => {
+                    aa.iter().position(|x| x == c).unwrap_or(0)
+                        + bb.iter().position(|x| x == c).unwrap_or(0)
+                }
+                None => usize::MAX,
+            };
+            if dist <= opts.adjacent_links {
+                let _ = writeln!(
+                    excludes,
+                    r#"    <exclude body1="{}" body2="{}"/>"#,
+                    esc(a),
+                    esc(b)
+                );
+            }
+        }
+    }
+
+    let mut actuators = String::new();
+    for (j, dy) in robot.joints.iter().zip(&dynamics) {
+        let (lo, hi) = j.limits_rad;
+        let _ = writeln!(
+            actuators,
+            r#"    <position name="{}" joint="{}" kp="{}" ctrlrange="{} {}" forcerange="{} {}"/>"#,
+            esc(&j.name),
+            esc(&j.name),
+            f(dy.kp),
+            f(lo),
+            f(hi),
+            f(-dy.force_limit_nm),
+            f(dy.force_limit_nm)
+        );
+    }
+
+    let robot_xml = format!(
+        "  <default>\n    <default class=\"link\"><geom contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"0.8 0.02 0.001\" rgba=\"0.55 0.6 0.7 1\"/></default>\n    <default class=\"sole\"><geom contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"1.0 0.02 0.001\" rgba=\"0.2 0.2 0.25 1\"/></default>\n  </default>\n  <worldbody>\n{track}\n{body}  </worldbody>\n  <contact>\n{excludes}  </contact>\n  <actuator>\n{actuators}  </actuator>\n"
+    );
+    let header = format!(
+        "  <compiler angle=\"radian\" inertiafromgeom=\"false\" boundmass=\"0.001\" boundinertia=\"1e-7\"/>\n  <option timestep=\"{}\" integrator=\"implicitfast\"/>\n",
+        f(opts.timestep_s)
+    );
+    let xml = splice_scene(SCENE_XML, &robot.name, &header, &robot_xml)?;
+    for (s, sites) in sole_sites.iter().enumerate() {
+        if sites[0].is_empty() {
+            return Err(SimError::Model {
+                what: robot.urdf_path.display().to_string(),
+                problem: format!("foot link {:?} is not in the URDF tree", robot.feet[s].link),
+            });
+        }
+    }
+    Ok(RobotMjcf {
+        xml,
+        root_body: root,
+        free_joint,
+        actuators: robot.joint_names(),
+        sole_sites,
+        geoms,
+        dynamics,
+        hinge_order,
+        timestep_s: opts.timestep_s,
+    })
+}
+
+/// Put the robot into the scene: settings after `<mujoco ...>`, robot sections before
+/// `</mujoco>` (MuJoCo merges repeated `<worldbody>` sections).
+fn splice_scene(scene: &str, model: &str, header: &str, robot: &str) -> Result<String, SimError> {
+    let bad = |p: &str| SimError::Model {
+        what: "sim/scene.xml".into(),
+        problem: p.into(),
+    };
+    let open = scene
+        .find("<mujoco")
+        .ok_or_else(|| bad("no <mujoco> element"))?;
+    let open_end = open
+        + scene[open..]
+            .find('>')
+            .ok_or_else(|| bad("unterminated <mujoco>"))?
+        + 1;
+    let close = scene
+        .rfind("</mujoco>")
+        .ok_or_else(|| bad("no </mujoco>"))?;
+    Ok(format!(
+        "<mujoco model=\"{}\">\n{header}{}{robot}</mujoco>\n",
+        esc(model),
+        &scene[open_end..close]
+    ))
+}

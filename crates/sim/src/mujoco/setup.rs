@@ -1,0 +1,96 @@
+//! `dancebot setup mujoco`: a project venv with the pinned MuJoCo wheel.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use super::MujocoError;
+
+/// The pinned `mujoco-core` wheel (the 4.x library plus headers; no GUI).
+pub const MUJOCO_CORE_VERSION: &str = "4.0.1";
+
+/// What the preview renderer needs beside mujoco-core (Python renders pictures, never checks).
+pub const RENDER_PACKAGES: &[&str] = &["numpy==2.4.6", "PyOpenGL==3.1.10", "pillow==13.0.0"];
+
+/// The venv and the library it now holds.
+#[derive(Debug, Clone)]
+pub struct SetupOutcome {
+    pub venv: PathBuf,
+    pub library: PathBuf,
+    pub version: String,
+    /// False when the venv already had the pinned version and nothing was installed.
+    pub installed: bool,
+}
+
+fn run(venv: &Path, step: &str, cmd: &mut Command) -> Result<(), MujocoError> {
+    let out = cmd.output().map_err(|e| MujocoError::Setup {
+        venv: venv.to_path_buf(),
+        step: step.to_string(),
+        reason: e.to_string(),
+    })?;
+    if out.status.success() {
+        return Ok(());
+    }
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let tail: Vec<&str> = stderr.lines().rev().take(8).collect();
+    Err(MujocoError::Setup {
+        venv: venv.to_path_buf(),
+        step: step.to_string(),
+        reason: format!(
+            "{}: {}",
+            out.status,
+            tail.into_iter().rev().collect::<Vec<_>>().join("\n")
+        ),
+    })
+}
+
+/// Create `venv` with `python3 -m venv` (if missing) and pip-install the pinned mujoco-core and
+/// the render packages; then load the library once to prove it works.
+pub fn setup_mujoco(venv: &Path, python: &str) -> Result<SetupOutcome, MujocoError> {
+    if !venv.join("bin/python").exists() {
+        run(
+            venv,
+            "python3 -m venv",
+            Command::new(python).args(["-m", "venv"]).arg(venv),
+        )?;
+    }
+    let py = venv.join("bin/python");
+    let lib_dir = |v: &Path| -> Option<PathBuf> {
+        let rd = std::fs::read_dir(v.join("lib")).ok()?;
+        rd.flatten()
+            .map(|e| e.path().join("site-packages/mujoco"))
+            .find(|p| p.is_dir())
+    };
+    let wanted = venv_lib_path(venv, &lib_dir);
+    let render_ok = Command::new(&py)
+        .args(["-c", "import numpy, OpenGL, PIL"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    let installed = wanted.is_none() || !render_ok;
+    if installed {
+        let mut pip = Command::new(&py);
+        pip.args(["-m", "pip", "install", "--disable-pip-version-check", "-q"])
+            .arg(format!("mujoco-core=={MUJOCO_CORE_VERSION}"))
+            .args(RENDER_PACKAGES);
+        run(venv, "pip install", &mut pip)?;
+    }
+    let library = venv_lib_path(venv, &lib_dir).ok_or_else(|| MujocoError::Setup {
+        venv: venv.to_path_buf(),
+        step: "find libmujoco".into(),
+        reason: format!(
+            "no libmujoco.so.{MUJOCO_CORE_VERSION} under {}/lib/*/site-packages/mujoco",
+            venv.display()
+        ),
+    })?;
+    let api = super::ffi::Api::load(&library)?;
+    Ok(SetupOutcome {
+        venv: venv.to_path_buf(),
+        library,
+        version: api.version_string(),
+        installed,
+    })
+}
+
+fn venv_lib_path(venv: &Path, lib_dir: &dyn Fn(&Path) -> Option<PathBuf>) -> Option<PathBuf> {
+    let p = lib_dir(venv)?.join(format!("libmujoco.so.{MUJOCO_CORE_VERSION}"));
+    p.is_file().then_some(p)
+}

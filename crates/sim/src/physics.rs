@@ -1,0 +1,294 @@
+//! The MuJoCo check: settle on the first frame, then feed actuator targets at the player's
+//! control rate and measure falls, slip, tracking, torque saturation and self-contacts.
+
+use std::collections::HashSet;
+use std::time::Instant;
+
+use dancebot_retarget::{Robot, Trajectory};
+
+use crate::interp::{frame_at, sample_into};
+use crate::mjcf::{robot_mjcf, MjcfOptions, RobotMjcf};
+use crate::mujoco::{Contact, Mujoco, Simulation};
+use crate::report::{Backend, Report, Thresholds};
+use crate::SimError;
+
+/// How a check runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckOptions {
+    pub thresholds: Thresholds,
+    /// Rate at which new targets reach the servos (Hz); between ticks targets hold.
+    pub control_rate_hz: f64,
+    /// Time to settle on the first frame before the dance starts (s).
+    pub settle_s: f64,
+    pub mjcf: MjcfOptions,
+    /// Record the simulated pose at this rate for previews (0 = don't).
+    pub record_fps: f64,
+}
+
+impl Default for CheckOptions {
+    fn default() -> Self {
+        CheckOptions {
+            thresholds: Thresholds::default(),
+            control_rate_hz: 100.0,
+            settle_s: 1.0,
+            mjcf: MjcfOptions::default(),
+            record_fps: 0.0,
+        }
+    }
+}
+
+/// Simulated poses for a preview: `qpos` rows (MuJoCo order) at `fps`.
+#[derive(Debug, Clone, Default)]
+pub struct Recording {
+    pub fps: f64,
+    pub qpos: Vec<Vec<f64>>,
+}
+
+/// The trajectory's columns must be the robot's joints, in profile order.
+pub(crate) fn check_columns(traj: &Trajectory, robot: &Robot) -> Result<(), SimError> {
+    traj.validate("trajectory")
+        .map_err(|e| SimError::Mismatch {
+            robot: robot.name.clone(),
+            problem: e.to_string(),
+        })?;
+    let names = robot.joint_names();
+    if traj.joint_names != names {
+        return Err(SimError::Mismatch {
+            robot: robot.name.clone(),
+            problem: format!(
+                "joint columns {:?} are not the robot's joints {:?}",
+                traj.joint_names, names
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Run the MuJoCo check.
+pub fn check_mujoco(
+    mj: &Mujoco,
+    traj: &Trajectory,
+    robot: &Robot,
+    opts: &CheckOptions,
+) -> Result<Report, SimError> {
+    run_mujoco(mj, traj, robot, opts).map(|(r, _)| r)
+}
+
+/// Tilt of the base from vertical (deg) from a `[w, x, y, z]` quaternion.
+fn tilt_deg(q: &[f64]) -> f64 {
+    let n2: f64 = q.iter().map(|v| v * v).sum();
+    let (x, y) = (q[1], q[2]);
+    let up_z = 1.0 - 2.0 * (x * x + y * y) / n2.max(1e-12);
+    up_z.clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+/// Build the model and set it on the first frame, without stepping.
+pub(crate) fn start_state(
+    mj: &Mujoco,
+    traj: &Trajectory,
+    robot: &Robot,
+    opts: &MjcfOptions,
+) -> Result<(Simulation, RobotMjcf, Vec<f64>), SimError> {
+    let m = robot_mjcf(robot, opts)?;
+    let mut sim = Simulation::from_xml(mj, &m.xml, std::path::Path::new(""), &robot.name)?;
+    let q0 = qpos_for(&m, traj, 0, 0.0005);
+    sim.set_qpos(&q0);
+    sim.set_qvel(&vec![0.0; sim.nv]);
+    sim.set_ctrl(&traj.angles[0]);
+    sim.forward();
+    Ok((sim, m, q0))
+}
+
+/// MuJoCo qpos for frame `i`: the trajectory's base pose (lifted by `lift_m`) and angles.
+pub(crate) fn qpos_for(m: &RobotMjcf, traj: &Trajectory, i: usize, lift_m: f64) -> Vec<f64> {
+    let p = traj.base_position[i];
+    let q = traj.base_orientation[i];
+    let mut out = vec![p[0], p[1], p[2] + lift_m, q[0], q[1], q[2], q[3]];
+    out.extend(m.hinge_order.iter().map(|&d| traj.angles[i][d]));
+    out
+}
+
+/// The check, also returning the recorded poses when `opts.record_fps > 0`.
+pub fn run_mujoco(
+    mj: &Mujoco,
+    traj: &Trajectory,
+    robot: &Robot,
+    opts: &CheckOptions,
+) -> Result<(Report, Recording), SimError> {
+    let wall = Instant::now();
+    check_columns(traj, robot)?;
+    let t = &opts.thresholds;
+    let (mut sim, m, _) = start_state(mj, traj, robot, &opts.mjcf)?;
+    let nj = robot.joints.len();
+    let steps_per_tick = ((1.0 / opts.control_rate_hz) / m.timestep_s)
+        .round()
+        .max(1.0) as usize;
+    let tick_s = steps_per_tick as f64 * m.timestep_s;
+
+    // Geom id -> robot body index, for self-contacts.
+    let floor = sim.geom_id("floor")?;
+    let mut body_names: Vec<String> = Vec::new();
+    let mut geom_body: Vec<Option<usize>> = Vec::new();
+    for (g, b) in &m.geoms {
+        let id = sim.geom_id(g)?;
+        let bi = match body_names.iter().position(|x| x == b) {
+            Some(i) => i,
+            None => {
+                body_names.push(b.clone());
+                body_names.len() - 1
+            }
+        };
+        if geom_body.len() <= id {
+            geom_body.resize(id + 1, None);
+        }
+        geom_body[id] = Some(bi);
+    }
+    let sole_c = [
+        sim.site_id(&m.sole_sites[0][0])?,
+        sim.site_id(&m.sole_sites[1][0])?,
+    ];
+
+    let mut report = Report::new(
+        Backend::Mujoco,
+        &robot.name,
+        traj.frames(),
+        traj.duration_s(),
+        t,
+    );
+    report.mujoco_version = Some(mj.version());
+    let mut rec = Recording {
+        fps: opts.record_fps,
+        qpos: Vec::new(),
+    };
+    let mut qpos = vec![0.0; sim.nq];
+
+    // Settle on the first frame with the first targets held.
+    let settle_steps = (opts.settle_s / m.timestep_s).round() as usize;
+    for _ in 0..settle_steps {
+        sim.step();
+    }
+    sim.qpos_into(&mut qpos);
+    let standing_z = qpos[2];
+
+    let mut target = vec![0.0; nj];
+    let mut contacts: Vec<Contact> = Vec::new();
+    let mut touching: HashSet<(usize, usize)> = HashSet::new();
+    let mut now_touching: HashSet<(usize, usize)> = HashSet::new();
+    let mut anchor: [Option<[f64; 2]>; 2] = [None, None];
+    let (mut err_sum, mut err_n, mut err_max) = (0.0f64, 0usize, 0.0f64);
+    let (mut sat_ticks, mut ticks) = (0usize, 0usize);
+    let (mut max_tilt, mut slip_max) = (0.0f64, 0.0f64);
+    let mut fell_at = None;
+    let end_s = (traj.frames() - 1) as f64 / traj.fps;
+    let n_ticks = (end_s / tick_s).floor() as usize + 1;
+    let mut next_rec = 0.0;
+    let bad0 = sim.bad_qacc_count();
+
+    for k in 0..n_ticks {
+        let t_s = k as f64 * tick_s;
+        sample_into(traj, t_s, &mut target);
+        sim.set_ctrl(&target);
+        for _ in 0..steps_per_tick {
+            sim.step();
+        }
+        ticks += 1;
+        let t_after = t_s + tick_s;
+        sim.qpos_into(&mut qpos);
+        if opts.record_fps > 0.0 && t_s + 1e-9 >= next_rec {
+            rec.qpos.push(qpos.clone());
+            next_rec += 1.0 / opts.record_fps;
+        }
+
+        // Fall: base too low or tilted too far, or the physics blew up.
+        let tilt = tilt_deg(&qpos[3..7]);
+        max_tilt = max_tilt.max(tilt);
+        let blew_up = qpos.iter().any(|v| !v.is_finite()) || sim.bad_qacc_count() > bad0;
+        if blew_up || qpos[2] < t.fall_height_fraction * standing_z || tilt > t.fall_tilt_deg {
+            fell_at = Some(t_after);
+            break;
+        }
+
+        // Tracking against the targets just applied.
+        for (k, &d) in m.hinge_order.iter().enumerate() {
+            let e = (qpos[7 + k] - target[d]).abs().to_degrees();
+            err_sum += e;
+            err_n += 1;
+            err_max = err_max.max(e);
+        }
+        let forces = sim.actuator_force();
+        if forces
+            .iter()
+            .zip(&m.dynamics)
+            .any(|(f, d)| f.abs() >= 0.999 * d.force_limit_nm)
+        {
+            sat_ticks += 1;
+        }
+
+        // Self-contacts: count each robot body pair when it starts touching.
+        sim.contacts(&mut contacts);
+        now_touching.clear();
+        for c in &contacts {
+            if c.geom[0] as usize == floor || c.geom[1] as usize == floor {
+                continue;
+            }
+            let b = |g: i32| {
+                usize::try_from(g)
+                    .ok()
+                    .and_then(|g| geom_body.get(g).copied().flatten())
+            };
+            if let (Some(a), Some(b)) = (b(c.geom[0]), b(c.geom[1])) {
+                if a != b {
+                    now_touching.insert((a.min(b), a.max(b)));
+                }
+            }
+        }
+        report.self_collision_contacts += now_touching.difference(&touching).count();
+        std::mem::swap(&mut touching, &mut now_touching);
+
+        // Slip of each stance foot's sole centre since its stance began.
+        let stance = traj.stance[frame_at(traj, t_after.min(end_s))];
+        for s in 0..2 {
+            if !stance[s] {
+                anchor[s] = None;
+                continue;
+            }
+            let p = sim.site_xpos(sole_c[s]);
+            match anchor[s] {
+                None => anchor[s] = Some([p[0], p[1]]),
+                Some(a) => {
+                    slip_max = slip_max.max(((p[0] - a[0]).powi(2) + (p[1] - a[1]).powi(2)).sqrt())
+                }
+            }
+        }
+    }
+
+    report.fell = Some(fell_at.is_some());
+    report.fell_at_s = fell_at;
+    report.max_tilt_deg = Some(max_tilt);
+    report.foot_slip_mm_max = slip_max * 1000.0;
+    report.tracking_error_deg_mean = Some(if err_n > 0 {
+        err_sum / err_n as f64
+    } else {
+        0.0
+    });
+    report.tracking_error_deg_max = Some(err_max);
+    report.torque_saturation_fraction = Some(sat_ticks as f64 / ticks.max(1) as f64);
+    let simulated = fell_at.unwrap_or(end_s).max(tick_s);
+    report.realtime_factor = simulated / wall.elapsed().as_secs_f64().max(1e-9);
+    report.judge();
+    Ok((report, rec))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tilt_deg;
+
+    #[test]
+    fn tilt_of_a_quarter_turn_about_x_is_90_degrees() {
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        assert!((tilt_deg(&[h, h, 0.0, 0.0]) - 90.0).abs() < 1e-9);
+        assert!(tilt_deg(&[1.0, 0.0, 0.0, 0.0]).abs() < 1e-6);
+        // Yaw alone is no tilt.
+        assert!(tilt_deg(&[h, 0.0, 0.0, h]).abs() < 1e-6);
+    }
+}

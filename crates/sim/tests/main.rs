@@ -1,0 +1,2 @@
+//! Integration tests of dancebot-sim, one binary.
+mod mjcf;
