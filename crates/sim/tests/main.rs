@@ -1,2 +1,5 @@
-//! Integration tests of dancebot-sim, one binary.
+//! Integration tests of dancebot-sim, one binary. MuJoCo tests print `SKIP <test>: <why>`
+//! and pass when no MuJoCo library can be found (install one with `dancebot setup mujoco`).
+mod common;
 mod mjcf;
+mod physics;

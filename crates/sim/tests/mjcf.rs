@@ -1,16 +1,7 @@
+use crate::common::mujoco_or_skip;
 use dancebot_retarget::Robot;
-use dancebot_sim::mujoco::{Mujoco, Simulation};
+use dancebot_sim::mujoco::Simulation;
 use dancebot_sim::{robot_mjcf, MjcfOptions};
-
-pub fn mujoco_or_skip(test: &str) -> Option<Mujoco> {
-    match Mujoco::load() {
-        Ok(m) => Some(m),
-        Err(e) => {
-            eprintln!("SKIP {test}: {e}");
-            None
-        }
-    }
-}
 
 #[test]
 fn shipped_robots_compile_in_mujoco_with_one_actuator_per_joint() {

@@ -1,0 +1,85 @@
+use crate::common::{lean, mujoco_or_skip, rest};
+use dancebot_retarget::external::nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use dancebot_retarget::Robot;
+use dancebot_sim::mujoco::Simulation;
+use dancebot_sim::{check_mujoco, robot_mjcf, Backend, CheckOptions, MjcfOptions};
+
+#[test]
+fn sole_sites_match_the_retargeter_forward_kinematics() {
+    let Some(mj) = mujoco_or_skip("sole_sites_match_fk") else {
+        return;
+    };
+    for name in ["op3", "sts18"] {
+        let robot = Robot::load(name).unwrap();
+        let m = robot_mjcf(&robot, &MjcfOptions::default()).unwrap();
+        let mut sim = Simulation::from_xml(&mj, &m.xml, std::path::Path::new(""), name).unwrap();
+        // An asymmetric pose inside the limits, and a tilted, shifted base.
+        let q: Vec<f64> = robot
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(i, j)| {
+                let (lo, hi) = j.limits_rad;
+                lo + (hi - lo) * (0.3 + 0.4 * ((i * 7 % 11) as f64 / 10.0))
+            })
+            .collect();
+        let rot = UnitQuaternion::from_euler_angles(0.1, -0.2, 0.3);
+        let base = Isometry3::from_parts(Translation3::new(0.1, -0.05, 0.3), rot);
+        let mut qpos = vec![0.1, -0.05, 0.3, rot.w, rot.i, rot.j, rot.k];
+        qpos.extend(m.hinge_order.iter().map(|&d| q[d]));
+        sim.set_qpos(&qpos);
+        sim.forward();
+        for s in 0..2 {
+            let pose = robot.link_pose(&base, &q, &robot.feet[s].link).unwrap();
+            let want = robot.sole_corners(&pose, s);
+            for (k, c) in want.iter().enumerate() {
+                let got = sim.site_xpos(sim.site_id(&m.sole_sites[s][k + 1]).unwrap());
+                let d = ((got[0] - c.x).powi(2) + (got[1] - c.y).powi(2) + (got[2] - c.z).powi(2))
+                    .sqrt();
+                assert!(d < 1e-9, "{name} foot {s} corner {k}: {got:?} vs {c:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn standing_in_the_rest_pose_passes_in_mujoco() {
+    let Some(mj) = mujoco_or_skip("standing_passes") else {
+        return;
+    };
+    for name in ["op3", "sts18"] {
+        let robot = Robot::load(name).unwrap();
+        let r = check_mujoco(&mj, &rest(&robot, 3.0), &robot, &CheckOptions::default()).unwrap();
+        assert_eq!(r.backend, Backend::Mujoco);
+        assert_eq!(r.fell, Some(false), "{name}: {r:#?}");
+        assert!(r.passed, "{name}: {:?}", r.failures);
+        assert!(r.max_tilt_deg.unwrap() < 5.0, "{name}: {r:#?}");
+        assert!(r.foot_slip_mm_max < 1.0, "{name}: {r:#?}");
+    }
+}
+
+#[test]
+fn leaning_past_the_support_polygon_falls_in_mujoco() {
+    let Some(mj) = mujoco_or_skip("leaning_falls") else {
+        return;
+    };
+    for name in ["op3", "sts18"] {
+        let robot = Robot::load(name).unwrap();
+        for delta in [0.6, -0.6] {
+            let r = check_mujoco(
+                &mj,
+                &lean(&robot, delta, 1.5, 4.0),
+                &robot,
+                &CheckOptions::default(),
+            )
+            .unwrap();
+            assert_eq!(r.fell, Some(true), "{name} lean {delta}: {r:#?}");
+            assert!(!r.passed);
+            assert!(
+                r.failures.iter().any(|f| f.starts_with("fell at")),
+                "{:?}",
+                r.failures
+            );
+        }
+    }
+}
