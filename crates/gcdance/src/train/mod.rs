@@ -4,7 +4,9 @@
 //! Spec: gcdance-spec.md §6 (losses, MTL, Adan, loop) and §9 (the resume and Nash bugs this
 //! port fixes). Scale-out stays with the official PyTorch + accelerate recipe.
 
+pub mod checkpoint;
 pub mod ema;
+mod error;
 pub mod fk;
 pub mod losses;
 pub mod mtl;
@@ -14,9 +16,13 @@ pub mod trainer;
 
 #[cfg(test)]
 mod testutil;
+#[cfg(test)]
+mod tests;
 
 pub use fk::SmplxFk;
 pub use losses::{diffusion_losses, TaskLosses, EDGE_WEIGHTS};
 pub use mtl::{aligned_mtl, nash_mtl, MtlMethod, MtlState};
 pub use optim::{OptimConfig, Optimizer, OptimizerKind};
 pub use trainer::{Batch, Denoiser, StepReport, TrainConfig, Trainer};
+pub use error::TrainError;
+pub use checkpoint::{Checkpoint, CheckpointState};

@@ -9,6 +9,7 @@ pub fn golden(rel: &str) -> PathBuf {
 }
 
 /// `<repo>/../shared/<rel>`.
+#[allow(dead_code)]
 pub fn shared(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared").join(rel)
 }
