@@ -5,3 +5,5 @@
 //! long-form generation, genre embeddings and the free-text genre classifier.
 
 pub mod train;
+
+pub mod genre;
