@@ -35,8 +35,8 @@ pub struct Thresholds {
     pub joint_limit_tolerance_deg: f64,
     /// Joint speed may reach this fraction of the servo's no-load speed.
     pub speed_fraction_max: f64,
-    /// Peak joint acceleration (rad/s²).
-    pub accel_rad_s2_max: f64,
+    /// Peak joint acceleration as a fraction of the servo table's acceleration limit.
+    pub accel_fraction_max: f64,
     /// Static gravity torque may reach this fraction of the servo's stall torque.
     pub gravity_torque_fraction_max: f64,
 }
@@ -55,7 +55,7 @@ impl Default for Thresholds {
             penetration_mm_max: 5.0,
             joint_limit_tolerance_deg: 0.05,
             speed_fraction_max: 1.0,
-            accel_rad_s2_max: 400.0,
+            accel_fraction_max: 1.0,
             gravity_torque_fraction_max: 0.8,
         }
     }
@@ -98,7 +98,7 @@ pub struct Report {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub speed_fraction_max: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub accel_rad_s2_max: Option<f64>,
+    pub accel_fraction_max: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub com_margin_mm_min: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -142,7 +142,7 @@ impl Report {
             joint_limit_violations: None,
             joint_limit_excess_deg_max: None,
             speed_fraction_max: None,
-            accel_rad_s2_max: None,
+            accel_fraction_max: None,
             com_margin_mm_min: None,
             penetration_mm_max: None,
             gravity_torque_fraction_max: None,
@@ -203,16 +203,16 @@ impl Report {
                 self.joint_limit_excess_deg_max.unwrap_or(0.0)
             ));
         }
-        if let Some(v) = over(self.speed_fraction_max, t.speed_fraction_max) {
+        if let Some(v) = over(self.speed_fraction_max, t.speed_fraction_max + 1e-6) {
             f.push(format!(
                 "joint speed reaches {:.0} % of the servo's limit",
                 100.0 * v
             ));
         }
-        if let Some(v) = over(self.accel_rad_s2_max, t.accel_rad_s2_max) {
+        if let Some(v) = over(self.accel_fraction_max, t.accel_fraction_max + 1e-6) {
             f.push(format!(
-                "joint acceleration {v:.0} rad/s² > {:.0} rad/s²",
-                t.accel_rad_s2_max
+                "joint acceleration reaches {:.0} % of the servo's limit",
+                100.0 * v
             ));
         }
         if let Some(v) = self

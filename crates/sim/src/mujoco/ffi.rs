@@ -15,7 +15,6 @@ use super::MujocoError;
 pub const STATE_TIME: c_int = 1;
 pub const STATE_QPOS: c_int = 2;
 pub const STATE_QVEL: c_int = 4;
-pub const STATE_ACT: c_int = 8;
 pub const STATE_CTRL: c_int = 64;
 
 /// `mjtObj` values used with `mj_name2id`.

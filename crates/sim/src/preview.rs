@@ -1,0 +1,363 @@
+//! Pictures of a dance: a timeline plot (PNG and SVG) and a stick-figure animation (GIF).
+
+use std::path::{Path, PathBuf};
+
+use dancebot_retarget::external::nalgebra::{
+    Isometry3, Point3, Quaternion, Translation3, UnitQuaternion,
+};
+use dancebot_retarget::{Robot, Trajectory};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::SimError;
+
+fn perr(path: &Path, e: impl std::fmt::Display) -> SimError {
+    SimError::Preview {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    }
+}
+
+/// Per frame and joint: position within the limits (0 = lower, 1 = upper).
+fn limit_fraction(traj: &Trajectory, robot: &Robot) -> Vec<Vec<f64>> {
+    traj.angles
+        .iter()
+        .map(|row| {
+            row.iter()
+                .zip(&robot.joints)
+                .map(|(q, j)| (q - j.limits_rad.0) / (j.limits_rad.1 - j.limits_rad.0))
+                .collect()
+        })
+        .collect()
+}
+
+/// Per frame and joint: speed over the servo's no-load speed at the supply voltage.
+fn speed_fraction(traj: &Trajectory, robot: &Robot) -> Vec<Vec<f64>> {
+    let n = traj.frames();
+    (0..n)
+        .map(|i| {
+            let (a, b) = if i + 1 < n {
+                (i, i + 1)
+            } else {
+                (i.saturating_sub(1), i)
+            };
+            (0..robot.joints.len())
+                .map(|j| {
+                    (traj.angles[b][j] - traj.angles[a][j]).abs() * traj.fps
+                        / robot.no_load_speed_rad_s(j)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn draw_timeline<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    traj: &Trajectory,
+    robot: &Robot,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let t_end = traj.duration_s().max(1e-3);
+    let times: Vec<f64> = (0..traj.frames()).map(|i| i as f64 / traj.fps).collect();
+    let beats: Vec<f64> = traj.beats.iter().map(|&b| b as f64 / traj.fps).collect();
+    let panels = root.split_evenly((4, 1));
+    let colour = |j: usize| Palette99::pick(j).to_rgba();
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+
+    let series = |area: &DrawingArea<DB, Shift>,
+                  title: &str,
+                  y: (f64, f64),
+                  data: &[Vec<f64>],
+                  limits: &[f64],
+                  legend: bool|
+     -> Result<(), String> {
+        let mut c = ChartBuilder::on(area)
+            .caption(title, ("sans-serif", 16))
+            .margin(6)
+            .x_label_area_size(24)
+            .y_label_area_size(48)
+            .build_cartesian_2d(0.0..t_end, y.0..y.1)
+            .map_err(e)?;
+        c.configure_mesh()
+            .disable_mesh()
+            .x_desc("t (s)")
+            .draw()
+            .map_err(e)?;
+        for &b in &beats {
+            c.draw_series(LineSeries::new(
+                [(b, y.0), (b, y.1)],
+                RGBColor(200, 200, 200),
+            ))
+            .map_err(e)?;
+        }
+        for &l in limits {
+            c.draw_series(LineSeries::new([(0.0, l), (t_end, l)], RED.stroke_width(2)))
+                .map_err(e)?;
+        }
+        let nj = data.first().map_or(0, |r| r.len());
+        for j in 0..nj {
+            let pts = times
+                .iter()
+                .zip(data)
+                .map(|(t, r)| (*t, r[j].clamp(y.0, y.1)));
+            c.draw_series(LineSeries::new(pts, colour(j)))
+                .map_err(e)?
+                .label(robot.joints[j].name.clone())
+                .legend(move |(x, yy)| PathElement::new([(x, yy), (x + 12, yy)], colour(j)));
+        }
+        if legend {
+            c.configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.8))
+                .label_font(("sans-serif", 10))
+                .draw()
+                .map_err(e)?;
+        }
+        Ok(())
+    };
+
+    series(
+        &panels[0],
+        "joint angle within limits (0 = lower, 1 = upper; beats grey)",
+        (-0.1, 1.1),
+        &limit_fraction(traj, robot),
+        &[0.0, 1.0],
+        true,
+    )?;
+    let speed = speed_fraction(traj, robot);
+    let smax = speed.iter().flatten().cloned().fold(1.1, f64::max).min(3.0);
+    series(
+        &panels[1],
+        "joint speed / servo no-load speed",
+        (0.0, smax),
+        &speed,
+        &[1.0],
+        false,
+    )?;
+    let margin: Vec<Vec<f64>> = traj.com_margin_m.iter().map(|m| vec![m * 1000.0]).collect();
+    let (mlo, mhi) = margin
+        .iter()
+        .flatten()
+        .fold((0.0f64, 1.0f64), |(a, b), v| (a.min(*v), b.max(*v)));
+    {
+        let mut c = ChartBuilder::on(&panels[2])
+            .caption(
+                "centre-of-mass margin inside the support polygon (mm)",
+                ("sans-serif", 16),
+            )
+            .margin(6)
+            .x_label_area_size(24)
+            .y_label_area_size(48)
+            .build_cartesian_2d(0.0..t_end, (mlo - 2.0)..(mhi + 2.0))
+            .map_err(e)?;
+        c.configure_mesh().disable_mesh().draw().map_err(e)?;
+        for &b in &beats {
+            c.draw_series(LineSeries::new(
+                [(b, mlo - 2.0), (b, mhi + 2.0)],
+                RGBColor(200, 200, 200),
+            ))
+            .map_err(e)?;
+        }
+        c.draw_series(LineSeries::new(
+            [(0.0, 0.0), (t_end, 0.0)],
+            RED.stroke_width(2),
+        ))
+        .map_err(e)?;
+        c.draw_series(LineSeries::new(
+            times.iter().zip(&margin).map(|(t, m)| (*t, m[0])),
+            BLUE.stroke_width(2),
+        ))
+        .map_err(e)?;
+    }
+    {
+        let mut c = ChartBuilder::on(&panels[3])
+            .caption(
+                "stance (left lower row, right upper row) and beats",
+                ("sans-serif", 16),
+            )
+            .margin(6)
+            .x_label_area_size(24)
+            .y_label_area_size(48)
+            .build_cartesian_2d(0.0..t_end, 0.0..2.0)
+            .map_err(e)?;
+        c.configure_mesh()
+            .disable_mesh()
+            .y_labels(0)
+            .x_desc("t (s)")
+            .draw()
+            .map_err(e)?;
+        let dt = 1.0 / traj.fps;
+        for s in 0..2 {
+            let col = if s == 0 {
+                RGBColor(60, 120, 200)
+            } else {
+                RGBColor(220, 120, 40)
+            };
+            let y0 = s as f64 + 0.1;
+            c.draw_series(
+                traj.stance
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, st)| st[s])
+                    .map(|(i, _)| {
+                        let t = i as f64 * dt;
+                        Rectangle::new([(t, y0), (t + dt, y0 + 0.8)], col.filled())
+                    }),
+            )
+            .map_err(e)?;
+        }
+        for &b in &beats {
+            c.draw_series(LineSeries::new([(b, 0.0), (b, 2.0)], BLACK.stroke_width(2)))
+                .map_err(e)?;
+        }
+    }
+    root.present().map_err(|x| x.to_string())?;
+    Ok(())
+}
+
+/// Write `<dir>/timeline.png` and `<dir>/timeline.svg`; returns their paths.
+pub fn write_timeline(
+    dir: &Path,
+    traj: &Trajectory,
+    robot: &Robot,
+) -> Result<Vec<PathBuf>, SimError> {
+    std::fs::create_dir_all(dir).map_err(|e| perr(dir, e))?;
+    let png = dir.join("timeline.png");
+    let svg = dir.join("timeline.svg");
+    let size = (1400, 1000);
+    draw_timeline(
+        &BitMapBackend::new(&png, size).into_drawing_area(),
+        traj,
+        robot,
+    )
+    .map_err(|e| perr(&png, e))?;
+    draw_timeline(
+        &SVGBackend::new(&svg, size).into_drawing_area(),
+        traj,
+        robot,
+    )
+    .map_err(|e| perr(&svg, e))?;
+    Ok(vec![png, svg])
+}
+
+/// One animation frame: a base pose and joint angles (profile order).
+pub type Pose = (Isometry3<f64>, Vec<f64>);
+
+/// The trajectory's own poses (kinematic: what the retargeter planned).
+pub fn trajectory_poses(traj: &Trajectory) -> Vec<Pose> {
+    (0..traj.frames())
+        .map(|i| {
+            let p = traj.base_position[i];
+            let q = traj.base_orientation[i];
+            let rot = UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]));
+            (
+                Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rot),
+                traj.angles[i].clone(),
+            )
+        })
+        .collect()
+}
+
+/// A stick-figure GIF (links as lines from each link to its parent, soles as outlines) in an
+/// oblique orthographic view; `fps` is the rate of `poses`, frames are dropped to ≤ 20 fps.
+pub fn write_stick_gif(
+    path: &Path,
+    robot: &Robot,
+    poses: &[Pose],
+    fps: f64,
+) -> Result<(), SimError> {
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d).map_err(|e| perr(d, e))?;
+    }
+    let stride = (fps / 20.0).ceil().max(1.0) as usize;
+    let delay_ms = (1000.0 * stride as f64 / fps).round() as u32;
+    let (w, h) = (480u32, 480u32);
+    let names = robot.link_names();
+    let tree = robot_tree(robot);
+    let height = robot.proportions.height_m.max(0.2);
+    let scale = 0.8 * h as f64 / height;
+    let (yaw, pitch) = (35f64.to_radians(), 12f64.to_radians());
+    let project = |p: &Point3<f64>, centre: (f64, f64)| -> (i32, i32) {
+        let (x, y) = (p.x - centre.0, p.y - centre.1);
+        let u = -x * yaw.sin() + y * yaw.cos();
+        let depth = x * yaw.cos() + y * yaw.sin();
+        let v = p.z * pitch.cos() - depth * pitch.sin();
+        (
+            (w as f64 / 2.0 - u * scale) as i32,
+            (h as f64 * 0.9 - v * scale) as i32,
+        )
+    };
+    let root = BitMapBackend::gif(path, (w, h), delay_ms)
+        .map_err(|e| perr(path, e))?
+        .into_drawing_area();
+    for (base, q) in poses.iter().step_by(stride) {
+        root.fill(&WHITE).map_err(|e| perr(path, e))?;
+        let centre = (base.translation.x, base.translation.y);
+        let world: Vec<Option<Isometry3<f64>>> =
+            names.iter().map(|n| robot.link_pose(base, q, n)).collect();
+        // Floor grid.
+        for k in -4..=4 {
+            let s = k as f64 * 0.1;
+            let g = RGBColor(215, 215, 215);
+            let a = project(&Point3::new(centre.0 + s, centre.1 - 0.4, 0.0), centre);
+            let b = project(&Point3::new(centre.0 + s, centre.1 + 0.4, 0.0), centre);
+            let c = project(&Point3::new(centre.0 - 0.4, centre.1 + s, 0.0), centre);
+            let d = project(&Point3::new(centre.0 + 0.4, centre.1 + s, 0.0), centre);
+            root.draw(&PathElement::new([a, b], g))
+                .map_err(|e| perr(path, e))?;
+            root.draw(&PathElement::new([c, d], g))
+                .map_err(|e| perr(path, e))?;
+        }
+        for (child, parent) in &tree {
+            if let (Some(a), Some(b)) = (world[*child], world[*parent]) {
+                let pa = project(&(a * Point3::origin()), centre);
+                let pb = project(&(b * Point3::origin()), centre);
+                root.draw(&PathElement::new(
+                    [pa, pb],
+                    RGBColor(40, 60, 140).stroke_width(4),
+                ))
+                .map_err(|e| perr(path, e))?;
+            }
+        }
+        for s in 0..2 {
+            if let Some(Some(fp)) = names
+                .iter()
+                .position(|n| *n == robot.feet[s].link)
+                .map(|i| world[i])
+            {
+                let c = robot.sole_corners(&fp, s);
+                let mut pts: Vec<(i32, i32)> = c.iter().map(|p| project(p, centre)).collect();
+                pts.push(pts[0]);
+                root.draw(&PathElement::new(
+                    pts,
+                    RGBColor(200, 80, 40).stroke_width(2),
+                ))
+                .map_err(|e| perr(path, e))?;
+            }
+        }
+        root.present().map_err(|e| perr(path, e))?;
+    }
+    Ok(())
+}
+
+/// (child link, parent link) index pairs from the URDF, for drawing bones.
+fn robot_tree(robot: &Robot) -> Vec<(usize, usize)> {
+    let names = robot.link_names();
+    let Ok(text) = crate::mjcf::urdf_text(robot) else {
+        return Vec::new();
+    };
+    let Ok(urdf) = urdf_rs::read_from_string(&text) else {
+        return Vec::new();
+    };
+    urdf.joints
+        .iter()
+        .filter_map(|j| {
+            let c = names.iter().position(|n| *n == j.child.link)?;
+            let p = names.iter().position(|n| *n == j.parent.link)?;
+            Some((c, p))
+        })
+        .collect()
+}
