@@ -22,12 +22,24 @@ enum Command {
     /// Inspect motion files (SMPL-X pickles, FineDance .npy, AIST++, BVH).
     #[command(subcommand)]
     Motion(cmd::motion::MotionCmd),
+    /// Play a trajectory on the robot's servos, in time with the music.
+    Play(cmd::play::PlayArgs),
+    /// List serial adapters (VID:PID), or the servos on one bus.
+    Scan(cmd::scan::ScanArgs),
+    /// Record the zero pose and check joint directions; writes the robot's calibration.
+    Calibrate(cmd::calibrate::CalibrateArgs),
+    /// Virtual servos of a robot on a pseudo-terminal; prints the device path.
+    Emulate(cmd::emulate::EmulateArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Motion(c) => cmd::motion::run(c, cli.json),
+        Command::Play(a) => cmd::play::run(a, cli.json),
+        Command::Scan(a) => cmd::scan::run(a, cli.json),
+        Command::Calibrate(a) => cmd::calibrate::run(a, cli.json),
+        Command::Emulate(a) => cmd::emulate::run(a, cli.json),
     };
     match result {
         Ok(code) => code,

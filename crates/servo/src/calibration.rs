@@ -35,12 +35,20 @@ pub enum CalibrationError {
     #[error("{path}: {problem}")]
     File { path: PathBuf, problem: String },
     #[error("joint {joint} (servo {motor_id}) moved {ticks} ticks; move it at least {MIN_MOVE_TICKS} ticks")]
-    NotMoved { joint: String, motor_id: u8, ticks: i32 },
+    NotMoved {
+        joint: String,
+        motor_id: u8,
+        ticks: i32,
+    },
     #[error("zero pose of joint {joint} (servo {motor_id}) is at tick {ticks}, outside the servo's range")]
-    ZeroOutOfRange { joint: String, motor_id: u8, ticks: i32 },
+    ZeroOutOfRange {
+        joint: String,
+        motor_id: u8,
+        ticks: i32,
+    },
     #[error("calibration aborted: {0}")]
     Aborted(String),
-    #[error("bus: {0}")]
+    #[error(transparent)]
     Bus(#[from] BusError),
 }
 
@@ -51,34 +59,50 @@ pub trait Operator {
     fn tell(&mut self, message: &str);
 }
 
-/// Scan the bus and compare ids and model numbers with the profile.
+/// Compare the bus with the profile: every profile id answers (3 tries) with the right
+/// model number, and no other id answers a scan.
 pub fn check_bus(bus: &mut dyn ServoBus, robot: &Robot) -> Result<(), CalibrationError> {
-    let found = bus.scan(0..=252)?;
     let mut problems = Vec::new();
     for j in &robot.joints {
-        match found.iter().find(|f| f.motor_id == j.motor_id) {
+        let mut answer = None;
+        for _ in 0..3 {
+            match bus.ping(j.motor_id) {
+                Ok(Some(m)) => {
+                    answer = Some(m);
+                    break;
+                }
+                Ok(None) | Err(BusError::NoResponse { .. } | BusError::Corrupt { .. }) => {}
+                Err(e) => return Err(e.into()),
+            }
+        }
+        match answer {
             None => problems.push(format!("servo {} ({}) is missing", j.motor_id, j.name)),
-            Some(f) if f.model_number != j.servo.model_number => problems.push(format!(
-                "servo {} ({}) is model {} ({}), the profile says {} ({})",
+            Some(m) if m != j.servo.model_number => problems.push(format!(
+                "servo {} ({}) is model {m} ({}), the profile says {} ({})",
                 j.motor_id,
                 j.name,
-                f.model_number,
-                f.model.as_deref().unwrap_or("unknown"),
+                crate::table::by_model(bus.protocol(), m).map_or("unknown", |t| t.name),
                 j.servo.model_number,
                 j.servo.name
             )),
             Some(_) => {}
         }
     }
-    for f in &found {
+    for f in bus.scan(0..=252)? {
         if !robot.joints.iter().any(|j| j.motor_id == f.motor_id) {
-            problems.push(format!("servo {} on the bus is not in the profile", f.motor_id));
+            problems.push(format!(
+                "servo {} on the bus is not in the profile",
+                f.motor_id
+            ));
         }
     }
     if problems.is_empty() {
         Ok(())
     } else {
-        Err(CalibrationError::Mismatch { robot: robot.name.clone(), problems: problems.join("; ") })
+        Err(CalibrationError::Mismatch {
+            robot: robot.name.clone(),
+            problems: problems.join("; "),
+        })
     }
 }
 
@@ -86,16 +110,29 @@ fn present_ticks(bus: &mut dyn ServoBus, robot: &Robot) -> Result<Vec<i32>, Cali
     let mut out = Vec::with_capacity(robot.joints.len());
     for j in &robot.joints {
         let t = table_of(robot, j).map_err(|e| CalibrationError::Aborted(e.to_string()))?;
-        let r = bus.read(j.motor_id, t.present_position.addr, u16::from(t.present_position.size))?;
+        let r = bus.read(
+            j.motor_id,
+            t.present_position.addr,
+            u16::from(t.present_position.size),
+        )?;
         out.push(t.decode(t.present_position, &r.data));
     }
     Ok(out)
 }
 
 /// Interactive calibration with torque off: zero pose, then one direction check per joint.
-pub fn calibrate(bus: &mut dyn ServoBus, robot: &Robot, op: &mut dyn Operator) -> Result<Calibration, CalibrationError> {
+pub fn calibrate(
+    bus: &mut dyn ServoBus,
+    robot: &Robot,
+    op: &mut dyn Operator,
+) -> Result<Calibration, CalibrationError> {
     if bus.protocol() != protocol_of(robot.bus) {
-        return Err(CalibrationError::Aborted(format!("robot {} uses {}, the bus speaks {:?}", robot.name, robot.bus.as_str(), bus.protocol())));
+        return Err(CalibrationError::Aborted(format!(
+            "robot {} uses {}, the bus speaks {:?}",
+            robot.name,
+            robot.bus.as_str(),
+            bus.protocol()
+        )));
     }
     check_bus(bus, robot)?;
     for j in &robot.joints {
@@ -109,19 +146,33 @@ pub fn calibrate(bus: &mut dyn ServoBus, robot: &Robot, op: &mut dyn Operator) -
     for (i, j) in robot.joints.iter().enumerate() {
         let (lo, hi) = j.servo.position_range;
         if zero[i] < lo || zero[i] > hi {
-            return Err(CalibrationError::ZeroOutOfRange { joint: j.name.clone(), motor_id: j.motor_id, ticks: zero[i] });
+            return Err(CalibrationError::ZeroOutOfRange {
+                joint: j.name.clone(),
+                motor_id: j.motor_id,
+                ticks: zero[i],
+            });
         }
-        op.wait(&format!("move {} (servo {}) a little in its positive direction, then press Enter", j.name, j.motor_id))?;
+        op.wait(&format!(
+            "move {} (servo {}) a little in its positive direction, then press Enter",
+            j.name, j.motor_id
+        ))?;
         let now = present_ticks(bus, robot)?[i];
         let moved = now - zero[i];
         if moved.abs() < MIN_MOVE_TICKS {
-            return Err(CalibrationError::NotMoved { joint: j.name.clone(), motor_id: j.motor_id, ticks: moved });
+            return Err(CalibrationError::NotMoved {
+                joint: j.name.clone(),
+                motor_id: j.motor_id,
+                ticks: moved,
+            });
         }
         let direction: i8 = if moved > 0 { 1 } else { -1 };
         if direction != j.direction {
             op.tell(&format!("{}: direction is {direction:+}, the profile says {:+}; the calibration file keeps the measured one", j.name, j.direction));
         }
-        op.wait(&format!("put {} back in the zero pose, then press Enter", j.name))?;
+        op.wait(&format!(
+            "put {} back in the zero pose, then press Enter",
+            j.name
+        ))?;
         joints.push(CalibratedJoint {
             name: j.name.clone(),
             motor_id: j.motor_id,
@@ -130,23 +181,33 @@ pub fn calibrate(bus: &mut dyn ServoBus, robot: &Robot, op: &mut dyn Operator) -
             direction,
         });
     }
-    Ok(Calibration { robot: robot.name.clone(), joints })
+    Ok(Calibration {
+        robot: robot.name.clone(),
+        joints,
+    })
 }
 
 impl Calibration {
     /// `$DANCEBOT_CALIBRATION_DIR/<robot>.toml`, else `~/.config/dancebot/calibration/`.
     pub fn default_path(robot: &str) -> PathBuf {
-        let dir = std::env::var_os("DANCEBOT_CALIBRATION_DIR").map(PathBuf::from).unwrap_or_else(|| {
-            let base = std::env::var_os("XDG_CONFIG_HOME")
-                .map(PathBuf::from)
-                .unwrap_or_else(|| PathBuf::from(std::env::var_os("HOME").unwrap_or_default()).join(".config"));
-            base.join("dancebot").join("calibration")
-        });
+        let dir = std::env::var_os("DANCEBOT_CALIBRATION_DIR")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| {
+                let base = std::env::var_os("XDG_CONFIG_HOME")
+                    .map(PathBuf::from)
+                    .unwrap_or_else(|| {
+                        PathBuf::from(std::env::var_os("HOME").unwrap_or_default()).join(".config")
+                    });
+                base.join("dancebot").join("calibration")
+            });
         dir.join(format!("{robot}.toml"))
     }
 
     pub fn save(&self, path: &Path) -> Result<(), CalibrationError> {
-        let file = |problem: String| CalibrationError::File { path: path.to_path_buf(), problem };
+        let file = |problem: String| CalibrationError::File {
+            path: path.to_path_buf(),
+            problem,
+        };
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).map_err(|e| file(e.to_string()))?;
         }
@@ -155,10 +216,17 @@ impl Calibration {
     }
 
     pub fn load(path: &Path) -> Result<Self, CalibrationError> {
-        let file = |problem: String| CalibrationError::File { path: path.to_path_buf(), problem };
+        let file = |problem: String| CalibrationError::File {
+            path: path.to_path_buf(),
+            problem,
+        };
         let text = std::fs::read_to_string(path).map_err(|e| file(e.to_string()))?;
-        let c: Calibration = toml::from_str(&text).map_err(|e| file(e.to_string().trim_end().to_string()))?;
-        if c.joints.iter().any(|j| j.direction != 1 && j.direction != -1) {
+        let c: Calibration =
+            toml::from_str(&text).map_err(|e| file(e.to_string().trim_end().to_string()))?;
+        if c.joints
+            .iter()
+            .any(|j| j.direction != 1 && j.direction != -1)
+        {
             return Err(file("a direction is not +1 or -1".into()));
         }
         Ok(c)
@@ -167,27 +235,51 @@ impl Calibration {
     /// The robot with this calibration's offsets and directions, refused when the joints,
     /// ids or model numbers differ from the profile. Limits must still map into range.
     pub fn apply(&self, robot: &Robot) -> Result<Robot, CalibrationError> {
-        let mismatch = |p: String| CalibrationError::Mismatch { robot: robot.name.clone(), problems: p };
+        let mismatch = |p: String| CalibrationError::Mismatch {
+            robot: robot.name.clone(),
+            problems: p,
+        };
         if self.robot != robot.name {
             return Err(mismatch(format!("calibration is for robot {}", self.robot)));
         }
         if self.joints.len() != robot.joints.len() {
-            return Err(mismatch(format!("calibration has {} joints, the profile {}", self.joints.len(), robot.joints.len())));
+            return Err(mismatch(format!(
+                "calibration has {} joints, the profile {}",
+                self.joints.len(),
+                robot.joints.len()
+            )));
         }
         let mut out = robot.clone();
         for (spec, cal) in out.joints.iter_mut().zip(&self.joints) {
-            if spec.name != cal.name || spec.motor_id != cal.motor_id || spec.servo.model_number != cal.model_number {
+            if spec.name != cal.name
+                || spec.motor_id != cal.motor_id
+                || spec.servo.model_number != cal.model_number
+            {
                 return Err(mismatch(format!(
                     "calibration joint {} (servo {}, model {}) vs profile {} (servo {}, model {})",
-                    cal.name, cal.motor_id, cal.model_number, spec.name, spec.motor_id, spec.servo.model_number
+                    cal.name,
+                    cal.motor_id,
+                    cal.model_number,
+                    spec.name,
+                    spec.motor_id,
+                    spec.servo.model_number
                 )));
             }
             spec.zero_offset_ticks = cal.zero_offset_ticks;
             spec.direction = cal.direction;
-            let (a, b) = (spec.rad_to_ticks(spec.limits_rad.0), spec.rad_to_ticks(spec.limits_rad.1));
+            let (a, b) = (
+                spec.rad_to_ticks(spec.limits_rad.0),
+                spec.rad_to_ticks(spec.limits_rad.1),
+            );
             let (lo, hi) = spec.servo.position_range;
             if a.min(b) < lo || a.max(b) > hi {
-                return Err(mismatch(format!("{}: with offset {} its limits map to ticks {}..{}, outside {lo}..{hi}", spec.name, cal.zero_offset_ticks, a.min(b), a.max(b))));
+                return Err(mismatch(format!(
+                    "{}: with offset {} its limits map to ticks {}..{}, outside {lo}..{hi}",
+                    spec.name,
+                    cal.zero_offset_ticks,
+                    a.min(b),
+                    a.max(b)
+                )));
             }
         }
         Ok(out)

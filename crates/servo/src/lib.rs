@@ -8,15 +8,17 @@
 pub mod bus;
 pub mod calibration;
 pub mod clock;
+pub mod discover;
 mod dxl;
 pub mod emulator;
 mod feetech;
 pub mod player;
 pub mod protocol;
+pub mod realtime;
 pub mod table;
 
-pub use calibration::{Calibration, CalibrationError};
 pub use bus::{BusError, BusOptions, FoundServo, ServoBus};
+pub use calibration::{Calibration, CalibrationError};
 pub use clock::{Clock, RealClock, VirtualClock};
 pub use dxl::DynamixelBus;
 pub use feetech::FeetechBus;

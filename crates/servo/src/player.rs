@@ -216,7 +216,7 @@ pub enum PlayError {
     },
     #[error("robot {robot}: {problem}")]
     Model { robot: String, problem: String },
-    #[error("bus: {0}")]
+    #[error(transparent)]
     Bus(#[from] BusError),
 }
 

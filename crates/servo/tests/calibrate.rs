@@ -18,13 +18,21 @@ impl Operator for Hands<'_> {
         let mut st = self.emu.state();
         if prompt.starts_with("put the robot in its zero pose") || prompt.starts_with("put ") {
             for &(id, t) in &self.zero {
-                st.servos.iter_mut().find(|s| s.motor_id == id).unwrap().move_by_hand(t);
+                st.servos
+                    .iter_mut()
+                    .find(|s| s.motor_id == id)
+                    .unwrap()
+                    .move_by_hand(t);
             }
         } else if prompt.starts_with("move ") {
             let (id, turn) = self.turns[self.asked];
             self.asked += 1;
             let zero = self.zero.iter().find(|z| z.0 == id).unwrap().1;
-            st.servos.iter_mut().find(|s| s.motor_id == id).unwrap().move_by_hand(zero + turn);
+            st.servos
+                .iter_mut()
+                .find(|s| s.motor_id == id)
+                .unwrap()
+                .move_by_hand(zero + turn);
         }
         Ok(())
     }
@@ -37,13 +45,37 @@ fn calibration_records_zero_and_direction_and_round_trips() {
     let emu = emulator(&robot, &[], Arc::new(RealClock::new()));
     let mut bus = open(&robot, &emu);
     // Each horn is mounted a few ticks off; joint 2 turns the wrong way.
-    let zero: Vec<(u8, i32)> = robot.joints.iter().enumerate().map(|(i, j)| (j.motor_id, 2048 + 7 * i as i32 - 50)).collect();
-    let turns: Vec<(u8, i32)> = robot.joints.iter().enumerate().map(|(i, j)| (j.motor_id, if i == 2 { -120 } else { 120 } * i32::from(j.direction))).collect();
-    let mut hands = Hands { emu: &emu, zero: zero.clone(), turns, asked: 0 };
+    let zero: Vec<(u8, i32)> = robot
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| (j.motor_id, 2048 + 7 * i as i32 - 50))
+        .collect();
+    let turns: Vec<(u8, i32)> = robot
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| {
+            (
+                j.motor_id,
+                if i == 2 { -120 } else { 120 } * i32::from(j.direction),
+            )
+        })
+        .collect();
+    let mut hands = Hands {
+        emu: &emu,
+        zero: zero.clone(),
+        turns,
+        asked: 0,
+    };
     let cal = calibrate(bus.as_mut(), &robot, &mut hands).unwrap();
     for (i, c) in cal.joints.iter().enumerate() {
         assert_eq!(c.zero_offset_ticks, zero[i].1 - 2048, "{}", c.name);
-        let want = if i == 2 { -robot.joints[i].direction } else { robot.joints[i].direction };
+        let want = if i == 2 {
+            -robot.joints[i].direction
+        } else {
+            robot.joints[i].direction
+        };
         assert_eq!(c.direction, want, "{}", c.name);
     }
     let dir = std::env::temp_dir().join(format!("dancebot-cal-{}", std::process::id()));
@@ -70,15 +102,27 @@ fn calibration_is_refused_when_ids_or_models_differ() {
     let err = check_bus(bus.as_mut(), &other).unwrap_err().to_string();
     assert!(err.contains("servo 42") && err.contains("missing"), "{err}");
     assert!(err.contains("not in the profile"), "{err}");
-    assert!(err.contains("model 1020") && err.contains("XL430-W250"), "{err}");
+    assert!(
+        err.contains("model 1020") && err.contains("XL430-W250"),
+        "{err}"
+    );
     // A stored calibration for other ids does not apply to the profile.
     let cal = Calibration {
         robot: "op3".into(),
         joints: other
             .joints
             .iter()
-            .map(|j| dancebot_servo::calibration::CalibratedJoint { name: j.name.clone(), motor_id: j.motor_id, model_number: j.servo.model_number, zero_offset_ticks: 0, direction: j.direction })
+            .map(|j| dancebot_servo::calibration::CalibratedJoint {
+                name: j.name.clone(),
+                motor_id: j.motor_id,
+                model_number: j.servo.model_number,
+                zero_offset_ticks: 0,
+                direction: j.direction,
+            })
             .collect(),
     };
-    assert!(matches!(cal.apply(&robot), Err(CalibrationError::Mismatch { .. })));
+    assert!(matches!(
+        cal.apply(&robot),
+        Err(CalibrationError::Mismatch { .. })
+    ));
 }

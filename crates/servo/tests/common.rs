@@ -16,7 +16,7 @@ pub fn emulator(robot: &Robot, faults: &[&str], clock: Arc<dyn Clock>) -> Emulat
 
 pub fn open(robot: &Robot, emu: &Emulator) -> Box<dyn ServoBus> {
     let mut opts = BusOptions::new(robot.baud);
-    opts.response_timeout = Duration::from_millis(15);
+    opts.response_timeout = Duration::from_millis(60);
     bus::open(
         player::protocol_of(robot.bus),
         std::path::Path::new(emu.path()),

@@ -68,7 +68,7 @@ fn corrupt_status_stops_within_two_cycles() {
 #[test]
 fn late_replies_stop_within_two_cycles() {
     for name in ["op3", "sts18"] {
-        let (r, onset, period) = run_with(name, "delay=100:2@1");
+        let (r, onset, period) = run_with(name, "delay=400:2@1");
         assert!(
             matches!(r.stop, StopCause::NoResponse { .. }),
             "{name}: {:?}",

@@ -2,4 +2,8 @@
 //! `pub fn run(args, json: bool) -> anyhow::Result<std::process::ExitCode>`; errors bubble
 //! up to `main`, which prints them and exits 1. A failed check returns `ExitCode::from(2)`.
 
+pub mod calibrate;
+pub mod emulate;
 pub mod motion;
+pub mod play;
+pub mod scan;

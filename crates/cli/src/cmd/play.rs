@@ -1,0 +1,122 @@
+//! `dancebot play`: stream a trajectory to the robot's servos, in time with the music.
+use anyhow::Context;
+use clap::Args;
+use dancebot_retarget::{Robot, Trajectory};
+use dancebot_servo::calibration::check_bus;
+use dancebot_servo::player::{budget, StopCause};
+use dancebot_servo::realtime::play_realtime;
+use dancebot_servo::{bus, player, BusOptions, Calibration, PlayOptions};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Args)]
+pub struct PlayArgs {
+    /// Trajectory JSON (from `dancebot retarget`).
+    #[arg(long)]
+    traj: PathBuf,
+    /// Robot profile: a shipped name (op3, sts18) or a profile file.
+    #[arg(long)]
+    robot: String,
+    /// Serial device of the servo bus.
+    #[arg(long)]
+    port: PathBuf,
+    /// Music to start in time with the dance (played by --audio-cmd).
+    #[arg(long)]
+    music: Option<PathBuf>,
+    /// Audio player command; `{}` is replaced by the music file.
+    #[arg(long, default_value = "aplay -q {}")]
+    audio_cmd: String,
+    /// Control rate (Hz), up to 125.
+    #[arg(long, default_value_t = 50.0)]
+    rate: f64,
+    /// Time between the end of the ramp-in and the music's start (ms), for the audio to start.
+    #[arg(long, default_value_t = 0.0)]
+    start_delay_ms: f64,
+    /// Command poses this far ahead of the music to cover servo and audio lag (ms).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    latency_ms: f64,
+    /// Calibration file (default: the per-robot file `calibrate` writes, if present).
+    #[arg(long)]
+    calibration: Option<PathBuf>,
+    /// Stop when a servo reports more than this (°C).
+    #[arg(long, default_value_t = 70.0)]
+    max_temp: f64,
+    /// Wait this long for a status packet beyond its wire time (ms). USB adapters need
+    /// their latency timer at 1 ms for the default.
+    #[arg(long, default_value_t = 5)]
+    timeout_ms: u64,
+}
+
+pub fn run(a: PlayArgs, json: bool) -> anyhow::Result<ExitCode> {
+    let mut robot = Robot::load(&a.robot)?;
+    let cal_path = a
+        .calibration
+        .clone()
+        .unwrap_or_else(|| Calibration::default_path(&robot.name));
+    if a.calibration.is_some() || cal_path.is_file() {
+        robot = Calibration::load(&cal_path)?
+            .apply(&robot)
+            .with_context(|| format!("applying {}", cal_path.display()))?;
+        if !json {
+            eprintln!("calibration: {}", cal_path.display());
+        }
+    }
+    let traj = Trajectory::load_json(&a.traj)?;
+    let opts = PlayOptions {
+        rate_hz: a.rate,
+        start_delay_s: a.start_delay_ms / 1e3,
+        latency_s: a.latency_ms / 1e3,
+        max_temperature_c: a.max_temp,
+        ..Default::default()
+    };
+    let b = budget(&robot, opts.rate_hz, opts.budget_fraction)?;
+    if !json {
+        eprintln!("{b}");
+    }
+    let mut bus_opts = BusOptions::new(robot.baud);
+    bus_opts.response_timeout = std::time::Duration::from_millis(a.timeout_ms);
+    let mut bus = bus::open(player::protocol_of(robot.bus), &a.port, bus_opts)
+        .with_context(|| format!("opening {}", a.port.display()))?;
+    check_bus(bus.as_mut(), &robot)?;
+    let music = a.music.clone();
+    let cmd = a.audio_cmd.clone();
+    let mut start_music = move |delay: std::time::Duration| {
+        let Some(file) = music.clone() else { return };
+        let cmd = cmd.replace("{}", &file.to_string_lossy());
+        std::thread::spawn(move || {
+            std::thread::sleep(delay);
+            let mut parts = cmd.split_whitespace();
+            if let Some(prog) = parts.next() {
+                if let Err(e) = std::process::Command::new(prog).args(parts).spawn() {
+                    eprintln!("warning: could not start the audio player {prog:?}: {e}");
+                }
+            }
+        });
+    };
+    let report = play_realtime(bus.as_mut(), &robot, &traj, opts, &mut start_music)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        for e in &report.events {
+            println!("[{:8.3} s, cycle {:6}] {}", e.t_s, e.cycle, e.text);
+        }
+        let [p50, p99, max] = report.jitter_s;
+        println!(
+            "{} cycles, {} skipped, {} clamped goals, {} retries; start jitter p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms",
+            report.cycles,
+            report.skipped_cycles,
+            report.clamped_goals,
+            report.retries,
+            p50 * 1e3,
+            p99 * 1e3,
+            max * 1e3
+        );
+    }
+    Ok(match report.stop {
+        StopCause::Finished | StopCause::Interrupted => ExitCode::SUCCESS,
+        _ => {
+            eprintln!("stopped: {}", report.stop);
+            ExitCode::from(1)
+        }
+    })
+}
