@@ -63,17 +63,55 @@ pub fn beat_track(onset: &[f32], sr: f64, hop: usize, opts: &BeatOptions) -> (f6
     (bpm, frames)
 }
 
-/// onset / (std(onset, ddof=1) + tiny), in float32 like numpy on a float32 array.
+/// onset / (std(onset, ddof=1) + tiny), in float32 exactly as numpy computes it on a
+/// float32 array (pairwise sums in float32, divisions by the integer count in float64).
+/// The exact rounding matters: the DP compares candidates that can tie to within an ulp.
 fn normalize_onsets(onset: &[f32]) -> Vec<f32> {
-    let n = onset.len() as f64;
-    let mean = onset.iter().map(|&v| v as f64).sum::<f64>() / n;
-    let var = onset
+    let n = onset.len();
+    let mean = (pairwise_sum_f32(onset) as f64 / n as f64) as f32;
+    let sq: Vec<f32> = onset
         .iter()
-        .map(|&v| (v as f64 - mean).powi(2))
-        .sum::<f64>()
-        / (n - 1.0).max(1.0);
-    let norm = var.sqrt() as f32 + f32::MIN_POSITIVE;
+        .map(|&v| {
+            let d = v - mean;
+            d * d
+        })
+        .collect();
+    let var = (pairwise_sum_f32(&sq) as f64 / n.saturating_sub(1).max(1) as f64) as f32;
+    let norm = var.sqrt() + f32::MIN_POSITIVE;
     onset.iter().map(|&v| v / norm).collect()
+}
+
+/// numpy's float32 `add.reduce`: pairwise summation with 8 accumulators in blocks of
+/// at most 128 elements (numpy/_core/src/umath/loops_utils.h.src).
+pub(crate) fn pairwise_sum_f32(a: &[f32]) -> f32 {
+    let n = a.len();
+    if n < 8 {
+        let mut res = 0f32;
+        for &v in a {
+            res += v;
+        }
+        res
+    } else if n <= 128 {
+        let mut r = [0f32; 8];
+        r.copy_from_slice(&a[..8]);
+        let full = n - n % 8;
+        let mut i = 8;
+        while i < full {
+            for j in 0..8 {
+                r[j] += a[i + j];
+            }
+            i += 8;
+        }
+        let mut res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+        for &v in &a[full..] {
+            res += v;
+        }
+        res
+    } else {
+        let mut n2 = n / 2;
+        n2 -= n2 % 8;
+        pairwise_sum_f32(&a[..n2]) + pairwise_sum_f32(&a[n2..])
+    }
 }
 
 /// Same-mode convolution with a Gaussian of ±1 beat (librosa's `__beat_local_score`,
@@ -105,6 +143,7 @@ fn dp(local: &[f32], fpb: f32, tightness: f32) -> (Vec<i64>, Vec<f32>) {
     let score_thresh = 0.01 * max as f64;
     let mut backlink = vec![-1i64; n];
     let mut cumscore = vec![0f32; n];
+    // np.log of a float32 element is float32.
     let log_fpb = fpb.ln() as f64;
     // Python's round() on fpb / 2 rounds half to even.
     let near = (fpb / 2.0).round_ties_even() as i64;
@@ -119,7 +158,11 @@ fn dp(local: &[f32], fpb: f32, tightness: f32) -> (Vec<i64>, Vec<f32>) {
                 break;
             }
             let d = ((i as i64 - loc) as f64).ln() - log_fpb;
-            let score = cumscore[loc as usize] as f64 - tightness as f64 * d * d;
+            // Each candidate is rounded to float32 before the comparison: librosa's results
+            // on mathematically tied candidates (common, since penalties of integer gaps
+            // sum symmetrically) are reproduced only this way (checked on all 14 golden
+            // envelopes; f64 candidates break 2 of them).
+            let score = (cumscore[loc as usize] as f64 - tightness as f64 * (d * d)) as f32 as f64;
             if score > best {
                 best = score;
                 loc_best = loc;
@@ -190,10 +233,12 @@ fn trim_beats(local: &[f32], beats: &mut [bool], trim: bool) {
         if m == 0 {
             0.0
         } else {
-            // np.convolve(at, w)[2 : 2 + m]
-            let sq: f64 = (0..m)
-                .map(|j| {
-                    let c = j + 2;
+            // np.convolve(at, w)[2 : len(local) + 2]: m + 2 values (the slice keeps the
+            // two trailing partial overlaps), as librosa's same-mode emulation does.
+            let end = (m + 4).min(local.len() + 2);
+            let count = end.saturating_sub(2);
+            let sq: f64 = (2..end)
+                .map(|c| {
                     let s: f64 = (0..5)
                         .filter(|&k| c >= k && c - k < m)
                         .map(|k| w[k] * at[c - k])
@@ -201,7 +246,7 @@ fn trim_beats(local: &[f32], beats: &mut [bool], trim: bool) {
                     s * s
                 })
                 .sum();
-            0.5 * (sq / m as f64).sqrt()
+            0.5 * (sq / count.max(1) as f64).sqrt()
         }
     } else {
         0.0

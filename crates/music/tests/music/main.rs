@@ -1,0 +1,8 @@
+//! Golden and file tests for dancebot-music, one test binary. They read ../shared in place.
+
+mod common;
+mod errors;
+mod golden_features;
+mod golden_metrics;
+mod mir_eval;
+mod song;
