@@ -22,6 +22,8 @@ enum Command {
     /// Inspect motion files (SMPL-X pickles, FineDance .npy, AIST++, BVH).
     #[command(subcommand)]
     Motion(cmd::motion::MotionCmd),
+    /// Analyse a song: duration, sample rate, tempo, beats, downbeats, 8-count phrases.
+    Music(cmd::music::MusicArgs),
     /// Play a trajectory on the robot's servos, in time with the music.
     Play(cmd::play::PlayArgs),
     /// List serial adapters (VID:PID), or the servos on one bus.
@@ -36,6 +38,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Motion(c) => cmd::motion::run(c, cli.json),
+        Command::Music(a) => cmd::music::run(a, cli.json),
         Command::Play(a) => cmd::play::run(a, cli.json),
         Command::Scan(a) => cmd::scan::run(a, cli.json),
         Command::Calibrate(a) => cmd::calibrate::run(a, cli.json),

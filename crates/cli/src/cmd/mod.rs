@@ -5,5 +5,6 @@
 pub mod calibrate;
 pub mod emulate;
 pub mod motion;
+pub mod music;
 pub mod play;
 pub mod scan;
