@@ -17,7 +17,9 @@ pub use mjcf::{
     robot_mjcf, servo_dynamics, urdf_text, MjcfOptions, RobotMjcf, ServoDynamics, SCENE_XML,
 };
 pub use physics::{check_mujoco, run_mujoco, CheckOptions, Recording};
-pub use preview::{trajectory_poses, write_stick_gif, write_timeline, Pose};
+pub use preview::{
+    trajectory_poses, write_mujoco_gif, write_stick_gif, write_timeline, Pose, RENDER_PY,
+};
 pub use report::{Backend, Report, Thresholds};
 
 use std::path::PathBuf;
@@ -36,4 +38,48 @@ pub enum SimError {
     Mismatch { robot: String, problem: String },
     #[error("preview {path}: {reason}")]
     Preview { path: PathBuf, reason: String },
+}
+
+/// Run the chosen check. The MuJoCo check loads the library on first use
+/// ([`mujoco::Mujoco::load`]); when it is missing the error says how to install it.
+pub fn check(
+    traj: &dancebot_retarget::Trajectory,
+    robot: &dancebot_retarget::Robot,
+    backend: Backend,
+    opts: &CheckOptions,
+) -> Result<(Report, Option<Recording>), SimError> {
+    match backend {
+        Backend::Builtin => Ok((check_builtin(traj, robot, &opts.thresholds)?, None)),
+        Backend::Mujoco => {
+            let mj = mujoco::Mujoco::load()?;
+            let (r, rec) = run_mujoco(&mj, traj, robot, opts)?;
+            Ok((r, Some(rec)))
+        }
+    }
+}
+
+/// Write the preview into `dir`: `timeline.png`/`.svg` and `dance.gif` (MuJoCo's renderer
+/// for a MuJoCo run when the venv can render, else the stick figure). Returns the files and,
+/// when the stick figure stood in for MuJoCo's renderer, why.
+pub fn write_preview(
+    dir: &std::path::Path,
+    traj: &dancebot_retarget::Trajectory,
+    robot: &dancebot_retarget::Robot,
+    rec: Option<&Recording>,
+) -> Result<(Vec<PathBuf>, Option<String>), SimError> {
+    let mut files = write_timeline(dir, traj, robot)?;
+    let gif = dir.join("dance.gif");
+    let mut fallback = None;
+    match rec.filter(|r| !r.qpos.is_empty()) {
+        Some(r) => match write_mujoco_gif(&gif, r) {
+            Ok(()) => {}
+            Err(e) => {
+                fallback = Some(e.to_string());
+                write_stick_gif(&gif, robot, &r.poses, r.fps)?;
+            }
+        },
+        None => write_stick_gif(&gif, robot, &trajectory_poses(traj), traj.fps)?,
+    }
+    files.push(gif);
+    Ok((files, fallback))
 }

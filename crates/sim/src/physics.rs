@@ -37,11 +37,14 @@ impl Default for CheckOptions {
     }
 }
 
-/// Simulated poses for a preview: `qpos` rows (MuJoCo order) at `fps`.
+/// Simulated poses for a preview, at `fps`: MuJoCo `qpos` rows, the same as base pose +
+/// profile-order angles, and the model they belong to.
 #[derive(Debug, Clone, Default)]
 pub struct Recording {
     pub fps: f64,
     pub qpos: Vec<Vec<f64>>,
+    pub poses: Vec<crate::Pose>,
+    pub xml: String,
 }
 
 /// The trajectory's columns must be the robot's joints, in profile order.
@@ -108,6 +111,20 @@ pub(crate) fn qpos_for(m: &RobotMjcf, traj: &Trajectory, i: usize, lift_m: f64) 
     out
 }
 
+/// Base pose and profile-order angles from a qpos row.
+fn pose_of(m: &RobotMjcf, qpos: &[f64]) -> crate::Pose {
+    use dancebot_retarget::external::nalgebra::{
+        Isometry3, Quaternion, Translation3, UnitQuaternion,
+    };
+    let rot = UnitQuaternion::from_quaternion(Quaternion::new(qpos[3], qpos[4], qpos[5], qpos[6]));
+    let base = Isometry3::from_parts(Translation3::new(qpos[0], qpos[1], qpos[2]), rot);
+    let mut q = vec![0.0; m.hinge_order.len()];
+    for (k, &d) in m.hinge_order.iter().enumerate() {
+        q[d] = qpos[7 + k];
+    }
+    (base, q)
+}
+
 /// The check, also returning the recorded poses when `opts.record_fps > 0`.
 pub fn run_mujoco(
     mj: &Mujoco,
@@ -158,7 +175,8 @@ pub fn run_mujoco(
     report.mujoco_version = Some(mj.version());
     let mut rec = Recording {
         fps: opts.record_fps,
-        qpos: Vec::new(),
+        xml: m.xml.clone(),
+        ..Recording::default()
     };
     let mut qpos = vec![0.0; sim.nq];
 
@@ -196,6 +214,7 @@ pub fn run_mujoco(
         sim.qpos_into(&mut qpos);
         if opts.record_fps > 0.0 && t_s + 1e-9 >= next_rec {
             rec.qpos.push(qpos.clone());
+            rec.poses.push(pose_of(&m, &qpos));
             next_rec += 1.0 / opts.record_fps;
         }
 

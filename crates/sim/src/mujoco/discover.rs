@@ -73,6 +73,14 @@ pub fn default_venv() -> PathBuf {
     cwd.join(".venv")
 }
 
+/// The project venv's Python, if there is a venv (used only for rendering previews).
+pub fn venv_python() -> Option<PathBuf> {
+    project_venvs()
+        .into_iter()
+        .map(|v| v.join("bin/python"))
+        .find(|p| p.exists())
+}
+
 /// The repository root this crate was built from.
 pub(crate) fn repo_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")

@@ -6,7 +6,7 @@ pub(crate) mod ffi;
 mod setup;
 mod sim;
 
-pub use discover::{default_venv, find_library, LIB_ENV};
+pub use discover::{default_venv, find_library, venv_python, LIB_ENV};
 pub use setup::{setup_mujoco, SetupOutcome, MUJOCO_CORE_VERSION, RENDER_PACKAGES};
 pub use sim::{Contact, Mujoco, Simulation};
 
