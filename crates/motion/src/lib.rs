@@ -9,15 +9,26 @@
 //! The one boundary type is [`Motion`]: SMPL-X body-model parameters (52 joints,
 //! axis-angle, GCDance order) plus root translation, y-up metres, at a fixed frame rate.
 
+pub mod bvh;
 pub mod error;
+pub mod fit;
 pub mod fk;
+pub mod formats;
 pub mod frame319;
 pub mod genre;
+mod info;
+mod load;
+pub mod metrics;
+pub mod pickle;
+mod resample;
+pub mod rig;
 pub mod rotation;
 pub mod segments;
 pub mod skeleton;
 
 pub use error::MotionError;
+pub use info::{motion_info, MotionInfo};
+pub use load::{detect_kind, fit_file, load, load_segments, load_segments_with, FileKind};
 pub use segments::{Segment, SegmentFrame, SegmentPose, SegmentView, SEGMENTS};
 
 /// Number of joints in the GCDance order (SMPL-X without jaw and eyes).
@@ -95,7 +106,10 @@ impl Motion {
             problem,
         };
         if !(self.fps.is_finite() && self.fps > 0.0) {
-            return Err(bad(format!("frame rate {} is not a positive number", self.fps)));
+            return Err(bad(format!(
+                "frame rate {} is not a positive number",
+                self.fps
+            )));
         }
         if self.trans.len() != self.poses.len() {
             return Err(bad(format!(

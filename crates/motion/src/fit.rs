@@ -1,0 +1,275 @@
+//! Any skeleton → SMPL-X body rotations (22 joints, hands at rest).
+//!
+//! Each SMPL-X body joint takes the T-pose-relative world rotation of the source joint in
+//! the same role (see [`crate::rig`]); spine1/spine2 and the collars take the source joints
+//! on the way (or a slerp when the source has none). Then every SMPL-X bone is swung onto
+//! the source bone's direction, so bone directions match frame by frame while twist comes
+//! from the source. The root translation is the source pelvis scaled to SMPL-X leg length,
+//! with the floor at y = 0.
+
+use crate::bvh::{Bvh, NonRootTranslation};
+use crate::fk::fk_frame;
+use crate::rig::{calibrate, path_down, Calibration, KeyJoint, RigClip, RigOptions, RigReport};
+use crate::rotation::{matrix_to_axis_angle, rotation_between, slerp};
+use crate::segments::view_from_yup_smplx;
+use crate::skeleton::{smplx_rest_joints_f64, N_BODY, SMPLX_PARENTS};
+use crate::{Motion, MotionError, MotionFormat, N_JOINTS};
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use std::path::Path;
+
+/// Per-bone direction error of a fit, degrees, over all frames.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct BoneError {
+    /// SMPL-X joints the bone runs between.
+    pub bone: (usize, usize),
+    /// True for bones the fit aligns (their error is rounding only); false for those it
+    /// only reports (pelvis-hip, pelvis-spine3, spine3-shoulder lines).
+    pub matched: bool,
+    pub name: String,
+    pub mean_deg: f64,
+    pub max_deg: f64,
+}
+
+/// What the fit found: the source report and the per-bone direction errors.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FitReport {
+    pub source: RigReport,
+    pub bones: Vec<BoneError>,
+}
+
+/// SMPL-X bones whose direction is matched (parent joint, child joint, source roles).
+fn matched_bones(cal: &Calibration) -> Vec<(usize, usize, KeyJoint, KeyJoint)> {
+    use KeyJoint::*;
+    let mut v = vec![
+        (1, 4, LeftHip, LeftKnee),
+        (4, 7, LeftKnee, LeftAnkle),
+        (2, 5, RightHip, RightKnee),
+        (5, 8, RightKnee, RightAnkle),
+        (16, 18, LeftShoulder, LeftElbow),
+        (18, 20, LeftElbow, LeftWrist),
+        (17, 19, RightShoulder, RightElbow),
+        (19, 21, RightElbow, RightWrist),
+    ];
+    if cal.role(Neck).is_some() {
+        v.push((9, 12, Chest, Neck));
+        v.push((12, 15, Neck, Head));
+    }
+    for (a, b, ka, kb) in [
+        (7, 10, LeftAnkle, LeftToe),
+        (8, 11, RightAnkle, RightToe),
+        (20, 28, LeftWrist, LeftHandTip),
+        (21, 43, RightWrist, RightHandTip),
+    ] {
+        if cal.role(kb).is_some() {
+            v.push((a, b, ka, kb));
+        }
+    }
+    v
+}
+
+/// Fits SMPL-X to a rig clip.
+pub fn rig_to_motion(
+    clip: &RigClip,
+    opts: &RigOptions,
+    format: MotionFormat,
+    what: &str,
+) -> Result<(Motion, FitReport), MotionError> {
+    use KeyJoint::*;
+    let bad = |problem: String| MotionError::Invalid {
+        what: what.to_string(),
+        problem,
+    };
+    let cal = calibrate(clip, opts).map_err(bad)?;
+    let rig = &clip.rig;
+    let req = |k: KeyJoint| cal.role(k).expect("required roles are resolved");
+    // Source joints standing in for spine1/spine2 and the collars.
+    let spine_path = path_down(rig, req(Pelvis), req(Chest)).unwrap_or_default();
+    let inner: Vec<usize> = spine_path
+        .iter()
+        .copied()
+        .filter(|&j| j != req(Pelvis) && j != req(Chest))
+        .collect();
+    let pick = |f: f64| -> Option<usize> {
+        (!inner.is_empty()).then(|| inner[((f * inner.len() as f64) as usize).min(inner.len() - 1)])
+    };
+    let (spine1, spine2) = (pick(0.0), pick(0.67));
+    let collar = |shoulder: KeyJoint| -> Option<usize> {
+        let p = path_down(rig, req(Chest), req(shoulder))?;
+        (p.len() >= 3).then(|| p[p.len() - 2])
+    };
+    let (lcollar, rcollar) = (collar(LeftShoulder), collar(RightShoulder));
+    let bones = matched_bones(&cal);
+
+    let c = view_from_yup_smplx();
+    let cq = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(c));
+    let rest = smplx_rest_joints_f64();
+    let rest_v: Vec<Vector3<f64>> = rest.iter().map(|j| c * Vector3::from(*j)).collect();
+    // Source metres → SMPL-X size, so the legs have SMPL-X length.
+    let to_smplx = 1.0 / cal.body_ratio;
+
+    let mut poses = Vec::with_capacity(clip.positions.len());
+    let mut trans = Vec::with_capacity(clip.positions.len());
+    let mut floor = f64::INFINITY;
+    let mut pelvis_view = Vec::with_capacity(clip.positions.len());
+    for t in 0..clip.positions.len() {
+        let r = |j: usize| cal.rot(clip, t, j);
+        let p = |j: usize| cal.pos(clip, t, j);
+        let mut g = [UnitQuaternion::identity(); N_BODY];
+        let chest = r(req(Chest));
+        let pelvis = r(req(Pelvis));
+        g[0] = pelvis;
+        g[3] = spine1.map_or_else(|| slerp(&pelvis, &chest, 1.0 / 3.0), r);
+        g[6] = spine2.map_or_else(|| slerp(&pelvis, &chest, 2.0 / 3.0), r);
+        g[9] = chest;
+        g[15] = r(req(Head));
+        g[12] = cal.role(Neck).map_or_else(|| slerp(&chest, &g[15], 0.5), r);
+        g[13] = lcollar.map_or(chest, r);
+        g[14] = rcollar.map_or(chest, r);
+        for (k, role) in [
+            (16, LeftShoulder),
+            (17, RightShoulder),
+            (18, LeftElbow),
+            (19, RightElbow),
+            (20, LeftWrist),
+            (21, RightWrist),
+            (1, LeftHip),
+            (2, RightHip),
+            (4, LeftKnee),
+            (5, RightKnee),
+            (7, LeftAnkle),
+            (8, RightAnkle),
+        ] {
+            g[k] = r(req(role));
+        }
+        g[10] = cal.role(LeftToe).map_or(g[7], r);
+        g[11] = cal.role(RightToe).map_or(g[8], r);
+        // Swing each matched bone onto the source direction.
+        for &(a, b, ka, kb) in &bones {
+            let want = p(req(kb)) - p(req(ka));
+            if want.norm() < 1e-9 {
+                continue;
+            }
+            let have = g[a] * (rest_v[b] - rest_v[a]);
+            g[a] = rotation_between(&have, &want) * g[a];
+        }
+        // The spine chain: spine1 and spine2 bend toward the source pelvis→chest line.
+        let want = p(req(Chest)) - p(req(Pelvis));
+        for (a, b) in [(3, 6), (6, 9)] {
+            let have = g[a] * (rest_v[b] - rest_v[a]);
+            if want.norm() > 1e-9 {
+                g[a] = rotation_between(&have, &want) * g[a];
+            }
+        }
+        let mut pose = [[0.0; 3]; N_JOINTS];
+        for k in 0..N_BODY {
+            let global = g[k];
+            let local = match SMPLX_PARENTS[k] {
+                p if p < 0 => global,
+                p => g[p as usize].inverse() * global,
+            };
+            // View frame → SMPL-X y-up frame.
+            let local_yup = cq.inverse() * local * cq;
+            let aa = matrix_to_axis_angle(local_yup.to_rotation_matrix().matrix());
+            pose[k] = [aa.x, aa.y, aa.z];
+        }
+        poses.push(pose);
+        let pv = p(req(Pelvis)) * to_smplx;
+        for foot in [LeftAnkle, RightAnkle] {
+            floor = floor.min(p(req(foot)).z * to_smplx);
+        }
+        pelvis_view.push(pv);
+    }
+    // Floor at y = 0: the lowest ankle of the clip stands at a standing ankle's height.
+    const ANKLE_HEIGHT_M: f64 = 0.08;
+    for pv in pelvis_view {
+        let mut v = pv;
+        v.z -= floor - ANKLE_HEIGHT_M;
+        let yup = c.transpose() * v;
+        trans.push([yup.x - rest[0][0], yup.y - rest[0][1], yup.z - rest[0][2]]);
+    }
+    let motion = Motion {
+        fps: clip.fps,
+        poses,
+        trans,
+        contacts: Vec::new(),
+        format,
+    };
+    motion.validate(what)?;
+    // Per-bone direction error, SMPL-X FK against the source.
+    let mut errs: Vec<(f64, f64)> = vec![(0.0, 0.0); bones.len()];
+    for (t, (pose, tr)) in motion.poses.iter().zip(&motion.trans).enumerate() {
+        let f = fk_frame(pose, tr);
+        for (i, &(a, b, ka, kb)) in bones.iter().enumerate() {
+            let have = c * (f.positions[b] - f.positions[a]);
+            let want = cal.pos(clip, t, req(kb)) - cal.pos(clip, t, req(ka));
+            let ang = have.angle(&want).to_degrees();
+            errs[i].0 += ang;
+            errs[i].1 = errs[i].1.max(ang);
+        }
+    }
+    // Bones the fit does not swing: they show how the source's proportions differ from
+    // SMPL-X (hip width, spine and collar geometry), reported, not minimised.
+    let mut extra = vec![
+        (0, 9, Pelvis, Chest),
+        (0, 1, Pelvis, LeftHip),
+        (0, 2, Pelvis, RightHip),
+        (9, 16, Chest, LeftShoulder),
+        (9, 17, Chest, RightShoulder),
+    ];
+    if cal.role(Neck).is_none() {
+        extra.push((9, 15, Chest, Head));
+    }
+    let mut extra_errs: Vec<(f64, f64)> = vec![(0.0, 0.0); extra.len()];
+    for (t, (pose, tr)) in motion.poses.iter().zip(&motion.trans).enumerate() {
+        let f = fk_frame(pose, tr);
+        for (i, &(a, b, ka, kb)) in extra.iter().enumerate() {
+            let have = c * (f.positions[b] - f.positions[a]);
+            let want = cal.pos(clip, t, req(kb)) - cal.pos(clip, t, req(ka));
+            let ang = have.angle(&want).to_degrees();
+            extra_errs[i].0 += ang;
+            extra_errs[i].1 = extra_errs[i].1.max(ang);
+        }
+    }
+    let n_matched = bones.len();
+    let bones: Vec<_> = bones.into_iter().chain(extra).collect();
+    errs.extend(extra_errs);
+    let n = motion.len().max(1) as f64;
+    let names = crate::skeleton::SMPLX_NAMES;
+    let report = FitReport {
+        source: cal.report(rig),
+        bones: bones
+            .iter()
+            .zip(errs)
+            .enumerate()
+            .map(|(i, (&(a, b, _, _), (sum, max)))| BoneError {
+                bone: (a, b),
+                matched: i < n_matched,
+                name: format!("{}-{}", names[a], names[b]),
+                mean_deg: sum / n,
+                max_deg: max,
+            })
+            .collect(),
+    };
+    Ok((motion, report))
+}
+
+/// Fits SMPL-X to a BVH file's motion.
+pub fn bvh_to_motion(
+    bvh: &Bvh,
+    opts: &RigOptions,
+    path: &Path,
+) -> Result<(Motion, FitReport), MotionError> {
+    let clip = bvh.rig_clip(NonRootTranslation::Auto);
+    let skeleton = clip.rig.names.first().cloned().unwrap_or_default();
+    rig_to_motion(
+        &clip,
+        opts,
+        MotionFormat::Bvh {
+            skeleton: format!(
+                "{} joints, root {skeleton}",
+                bvh.joints.iter().filter(|j| !j.end_site).count()
+            ),
+        },
+        &path.display().to_string(),
+    )
+}

@@ -1,0 +1,146 @@
+//! One entry point for every supported file: [`load`] (SMPL-X [`Motion`]) and
+//! [`load_segments`] (the key-segment view, straight from the source skeleton).
+
+use crate::bvh::{Bvh, NonRootTranslation};
+use crate::rig::{rig_segment_view, RigOptions, RigReport};
+use crate::{Motion, MotionError, SegmentView};
+use std::path::Path;
+
+/// File kinds told apart by extension and content.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileKind {
+    Bvh,
+    Npy,
+    Pickle,
+}
+
+/// Detects the file kind from the first bytes, falling back to the extension.
+pub fn detect_kind(path: &Path, head: &[u8]) -> Result<FileKind, MotionError> {
+    if head.starts_with(b"\x93NUMPY") {
+        return Ok(FileKind::Npy);
+    }
+    // Pickle protocol 2+ starts with PROTO (0x80).
+    if head.first() == Some(&0x80) {
+        return Ok(FileKind::Pickle);
+    }
+    let text_start = head
+        .iter()
+        .skip_while(|b| b.is_ascii_whitespace() || **b == 0xEF || **b == 0xBB || **b == 0xBF)
+        .take(9)
+        .copied()
+        .collect::<Vec<u8>>();
+    if text_start.eq_ignore_ascii_case(b"HIERARCHY") {
+        return Ok(FileKind::Bvh);
+    }
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("bvh") => Ok(FileKind::Bvh),
+        Some("npy") => Ok(FileKind::Npy),
+        Some("pkl") | Some("pickle") => Ok(FileKind::Pickle),
+        _ => Err(MotionError::Format {
+            path: path.to_path_buf(),
+            problem: "unknown motion format (expected .bvh, .npy or .pkl content)".into(),
+        }),
+    }
+}
+
+fn read_all(path: &Path) -> Result<Vec<u8>, MotionError> {
+    std::fs::read(path).map_err(|source| MotionError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Reads any supported motion file as SMPL-X parameters.
+pub fn load(path: &Path) -> Result<Motion, MotionError> {
+    let bytes = read_all(path)?;
+    match detect_kind(path, &bytes[..bytes.len().min(64)])? {
+        FileKind::Bvh => {
+            let bvh = parse_bvh(path, &bytes)?;
+            crate::fit::bvh_to_motion(&bvh, &RigOptions::default(), path).map(|(m, _)| m)
+        }
+        FileKind::Npy => crate::formats::read_npy_motion(path, &bytes),
+        FileKind::Pickle => crate::formats::read_pickle_motion(path, &bytes),
+    }
+}
+
+/// Reads any supported motion file as the key-segment view. BVH and rig files go
+/// straight from their own skeleton; SMPL-X sources through FK.
+pub fn load_segments(path: &Path) -> Result<SegmentView, MotionError> {
+    load_segments_with(path, &RigOptions::default()).map(|(v, _)| v)
+}
+
+/// [`load_segments`] with options for non-SMPL skeletons (joint mapping, unit, up axis);
+/// also returns what was detected (`None` for SMPL-X sources).
+pub fn load_segments_with(
+    path: &Path,
+    opts: &RigOptions,
+) -> Result<(SegmentView, Option<RigReport>), MotionError> {
+    let bytes = read_all(path)?;
+    let bad = |problem: String| MotionError::Format {
+        path: path.to_path_buf(),
+        problem,
+    };
+    match detect_kind(path, &bytes[..bytes.len().min(64)])? {
+        FileKind::Bvh => {
+            let bvh = parse_bvh(path, &bytes)?;
+            let clip = bvh.rig_clip(NonRootTranslation::Auto);
+            let (v, r) = rig_segment_view(&clip, opts).map_err(|p| bad(format!("BVH: {p}")))?;
+            Ok((v, Some(r)))
+        }
+        kind => {
+            if let Some(clip) = crate::formats::read_rig_clip(path, &bytes, kind)? {
+                let (v, r) = rig_segment_view(&clip, opts).map_err(bad)?;
+                return Ok((v, Some(r)));
+            }
+            Ok((load(path)?.segment_view(), None))
+        }
+    }
+}
+
+pub(crate) fn parse_bvh(path: &Path, bytes: &[u8]) -> Result<Bvh, MotionError> {
+    let text = std::str::from_utf8(bytes).map_err(|e| MotionError::Format {
+        path: path.to_path_buf(),
+        problem: format!(
+            "not a BVH file: not UTF-8 text (bad byte at {})",
+            e.valid_up_to()
+        ),
+    })?;
+    Bvh::parse(text).map_err(|problem| MotionError::Format {
+        path: path.to_path_buf(),
+        problem: format!("BVH: {problem}"),
+    })
+}
+
+/// Fits SMPL-X to a non-SMPL source (BVH, AMP humanoid) and reports the per-bone
+/// direction errors. SMPL/SMPL-X files are an error: they need no fit.
+pub fn fit_file(
+    path: &Path,
+    opts: &RigOptions,
+) -> Result<(Motion, crate::fit::FitReport), MotionError> {
+    let bytes = read_all(path)?;
+    match detect_kind(path, &bytes[..bytes.len().min(64)])? {
+        FileKind::Bvh => crate::fit::bvh_to_motion(&parse_bvh(path, &bytes)?, opts, path),
+        kind => match crate::formats::read_rig_clip(path, &bytes, kind)? {
+            Some(clip) => crate::fit::rig_to_motion(
+                &clip,
+                opts,
+                crate::MotionFormat::Bvh {
+                    skeleton: format!(
+                        "{} bodies, root {}",
+                        clip.rig.names.len(),
+                        clip.rig.names[0]
+                    ),
+                },
+                &path.display().to_string(),
+            ),
+            None => Err(MotionError::Format {
+                path: path.to_path_buf(),
+                problem: "already SMPL/SMPL-X parameters; nothing to fit".into(),
+            }),
+        },
+    }
+}
