@@ -2,6 +2,7 @@
 
 mod common;
 mod errors;
+mod formats;
 mod golden_features;
 mod golden_metrics;
 mod mir_eval;
