@@ -15,17 +15,29 @@
 //! assert_eq!(knee.ticks_to_rad(knee.rad_to_ticks(0.5)), 2.0 * std::f64::consts::PI * 326.0 / 4096.0);
 //! ```
 
+mod collide;
 mod error;
+mod filter;
+mod geometry;
+mod human;
+mod ik;
 mod model;
+mod pfc;
+mod plan;
 mod proportions;
+mod report;
 mod robot;
 mod servo;
+mod solve;
 mod trajectory;
 
 pub use error::RetargetError;
 pub use proportions::Proportions;
 pub use robot::{shipped_robots, Foot, JointSpec, Robot, SafeStop};
 pub use servo::{BusKind, Rating, ServoModel, SERVO_TABLE};
+pub use pfc::pfc;
+pub use report::{check, AttenuatedSpan, CheckFigures, RetargetReport};
+pub use solve::{retarget, RetargetOptions, Retargeted};
 pub use trajectory::{Provenance, Trajectory};
 
 /// nalgebra as used in this crate's public API (0.30, the version `k` uses).

@@ -63,6 +63,8 @@ pub(crate) struct Limb {
     pub dofs: Vec<usize>,
     /// Model joint index of the first joint of the proximal cluster (hip, shoulder).
     pub root_joint: usize,
+    /// Model joint index of the last joint of the proximal cluster (hip pitch).
+    pub hip_joint: usize,
     /// Model joint index of the first joint of the middle cluster (knee, elbow).
     pub mid_joint: usize,
     /// Model joint index of the last movable joint (ankle for legs).
@@ -146,6 +148,7 @@ impl Chains {
                     .map(|&j| model.joints[j].dof.unwrap())
                     .collect(),
                 root_joint,
+                hip_joint,
                 mid_joint,
                 end_joint: *movable.last().unwrap(),
                 end_link: end,

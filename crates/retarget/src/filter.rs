@@ -1,0 +1,240 @@
+//! Time-domain limits: local amplitude reduction (keeps every frame's timing, so beats stay
+//! on time) and the final safety net that makes speed, acceleration and joint limits hold
+//! by construction.
+
+/// Per-joint bounds used by the filters.
+pub(crate) struct Bounds<'a> {
+    pub lo: &'a [f64],
+    pub hi: &'a [f64],
+    pub vmax: &'a [f64],
+    pub amax: &'a [f64],
+    pub dt: f64,
+}
+
+/// Lowers `alpha` to at most `to` at frame `t`, rising back to its old value with a
+/// raised-cosine over `w` frames either side (bounded slope, so amplitude changes stay
+/// slow themselves).
+pub(crate) fn dip(alpha: &mut [f64], t: usize, to: f64, w: usize) {
+    let n = alpha.len();
+    let w = w.max(1);
+    let lo = t.saturating_sub(w);
+    let hi = (t + w).min(n - 1);
+    for (i, a) in alpha.iter_mut().enumerate().take(hi + 1).skip(lo) {
+        let s = (i as f64 - t as f64).abs() / w as f64;
+        let taper = 0.5 - 0.5 * (std::f64::consts::PI * s).cos();
+        let v = to + (1.0 - to) * taper;
+        if v < *a {
+            *a = v;
+        }
+    }
+}
+
+/// Worst ratio of speed and acceleration to their bounds at frame `t` over `dofs`
+/// (speed from t-1→t, acceleration centred on t).
+pub(crate) fn ratio_at(x: &[Vec<f64>], dofs: &[usize], b: &Bounds, t: usize) -> f64 {
+    let mut r: f64 = 0.0;
+    for &d in dofs {
+        if t >= 1 {
+            let v = (x[t][d] - x[t - 1][d]).abs() / b.dt;
+            r = r.max(v / b.vmax[d]);
+        }
+        if t >= 1 && t + 1 < x.len() {
+            let a = (x[t + 1][d] - 2.0 * x[t][d] + x[t - 1][d]).abs() / (b.dt * b.dt);
+            r = r.max(a / b.amax[d]);
+        }
+    }
+    r
+}
+
+/// Amplitude reduction of one chain around a slow baseline: `x = m + α (raw − m)` with
+/// α ≤ 1 lowered locally where speed or acceleration would exceed `headroom` × bounds.
+/// Joint limits hold by convexity (raw and m are inside the box). Returns α per frame.
+pub(crate) fn attenuate_chain(raw: &[Vec<f64>], out: &mut [Vec<f64>], dofs: &[usize], b: &Bounds, baseline_sigma: f64, window: usize, headroom: f64) -> Vec<f64> {
+    let n = raw.len();
+    let base: Vec<Vec<f64>> = dofs
+        .iter()
+        .map(|&d| crate::plan::baseline(&raw.iter().map(|r| r[d]).collect::<Vec<_>>(), baseline_sigma))
+        .collect();
+    // `req` collects the dips; the α actually used is its erosion then Gaussian smoothing,
+    // which never exceeds `req` and has a continuous slope (kinks in α times a fast raw
+    // signal would be acceleration spikes).
+    let mut req = vec![1.0; n];
+    let mut alpha = req.clone();
+    for _ in 0..40 {
+        for t in 0..n {
+            for (k, &d) in dofs.iter().enumerate() {
+                out[t][d] = base[k][t] + alpha[t] * (raw[t][d] - base[k][t]);
+            }
+        }
+        let mut worst = Vec::new();
+        for t in 0..n {
+            let r = ratio_at(out, dofs, b, t);
+            if r > headroom {
+                worst.push((t, r));
+            }
+        }
+        if worst.is_empty() {
+            break;
+        }
+        for (t, r) in worst {
+            let to = (alpha[t] * (headroom / r).min(0.85)).max(0.0);
+            let to = if to < 0.02 { 0.0 } else { to };
+            dip(&mut req, t, to, window);
+        }
+        alpha = smooth_alpha(&req, window);
+    }
+    alpha
+}
+
+/// Erosion over `window / 2` then a Gaussian of `window / 6`: ≤ the input, smooth.
+pub(crate) fn smooth_alpha(req: &[f64], window: usize) -> Vec<f64> {
+    let e = crate::plan::sliding_min(req, (window / 2).max(1));
+    crate::plan::smooth(&e, (window as f64 / 6.0).max(0.5))
+}
+
+/// The safety net: replays every joint through a tracker whose speed, acceleration and
+/// position are bounded, braking early for targets and limits. Where the input already
+/// obeys the bounds it passes through unchanged. Starts at rest on the first frame.
+/// Returns the number of frames it changed.
+pub(crate) fn safety_net(x: &mut [Vec<f64>], b: &Bounds) -> usize {
+    let n = x.len();
+    if n == 0 {
+        return 0;
+    }
+    let j = x[0].len();
+    let mut changed = vec![false; n];
+    for d in 0..j {
+        let (lo, hi, vm, am, dt) = (b.lo[d], b.hi[d], b.vmax[d], b.amax[d], b.dt);
+        let mut pos = x[0][d].clamp(lo, hi);
+        if (pos - x[0][d]).abs() > 1e-12 {
+            changed[0] = true;
+        }
+        x[0][d] = pos;
+        let mut vel = 0.0;
+        // Fastest speed for this step from which a stop still ends within `room`:
+        // v·dt + v²/(2a) ≤ room. The bound is conservative for the discrete stop, and
+        // slowing by a·dt from a speed that met it meets it again one frame later, so the
+        // accelerations below never have to break it and the position never needs clamping.
+        let brake = |room: f64| {
+            let h = am * dt;
+            (-h + (h * h + 2.0 * am * room.max(0.0)).sqrt()).max(0.0)
+        };
+        for t in 1..n {
+            let target = x[t][d];
+            let e = target - pos;
+            let mut v = (e / dt).clamp(-vm, vm);
+            // Chasing a target it cannot reach this frame: no faster than a stop at the
+            // target allows, so it does not overshoot. (A reachable target passes as is.)
+            if (v - vel).abs() > am * dt || (e / dt).abs() > vm {
+                let stop = brake(e.abs());
+                if v.abs() > stop {
+                    v = v.signum() * stop;
+                }
+            }
+            // Brake for the joint limits.
+            v = v.clamp(-brake(pos - lo), brake(hi - pos));
+            v = v.clamp(vel - am * dt, vel + am * dt).clamp(-vm, vm);
+            let next = (pos + v * dt).clamp(lo, hi);
+            vel = (next - pos) / dt;
+            pos = next;
+            if (pos - target).abs() > 1e-12 {
+                changed[t] = true;
+            }
+            x[t][d] = pos;
+        }
+    }
+    changed.iter().filter(|&&c| c).count()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn safety_net_bounds_a_step_and_passes_slow_motion_through() {
+        let n = 200;
+        let mut x: Vec<Vec<f64>> = (0..n).map(|t| vec![if t < 50 { 0.0 } else { 1.0 }, 0.1 * (t as f64 * 0.05).sin()]).collect();
+        let orig = x.clone();
+        let b = Bounds { lo: &[-1.0, -1.0], hi: &[0.9, 1.0], vmax: &[3.0, 3.0], amax: &[30.0, 30.0], dt: 0.02 };
+        safety_net(&mut x, &b);
+        for t in 1..n {
+            for d in 0..2 {
+                assert!((x[t][d] - x[t - 1][d]).abs() / 0.02 <= 3.0 + 1e-9);
+                if t + 1 < n {
+                    assert!((x[t + 1][d] - 2.0 * x[t][d] + x[t - 1][d]).abs() / 4e-4 <= 30.0 + 1e-6);
+                }
+                assert!(x[t][d] >= -1.0 && x[t][d] <= [0.9, 1.0][d]);
+            }
+        }
+        // Settles at the (limit-clamped) target, and the slow sine is untouched.
+        assert!((x[n - 1][0] - 0.9).abs() < 1e-9);
+        for t in 0..n {
+            assert!((x[t][1] - orig[t][1]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn attenuation_keeps_timing_and_meets_bounds() {
+        // A 3 Hz, 1 rad oscillation is far too fast for 3 rad/s: amplitude drops, the
+        // zero crossings (the timing) stay where they were.
+        let n = 300;
+        let dt = 0.02;
+        let raw: Vec<Vec<f64>> = (0..n).map(|t| vec![(t as f64 * dt * 3.0 * std::f64::consts::TAU).sin()]).collect();
+        let mut out = raw.clone();
+        let b = Bounds { lo: &[-2.0], hi: &[2.0], vmax: &[3.0], amax: &[30.0], dt };
+        let alpha = attenuate_chain(&raw, &mut out, &[0], &b, 12.5, 12, 0.97);
+        assert!(alpha.iter().all(|&a| a <= 1.0 && a >= 0.0));
+        for t in 1..n - 1 {
+            assert!(ratio_at(&out, &[0], &b, t) <= 0.97 + 1e-9, "t={t} r={} a={:?}", ratio_at(&out, &[0], &b, t), &alpha[..12]);
+        }
+        for t in 20..n - 20 {
+            if raw[t][0].signum() != raw[t + 1][0].signum() {
+                let (a, c) = (out[t][0], out[t + 1][0]);
+                assert!(a.signum() != c.signum() || a.abs() < 0.05 || c.abs() < 0.05, "t={t}");
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod props {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn bounds_ok(x: &[Vec<f64>], b: &Bounds) -> Result<(), String> {
+        for t in 0..x.len() {
+            for d in 0..x[t].len() {
+                if x[t][d] < b.lo[d] - 1e-12 || x[t][d] > b.hi[d] + 1e-12 {
+                    return Err(format!("t={t} d={d} position {}", x[t][d]));
+                }
+                if t >= 1 && (x[t][d] - x[t - 1][d]).abs() / b.dt > b.vmax[d] * (1.0 + 1e-9) {
+                    return Err(format!("t={t} d={d} speed"));
+                }
+                if t >= 1 && t + 1 < x.len() {
+                    let a = (x[t + 1][d] - 2.0 * x[t][d] + x[t - 1][d]).abs() / (b.dt * b.dt);
+                    if a > b.amax[d] * (1.0 + 1e-6) {
+                        return Err(format!("t={t} d={d} accel {a} > {}", b.amax[d]));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 8000, ..ProptestConfig::default() })]
+        /// Any input at all (jumps, spikes, out-of-range values, jitter) leaves the safety
+        /// net inside position, speed and acceleration bounds.
+        #[test]
+        fn safety_net_always_bounds(
+            raw in prop::collection::vec(prop::collection::vec(-5.0f64..5.0, 2), 2..60),
+            vmax in 0.5f64..8.0, amax in 5.0f64..80.0, fps in 20.0f64..130.0, lo in -2.0f64..-0.1, span in 0.2f64..3.0,
+        ) {
+            let hi = lo + span;
+            let mut x = raw.clone();
+            let b = Bounds { lo: &[lo, lo], hi: &[hi, hi], vmax: &[vmax, vmax], amax: &[amax, amax], dt: 1.0 / fps };
+            safety_net(&mut x, &b);
+            prop_assert!(bounds_ok(&x, &b).is_ok(), "{:?}", bounds_ok(&x, &b));
+        }
+    }
+}

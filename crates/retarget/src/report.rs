@@ -1,0 +1,249 @@
+//! The retarget report and the checks behind it, computed from the finished trajectory
+//! alone (forward kinematics from its base poses and angles), never from solver state.
+
+use crate::collide::Collider;
+use crate::geometry::{convex_hull, signed_distance};
+use crate::human::HFrame;
+use crate::robot::Robot;
+use crate::solve::{RetargetOptions, Setup};
+use crate::trajectory::Trajectory;
+use nalgebra::{Isometry3, Point2, Point3, Quaternion, Translation3, UnitQuaternion};
+use serde::Serialize;
+
+/// A stretch where amplitude was reduced to keep the robot inside its limits.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AttenuatedSpan {
+    /// `left arm`, `right arm`, `head` or `lower body`.
+    pub part: String,
+    pub start: usize,
+    pub end: usize,
+    pub start_s: f64,
+    pub end_s: f64,
+    /// Lowest amplitude factor in the span (1 = as the human, 0 = nominal pose).
+    pub min_amplitude: f64,
+}
+
+/// What `dancebot retarget` prints. Speeds and accelerations are judged against the
+/// allowed values (`speed_fraction` × no-load speed at the supply voltage, and
+/// `accel_fraction` × the servo table's acceleration), so a ratio ≤ 1 is within limits.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RetargetReport {
+    pub robot: String,
+    pub source: String,
+    pub frames: usize,
+    pub fps: f64,
+    pub duration_s: f64,
+    /// (frame, joint) samples outside the soft limits.
+    pub limit_violations: usize,
+    /// (frame, joint) samples over the allowed speed.
+    pub speed_violations: usize,
+    /// (frame, joint) samples over the allowed acceleration.
+    pub accel_violations: usize,
+    pub max_speed_ratio: f64,
+    pub max_accel_ratio: f64,
+    /// Largest horizontal drift of a planted sole corner within one stance phase.
+    pub foot_slip_mm_max: f64,
+    /// Deepest point of any sole corner or link capsule below the ground.
+    pub ground_penetration_mm_max: f64,
+    /// Largest |height| of a planted sole corner (flat-on-the-ground check).
+    pub stance_height_mm_max: f64,
+    /// Smallest signed distance of the COM projection inside the support polygon.
+    pub com_margin_min_m: f64,
+    /// Frames with two link capsules closer than the minimum distance.
+    pub self_collision_frames: usize,
+    pub min_link_distance_m: f64,
+    /// Angle between human and robot limb directions (torso frame), over all limbs.
+    pub tracking_error_deg_mean: f64,
+    pub tracking_error_deg_max: f64,
+    /// Frames where any part's amplitude was reduced.
+    pub attenuated_frames: usize,
+    pub attenuated_spans: Vec<AttenuatedSpan>,
+    /// Foot lifts found in the human contacts (after hysteresis) and kept on the robot.
+    pub steps_detected: usize,
+    pub steps_kept: usize,
+    /// Frames the final safety net had to change (0 when the solve alone met the bounds).
+    pub safety_net_frames: usize,
+    pub leg_ik_error_mm_max: f64,
+    /// PFC (EDGE) of the human input and of the robot (robot judged at human size).
+    pub pfc_human: f64,
+    pub pfc_robot: f64,
+}
+
+/// Physical figures of a trajectory on a robot.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CheckFigures {
+    pub limit_violations: usize,
+    pub speed_violations: usize,
+    pub accel_violations: usize,
+    pub max_speed_ratio: f64,
+    pub max_accel_ratio: f64,
+    pub foot_slip_mm_max: f64,
+    pub ground_penetration_mm_max: f64,
+    pub stance_height_mm_max: f64,
+    pub com_margin_min_m: f64,
+    pub com_margin_per_frame: Vec<f64>,
+    pub self_collision_frames: usize,
+    pub min_link_distance_m: f64,
+}
+
+pub(crate) fn base_of(t: &Trajectory, i: usize) -> Isometry3<f64> {
+    let p = t.base_position[i];
+    let q = t.base_orientation[i];
+    Isometry3::from_parts(
+        Translation3::new(p[0], p[1], p[2]),
+        UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3])),
+    )
+}
+
+/// Checks a trajectory against the robot: limits, speeds, accelerations (bounds from
+/// `o`), planted feet (slip, flatness), ground penetration, COM margin, self-collision.
+/// The trajectory's joint columns must be the robot's joints in profile order.
+pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures {
+    let m = &robot.model;
+    let c = &robot.chains;
+    let n = t.frames();
+    let dt = 1.0 / t.fps;
+    let nj = robot.joints.len();
+    let vmax: Vec<f64> = robot.joints.iter().map(|j| j.servo.speed_at(robot.supply_voltage_v) * o.speed_fraction).collect();
+    let amax: Vec<f64> = robot.joints.iter().map(|j| j.servo.max_accel_rad_s2 * o.accel_fraction).collect();
+    let (mut lv, mut sv, mut av) = (0, 0, 0);
+    let (mut sr, mut ar): (f64, f64) = (0.0, 0.0);
+    for i in 0..n {
+        for j in 0..nj.min(t.angles[i].len()) {
+            let (l, u) = robot.joints[j].limits_rad;
+            let x = t.angles[i][j];
+            if x < l - 1e-9 || x > u + 1e-9 {
+                lv += 1;
+            }
+            if i >= 1 {
+                let r = (x - t.angles[i - 1][j]).abs() / dt / vmax[j];
+                sr = sr.max(r);
+                if r > 1.0 + 1e-6 {
+                    sv += 1;
+                }
+            }
+            if i >= 1 && i + 1 < n {
+                let a = (t.angles[i + 1][j] - 2.0 * x + t.angles[i - 1][j]).abs() / (dt * dt);
+                let r = a / amax[j];
+                ar = ar.max(r);
+                if r > 1.0 + 1e-6 {
+                    av += 1;
+                }
+            }
+        }
+    }
+    let collider = {
+        let mut o2 = o.clone();
+        o2.self_collision = true;
+        Setup::new(robot, &o2).ok().and_then(|s| s.collider)
+    };
+    let foot_links = [c.feet[0].link, c.feet[1].link];
+    let mut slip: f64 = 0.0;
+    let mut pen: f64 = 0.0;
+    let mut flat: f64 = 0.0;
+    let mut margins = Vec::with_capacity(n);
+    let mut coll_frames = 0;
+    let mut min_dist = f64::INFINITY;
+    let mut anchor: [Option<[Point3<f64>; 4]>; 2] = [None, None];
+    for i in 0..n {
+        let poses = m.fk(&base_of(t, i), &t.angles[i]);
+        let corners = [c.feet[0].corners(&poses[c.feet[0].link]), c.feet[1].corners(&poses[c.feet[1].link])];
+        let mut low = f64::INFINITY;
+        for s in 0..2 {
+            for p in &corners[s] {
+                low = low.min(p.z);
+            }
+        }
+        for (li, l) in m.links.iter().enumerate() {
+            if foot_links.contains(&li) {
+                continue;
+            }
+            for cap in &l.capsules {
+                low = low.min((poses[li] * cap.a).z - cap.radius).min((poses[li] * cap.b).z - cap.radius);
+            }
+        }
+        pen = pen.max(-low * 1000.0);
+        let mut pts = Vec::new();
+        for s in 0..2 {
+            if t.stance[i][s] {
+                for p in &corners[s] {
+                    flat = flat.max(p.z.abs() * 1000.0);
+                    pts.push(Point2::new(p.x, p.y));
+                }
+                match &anchor[s] {
+                    Some(a) => {
+                        for (p, q) in corners[s].iter().zip(a) {
+                            slip = slip.max(((p.x - q.x).powi(2) + (p.y - q.y).powi(2)).sqrt() * 1000.0);
+                        }
+                    }
+                    None => anchor[s] = Some(corners[s]),
+                }
+            } else {
+                anchor[s] = None;
+            }
+        }
+        let com = m.com(&poses);
+        margins.push(signed_distance(&convex_hull(&pts), &Point2::new(com.x, com.y)).max(-1.0));
+        if let Some(col) = &collider {
+            let (d, _) = col.min_distance(&poses);
+            min_dist = min_dist.min(d);
+            if d < o.min_link_distance_m - 1e-4 {
+                coll_frames += 1;
+            }
+        }
+    }
+    CheckFigures {
+        limit_violations: lv,
+        speed_violations: sv,
+        accel_violations: av,
+        max_speed_ratio: sr,
+        max_accel_ratio: ar,
+        foot_slip_mm_max: slip,
+        ground_penetration_mm_max: pen.max(0.0),
+        stance_height_mm_max: flat,
+        com_margin_min_m: margins.iter().cloned().fold(f64::INFINITY, f64::min),
+        com_margin_per_frame: margins,
+        self_collision_frames: coll_frames,
+        min_link_distance_m: if min_dist.is_finite() { min_dist } else { 0.0 },
+    }
+}
+
+/// Mean and max angle (deg) between human and robot limb directions in their torso frames
+/// (upper arm, forearm, thigh, shank on both sides).
+pub(crate) fn tracking_error(t: &Trajectory, robot: &Robot, h: &[HFrame], setup: &Setup) -> (f64, f64) {
+    let m = &robot.model;
+    let c = &robot.chains;
+    let (mut sum, mut max, mut cnt) = (0.0, 0.0f64, 0usize);
+    let jpos = |poses: &[Isometry3<f64>], j: usize| poses[m.joints[j].child_link] * Point3::origin();
+    for i in 0..t.frames().min(h.len()) {
+        let poses = m.fk(&Isometry3::identity(), &t.angles[i]);
+        for s in 0..2 {
+            let arm = &c.arms[s];
+            let sh = jpos(&poses, arm.root_joint);
+            let el = jpos(&poses, arm.mid_joint);
+            let hand = poses[arm.end_link] * Point3::origin();
+            let leg = &c.legs[s];
+            let hip = jpos(&poses, leg.hip_joint);
+            let knee = jpos(&poses, leg.mid_joint);
+            let ankle = jpos(&poses, leg.end_joint);
+            for (a, b, hd) in [(sh, el, h[i].arm[s][0]), (el, hand, h[i].arm[s][1]), (hip, knee, h[i].leg[s][0]), (knee, ankle, h[i].leg[s][1])] {
+                let d = b - a;
+                if d.norm() < 1e-9 {
+                    continue;
+                }
+                let ang = (d.normalize().dot(&hd)).clamp(-1.0, 1.0).acos().to_degrees();
+                sum += ang;
+                max = max.max(ang);
+                cnt += 1;
+            }
+        }
+    }
+    let _ = setup;
+    (if cnt > 0 { sum / cnt as f64 } else { 0.0 }, max)
+}
+
+/// Whether a collider exists for a robot (used by tests).
+#[allow(dead_code)]
+pub(crate) fn has_pairs(c: &Option<Collider>) -> bool {
+    c.as_ref().map(|c| !c.pairs.is_empty()).unwrap_or(false)
+}

@@ -1,0 +1,720 @@
+//! The whole-clip retargeting solve: human key segments → robot joint trajectory.
+//!
+//! Stages (each over the whole clip, so nothing is decided frame by frame in isolation):
+//! 1. human features, resampled to the robot's rate through a Gaussian low-pass;
+//! 2. the robot's contact plan (human contacts re-detected with hysteresis), step
+//!    placements scaled by the leg-length ratio, swing paths, weight-shift targets;
+//! 3. upper body: per-frame IK of the arm directions and head orientation, then local
+//!    amplitude reduction wherever servo speed or acceleration would be exceeded;
+//! 4. lower body: base pose from the human pelvis (scaled), the centre of mass moved over
+//!    the support polygon by shifting the base, legs solved so planted soles stay flat and
+//!    fixed; where a frame is infeasible (reach, balance, speed, acceleration, leg
+//!    collisions) the lower-body amplitude is reduced around it and the pass repeats; a
+//!    step that still cannot be made is cancelled (the foot stays planted);
+//! 5. arms pushed out of self-collision, then the safety net that bounds every joint's
+//!    position, speed and acceleration by construction.
+
+use crate::collide::Collider;
+use crate::error::RetargetError;
+use crate::filter::{attenuate_chain, dip, ratio_at, safety_net, Bounds};
+use crate::geometry::{convex_hull, project_inside, signed_distance};
+use crate::human;
+use crate::ik::{self, ChainPath, Goal, Limits, MAX_DOF};
+use crate::plan::{self, FootPose, PlanKnobs, StepKnobs, Swing};
+use crate::report::{self, AttenuatedSpan, RetargetReport};
+use crate::robot::Robot;
+use crate::trajectory::{Provenance, Trajectory};
+use dancebot_motion::SegmentView;
+use nalgebra::{Isometry3, Point2, Point3, Rotation2, Translation3, UnitQuaternion, Vector2, Vector3};
+
+/// Knobs of the solve. Defaults are the documented behaviour; every constraint is on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RetargetOptions {
+    /// Output frame rate (Hz).
+    pub fps: f64,
+    /// Joints stay this far inside their soft limits (rad).
+    pub limit_margin_rad: f64,
+    /// Fraction of the servo's no-load speed at the supply voltage that is allowed
+    /// (load derating).
+    pub speed_fraction: f64,
+    /// Fraction of the servo table's maximum acceleration that is allowed.
+    pub accel_fraction: f64,
+    /// The COM's ground projection stays this far inside the support polygon (m).
+    pub com_margin_m: f64,
+    /// Self-collision avoidance (capsule per link).
+    pub self_collision: bool,
+    /// Minimum distance between link capsules (m).
+    pub min_link_distance_m: f64,
+    /// Low-pass on the human input (Gaussian σ, s).
+    pub smoothing_s: f64,
+    /// Nominal knee bend: the base sits this fraction of the leg length below straight legs.
+    pub crouch: f64,
+    /// Shortest foot lift the robot copies (s); shorter ones keep the foot planted.
+    pub min_swing_s: f64,
+    /// Shortest touch between two lifts of the same foot (s).
+    pub min_stance_s: f64,
+    /// Time to shift the weight onto the stance foot before a lift and back after (s).
+    pub weight_shift_s: f64,
+    /// Beat times (s) to mark in the trajectory.
+    pub beats_s: Vec<f64>,
+    /// Name of the motion, for the trajectory's provenance.
+    pub source: String,
+}
+
+impl Default for RetargetOptions {
+    fn default() -> Self {
+        RetargetOptions {
+            fps: 50.0,
+            limit_margin_rad: 0.05,
+            speed_fraction: 0.8,
+            accel_fraction: 1.0,
+            com_margin_m: 0.01,
+            self_collision: true,
+            min_link_distance_m: 0.01,
+            smoothing_s: 0.04,
+            crouch: 0.08,
+            min_swing_s: 0.25,
+            min_stance_s: 0.2,
+            weight_shift_s: 0.3,
+            beats_s: Vec::new(),
+            source: String::new(),
+        }
+    }
+}
+
+impl RetargetOptions {
+    fn validate(&self) -> Result<(), RetargetError> {
+        let check = |name: &str, v: f64, lo: f64, hi: f64| {
+            if v.is_finite() && v >= lo && v <= hi {
+                Ok(())
+            } else {
+                Err(RetargetError::Option { option: name.into(), problem: format!("{v} is outside [{lo}, {hi}]") })
+            }
+        };
+        check("fps", self.fps, 5.0, 500.0)?;
+        check("limit_margin_rad", self.limit_margin_rad, 0.0, 0.5)?;
+        check("speed_fraction", self.speed_fraction, 0.05, 1.0)?;
+        check("accel_fraction", self.accel_fraction, 0.05, 1.0)?;
+        check("com_margin_m", self.com_margin_m, 0.0, 0.05)?;
+        check("min_link_distance_m", self.min_link_distance_m, 0.0, 0.05)?;
+        check("smoothing_s", self.smoothing_s, 0.0, 1.0)?;
+        check("crouch", self.crouch, 0.0, 0.3)?;
+        check("min_swing_s", self.min_swing_s, 0.0, 5.0)?;
+        check("min_stance_s", self.min_stance_s, 0.0, 5.0)?;
+        check("weight_shift_s", self.weight_shift_s, 0.05, 2.0)?;
+        if let Some(b) = self.beats_s.iter().find(|b| !b.is_finite() || **b < 0.0) {
+            return Err(RetargetError::Option { option: "beats_s".into(), problem: format!("{b} is not a time") });
+        }
+        Ok(())
+    }
+}
+
+/// Everything about the robot the solve needs, derived once.
+pub(crate) struct Setup<'r> {
+    pub robot: &'r Robot,
+    pub legs: [ChainPath; 2],
+    pub arms: [ChainPath; 2],
+    pub head: Option<(ChainPath, usize)>,
+    pub foot_at: [usize; 2],
+    pub elbow_at: [usize; 2],
+    pub hand_at: [usize; 2],
+    pub lo: Vec<f64>,
+    pub hi: Vec<f64>,
+    pub vmax: Vec<f64>,
+    pub amax: Vec<f64>,
+    pub dt: f64,
+    pub sole_to_link: [Isometry3<f64>; 2],
+    pub nominal_feet: [FootPose; 2],
+    pub z_straight: f64,
+    pub z_nominal: f64,
+    pub hip0: [Point3<f64>; 2],
+    pub ankle_in_foot: [Point3<f64>; 2],
+    pub reach: [f64; 2],
+    pub has_yaw: bool,
+    pub shoulder0: [Point3<f64>; 2],
+    pub upper_len: [f64; 2],
+    pub fore_len: [f64; 2],
+    pub head_rot0: UnitQuaternion<f64>,
+    pub collider: Option<Collider>,
+    pub leg_links: Vec<bool>,
+    pub arm_links: [Vec<bool>; 2],
+    pub q_nominal: Vec<f64>,
+    pub min_distance: f64,
+}
+
+impl<'r> Setup<'r> {
+    pub fn new(robot: &'r Robot, o: &RetargetOptions) -> Result<Setup<'r>, RetargetError> {
+        let m = &robot.model;
+        let c = &robot.chains;
+        let too_long = |p: &ChainPath, what: &str| {
+            if p.joints.len() > 16 || p.dofs.len() > MAX_DOF {
+                Err(RetargetError::field(&robot.profile_path, "links", format!("{what} chain has {} joints ({} movable); at most 16 (8 movable) are supported", p.joints.len(), p.dofs.len())))
+            } else {
+                Ok(())
+            }
+        };
+        let legs = [ChainPath::to_link(m, c.legs[0].end_link), ChainPath::to_link(m, c.legs[1].end_link)];
+        let arms = [ChainPath::to_link(m, c.arms[0].end_link), ChainPath::to_link(m, c.arms[1].end_link)];
+        for p in legs.iter().chain(arms.iter()) {
+            too_long(p, "limb")?;
+        }
+        let at = |p: &ChainPath, link: usize| p.index_of_link(m, link).unwrap_or(p.joints.len() - 1);
+        let foot_at = [at(&legs[0], c.legs[0].end_link), at(&legs[1], c.legs[1].end_link)];
+        let hand_at = [at(&arms[0], c.arms[0].end_link), at(&arms[1], c.arms[1].end_link)];
+        let elbow_at = [0, 1].map(|s| arms[s].joints.iter().position(|&j| j == c.arms[s].mid_joint).unwrap_or(0));
+        let head = match &c.head {
+            Some((dofs, link)) if !dofs.is_empty() => {
+                let p = ChainPath::to_link(m, *link);
+                too_long(&p, "head")?;
+                let a = at(&p, *link);
+                Some((p, a))
+            }
+            _ => None,
+        };
+        let n = robot.joints.len();
+        let mut lo = vec![0.0; n];
+        let mut hi = vec![0.0; n];
+        let mut vmax = vec![0.0; n];
+        let mut amax = vec![0.0; n];
+        for (i, j) in robot.joints.iter().enumerate() {
+            let (l, u) = j.limits_rad;
+            let mg = o.limit_margin_rad.min((u - l) / 4.0);
+            lo[i] = l + mg;
+            hi[i] = u - mg;
+            vmax[i] = j.servo.speed_at(robot.supply_voltage_v) * o.speed_fraction;
+            amax[i] = j.servo.max_accel_rad_s2 * o.accel_fraction;
+        }
+        let q0 = vec![0.0; n];
+        let poses0 = m.fk(&Isometry3::identity(), &q0);
+        let sole_to_link = [0, 1].map(|s| c.feet[s].link_from_sole.inverse());
+        let sole0 = [0, 1].map(|s| poses0[c.feet[s].link] * c.feet[s].link_from_sole);
+        let z_straight = -(sole0[0].translation.z + sole0[1].translation.z) / 2.0;
+        let leg_len = robot.proportions.leg_length_m;
+        let z_nominal = z_straight - o.crouch * leg_len;
+        let nominal_feet = [0, 1].map(|s| FootPose {
+            xy: Point2::new(sole0[s].translation.x, sole0[s].translation.y),
+            z: 0.0,
+            yaw: 0.0,
+        });
+        let hip0 = [c.legs[0].hip0, c.legs[1].hip0];
+        let ankle_in_foot = [0, 1].map(|s| poses0[c.legs[s].end_link].inverse() * c.legs[s].end0);
+        let reach = [0, 1].map(|s| 0.97 * (c.legs[s].end0 - c.legs[s].hip0).norm());
+        let has_yaw = legs.iter().all(|p| {
+            p.joints.iter().any(|&j| {
+                let jj = &m.joints[j];
+                jj.axis.map(|a| (poses0[jj.child_link].rotation * a.into_inner()).z.abs() > 0.9).unwrap_or(false)
+            })
+        });
+        let shoulder0 = [c.arms[0].root0, c.arms[1].root0];
+        let hand0 = [0, 1].map(|s| poses0[c.arms[s].end_link] * Point3::origin());
+        let upper_len = [0, 1].map(|s| (c.arms[s].mid0 - c.arms[s].root0).norm());
+        let fore_len = [0, 1].map(|s| (hand0[s] - c.arms[s].mid0).norm());
+        let head_rot0 = head.as_ref().map(|(p, a)| ik::frame_at(m, p, &q0, *a).rotation).unwrap_or_default();
+        let mut leg_links = vec![false; m.links.len()];
+        for p in &legs {
+            for &j in &p.joints {
+                leg_links[m.joints[j].child_link] = true;
+            }
+        }
+        let mut arm_links = [vec![false; m.links.len()], vec![false; m.links.len()]];
+        for (s, p) in arms.iter().enumerate() {
+            for &j in &p.joints {
+                arm_links[s][m.joints[j].child_link] = true;
+            }
+        }
+        let mut setup = Setup {
+            robot,
+            legs,
+            arms,
+            head,
+            foot_at,
+            elbow_at,
+            hand_at,
+            lo,
+            hi,
+            vmax,
+            amax,
+            dt: 1.0 / o.fps,
+            sole_to_link,
+            nominal_feet,
+            z_straight,
+            z_nominal,
+            hip0,
+            ankle_in_foot,
+            reach,
+            has_yaw,
+            shoulder0,
+            upper_len,
+            fore_len,
+            head_rot0,
+            collider: None,
+            leg_links,
+            arm_links,
+            q_nominal: vec![0.0; n],
+            min_distance: o.min_link_distance_m,
+        };
+        // Nominal stance: rest pose as the seed, then the legs solved for the crouched base.
+        let mut q = robot.rest_pose.clone();
+        for (i, v) in q.iter_mut().enumerate() {
+            *v = v.clamp(setup.lo[i], setup.hi[i]);
+        }
+        let base = Isometry3::from_parts(Translation3::new(0.0, 0.0, z_nominal), UnitQuaternion::identity());
+        for s in 0..2 {
+            setup.solve_leg(s, &base, &nominal_feet[s], &mut q, 200);
+        }
+        setup.q_nominal = q;
+        if o.self_collision {
+            let pn = m.fk(&base, &setup.q_nominal);
+            let p0 = m.fk(&Isometry3::identity(), &q0);
+            setup.collider = Some(Collider::new(m, &[&p0, &pn], o.min_link_distance_m));
+        }
+        Ok(setup)
+    }
+
+    pub fn foot_link_pose(&self, s: usize, f: &FootPose) -> Isometry3<f64> {
+        let sole = Isometry3::from_parts(Translation3::new(f.xy.x, f.xy.y, f.z), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), f.yaw));
+        sole * self.sole_to_link[s]
+    }
+
+    pub fn solve_leg(&self, s: usize, base: &Isometry3<f64>, f: &FootPose, q: &mut [f64], iters: usize) -> ik::Residual {
+        let t = base.inverse() * self.foot_link_pose(s, f);
+        let goal = Goal::Pose {
+            at: self.foot_at[s],
+            offset: Vector3::zeros(),
+            pos: Point3::from(t.translation.vector),
+            rot: t.rotation,
+            rot_scale_m: 0.05,
+        };
+        ik::solve(&self.robot.model, &self.legs[s], &goal, q, &Limits { lo: &self.lo, hi: &self.hi }, iters)
+    }
+
+    fn bounds(&self) -> Bounds<'_> {
+        Bounds { lo: &self.lo, hi: &self.hi, vmax: &self.vmax, amax: &self.amax, dt: self.dt }
+    }
+}
+
+/// Support polygon of the planned stance feet.
+fn support_polygon(setup: &Setup, feet: &[FootPose; 2], stance: [bool; 2]) -> Vec<Point2<f64>> {
+    let mut pts = Vec::with_capacity(8);
+    for s in 0..2 {
+        if !stance[s] {
+            continue;
+        }
+        let sole = &setup.robot.chains.feet[s];
+        let r = Rotation2::new(feet[s].yaw);
+        for (a, b) in [(1.0, 1.0), (1.0, -1.0), (-1.0, -1.0), (-1.0, 1.0)] {
+            pts.push(feet[s].xy + r * Vector2::new(a * sole.half_length, b * sole.half_width));
+        }
+    }
+    convex_hull(&pts)
+}
+
+fn rz(a: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), a)
+}
+
+/// Robot base orientation: the human torso relative to the human's feet heading, scaled
+/// by `alpha`, tilt clamped, placed on the robot's feet heading.
+fn base_rotation(torso: &UnitQuaternion<f64>, psi_h: f64, psi_r: f64, alpha: f64, has_yaw: bool) -> UnitQuaternion<f64> {
+    let rel = rz(-psi_h) * torso;
+    let z = rel * Vector3::z();
+    let tilt = UnitQuaternion::rotation_between(&Vector3::z(), &z).unwrap_or_default();
+    let yaw_part = tilt.inverse() * rel;
+    let yaw = yaw_part.scaled_axis().z;
+    let mut sa = tilt.scaled_axis() * alpha;
+    let ang = sa.norm();
+    if ang > 0.3 {
+        sa *= 0.3 / ang;
+    }
+    let yaw = if has_yaw { (yaw * alpha).clamp(-0.4, 0.4) } else { 0.0 };
+    rz(psi_r) * UnitQuaternion::from_scaled_axis(sa) * rz(yaw)
+}
+
+fn unit2(a: f64) -> Vector2<f64> {
+    Vector2::new(a.cos(), a.sin())
+}
+
+/// The result of [`retarget`].
+#[derive(Debug, Clone)]
+pub struct Retargeted {
+    pub trajectory: Trajectory,
+    pub report: RetargetReport,
+}
+
+/// Retargets a human clip to `robot`. Errors on unusable input (NaN, < 2 frames, bad
+/// frame rate) or options; otherwise always returns a trajectory inside the joint limits,
+/// speeds and accelerations, with the report saying where amplitude was reduced.
+pub fn retarget(view: &SegmentView, robot: &Robot, o: &RetargetOptions) -> Result<Retargeted, RetargetError> {
+    let what = if o.source.is_empty() { "motion".to_string() } else { o.source.clone() };
+    o.validate()?;
+    human::validate(view, &what)?;
+    let setup = Setup::new(robot, o)?;
+    let hm = human::measure(view);
+    let h = human::resample(view, o.fps, o.smoothing_s);
+    let n = h.len();
+    let fps = o.fps;
+    let nj = robot.joints.len();
+    let leg_scale = robot.proportions.leg_length_m / hm.leg_length;
+    let frames = |s: f64| (s * fps).round() as usize;
+    let b = setup.bounds();
+    let headroom = 0.97;
+
+    // ---- upper body: raw IK, then amplitude reduction per chain -------------------------
+    let mut raw = vec![setup.q_nominal.clone(); n];
+    let mut q = setup.q_nominal.clone();
+    let lim = Limits { lo: &setup.lo, hi: &setup.hi };
+    for t in 0..n {
+        for s in 0..2 {
+            let e = setup.shoulder0[s] + h[t].arm[s][0] * setup.upper_len[s];
+            let w = e + h[t].arm[s][1] * setup.fore_len[s];
+            let goal = Goal::Points { a: (setup.elbow_at[s], e), b: (setup.hand_at[s], w) };
+            ik::solve(&robot.model, &setup.arms[s], &goal, &mut q, &lim, if t == 0 { 60 } else { 12 });
+        }
+        if let Some((p, at)) = &setup.head {
+            let goal = Goal::Orientation { at: *at, rot: h[t].head_in_torso * setup.head_rot0 };
+            ik::solve(&robot.model, p, &goal, &mut q, &lim, if t == 0 { 60 } else { 10 });
+        }
+        push_arms_clear(&setup, &Isometry3::identity(), &mut q);
+        raw[t].copy_from_slice(&q);
+    }
+    let mut out = raw.clone();
+    let mut upper_alpha: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut chains_upper: Vec<(String, Vec<usize>)> = vec![
+        ("left arm".into(), setup.arms[0].dofs.clone()),
+        ("right arm".into(), setup.arms[1].dofs.clone()),
+    ];
+    if let Some((p, _)) = &setup.head {
+        chains_upper.push(("head".into(), p.dofs.clone()));
+    }
+    for (name, dofs) in &chains_upper {
+        let a = attenuate_chain(&raw, &mut out, dofs, &b, 0.3 * fps, frames(0.25).max(2), headroom);
+        upper_alpha.push((name.clone(), a));
+    }
+
+    // ---- lower body ------------------------------------------------------------------------
+    let knobs = PlanKnobs {
+        min_swing: frames(o.min_swing_s).max(1),
+        min_stance: frames(o.min_stance_s),
+        lead: frames(o.weight_shift_s).max(1),
+        lag: frames(o.weight_shift_s).max(1),
+    };
+    let mut swings: Vec<Swing> = plan::detect_swings(&h, &knobs);
+    let detected_steps = swings.len();
+    let psi_h: Vec<f64> = {
+        let c: Vec<f64> = h.iter().map(|f| (unit2(f.foot_yaw[0]) + unit2(f.foot_yaw[1])).x).collect();
+        let s: Vec<f64> = h.iter().map(|f| (unit2(f.foot_yaw[0]) + unit2(f.foot_yaw[1])).y).collect();
+        let (c, s) = (plan::smooth(&c, 0.3 * fps), plan::smooth(&s, 0.3 * fps));
+        c.iter().zip(&s).map(|(c, s)| s.atan2(*c)).collect()
+    };
+    let pelvis_h: Vec<f64> = plan::smooth(&h.iter().map(|f| f.pelvis.z - hm.ground_z).collect::<Vec<_>>(), 0.05 * fps);
+    let mut alpha = vec![1.0; n];
+    let mut req_lower = vec![1.0; n];
+    let win = frames(0.3).max(2);
+    let mut legs_q = vec![setup.q_nominal.clone(); n];
+    let mut bases = vec![Isometry3::identity(); n];
+    let mut plan_out = None;
+    let mut leg_res = vec![ik::Residual::default(); n];
+    let mut offsets = vec![Vector2::zeros(); n];
+    for iter in 0..14 {
+        let p = plan::build(
+            &h,
+            &swings,
+            &StepKnobs {
+                nominal: setup.nominal_feet,
+                leg_scale,
+                robot_leg: robot.proportions.leg_length_m,
+                human_hip_width: hm.hip_width,
+                human_ankle_height: hm.ankle_height,
+                human_ground: hm.ground_z,
+                has_yaw: setup.has_yaw,
+                alpha: &alpha,
+                smooth_sigma_frames: (0.06 * fps).max(1.0),
+                lead: knobs.lead,
+                lag: knobs.lag,
+            },
+        );
+        // Targets for every frame first, so base height can be smoothed over the clip.
+        let mut rots = Vec::with_capacity(n);
+        let mut polys = Vec::with_capacity(n);
+        let mut targets = Vec::with_capacity(n);
+        let mut xys = Vec::with_capacity(n);
+        let mut zs = Vec::with_capacity(n);
+        for t in 0..n {
+            let a = alpha[t];
+            let rot = base_rotation(&h[t].torso, psi_h[t], p.heading[t], a, setup.has_yaw);
+            let drop = (hm.stand_pelvis_height - pelvis_h[t]).max(0.0) * leg_scale;
+            let mut z = (setup.z_nominal - a * drop).max(setup.z_straight - 0.35 * robot.proportions.leg_length_m);
+            let poly = support_polygon(&setup, &p.feet[t], p.stance[t]);
+            let sway_h = Rotation2::new(-psi_h[t]) * (h[t].pelvis.xy() - p.human_support[t]);
+            let mut sway = Rotation2::new(p.heading[t]) * sway_h * leg_scale;
+            let cap = 0.5 * robot.proportions.leg_length_m;
+            if sway.norm() > cap {
+                sway *= cap / sway.norm();
+            }
+            let com_target = project_inside(&poly, &(p.support[t] + sway * a), o.com_margin_m + 0.003);
+            let xy = com_target.coords + offsets[t];
+            // Keep both legs within reach: cap the base height over each foot's ankle.
+            for s in 0..2 {
+                let foot = setup.foot_link_pose(s, &p.feet[t][s]);
+                let ankle = foot * setup.ankle_in_foot[s];
+                let hip = rot * setup.hip0[s];
+                let d = Vector2::new(xy.x + hip.x - ankle.x, xy.y + hip.y - ankle.y).norm();
+                z = z.min(ankle.z - hip.z + (setup.reach[s].powi(2) - d * d).max(0.0).sqrt());
+            }
+            rots.push(rot);
+            polys.push(poly);
+            targets.push(com_target);
+            xys.push(xy);
+            zs.push(z);
+        }
+        // Erode then smooth: the result never exceeds any frame's cap, and is smooth.
+        let zs = plan::smooth(&plan::sliding_min(&zs, frames(0.15).max(1)), (0.05 * fps).max(0.5));
+        let mut q = out[0].clone();
+        for (i, v) in setup.q_nominal.iter().enumerate() {
+            if setup.legs[0].dofs.contains(&i) || setup.legs[1].dofs.contains(&i) {
+                q[i] = *v;
+            }
+        }
+        let mut bad = vec![false; n];
+        let mut actual = vec![Vector2::zeros(); n];
+        for t in 0..n {
+            for i in 0..nj {
+                if !(setup.legs[0].dofs.contains(&i) || setup.legs[1].dofs.contains(&i)) {
+                    q[i] = out[t][i];
+                }
+            }
+            let base = Isometry3::from_parts(Translation3::new(xys[t].x, xys[t].y, zs[t]), rots[t]);
+            let mut res = [ik::Residual::default(); 2];
+            for s in 0..2 {
+                res[s] = setup.solve_leg(s, &base, &p.feet[t][s], &mut q, if t == 0 { 80 } else { 20 });
+            }
+            let poses = robot.model.fk(&base, &q);
+            let com = robot.model.com(&poses);
+            actual[t] = base.translation.vector.xy() - com.xy().coords;
+            let margin = signed_distance(&polys[t], &com.xy());
+            leg_res[t] = ik::Residual { pos_m: res[0].pos_m.max(res[1].pos_m), rot_rad: res[0].rot_rad.max(res[1].rot_rad) };
+            if leg_res[t].pos_m > 1e-3 || leg_res[t].rot_rad > 0.02 || margin < o.com_margin_m - 5e-4 {
+                bad[t] = true;
+            }
+            if let Some(c) = &setup.collider {
+                for &(i, j) in &c.pairs {
+                    let (li, lj) = (c.caps[i].link, c.caps[j].link);
+                    if setup.leg_links[li] && setup.leg_links[lj] && crate::collide::distance(&c.caps[i], &c.caps[j], &poses).0 < o.min_link_distance_m {
+                        bad[t] = true;
+                    }
+                }
+            }
+            let _ = &targets;
+            legs_q[t].copy_from_slice(&q);
+            bases[t] = base;
+        }
+        // The COM sits `offset` from the base; follow its slow part next pass.
+        offsets = smooth_vec2(&actual, (0.06 * fps).max(0.5));
+        let leg_dofs: Vec<usize> = setup.legs[0].dofs.iter().chain(&setup.legs[1].dofs).copied().collect();
+        for t in 1..n {
+            if ratio_at(&legs_q, &leg_dofs, &b, t) > headroom {
+                bad[t] = true;
+                bad[t - 1] = true;
+            }
+        }
+        plan_out = Some(p);
+        if !bad.iter().any(|&x| x) && iter >= 1 {
+            break;
+        }
+        if iter == 0 {
+            // The first pass only measures where the COM sits relative to the base.
+            continue;
+        }
+        let snapshot = alpha.clone();
+        let mut cancel = Vec::new();
+        for t in (0..n).filter(|&t| bad[t]) {
+            if snapshot[t] < 0.05 {
+                if let Some(k) = swings.iter().position(|s| t + knobs.lead >= s.start && t <= s.end + knobs.lag) {
+                    cancel.push(k);
+                }
+            }
+            let to = snapshot[t] * 0.55;
+            dip(&mut req_lower, t, if to < 0.05 { 0.0 } else { to }, win);
+        }
+        alpha = crate::filter::smooth_alpha(&req_lower, win);
+        cancel.sort();
+        cancel.dedup();
+        for k in cancel.into_iter().rev() {
+            swings.remove(k);
+        }
+    }
+    let p = plan_out.expect("at least one pass ran");
+
+    // ---- assemble, push arms clear of the legs, safety net --------------------------------
+    let mut qs: Vec<Vec<f64>> = (0..n)
+        .map(|t| {
+            let mut row = out[t].clone();
+            for s in 0..2 {
+                for &d in &setup.legs[s].dofs {
+                    row[d] = legs_q[t][d];
+                }
+            }
+            row
+        })
+        .collect();
+    for row in qs.iter_mut() {
+        push_arms_clear(&setup, &Isometry3::identity(), row);
+    }
+    let net_frames = safety_net(&mut qs, &b);
+
+    let beats: Vec<usize> = {
+        let mut v: Vec<usize> = o.beats_s.iter().map(|&s| (s * fps).round() as usize).filter(|&f| f < n).collect();
+        v.sort();
+        v.dedup();
+        v
+    };
+    let mut spans = Vec::new();
+    for (name, a) in upper_alpha.iter().chain(std::iter::once(&("lower body".to_string(), alpha.clone()))) {
+        spans.extend(spans_of(name, a, fps));
+    }
+    let attenuated_frames = (0..n)
+        .filter(|&t| alpha[t] < 0.99 || upper_alpha.iter().any(|(_, a)| a[t] < 0.99))
+        .count();
+    let mut notes = vec![format!(
+        "fps {fps}, limit margin {} rad, speed {}x no-load at {} V, accel {}x table, COM margin {} m, self-collision {} ({} m), leg scale {leg_scale:.3}",
+        o.limit_margin_rad, o.speed_fraction, robot.supply_voltage_v, o.accel_fraction, o.com_margin_m, o.self_collision, o.min_link_distance_m
+    )];
+    for s in &spans {
+        notes.push(format!("{}: frames {}..={} ({:.2}-{:.2} s) amplitude down to {:.2}", s.part, s.start, s.end, s.start_s, s.end_s, s.min_amplitude));
+    }
+    let trajectory = Trajectory {
+        joint_names: robot.joint_names(),
+        fps,
+        angles: qs,
+        base_position: bases.iter().map(|b| b.translation.vector.into()).collect(),
+        base_orientation: bases
+            .iter()
+            .map(|b| {
+                let q = b.rotation.quaternion();
+                [q.w, q.i, q.j, q.k]
+            })
+            .collect(),
+        stance: p.stance.clone(),
+        com_margin_m: vec![0.0; n],
+        beats,
+        provenance: Provenance {
+            source: o.source.clone(),
+            robot: robot.name.clone(),
+            generator: format!("dancebot-retarget {}", env!("CARGO_PKG_VERSION")),
+            notes,
+        },
+    };
+    let mut trajectory = trajectory;
+    let figures = report::check(&trajectory, robot, o);
+    trajectory.com_margin_m = figures.com_margin_per_frame.clone();
+    let tracking = report::tracking_error(&trajectory, robot, &h, &setup);
+    let pfc_human = crate::pfc::pfc_human(&h, fps);
+    let pfc_robot = crate::pfc::pfc_robot(&trajectory, robot, leg_scale);
+    let report = RetargetReport {
+        robot: robot.name.clone(),
+        source: o.source.clone(),
+        frames: n,
+        fps,
+        duration_s: n as f64 / fps,
+        limit_violations: figures.limit_violations,
+        speed_violations: figures.speed_violations,
+        accel_violations: figures.accel_violations,
+        max_speed_ratio: figures.max_speed_ratio,
+        max_accel_ratio: figures.max_accel_ratio,
+        foot_slip_mm_max: figures.foot_slip_mm_max,
+        ground_penetration_mm_max: figures.ground_penetration_mm_max,
+        stance_height_mm_max: figures.stance_height_mm_max,
+        com_margin_min_m: figures.com_margin_min_m,
+        self_collision_frames: figures.self_collision_frames,
+        min_link_distance_m: figures.min_link_distance_m,
+        tracking_error_deg_mean: tracking.0,
+        tracking_error_deg_max: tracking.1,
+        attenuated_frames,
+        attenuated_spans: spans,
+        steps_detected: detected_steps,
+        steps_kept: swings.len(),
+        safety_net_frames: net_frames,
+        leg_ik_error_mm_max: leg_res.iter().map(|r| r.pos_m * 1000.0).fold(0.0, f64::max),
+        pfc_human,
+        pfc_robot,
+    };
+    Ok(Retargeted { trajectory, report })
+}
+
+/// Moves arm joints so every arm capsule keeps the minimum distance from the rest of the
+/// body (a few small IK steps on the closest point).
+fn push_arms_clear(setup: &Setup, base: &Isometry3<f64>, q: &mut [f64]) {
+    let Some(col) = &setup.collider else { return };
+    let m = &setup.robot.model;
+    let lim = Limits { lo: &setup.lo, hi: &setup.hi };
+    let want = setup.min_distance + 0.006;
+    for _ in 0..8 {
+        let poses = m.fk(base, q);
+        let mut worst: Option<(f64, usize, usize, usize)> = None;
+        for &(i, j) in &col.pairs {
+            let (li, lj) = (col.caps[i].link, col.caps[j].link);
+            for s in 0..2 {
+                let (arm_cap, other) = if setup.arm_links[s][li] && !setup.arm_links[s][lj] {
+                    (i, j)
+                } else if setup.arm_links[s][lj] && !setup.arm_links[s][li] {
+                    (j, i)
+                } else {
+                    continue;
+                };
+                let d = crate::collide::distance(&col.caps[arm_cap], &col.caps[other], &poses).0;
+                if d < want && worst.map(|w| d < w.0).unwrap_or(true) {
+                    worst = Some((d, s, arm_cap, other));
+                }
+            }
+        }
+        let Some((d, s, ac, oc)) = worst else { return };
+        let (_, pa, po) = crate::collide::distance(&col.caps[ac], &col.caps[oc], &poses);
+        let mut nrm = pa - po;
+        if nrm.norm() < 1e-9 {
+            nrm = Vector3::y() * if s == 0 { 1.0 } else { -1.0 };
+        }
+        let nrm = nrm.normalize();
+        let link = col.caps[ac].link;
+        let Some(at) = setup.arms[s].index_of_link(m, link) else { return };
+        let target_w = pa + nrm * (want - d + 0.002);
+        let link_pose = poses[link];
+        let offset = link_pose.inverse() * pa;
+        let target = base.inverse() * target_w;
+        let goal = Goal::Point { at, offset: offset.coords, pos: target };
+        ik::solve(m, &setup.arms[s], &goal, q, &lim, 4);
+    }
+}
+
+
+fn smooth_vec2(v: &[Vector2<f64>], sigma: f64) -> Vec<Vector2<f64>> {
+    let x = plan::smooth(&v.iter().map(|p| p.x).collect::<Vec<_>>(), sigma);
+    let y = plan::smooth(&v.iter().map(|p| p.y).collect::<Vec<_>>(), sigma);
+    x.into_iter().zip(y).map(|(a, b)| Vector2::new(a, b)).collect()
+}
+
+fn spans_of(part: &str, a: &[f64], fps: f64) -> Vec<AttenuatedSpan> {
+    let mut out = Vec::new();
+    let mut t = 0;
+    while t < a.len() {
+        if a[t] < 0.99 {
+            let s = t;
+            let mut lowest: f64 = 1.0;
+            while t < a.len() && a[t] < 0.99 {
+                lowest = lowest.min(a[t]);
+                t += 1;
+            }
+            out.push(AttenuatedSpan {
+                part: part.to_string(),
+                start: s,
+                end: t - 1,
+                start_s: s as f64 / fps,
+                end_s: (t - 1) as f64 / fps,
+                min_amplitude: lowest,
+            });
+        } else {
+            t += 1;
+        }
+    }
+    out
+}
+
