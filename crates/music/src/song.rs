@@ -15,12 +15,14 @@ pub const BEATS_PER_BAR: usize = 4;
 /// Beats per phrase: a dancer's "8-count".
 pub const BEATS_PER_PHRASE: usize = 8;
 
-/// One 8-count phrase: eight beats starting on a downbeat.
+/// One 8-count phrase: eight beats (two 4/4 bars) starting on a downbeat. The first phrase
+/// is a shorter "pickup" when beats precede the first phrase start, and the last phrase
+/// may be cut short by the end of the song. How they are found: see [`crate::bars_and_phrases`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Phrase {
     /// Index into [`Song::beat_frames`] of the phrase's first beat (a downbeat).
     pub first_beat: usize,
-    /// Number of beats in the phrase (8, except possibly the last, shorter one).
+    /// Number of beats in the phrase (8, except a leading pickup and the last phrase).
     pub n_beats: usize,
     /// Feature frame where the phrase starts (its first beat).
     pub start_frame: usize,
@@ -72,7 +74,8 @@ pub struct Song {
     pub beat_frames: Vec<usize>,
     /// Beat times, seconds (`beat_frames[i] / 30`).
     pub beat_times_s: Vec<f64>,
-    /// Indices into `beat_frames` of the downbeats (beat "1" of each 4-beat bar).
+    /// Indices into `beat_frames` of the downbeats (beat "1" of each 4-beat bar), every
+    /// fourth beat from the phase with the strongest bass onsets and harmonic changes.
     pub downbeats: Vec<usize>,
     /// Downbeat times, seconds.
     pub downbeat_times_s: Vec<f64>,
