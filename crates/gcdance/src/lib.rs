@@ -7,3 +7,7 @@
 pub mod train;
 
 pub mod genre;
+pub mod checkpoint;
+pub mod config;
+pub mod model;
+pub mod prng;

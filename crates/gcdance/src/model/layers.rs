@@ -1,0 +1,307 @@
+//! Building blocks of the denoiser: rotary embedding (EDGE's quirk: applied to the whole
+//! attention input before the Q/K projections), packed multi-head attention, FiLM and the
+//! FiLM transformer decoder layer (spec §4 step 9).
+
+use super::Trace;
+use crate::config::ModelConfig;
+use candle_core::{Module, Result, Tensor, D};
+use candle_nn::{Init, LayerNorm, Linear, VarBuilder};
+
+/// Which kernels to use: fused inference kernels (no backward) or plain differentiable ops.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Ops {
+    /// Use only ops with a backward pass (for training).
+    pub differentiable: bool,
+    /// Apply dropout with the config's probability (training).
+    pub dropout: Option<f32>,
+}
+
+pub(crate) fn linear(i: usize, o: usize, vb: VarBuilder) -> Result<Linear> {
+    candle_nn::linear(i, o, vb)
+}
+
+pub(crate) fn layer_norm(d: usize, vb: VarBuilder) -> Result<LayerNorm> {
+    let w = vb.get_with_hints(d, "weight", Init::Const(1.0))?;
+    let b = vb.get_with_hints(d, "bias", Init::Const(0.0))?;
+    Ok(LayerNorm::new(w, b, 1e-5))
+}
+
+pub(crate) fn apply_ln(ln: &LayerNorm, x: &Tensor, ops: Ops) -> Result<Tensor> {
+    if ops.differentiable {
+        candle_nn::ops::layer_norm_slow(x, ln.weight(), ln.bias().expect("bias"), 1e-5)
+    } else {
+        ln.forward(x)
+    }
+}
+
+/// Mish(x) = x · tanh(softplus(x)).
+pub(crate) fn mish(x: &Tensor) -> Result<Tensor> {
+    x.mul(&(x.exp()? + 1.0)?.log()?.tanh()?)
+}
+
+pub(crate) fn dropout(x: &Tensor, ops: Ops) -> Result<Tensor> {
+    match ops.dropout {
+        Some(p) if p > 0.0 => candle_nn::ops::dropout(x, p),
+        _ => Ok(x.clone()),
+    }
+}
+
+/// Rotary embedding over the full model width, interleaved pairs (lucidrains).
+#[derive(Debug, Clone)]
+pub struct Rotary {
+    /// cos/sin of p·freq_i for positions 0..len, shape (len, d/2).
+    cos: Tensor,
+    sin: Tensor,
+}
+
+impl Rotary {
+    /// `freqs` = the checkpoint's `rotary.freqs` buffer when present, else
+    /// 1 / 10000^(2i/d) computed in f32 exactly as the official code does.
+    pub fn new(
+        cfg: &ModelConfig,
+        freqs: Option<Vec<f32>>,
+        dev: &candle_core::Device,
+    ) -> Result<Self> {
+        let d = cfg.latent_dim;
+        let freqs = freqs.unwrap_or_else(|| rotary_freqs(d));
+        let len = cfg.memory_len().max(cfg.seq_len);
+        let mut cos = Vec::with_capacity(len * d / 2);
+        let mut sin = Vec::with_capacity(len * d / 2);
+        for p in 0..len {
+            for f in &freqs {
+                // einsum in f32: f32(p) * freq
+                let a = p as f32 * f;
+                cos.push(a.cos());
+                sin.push(a.sin());
+            }
+        }
+        Ok(Rotary {
+            cos: Tensor::from_vec(cos, (len, d / 2), dev)?,
+            sin: Tensor::from_vec(sin, (len, d / 2), dev)?,
+        })
+    }
+
+    /// Rotate x (B, L, d) at positions 0..L.
+    pub fn apply(&self, x: &Tensor, ops: Ops) -> Result<Tensor> {
+        let (b, l, d) = x.dims3()?;
+        let cos = self.cos.narrow(0, 0, l)?;
+        let sin = self.sin.narrow(0, 0, l)?;
+        let x4 = x.contiguous()?.reshape((b, 1, l, d))?;
+        let y = if ops.differentiable {
+            candle_nn::rotary_emb::rope_i_slow(&x4, &cos, &sin)?
+        } else {
+            candle_nn::rotary_emb::rope_i(&x4, &cos, &sin)?
+        };
+        y.reshape((b, l, d))
+    }
+}
+
+/// lucidrains `RotaryEmbedding(dim).freqs`: 1 / theta^(arange(0, d, 2) / d), in f32.
+pub fn rotary_freqs(d: usize) -> Vec<f32> {
+    (0..d / 2)
+        .map(|i| 1.0f32 / 10000f32.powf((2 * i) as f32 / d as f32))
+        .collect()
+}
+
+/// `nn.MultiheadAttention` with packed in-projection, batch first, no masks.
+#[derive(Debug, Clone)]
+pub struct Attention {
+    q: Linear,
+    k: Linear,
+    /// q and k stacked, for self-attention where both read the same input.
+    qk: Linear,
+    v: Linear,
+    out: Linear,
+    heads: usize,
+}
+
+impl Attention {
+    pub fn new(d: usize, heads: usize, vb: VarBuilder) -> Result<Self> {
+        let bound = (6.0 / (4 * d) as f64).sqrt(); // xavier_uniform on (3d, d)
+        let w = vb.get_with_hints(
+            (3 * d, d),
+            "in_proj_weight",
+            Init::Uniform {
+                lo: -bound,
+                up: bound,
+            },
+        )?;
+        let b = vb.get_with_hints(3 * d, "in_proj_bias", Init::Const(0.0))?;
+        let part = |i: usize, n: usize| -> Result<Linear> {
+            Ok(Linear::new(
+                w.narrow(0, i * d, n * d)?,
+                Some(b.narrow(0, i * d, n * d)?),
+            ))
+        };
+        Ok(Attention {
+            q: part(0, 1)?,
+            k: part(1, 1)?,
+            qk: part(0, 2)?,
+            v: part(2, 1)?,
+            out: linear(d, d, vb.pp("out_proj"))?,
+            heads,
+        })
+    }
+
+    fn split_heads(&self, x: &Tensor) -> Result<Tensor> {
+        let (b, l, d) = x.dims3()?;
+        x.reshape((b, l, self.heads, d / self.heads))?
+            .transpose(1, 2)?
+            .contiguous()
+    }
+
+    fn attend(&self, q: &Tensor, k: &Tensor, v: &Tensor, ops: Ops) -> Result<Tensor> {
+        let (b, lq, d) = q.dims3()?;
+        let hd = d / self.heads;
+        let q = (self.split_heads(q)? * (1.0 / (hd as f64).sqrt()))?;
+        let k = self.split_heads(k)?;
+        let v = self.split_heads(v)?;
+        let scores = q.matmul(&k.t()?)?;
+        let p = if ops.differentiable {
+            candle_nn::ops::softmax(&scores, D::Minus1)?
+        } else {
+            candle_nn::ops::softmax_last_dim(&scores)?
+        };
+        let p = dropout(&p, ops)?;
+        let o = p.matmul(&v)?.transpose(1, 2)?.reshape((b, lq, d))?;
+        self.out.forward(&o)
+    }
+
+    /// Self-attention: queries and keys both read `qk_in`, values read `v_in`.
+    pub fn self_attn(&self, qk_in: &Tensor, v_in: &Tensor, ops: Ops) -> Result<Tensor> {
+        let d = qk_in.dim(2)?;
+        let qk = self.qk.forward(qk_in)?;
+        let q = qk.narrow(2, 0, d)?;
+        let k = qk.narrow(2, d, d)?;
+        self.attend(&q, &k, &self.v.forward(v_in)?, ops)
+    }
+
+    /// Cross-attention from `q_in` to keys `k_in` and values `v_in`.
+    pub fn cross_attn(
+        &self,
+        q_in: &Tensor,
+        k_in: &Tensor,
+        v_in: &Tensor,
+        ops: Ops,
+    ) -> Result<Tensor> {
+        let q = self.q.forward(q_in)?;
+        let k = self.k.forward(k_in)?;
+        self.attend(&q, &k, &self.v.forward(v_in)?, ops)
+    }
+}
+
+/// FiLM: `[scale | shift] = Linear(Mish(c))`, y ↦ (1 + scale)·y + shift over time.
+#[derive(Debug, Clone)]
+pub struct Film {
+    lin: Linear,
+}
+
+impl Film {
+    pub fn new(d: usize, vb: VarBuilder) -> Result<Self> {
+        Ok(Film {
+            lin: linear(d, 2 * d, vb.pp("block").pp("1"))?,
+        })
+    }
+
+    /// (scale, shift), each (B, 1, d).
+    pub fn scale_shift(&self, c: &Tensor) -> Result<(Tensor, Tensor)> {
+        let ss = self.lin.forward(&mish(c)?)?.unsqueeze(1)?;
+        let d = ss.dim(2)? / 2;
+        Ok((ss.narrow(2, 0, d)?, ss.narrow(2, d, d)?))
+    }
+}
+
+fn affine(y: &Tensor, ss: &(Tensor, Tensor)) -> Result<Tensor> {
+    y.broadcast_mul(&(&ss.0 + 1.0)?)?.broadcast_add(&ss.1)
+}
+
+/// `FiLMTransformerDecoderLayer`, norm first.
+#[derive(Debug, Clone)]
+pub struct DecoderLayer {
+    norm1: LayerNorm,
+    norm2: LayerNorm,
+    norm3: LayerNorm,
+    self_attn: Attention,
+    cross_attn: Attention,
+    linear1: Linear,
+    linear2: Linear,
+    film1: Film,
+    film2: Film,
+    film3: Film,
+}
+
+impl DecoderLayer {
+    pub fn new(cfg: &ModelConfig, vb: VarBuilder) -> Result<Self> {
+        let d = cfg.latent_dim;
+        Ok(DecoderLayer {
+            norm1: layer_norm(d, vb.pp("norm1"))?,
+            norm2: layer_norm(d, vb.pp("norm2"))?,
+            norm3: layer_norm(d, vb.pp("norm3"))?,
+            self_attn: Attention::new(d, cfg.num_heads, vb.pp("self_attn"))?,
+            cross_attn: Attention::new(d, cfg.num_heads, vb.pp("multihead_attn"))?,
+            linear1: linear(d, cfg.ff_size, vb.pp("linear1"))?,
+            linear2: linear(cfg.ff_size, d, vb.pp("linear2"))?,
+            film1: Film::new(d, vb.pp("film1"))?,
+            film2: Film::new(d, vb.pp("film2"))?,
+            film3: Film::new(d, vb.pp("film3"))?,
+        })
+    }
+
+    /// One layer. `mem_rot` is RoPE(memory), computed once per decoder.
+    #[allow(clippy::too_many_arguments)]
+    pub fn forward(
+        &self,
+        h: &Tensor,
+        memory: &Tensor,
+        mem_rot: &Tensor,
+        tvec: &Tensor,
+        gated: &Tensor,
+        rotary: &Rotary,
+        ops: Ops,
+        mut trace: Option<&mut Trace>,
+    ) -> Result<Tensor> {
+        let mut rec = |k: &str, t: &Tensor| {
+            if let Some(tr) = trace.as_deref_mut() {
+                tr.insert(k.to_string(), t.clone());
+            }
+        };
+        rec("gated", gated);
+        let n1 = apply_ln(&self.norm1, h, ops)?;
+        let q1 = rotary.apply(&n1, ops)?;
+        let sa = self.self_attn.self_attn(&q1, &n1, ops)?;
+        let f1 = self.film1.scale_shift(tvec)?;
+        rec("norm1", &n1);
+        rec("sa_q_rot", &q1);
+        rec("sa_v", &n1);
+        rec("sa_out", &sa);
+        rec("film1_scale", &f1.0);
+        rec("film1_shift", &f1.1);
+        let h = (h + affine(&dropout(&sa, ops)?, &f1)?)?;
+
+        let n2 = apply_ln(&self.norm2, &h, ops)?;
+        let q2 = rotary.apply(&n2, ops)?;
+        let ca = self.cross_attn.cross_attn(&q2, mem_rot, memory, ops)?;
+        let f2 = self.film2.scale_shift(tvec)?;
+        rec("norm2", &n2);
+        rec("ca_q_rot", &q2);
+        rec("ca_k_rot", mem_rot);
+        rec("ca_v", memory);
+        rec("ca_out", &ca);
+        rec("film2_scale", &f2.0);
+        rec("film2_shift", &f2.1);
+        let h = (h + affine(&dropout(&ca, ops)?, &f2)?)?;
+
+        let n3 = apply_ln(&self.norm3, &h, ops)?;
+        let l1 = self.linear1.forward(&n3)?;
+        let ff = self.linear2.forward(&dropout(&l1.gelu_erf()?, ops)?)?;
+        let f3 = self.film3.scale_shift(gated)?;
+        rec("norm3", &n3);
+        rec("linear1", &l1);
+        rec("ff_out", &ff);
+        rec("film3_scale", &f3.0);
+        rec("film3_shift", &f3.1);
+        let h = (h + affine(&dropout(&ff, ops)?, &f3)?)?;
+        rec("out", &h);
+        Ok(h)
+    }
+}
