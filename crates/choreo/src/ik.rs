@@ -60,6 +60,7 @@ pub struct LegSolution {
     pub hip: Rotation3<f64>,
     pub knee: Rotation3<f64>,
     pub ankle: Rotation3<f64>,
+    #[cfg_attr(not(test), allow(dead_code))]
     pub miss_m: f64,
 }
 

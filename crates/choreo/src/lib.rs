@@ -83,56 +83,77 @@ pub fn choreograph_detailed(
     genre: Genre,
     seed: u64,
 ) -> Result<Choreography, ChoreoError> {
-    let rhythm = rhythm::Rhythm::from_song(song)?;
+    let p = Prepared::new(song, genre, seed)?;
+    let keys = render::timeline(&p.rhythm, &p.vocab, &p.placed, &p.style, p.tempo_bpm);
+    let generator = format!("dancebot-choreo (genre {genre}, seed {seed})");
     let n_frames = if song.n_frames > 0 {
         song.n_frames
     } else {
         (song.duration_s * dancebot_motion::GCDANCE_FPS).ceil() as usize
     };
-    let tempo = if song.tempo_bpm.is_finite() && song.tempo_bpm > 0.0 {
-        song.tempo_bpm
-    } else {
-        60.0 / rhythm.period_s()
-    };
-    let out = dance(&rhythm, tempo, n_frames, genre, seed);
-    out.motion
+    let motion = render::render(&p.rhythm, &keys, &p.style, n_frames, &generator);
+    motion
         .validate("dancebot-choreo")
         .map_err(|e| ChoreoError::Internal(e.to_string()))?;
-    Ok(out)
+    Ok(Choreography {
+        motion,
+        moves: p.moves(),
+    })
 }
 
-/// The choreographer on an already-built rhythm.
-fn dance(
-    rhythm: &rhythm::Rhythm,
+/// Only the move plan of [`choreograph`] (same moves for the same arguments), without
+/// rendering frames: cheap, for `--dry-run` style reports.
+pub fn plan(song: &Song, genre: Genre, seed: u64) -> Result<Vec<PlannedMove>, ChoreoError> {
+    Prepared::new(song, genre, seed).map(|p| p.moves())
+}
+
+/// Everything decided before rendering.
+struct Prepared {
+    rhythm: rhythm::Rhythm,
+    vocab: Vec<vocab::Move>,
+    style: style::Style,
+    placed: Vec<plan::Placed>,
     tempo_bpm: f64,
-    n_frames: usize,
-    genre: Genre,
-    seed: u64,
-) -> Choreography {
-    let vocab = vocab::vocabulary();
-    let style = style::style(genre);
-    // Mix the genre into the seed so seed N of two genres are unrelated streams.
-    let mut rng = ChaCha8Rng::seed_from_u64(
-        seed ^ (genre.index() as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15),
-    );
-    let placed = plan::plan(rhythm, &vocab, &style, &mut rng);
-    let keys = render::timeline(rhythm, &vocab, &placed, &style, tempo_bpm);
-    let generator = format!("dancebot-choreo (genre {genre}, seed {seed})");
-    let motion = render::render(rhythm, &keys, &style, n_frames, &generator);
-    let moves = placed
-        .iter()
-        .map(|p| {
-            let m = &vocab[p.move_id];
-            PlannedMove {
-                name: m.name,
-                family: m.family,
-                mirrored: p.mirrored,
-                start_s: rhythm.time_at(p.start_beat),
-                end_s: rhythm.time_at(p.start_beat + p.n_beats),
-                energy: p.energy,
-                intensity: m.intensity,
-            }
+}
+
+impl Prepared {
+    fn new(song: &Song, genre: Genre, seed: u64) -> Result<Prepared, ChoreoError> {
+        let rhythm = rhythm::Rhythm::from_song(song)?;
+        let tempo_bpm = if song.tempo_bpm.is_finite() && song.tempo_bpm > 0.0 {
+            song.tempo_bpm
+        } else {
+            60.0 / rhythm.period_s()
+        };
+        let vocab = vocab::vocabulary();
+        let style = style::style(genre);
+        // Mix the genre into the seed so seed N of two genres are unrelated streams.
+        let stream = (genre.index() as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ stream);
+        let placed = plan::plan(&rhythm, &vocab, &style, &mut rng);
+        Ok(Prepared {
+            rhythm,
+            vocab,
+            style,
+            placed,
+            tempo_bpm,
         })
-        .collect();
-    Choreography { motion, moves }
+    }
+
+    fn moves(&self) -> Vec<PlannedMove> {
+        self.placed
+            .iter()
+            .map(|p| {
+                let m = &self.vocab[p.move_id];
+                PlannedMove {
+                    name: m.name,
+                    family: m.family,
+                    mirrored: p.mirrored,
+                    start_s: self.rhythm.time_at(p.start_beat),
+                    end_s: self.rhythm.time_at(p.start_beat + p.n_beats),
+                    energy: p.energy,
+                    intensity: m.intensity,
+                }
+            })
+            .collect()
+    }
 }

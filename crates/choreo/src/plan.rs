@@ -37,7 +37,10 @@ pub fn plan(rhythm: &Rhythm, vocab: &[Move], style: &Style, rng: &mut ChaCha8Rng
         "a style mix needs two moves to avoid repeats"
     );
     let mut out: Vec<Placed> = Vec::with_capacity(rhythm.segments.len());
-    for seg in &rhythm.segments {
+    // Sides alternate phrase by phrase (the seed picks the first), so every dance uses
+    // both sides about equally; the seed's variety is in the choice of moves.
+    let first_side = rng.random_bool(0.5);
+    for (i, seg) in rhythm.segments.iter().enumerate() {
         let prev = out.last().map(|p| p.move_id);
         let weights: Vec<(usize, f64)> = mix
             .iter()
@@ -59,11 +62,11 @@ pub fn plan(rhythm: &Rhythm, vocab: &[Move], style: &Style, rng: &mut ChaCha8Rng
         }
         out.push(Placed {
             move_id: pick,
-            mirrored: rng.random_bool(0.5),
+            mirrored: first_side ^ (i % 2 == 1),
             start_beat: seg.start_beat,
             n_beats: seg.n_beats,
             energy: seg.energy,
-            size: style.size * (0.75 + 0.45 * seg.energy) * rng.random_range(0.92..1.08),
+            size: style.size * (0.8 + 0.3 * seg.energy) * rng.random_range(0.95..1.05),
         });
     }
     out

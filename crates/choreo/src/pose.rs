@@ -102,8 +102,15 @@ impl Arm {
             wrist: lerp(self.wrist, o.wrist, s),
         }
     }
+    /// Scaled about `base`, kept inside the joint ranges (an elbow never hyperextends).
     fn scaled_from(&self, base: &Arm, k: f64) -> Arm {
-        base.lerp(self, k)
+        let a = base.lerp(self, k);
+        Arm {
+            elev: a.elev.clamp(-1.5, 1.5),
+            elbow: a.elbow.clamp(0.0, 2.3),
+            wrist: a.wrist.clamp(-1.0, 1.0),
+            ..a
+        }
     }
 }
 

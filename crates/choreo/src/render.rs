@@ -20,6 +20,14 @@ use crate::vocab::Move;
 /// How far the pelvis moves over the standing foot when the other one is off the floor,
 /// as a fraction of the half distance between the feet.
 const WEIGHT_SHIFT: f64 = 0.8;
+/// Share of the flat-foot ankle rotation a foot in the air lets go of, reached at
+/// [`ANKLE_RELAX_LIFT`] metres of lift.
+const ANKLE_RELAX: f64 = 0.6;
+const ANKLE_RELAX_LIFT: f64 = 0.08;
+/// Deepest pelvis lowering below standing (m).
+const MAX_DROP: f64 = 0.16;
+/// σ of the pelvis path low-pass, frames.
+const PELVIS_SMOOTH_FRAMES: f64 = 2.5;
 /// Keys closer than this (beats) are merged: the later one wins.
 const MIN_KEY_GAP: f64 = 0.2;
 /// Softness of the pelvis-height limit (m): the pelvis eases into the legs' reach
@@ -56,7 +64,7 @@ pub fn timeline(
         pose: Pose::NEUTRAL,
         bounce: 0.0,
     }];
-    let mut push = |keys: &mut Vec<Key>, k: Key| {
+    let push = |keys: &mut Vec<Key>, k: Key| {
         let last = keys.last().expect("timeline starts with a key");
         if k.beat - last.beat < MIN_KEY_GAP {
             if keys.len() > 1 {
@@ -223,6 +231,35 @@ fn smooth_min(a: f64, b: f64, k: f64) -> f64 {
     a.min(b) - h * h * k * 0.25
 }
 
+/// Everything about a frame except the pelvis height and the legs.
+struct FrameState {
+    up: Pose,
+    lf: FootNow,
+    rf: FootNow,
+    ank: [Vector3<f64>; 2],
+    facing: f64,
+    prot: Rotation3<f64>,
+    pxz: [f64; 2],
+    y_want: f64,
+}
+
+/// Gaussian low-pass (σ in frames, edges held), for the pelvis's horizontal path.
+fn gaussian_smooth(x: &[f64], sigma: f64) -> Vec<f64> {
+    let r = (3.0 * sigma).ceil() as isize;
+    let w: Vec<f64> = (-r..=r).map(|k| (-((k * k) as f64) / (2.0 * sigma * sigma)).exp()).collect();
+    let n = x.len() as isize;
+    (0..n)
+        .map(|t| {
+            let (mut acc, mut sum) = (0.0, 0.0);
+            for (k, wk) in (-r..=r).zip(&w) {
+                acc += wk * x[(t + k).clamp(0, n - 1) as usize];
+                sum += wk;
+            }
+            acc / sum
+        })
+        .collect()
+}
+
 /// Renders `n_frames` frames at 30 fps.
 pub fn render(
     rhythm: &Rhythm,
@@ -239,6 +276,7 @@ pub fn render(
     let mut contacts = Vec::with_capacity(n_frames);
     let hands = hand_rotations(style.finger_curl);
 
+    let mut states: Vec<FrameState> = Vec::with_capacity(n_frames);
     for f in 0..n_frames {
         let u = rhythm
             .beat_at(f as f64 / fps)
@@ -246,7 +284,11 @@ pub fn render(
         let i = (keys.partition_point(|k| k.beat <= u)).clamp(1, keys.len() - 1) - 1;
         let (a, b) = (&keys[i], &keys[i + 1]);
         let s = ((u - a.beat) / (b.beat - a.beat)).clamp(0.0, 1.0);
-        let e = ease(s, style.sharpness);
+        // Sharp hits need time to dwell: on short key intervals (fast tempi) the easing
+        // softens so hands do not whip faster than a dancer's.
+        let interval_s = rhythm.time_at(b.beat) - rhythm.time_at(a.beat);
+        let sharpness = style.sharpness * ((interval_s - 0.25) / 0.3).clamp(0.0, 1.0);
+        let e = ease(s, sharpness);
         let up = a.pose.lerp_upper(&b.pose, e);
 
         let lf = foot_now(&a.pose.left, &b.pose.left, s, style.step_height);
@@ -283,10 +325,41 @@ pub fn render(
             } else {
                 0.5 * (1.0 - phase)
             };
-        let y_want = rest[0].y - style.stance_drop - up.drop - bounce;
+        // Knees bend at most this far below standing: deeper pliés force the ankles
+        // past a human's dorsiflexion.
+        let y_want = rest[0].y - (style.stance_drop + up.drop + bounce).min(MAX_DROP);
+        states.push(FrameState {
+            up,
+            lf,
+            rf,
+            ank,
+            facing,
+            prot,
+            pxz: [px, pz],
+            y_want,
+        });
+    }
+
+    // The weight shift can turn quickly where a move change splits a beat into two
+    // steps; a light low-pass of the pelvis's horizontal path keeps it human. The legs
+    // are solved afterwards, so the feet are unaffected.
+    let xs = gaussian_smooth(&states.iter().map(|s| s.pxz[0]).collect::<Vec<_>>(), PELVIS_SMOOTH_FRAMES);
+    let zs = gaussian_smooth(&states.iter().map(|s| s.pxz[1]).collect::<Vec<_>>(), PELVIS_SMOOTH_FRAMES);
+    for (st, (px, pz)) in states.iter().zip(xs.into_iter().zip(zs)) {
+        let FrameState {
+            up,
+            lf,
+            rf,
+            ank,
+            facing,
+            prot,
+            y_want,
+            ..
+        } = st;
+        let (facing, prot, y_want) = (*facing, *prot, *y_want);
         let y_reach = legs
             .iter()
-            .zip(&ank)
+            .zip(ank)
             .map(|(leg, t)| leg.max_pelvis_y((px, pz), &prot, t))
             .fold(f64::INFINITY, f64::min);
         let py = smooth_min(y_want, y_reach - 0.005, REACH_SOFTNESS);
@@ -299,7 +372,7 @@ pub fn render(
             let sol = leg.solve(&pelvis, &prot, target, &ry(ft.yaw), &knee_dir);
             local[leg.joints.hip] = sol.hip;
             local[leg.joints.knee] = sol.knee;
-            local[leg.joints.ankle] = sol.ankle;
+            local[leg.joints.ankle] = relaxed_ankle(leg, &prot, &sol, target, ft.lift, rest[leg.joints.foot].y);
         }
         let [s1, s2, s3] = spine_rotations(up.chest);
         local[3] = s1;
@@ -345,6 +418,47 @@ pub fn render(
             generator: generator.to_string(),
         },
     }
+}
+
+/// A foot in the air is not held flat: the ankle relaxes part of the way toward the
+/// shin (pointed toes behind, flexed toes in a kick), as long as the toes stay above the
+/// floor. Planted feet (`lift` 0) stay flat.
+fn relaxed_ankle(
+    leg: &Leg,
+    pelvis_rot: &Rotation3<f64>,
+    sol: &crate::ik::LegSolution,
+    ankle_pos: &Vector3<f64>,
+    lift: f64,
+    floor_y: f64,
+) -> Rotation3<f64> {
+    let k = ANKLE_RELAX * (lift / ANKLE_RELAX_LIFT).clamp(0.0, 1.0);
+    if k <= 0.0 {
+        return sol.ankle;
+    }
+    let toe_y = |k: f64| {
+        let r = Rotation3::identity().slerp(&sol.ankle, 1.0 - k);
+        (ankle_pos + pelvis_rot * sol.hip * sol.knee * r * leg.ankle_to_foot).y
+    };
+    // Relax as far as the toes stay clear of the floor (toe height is monotonic in k
+    // over this range for a foot pointing down-and-forward).
+    let clear = floor_y + 0.005;
+    let k = if toe_y(k) >= clear {
+        k
+    } else if toe_y(0.0) < clear {
+        0.0
+    } else {
+        let (mut lo, mut hi) = (0.0, k);
+        for _ in 0..30 {
+            let mid = 0.5 * (lo + hi);
+            if toe_y(mid) >= clear {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    };
+    Rotation3::identity().slerp(&sol.ankle, 1.0 - k)
 }
 
 /// Finger joints (GCDance 22..51: left index, middle, pinky, ring, thumb × 3, then the

@@ -175,19 +175,20 @@ impl Rhythm {
         filled.dedup();
         let mut bounds: Vec<(f64, f64)> = Vec::new();
         for (i, &s) in filled.iter().enumerate() {
-            let e = filled
-                .get(i + 1)
-                .copied()
-                .unwrap_or(end.floor().max(s + 1.0));
+            let e = filled.get(i + 1).copied().unwrap_or(end.floor().max(s + 1.0));
             if e <= s {
                 continue;
             }
             match bounds.last_mut() {
-                Some(prev) if e - s < MIN_SEGMENT_BEATS || prev.1 - prev.0 < MIN_SEGMENT_BEATS => {
-                    prev.1 = e
-                }
+                // A short stretch joins the previous one...
+                Some(prev) if e - s < MIN_SEGMENT_BEATS => prev.1 = e,
                 _ => bounds.push((s, e)),
             }
+        }
+        // ...except a short pickup before the first phrase: the dancer waits in the
+        // ready pose and starts on the phrase.
+        if bounds.len() > 1 && bounds[0].1 - bounds[0].0 < MIN_SEGMENT_BEATS {
+            bounds.remove(0);
         }
         let raw: Vec<f64> = bounds
             .iter()
@@ -253,8 +254,12 @@ mod tests {
         let r = Rhythm::new(23.0, &beats, 120.0, &starts, &energy);
         let segs = &r.segments;
         assert_eq!(segs[0].start_beat, 0.0);
+        assert_eq!(segs[0].n_beats, 2.0);
         assert_eq!(segs[1].start_beat, 2.0);
         assert_eq!(segs[2].start_beat, 10.0);
+        // A one-beat pickup is not danced: the first move starts on the phrase.
+        let r = Rhythm::new(23.0, &beats, 120.0, &[1, 9, 17], &energy);
+        assert_eq!(r.segments[0].start_beat, 1.0);
         for w in segs.windows(2) {
             assert_eq!(w[0].start_beat + w[0].n_beats, w[1].start_beat);
         }

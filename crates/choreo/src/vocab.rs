@@ -433,10 +433,10 @@ fn street() -> Vec<Move> {
                     Pose {
                         left: WL,
                         right: Foot::at(0.08, 0.24).turned(0.4),
-                        chest: [0.05, 0.35, 0.0],
+                        chest: [0.05, 0.25, 0.0],
                         head: [0.0, 0.3, 0.0],
-                        l_arm: Arm::new(-0.2, -0.3, 0.4),
-                        r_arm: Arm::new(-0.2, -0.3, 0.4),
+                        l_arm: Arm::new(-0.3, -0.1, 0.6),
+                        r_arm: Arm::new(-0.3, -0.1, 0.6),
                         ..N
                     },
                 ),
@@ -455,10 +455,10 @@ fn street() -> Vec<Move> {
                     Pose {
                         left: Foot::at(-0.08, 0.24).turned(-0.4),
                         right: WR,
-                        chest: [0.05, -0.35, 0.0],
+                        chest: [0.05, -0.25, 0.0],
                         head: [0.0, -0.3, 0.0],
-                        l_arm: Arm::new(-0.2, -0.3, 0.4),
-                        r_arm: Arm::new(-0.2, -0.3, 0.4),
+                        l_arm: Arm::new(-0.3, -0.1, 0.6),
+                        r_arm: Arm::new(-0.3, -0.1, 0.6),
                         ..N
                     },
                 ),
@@ -798,7 +798,7 @@ fn chinese_classical() -> Vec<Move> {
                     2.0,
                     Pose {
                         left: Foot::at(0.14, 0.32).turned(0.3),
-                        drop: 0.15,
+                        drop: 0.1,
                         chest: [0.05, 0.3, 0.0],
                         head: [-0.1, 0.4, 0.0],
                         l_arm: Arm::new(1.2, 0.5, 0.5).wrist(-0.4),
@@ -810,7 +810,7 @@ fn chinese_classical() -> Vec<Move> {
                     4.0,
                     Pose {
                         left: Foot::at(0.14, 0.32).turned(0.3),
-                        drop: 0.17,
+                        drop: 0.11,
                         chest: [0.1, 0.35, -0.1],
                         head: [0.0, 0.6, 0.1],
                         l_arm: Arm::new(1.0, 0.7, 0.7).wrist(0.3),
@@ -839,7 +839,7 @@ fn chinese_classical() -> Vec<Move> {
                 (
                     0.0,
                     Pose {
-                        right: Foot::at(0.0, -0.22).lifted(0.12),
+                        right: Foot::at(0.0, -0.18).lifted(0.18),
                         hip: [0.0, 0.0, 0.1],
                         chest: [0.05, 0.1, -0.2],
                         head: [0.0, 0.2, 0.3],
@@ -861,7 +861,7 @@ fn chinese_classical() -> Vec<Move> {
                 (
                     4.0,
                     Pose {
-                        left: Foot::at(0.0, -0.22).lifted(0.12),
+                        left: Foot::at(0.0, -0.18).lifted(0.18),
                         hip: [0.0, 0.0, -0.1],
                         chest: [0.05, -0.1, 0.2],
                         head: [0.0, -0.2, -0.3],
