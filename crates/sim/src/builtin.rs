@@ -2,12 +2,14 @@
 //! against the servo table (with the joint to blame); acceleration, planted-foot slip,
 //! floor penetration, centre-of-mass margin and capsule self-collision from
 //! `dancebot_retarget::check` (one implementation of those, shared with the retargeter);
-//! static gravity torque per joint from the URDF masses against the servo's stall torque.
+//! the zero-moment point (cart-table model on the COM path) against the stance feet, since
+//! a COM inside the feet can still tip the robot when it accelerates; static gravity torque
+//! per joint from the URDF masses against the servo's stall torque.
 
 use std::time::Instant;
 
 use dancebot_retarget::external::nalgebra::{
-    Isometry3, Point3, Translation3, UnitQuaternion, Vector3,
+    Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector3,
 };
 use dancebot_retarget::{RetargetOptions, Robot, Trajectory};
 
@@ -102,6 +104,69 @@ impl MassModel {
     }
 }
 
+// Support-polygon geometry for the ZMP margin. The retargeter has the same two functions
+// (geometry.rs) but keeps them crate-private; switch to them once they are public.
+
+fn cross(o: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
+    (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
+}
+
+/// Convex hull, counter-clockwise (Andrew's monotone chain).
+fn convex_hull(points: &[Point2<f64>]) -> Vec<Point2<f64>> {
+    let mut p: Vec<Point2<f64>> = points.to_vec();
+    p.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    if p.len() < 3 {
+        return p;
+    }
+    let mut hull: Vec<Point2<f64>> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &Point2<f64>>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
+        for q in iter {
+            while hull.len() >= start + 2
+                && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], q) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(*q);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+/// Signed distance from `x` to the boundary of a CCW convex polygon: positive inside.
+fn signed_distance(poly: &[Point2<f64>], x: &Point2<f64>) -> f64 {
+    let n = poly.len();
+    if n == 0 {
+        return f64::NEG_INFINITY;
+    }
+    let mut inside = n >= 3;
+    let mut best = f64::INFINITY;
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        if cross(&a, &b, x) < 0.0 {
+            inside = false;
+        }
+        let ab = b - a;
+        let t = if ab.norm_squared() > 0.0 {
+            ((x - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        best = best.min((x - (a + ab * t)).norm());
+    }
+    if inside {
+        best
+    } else {
+        -best
+    }
+}
+
 fn base_pose(traj: &Trajectory, i: usize) -> Isometry3<f64> {
     let p = traj.base_position[i];
     let q = traj.base_orientation[i];
@@ -170,7 +235,14 @@ pub fn check_builtin(
         .iter()
         .map(|s| s.servo.torque_at(robot.supply_voltage_v))
         .collect();
-    let (mut tilt_max, mut torque_max) = (0.0f64, 0.0f64);
+    let (mut tilt_max, mut torque_max, mut zmp_min) = (0.0f64, 0.0f64, f64::INFINITY);
+    // Cart-table ZMP from the COM path; accelerations over ±40 ms so frame noise does not
+    // pass for dynamics.
+    let com: Vec<Point3<f64>> = (0..n)
+        .map(|i| robot.com(&base_pose(traj, i), &traj.angles[i]))
+        .collect();
+    let k = ((0.04 * traj.fps).round() as usize).max(1);
+    let h = k as f64 / traj.fps;
     let mut poses: Vec<Isometry3<f64>> = vec![Isometry3::identity(); mm.links.len()];
     for i in 0..n {
         let base = base_pose(traj, i);
@@ -190,6 +262,22 @@ pub fn check_builtin(
                     .any(|c| c.z < SUPPORT_HEIGHT_M);
             }
         }
+
+        let support: Vec<Point2<f64>> = (0..2)
+            .filter(|&s| stance[s])
+            .flat_map(|s| {
+                robot
+                    .sole_corners(&poses[mm.feet[s]], s)
+                    .map(|c| Point2::new(c.x, c.y))
+            })
+            .collect();
+        let acc = if i >= k && i + k < n {
+            (com[i + k].coords - 2.0 * com[i].coords + com[i - k].coords) / (h * h)
+        } else {
+            Vector3::zeros()
+        };
+        let zmp = Point2::new(com[i].x, com[i].y) - acc.xy() * (com[i].z / (9.81 + acc.z).max(0.1));
+        zmp_min = zmp_min.min(signed_distance(&convex_hull(&support), &zmp));
 
         // Static torque: a joint carries what hangs below it, or, on a stance leg, the
         // rest of the robot (shared between both legs in double support).
@@ -227,6 +315,7 @@ pub fn check_builtin(
     // No support at all comes back as -1 m, which the threshold catches.
     r.com_margin_mm_min = Some(fig.com_margin_min_m * 1000.0);
     r.penetration_mm_max = Some(fig.ground_penetration_mm_max);
+    r.zmp_margin_mm_min = Some(zmp_min.max(-1.0) * 1000.0);
     r.gravity_torque_fraction_max = Some(torque_max);
     let labels = ["limit", "speed", "gravity torque"];
     r.worst_joints = worst

@@ -29,6 +29,8 @@ pub struct Thresholds {
     pub self_collision_contacts: usize,
     /// The centre of mass must stay at least this far inside the support polygon (mm).
     pub com_margin_mm_min: f64,
+    /// The zero-moment point must stay at least this far inside the support polygon (mm).
+    pub zmp_margin_mm_min: f64,
     /// Deepest a sole corner may sink below the floor (mm).
     pub penetration_mm_max: f64,
     /// Joint positions may pass their limits by this much (deg) before it counts (rounding).
@@ -52,6 +54,7 @@ impl Default for Thresholds {
             torque_saturation_fraction: 0.10,
             self_collision_contacts: 0,
             com_margin_mm_min: 0.0,
+            zmp_margin_mm_min: 0.0,
             penetration_mm_max: 5.0,
             joint_limit_tolerance_deg: 0.05,
             speed_fraction_max: 1.0,
@@ -102,6 +105,8 @@ pub struct Report {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub com_margin_mm_min: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
+    pub zmp_margin_mm_min: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub penetration_mm_max: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gravity_torque_fraction_max: Option<f64>,
@@ -144,6 +149,7 @@ impl Report {
             speed_fraction_max: None,
             accel_fraction_max: None,
             com_margin_mm_min: None,
+            zmp_margin_mm_min: None,
             penetration_mm_max: None,
             gravity_torque_fraction_max: None,
             worst_joints: Vec::new(),
@@ -224,6 +230,17 @@ impl Report {
                 v.abs(),
                 if v < 0.0 { "outside" } else { "inside" },
                 t.com_margin_mm_min
+            ));
+        }
+        if let Some(v) = self
+            .zmp_margin_mm_min
+            .filter(|v| *v < t.zmp_margin_mm_min || v.is_nan())
+        {
+            f.push(format!(
+                "zero-moment point {:.1} mm {} the support polygon (need ≥ {:.1} mm inside): the robot would tip",
+                v.abs(),
+                if v < 0.0 { "outside" } else { "inside" },
+                t.zmp_margin_mm_min
             ));
         }
         if let Some(v) = over(self.penetration_mm_max, t.penetration_mm_max) {

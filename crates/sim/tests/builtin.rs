@@ -1,4 +1,4 @@
-use crate::common::{lean, planted, rest};
+use crate::common::{lean, planted, rest, sway};
 use dancebot_retarget::Robot;
 use dancebot_sim::{check_builtin, Backend, Thresholds};
 
@@ -126,4 +126,40 @@ fn wrong_joint_columns_are_an_error_naming_the_robot() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("sts18") && e.contains("joint columns"), "{e}");
+}
+
+#[test]
+fn a_fast_sway_with_the_com_inside_the_feet_fails_the_zmp_check() {
+    let robot = Robot::load("op3").unwrap();
+    let slow = check_builtin(
+        &sway(&robot, 0.06, 0.3, 4.0),
+        &robot,
+        &Thresholds::default(),
+    )
+    .unwrap();
+    assert!(slow.passed, "{:?}", slow.failures);
+    let fast = check_builtin(
+        &sway(&robot, 0.06, 3.0, 4.0),
+        &robot,
+        &Thresholds::default(),
+    )
+    .unwrap();
+    assert!(
+        fast.com_margin_mm_min.unwrap() > 0.0,
+        "COM stays inside: {fast:#?}"
+    );
+    assert!(
+        fast.speed_fraction_max.unwrap() < 1.0 && fast.accel_fraction_max.unwrap() < 1.0,
+        "{fast:#?}"
+    );
+    assert!(fast.zmp_margin_mm_min.unwrap() < 0.0, "{fast:#?}");
+    assert!(
+        !fast.passed
+            && fast
+                .failures
+                .iter()
+                .any(|f| f.contains("zero-moment point")),
+        "{:?}",
+        fast.failures
+    );
 }

@@ -66,6 +66,25 @@ pub fn rest(robot: &Robot, secs: f64) -> Trajectory {
     planted(robot, vec![robot.rest_pose.clone(); n], 30.0)
 }
 
+/// Both ankle pitches swing by `amp` rad at `hz` around the rest pose (feet planted).
+pub fn sway(robot: &Robot, amp: f64, hz: f64, secs: f64) -> Trajectory {
+    let fps = 50.0;
+    let n = (secs * fps) as usize;
+    let angles = (0..n)
+        .map(|k| {
+            let mut q = robot.rest_pose.clone();
+            let a = amp * (2.0 * std::f64::consts::PI * hz * k as f64 / fps).sin();
+            for (i, j) in robot.joints.iter().enumerate() {
+                if j.name.contains("ank") && j.name.contains("pitch") {
+                    q[i] += if robot.rest_pose[i] < 0.0 { -a } else { a };
+                }
+            }
+            q
+        })
+        .collect();
+    planted(robot, angles, fps)
+}
+
 /// Both ankle pitches ramp by `delta` rad (the same physical direction on both sides) over
 /// `ramp_s`, then hold: the body leans over the toes (or heels).
 pub fn lean(robot: &Robot, delta: f64, ramp_s: f64, secs: f64) -> Trajectory {
