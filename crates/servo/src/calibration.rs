@@ -106,6 +106,37 @@ pub fn check_bus(bus: &mut dyn ServoBus, robot: &Robot) -> Result<(), Calibratio
     }
 }
 
+/// Bus settings every servo should have (anchors §4c, LeRobot `configure_motors`): Return
+/// Delay 0 (2 µs instead of the factory 500 µs); on STS/SMS also Maximum_Acceleration and
+/// Acceleration 254 and Phase bit 4 cleared, so positions stay single-turn (0–4095,
+/// LeRobot issue #1296). Needs torque off (EEPROM); returns the settings written.
+pub fn configure(bus: &mut dyn ServoBus, robot: &Robot) -> Result<Vec<String>, CalibrationError> {
+    let mut done = Vec::new();
+    for j in &robot.joints {
+        let t = table_of(robot, j).map_err(|e| CalibrationError::Aborted(e.to_string()))?;
+        let id = j.motor_id;
+        bus.set_torque(&t, &[id], false)?;
+        bus.write(id, t.return_delay.addr, &[0])?;
+        if t.protocol == crate::table::Protocol::Feetech {
+            const PHASE: u16 = 18;
+            const MAX_ACCELERATION: u16 = 85;
+            const ACCELERATION: u16 = 41;
+            let phase = bus.read(id, PHASE, 1)?.data.first().copied().unwrap_or(0);
+            if phase & 0x10 != 0 {
+                bus.write(id, PHASE, &[phase & !0x10])?;
+                done.push(format!(
+                    "servo {id}: phase {phase:#04x} -> {:#04x} (single-turn)",
+                    phase & !0x10
+                ));
+            }
+            bus.write(id, MAX_ACCELERATION, &[254])?;
+            bus.write(id, ACCELERATION, &[254])?;
+        }
+        done.push(format!("servo {id}: return delay 0"));
+    }
+    Ok(done)
+}
+
 fn present_ticks(bus: &mut dyn ServoBus, robot: &Robot) -> Result<Vec<i32>, CalibrationError> {
     let mut out = Vec::with_capacity(robot.joints.len());
     for j in &robot.joints {
@@ -135,9 +166,8 @@ pub fn calibrate(
         )));
     }
     check_bus(bus, robot)?;
-    for j in &robot.joints {
-        let t = table_of(robot, j).map_err(|e| CalibrationError::Aborted(e.to_string()))?;
-        bus.set_torque(&t, &[j.motor_id], false)?;
+    for line in configure(bus, robot)? {
+        op.tell(&line);
     }
     op.tell("torque is off on every servo");
     op.wait("put the robot in its zero pose (every joint at URDF angle 0), then press Enter")?;

@@ -3,7 +3,16 @@
 //!
 //! Layers: [`protocol`] is pure bytes; [`ServoBus`] is the seam the player sees, implemented
 //! by [`DynamixelBus`] (through `dynamixel2`) and [`FeetechBus`] (over `serialport`); the
-//! [`emulator`] serves virtual servos on a pty with the same codecs.
+//! [`emulator`] serves virtual servos on a pty with the same codecs. The [`Player`] owns
+//! time and safety; [`calibration`] owns the per-robot zero offsets.
+//!
+//! ```
+//! use dancebot_servo::protocol::feetech;
+//! // Ping servo 1 (Feetech manual): FF FF 01 02 01 FB, and it decodes back.
+//! let frame = feetech::encode_ping(1);
+//! assert_eq!(frame, [0xFF, 0xFF, 0x01, 0x02, 0x01, 0xFB]);
+//! assert_eq!(feetech::decode_frame(&frame).unwrap().id, 1);
+//! ```
 
 pub mod bus;
 pub mod calibration;

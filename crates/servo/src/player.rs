@@ -304,9 +304,9 @@ pub fn clamp_goal(target: f64, prev: f64, limits: (f64, f64), max_step: f64) -> 
     t.clamp(prev - max_step, prev + max_step)
 }
 
+/// Consecutive failed cycles per joint.
 struct Monitor {
     failures: Vec<u32>,
-    last_error: Vec<String>,
 }
 
 pub struct Player<'a> {
@@ -343,23 +343,23 @@ impl<'a> Player<'a> {
                 opts.rate_hz
             )));
         }
-        if !(opts.speed_fraction > 0.0 && opts.speed_fraction <= 1.0)
-            || !(opts.ramp_speed_fraction > 0.0 && opts.ramp_speed_fraction <= 1.0)
-        {
+        // `contains` is false for NaN, so these reject it too.
+        let fraction = |v: f64| v > 0.0 && v <= 1.0;
+        if !fraction(opts.speed_fraction) || !fraction(opts.ramp_speed_fraction) {
             return Err(PlayError::Options(
                 "speed fractions must be in (0, 1]".into(),
             ));
         }
-        if !(opts.ramp_min_s >= 2.0) {
+        if !(2.0..=f64::MAX).contains(&opts.ramp_min_s) {
             return Err(PlayError::Options(format!(
                 "ramp of {} s is shorter than the 2 s minimum",
                 opts.ramp_min_s
             )));
         }
         if opts.max_failures == 0
-            || !(opts.max_step_rad > 0.0)
+            || !(f64::MIN_POSITIVE..=f64::MAX).contains(&opts.max_step_rad)
             || !opts.latency_s.is_finite()
-            || !(opts.start_delay_s >= 0.0)
+            || !(0.0..=f64::MAX).contains(&opts.start_delay_s)
         {
             return Err(PlayError::Options(
                 "max_failures, max_step_rad must be positive; latency finite; start delay ≥ 0"
@@ -374,7 +374,7 @@ impl<'a> Player<'a> {
                 robot.bus.as_str()
             )));
         }
-        if traj.angles.is_empty() || !(traj.fps > 0.0) {
+        if traj.angles.is_empty() || !(f64::MIN_POSITIVE..=f64::MAX).contains(&traj.fps) {
             return Err(PlayError::Trajectory {
                 robot: robot.name.clone(),
                 problem: "no frames or no frame rate".into(),
@@ -651,7 +651,6 @@ impl<'a> Player<'a> {
                     }
                     Err(e) => {
                         mon.failures[i] += 1;
-                        mon.last_error[i] = e.to_string();
                         if mon.failures[i] >= self.opts.max_failures {
                             let (cycles, last_error) = (mon.failures[i], e.to_string());
                             return Some(match e {
@@ -704,7 +703,6 @@ impl<'a> Player<'a> {
         self.log(format!("torque on; {b}"));
         let mut mon = Monitor {
             failures: vec![0; self.drives.len()],
-            last_error: vec![String::new(); self.drives.len()],
         };
 
         // Ramp-in: cosine blend from the present pose to the first frame.

@@ -517,6 +517,21 @@ mod tests {
         assert_eq!(scs.decode(scs.present_position, &[0x02, 0x00]), 512);
     }
 
+    proptest::proptest! {
+        #[test]
+        fn any_state_block_decodes_without_panic(block in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..40), status: u8) {
+            for t in all() {
+                let (_, len) = t.state_block();
+                let st = t.decode_state(9, &block, status);
+                proptest::prop_assert_eq!(st.is_some(), block.len() >= usize::from(len));
+                if let Some(s) = st {
+                    proptest::prop_assert!(s.voltage_v >= 0.0 && s.temperature_c >= 0.0);
+                    let _ = t.faults(s.fault_bits);
+                }
+            }
+        }
+    }
+
     #[test]
     fn xm_twos_complement() {
         let xm = by_name("XM430-W350").unwrap();

@@ -69,6 +69,16 @@ fn calibration_records_zero_and_direction_and_round_trips() {
         asked: 0,
     };
     let cal = calibrate(bus.as_mut(), &robot, &mut hands).unwrap();
+    {
+        // Configured on the way: return delay 0, single-turn phase, torque off.
+        let st = emu.state();
+        for s in &st.servos {
+            assert_eq!(s.read(7, 1).unwrap(), vec![0]);
+            assert_eq!(s.read(18, 1).unwrap()[0] & 0x10, 0);
+            assert_eq!(s.read(85, 1).unwrap(), vec![254]);
+            assert!(!s.torque_on());
+        }
+    }
     for (i, c) in cal.joints.iter().enumerate() {
         assert_eq!(c.zero_offset_ticks, zero[i].1 - 2048, "{}", c.name);
         let want = if i == 2 {

@@ -1,6 +1,7 @@
 //! Servo tests over the emulator's pseudo-terminal, with real bytes on the line.
 
 mod calibrate;
+mod codec;
 mod common;
 mod faults;
 mod play;

@@ -209,5 +209,56 @@ fn wrong_model_number_refuses_to_start() {
     assert!(emu.state().goals.is_empty(), "nothing may move");
 }
 
-#[allow(dead_code)]
-fn _clock_is_object_safe(_: Arc<dyn Clock>) {}
+/// The same dance on the real clock (60+ s of wall time, so not run by default): every
+/// goal matches the trajectory at one of the cycle times around its arrival.
+#[test]
+#[ignore]
+fn op3_sixty_second_dance_in_real_time() {
+    let robot = robot("op3");
+    let clock = Arc::new(dancebot_servo::RealClock::new());
+    let emu = emulator(&robot, &[], clock.clone());
+    let mut bus = open(&robot, &emu);
+    let traj = dance(&robot, 60.0);
+    let player = Player::new(
+        bus.as_mut(),
+        &robot,
+        &traj,
+        PlayOptions::default(),
+        clock.as_ref(),
+    )
+    .unwrap();
+    let mut music = None;
+    let report = player
+        .run(&traj, &AtomicBool::new(false), &mut |t| music = Some(t))
+        .unwrap();
+    assert_eq!(report.stop, StopCause::Finished);
+    let t0 = music.unwrap().as_secs_f64();
+    let dt = 0.02;
+    let st = emu.state();
+    for g in st
+        .goals
+        .iter()
+        .filter(|g| g.t.as_secs_f64() >= t0 && g.t.as_secs_f64() < report.stop_at_s)
+    {
+        let j = robot
+            .joints
+            .iter()
+            .find(|j| j.motor_id == g.motor_id)
+            .unwrap();
+        let col = traj.joint_index(&j.name).unwrap();
+        let k = ((g.t.as_secs_f64() - t0) / dt).floor();
+        let best = (-2..=1)
+            .map(|d| {
+                (j.rad_to_ticks(sample(&traj, col, ((k + f64::from(d)) * dt).max(0.0))) - g.ticks)
+                    .abs()
+            })
+            .min()
+            .unwrap();
+        assert!(
+            best <= 1,
+            "servo {} at {:?}: off by {best}",
+            g.motor_id,
+            g.t
+        );
+    }
+}

@@ -248,7 +248,12 @@ fn serve(
     }
 }
 
+/// Wait for the simulated wire: sleep the long part, spin the last millisecond.
 fn spin_until(t: Instant) {
+    let now = Instant::now();
+    if t > now + Duration::from_millis(2) {
+        std::thread::sleep(t - now - Duration::from_millis(1));
+    }
     while Instant::now() < t {
         std::hint::spin_loop();
     }
