@@ -149,7 +149,7 @@ def sts18():
     for side, s in (("left", 1), ("right", -1)):
         p.append(joint(f"{side}_hip_yaw", "torso", f"{side}_hip_yaw_link", (0, s * 0.04, 0), (0, 0, 1), (-0.6, 0.6)))
         p.append(link(f"{side}_hip_yaw_link", 0.03, (0, 0, -0.012), ("box", (0.03, 0.03, 0.012), (0, 0, -0.012)), collide=False))
-        roll = (-0.3, 0.6) if s > 0 else (-0.6, 0.3)
+        roll = (-0.5, 0.6) if s > 0 else (-0.6, 0.5)
         p.append(joint(f"{side}_hip_roll", f"{side}_hip_yaw_link", f"{side}_hip_roll_link", (0, 0, -0.025), (1, 0, 0), roll))
         p.append(link(f"{side}_hip_roll_link", 0.10, (0, 0, 0), ("box", (0.045, 0.035, 0.035), (0, 0, 0)), collide=False))
         p.append(joint(f"{side}_hip_pitch", f"{side}_hip_roll_link", f"{side}_thigh", (0, 0, 0), (0, 1, 0), (-1.6, 0.6)))

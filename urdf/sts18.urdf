@@ -197,7 +197,7 @@
     <child link="left_hip_roll_link"/>
     <origin xyz="0 0 -0.025" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.3" upper="0.6" effort="4.1" velocity="4.8"/>
+    <limit lower="-0.5" upper="0.6" effort="4.1" velocity="4.8"/>
   </joint>
   <link name="left_hip_roll_link">
     <inertial>
@@ -317,7 +317,7 @@
     <child link="right_hip_roll_link"/>
     <origin xyz="0 0 -0.025" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.6" upper="0.3" effort="4.1" velocity="4.8"/>
+    <limit lower="-0.6" upper="0.5" effort="4.1" velocity="4.8"/>
   </joint>
   <link name="right_hip_roll_link">
     <inertial>

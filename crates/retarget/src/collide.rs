@@ -26,7 +26,12 @@ impl Collider {
         let mut caps = Vec::new();
         for (li, l) in model.links.iter().enumerate() {
             for c in &l.capsules {
-                caps.push(LinkCapsule { link: li, a: c.a, b: c.b, radius: c.radius });
+                caps.push(LinkCapsule {
+                    link: li,
+                    a: c.a,
+                    b: c.b,
+                    radius: c.radius,
+                });
             }
         }
         let mut pairs = Vec::new();
@@ -36,7 +41,9 @@ impl Collider {
                 if a == b || model.tree_distance(a, b) <= 1 {
                     continue;
                 }
-                let touching = poses.iter().any(|p| distance(&caps[i], &caps[j], p).0 < min_dist);
+                let touching = poses
+                    .iter()
+                    .any(|p| distance(&caps[i], &caps[j], p).0 < min_dist);
                 if !touching {
                     pairs.push((i, j));
                 }
@@ -60,7 +67,11 @@ impl Collider {
 
 /// Surface distance between two capsules at link poses `poses`, with the closest points
 /// on their axes (world).
-pub(crate) fn distance(a: &LinkCapsule, b: &LinkCapsule, poses: &[Isometry3<f64>]) -> (f64, Point3<f64>, Point3<f64>) {
+pub(crate) fn distance(
+    a: &LinkCapsule,
+    b: &LinkCapsule,
+    poses: &[Isometry3<f64>],
+) -> (f64, Point3<f64>, Point3<f64>) {
     let pa = poses[a.link];
     let pb = poses[b.link];
     let (d, ca, cb) = segment_distance(&(pa * a.a), &(pa * a.b), &(pb * b.a), &(pb * b.b));

@@ -34,6 +34,11 @@ pub(crate) fn dip(alpha: &mut [f64], t: usize, to: f64, w: usize) {
 pub(crate) fn ratio_at(x: &[Vec<f64>], dofs: &[usize], b: &Bounds, t: usize) -> f64 {
     let mut r: f64 = 0.0;
     for &d in dofs {
+        // The clip starts from rest (as the player and the safety net assume).
+        if t == 0 && x.len() > 1 {
+            let a = (x[1][d] - x[0][d]).abs() / (b.dt * b.dt);
+            r = r.max(a / b.amax[d]);
+        }
         if t >= 1 {
             let v = (x[t][d] - x[t - 1][d]).abs() / b.dt;
             r = r.max(v / b.vmax[d]);
@@ -49,17 +54,31 @@ pub(crate) fn ratio_at(x: &[Vec<f64>], dofs: &[usize], b: &Bounds, t: usize) -> 
 /// Amplitude reduction of one chain around a slow baseline: `x = m + α (raw − m)` with
 /// α ≤ 1 lowered locally where speed or acceleration would exceed `headroom` × bounds.
 /// Joint limits hold by convexity (raw and m are inside the box). Returns α per frame.
-pub(crate) fn attenuate_chain(raw: &[Vec<f64>], out: &mut [Vec<f64>], dofs: &[usize], b: &Bounds, baseline_sigma: f64, window: usize, headroom: f64) -> Vec<f64> {
+pub(crate) fn attenuate_chain(
+    raw: &[Vec<f64>],
+    out: &mut [Vec<f64>],
+    dofs: &[usize],
+    b: &Bounds,
+    baseline_sigma: f64,
+    window: usize,
+    headroom: f64,
+    init: &[f64],
+) -> Vec<f64> {
     let n = raw.len();
     let base: Vec<Vec<f64>> = dofs
         .iter()
-        .map(|&d| crate::plan::baseline(&raw.iter().map(|r| r[d]).collect::<Vec<_>>(), baseline_sigma))
+        .map(|&d| {
+            crate::plan::baseline(
+                &raw.iter().map(|r| r[d]).collect::<Vec<_>>(),
+                baseline_sigma,
+            )
+        })
         .collect();
     // `req` collects the dips; the α actually used is its erosion then Gaussian smoothing,
     // which never exceeds `req` and has a continuous slope (kinks in α times a fast raw
     // signal would be acceleration spikes).
-    let mut req = vec![1.0; n];
-    let mut alpha = req.clone();
+    let mut req = init.to_vec();
+    let mut alpha = smooth_alpha(&req, window);
     for _ in 0..40 {
         for t in 0..n {
             for (k, &d) in dofs.iter().enumerate() {
@@ -153,15 +172,30 @@ mod tests {
     #[test]
     fn safety_net_bounds_a_step_and_passes_slow_motion_through() {
         let n = 200;
-        let mut x: Vec<Vec<f64>> = (0..n).map(|t| vec![if t < 50 { 0.0 } else { 1.0 }, 0.1 * (t as f64 * 0.05).sin()]).collect();
+        let mut x: Vec<Vec<f64>> = (0..n)
+            .map(|t| {
+                vec![
+                    if t < 50 { 0.0 } else { 1.0 },
+                    0.1 * (t as f64 * 0.05).sin(),
+                ]
+            })
+            .collect();
         let orig = x.clone();
-        let b = Bounds { lo: &[-1.0, -1.0], hi: &[0.9, 1.0], vmax: &[3.0, 3.0], amax: &[30.0, 30.0], dt: 0.02 };
+        let b = Bounds {
+            lo: &[-1.0, -1.0],
+            hi: &[0.9, 1.0],
+            vmax: &[3.0, 3.0],
+            amax: &[30.0, 30.0],
+            dt: 0.02,
+        };
         safety_net(&mut x, &b);
         for t in 1..n {
             for d in 0..2 {
                 assert!((x[t][d] - x[t - 1][d]).abs() / 0.02 <= 3.0 + 1e-9);
                 if t + 1 < n {
-                    assert!((x[t + 1][d] - 2.0 * x[t][d] + x[t - 1][d]).abs() / 4e-4 <= 30.0 + 1e-6);
+                    assert!(
+                        (x[t + 1][d] - 2.0 * x[t][d] + x[t - 1][d]).abs() / 4e-4 <= 30.0 + 1e-6
+                    );
                 }
                 assert!(x[t][d] >= -1.0 && x[t][d] <= [0.9, 1.0][d]);
             }
@@ -179,18 +213,34 @@ mod tests {
         // zero crossings (the timing) stay where they were.
         let n = 300;
         let dt = 0.02;
-        let raw: Vec<Vec<f64>> = (0..n).map(|t| vec![(t as f64 * dt * 3.0 * std::f64::consts::TAU).sin()]).collect();
+        let raw: Vec<Vec<f64>> = (0..n)
+            .map(|t| vec![(t as f64 * dt * 3.0 * std::f64::consts::TAU).sin()])
+            .collect();
         let mut out = raw.clone();
-        let b = Bounds { lo: &[-2.0], hi: &[2.0], vmax: &[3.0], amax: &[30.0], dt };
-        let alpha = attenuate_chain(&raw, &mut out, &[0], &b, 12.5, 12, 0.97);
+        let b = Bounds {
+            lo: &[-2.0],
+            hi: &[2.0],
+            vmax: &[3.0],
+            amax: &[30.0],
+            dt,
+        };
+        let alpha = attenuate_chain(&raw, &mut out, &[0], &b, 12.5, 12, 0.97, &vec![1.0; n]);
         assert!(alpha.iter().all(|&a| a <= 1.0 && a >= 0.0));
         for t in 1..n - 1 {
-            assert!(ratio_at(&out, &[0], &b, t) <= 0.97 + 1e-9, "t={t} r={} a={:?}", ratio_at(&out, &[0], &b, t), &alpha[..12]);
+            assert!(
+                ratio_at(&out, &[0], &b, t) <= 0.97 + 1e-9,
+                "t={t} r={} a={:?}",
+                ratio_at(&out, &[0], &b, t),
+                &alpha[..12]
+            );
         }
         for t in 20..n - 20 {
             if raw[t][0].signum() != raw[t + 1][0].signum() {
                 let (a, c) = (out[t][0], out[t + 1][0]);
-                assert!(a.signum() != c.signum() || a.abs() < 0.05 || c.abs() < 0.05, "t={t}");
+                assert!(
+                    a.signum() != c.signum() || a.abs() < 0.05 || c.abs() < 0.05,
+                    "t={t}"
+                );
             }
         }
     }

@@ -11,13 +11,21 @@ pub(crate) fn convex_hull(points: &[Point2<f64>]) -> Vec<Point2<f64>> {
     if p.len() < 3 {
         return p;
     }
-    let cross = |o: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>| (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+    let cross = |o: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>| {
+        (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
+    };
     let mut hull: Vec<Point2<f64>> = Vec::with_capacity(2 * p.len());
     for pass in 0..2 {
         let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &Point2<f64>>> = if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
+        let iter: Box<dyn Iterator<Item = &Point2<f64>>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
         for q in iter {
-            while hull.len() >= start + 2 && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], q) <= 0.0 {
+            while hull.len() >= start + 2
+                && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], q) <= 0.0
+            {
                 hull.pop();
             }
             hull.push(*q);
@@ -112,7 +120,12 @@ pub(crate) fn centroid(poly: &[Point2<f64>]) -> Point2<f64> {
 }
 
 /// Distance between segments p1–q1 and p2–q2 (Ericson, Real-Time Collision Detection 5.1.9).
-pub(crate) fn segment_distance(p1: &Point3<f64>, q1: &Point3<f64>, p2: &Point3<f64>, q2: &Point3<f64>) -> (f64, Point3<f64>, Point3<f64>) {
+pub(crate) fn segment_distance(
+    p1: &Point3<f64>,
+    q1: &Point3<f64>,
+    p2: &Point3<f64>,
+    q2: &Point3<f64>,
+) -> (f64, Point3<f64>, Point3<f64>) {
     let d1 = q1 - p1;
     let d2 = q2 - p2;
     let r = p1 - p2;
@@ -135,7 +148,11 @@ pub(crate) fn segment_distance(p1: &Point3<f64>, q1: &Point3<f64>, p2: &Point3<f
         } else {
             let b = d1.dot(&d2);
             let denom = a * e - b * b;
-            let mut s0 = if denom > eps { ((b * f - c * e) / denom).clamp(0.0, 1.0) } else { 0.0 };
+            let mut s0 = if denom > eps {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let mut t0 = (b * s0 + f) / e;
             if t0 < 0.0 {
                 t0 = 0.0;
@@ -180,13 +197,33 @@ mod tests {
     #[test]
     fn segment_distance_cases() {
         let o = Point3::origin();
-        let (d, _, _) = segment_distance(&o, &Point3::new(1.0, 0.0, 0.0), &Point3::new(0.5, 1.0, 0.0), &Point3::new(0.5, 2.0, 0.0));
+        let (d, _, _) = segment_distance(
+            &o,
+            &Point3::new(1.0, 0.0, 0.0),
+            &Point3::new(0.5, 1.0, 0.0),
+            &Point3::new(0.5, 2.0, 0.0),
+        );
         assert!((d - 1.0).abs() < 1e-12);
-        let (d, _, _) = segment_distance(&o, &Point3::new(1.0, 0.0, 0.0), &Point3::new(0.0, 1.0, 0.0), &Point3::new(1.0, 1.0, 0.0));
+        let (d, _, _) = segment_distance(
+            &o,
+            &Point3::new(1.0, 0.0, 0.0),
+            &Point3::new(0.0, 1.0, 0.0),
+            &Point3::new(1.0, 1.0, 0.0),
+        );
         assert!((d - 1.0).abs() < 1e-12);
-        let (d, _, _) = segment_distance(&o, &Point3::new(1.0, 0.0, 0.0), &Point3::new(2.0, 0.0, 0.0), &Point3::new(3.0, 0.0, 0.0));
+        let (d, _, _) = segment_distance(
+            &o,
+            &Point3::new(1.0, 0.0, 0.0),
+            &Point3::new(2.0, 0.0, 0.0),
+            &Point3::new(3.0, 0.0, 0.0),
+        );
         assert!((d - 1.0).abs() < 1e-12);
-        let (d, _, _) = segment_distance(&Point3::new(0.0, -1.0, 0.0), &Point3::new(0.0, 1.0, 0.0), &Point3::new(-1.0, 0.0, 0.5), &Point3::new(1.0, 0.0, 0.5));
+        let (d, _, _) = segment_distance(
+            &Point3::new(0.0, -1.0, 0.0),
+            &Point3::new(0.0, 1.0, 0.0),
+            &Point3::new(-1.0, 0.0, 0.5),
+            &Point3::new(1.0, 0.0, 0.5),
+        );
         assert!((d - 0.5).abs() < 1e-12);
     }
 }

@@ -35,19 +35,36 @@ pub(crate) struct HMeasures {
 }
 
 pub(crate) fn validate(view: &SegmentView, what: &str) -> Result<(), RetargetError> {
-    let bad = |problem: String| RetargetError::Motion { what: what.to_string(), problem };
+    let bad = |problem: String| RetargetError::Motion {
+        what: what.to_string(),
+        problem,
+    };
     if !(view.fps.is_finite() && view.fps > 0.0) {
-        return Err(bad(format!("frame rate {} is not a positive number", view.fps)));
+        return Err(bad(format!(
+            "frame rate {} is not a positive number",
+            view.fps
+        )));
     }
     if view.frames.len() < 2 {
-        return Err(bad(format!("{} frames; at least 2 are needed", view.frames.len())));
+        return Err(bad(format!(
+            "{} frames; at least 2 are needed",
+            view.frames.len()
+        )));
     }
     for (t, f) in view.frames.iter().enumerate() {
         for (s, seg) in f.segments.iter().enumerate() {
             let q = seg.rotation.quaternion();
-            let ok = seg.start.iter().chain(seg.end.iter()).chain(q.coords.iter()).all(|v| v.is_finite());
+            let ok = seg
+                .start
+                .iter()
+                .chain(seg.end.iter())
+                .chain(q.coords.iter())
+                .all(|v| v.is_finite());
             if !ok {
-                return Err(bad(format!("frame {t}, segment {:?}: NaN or infinite value", dancebot_motion::SEGMENTS[s])));
+                return Err(bad(format!(
+                    "frame {t}, segment {:?}: NaN or infinite value",
+                    dancebot_motion::SEGMENTS[s]
+                )));
             }
         }
     }
@@ -77,7 +94,9 @@ fn raw_features(view: &SegmentView) -> Vec<HFrame> {
             let g = |s: Segment| f.get(s);
             let pelvis_rot = g(Segment::Pelvis).rotation;
             let chest_rot = g(Segment::Chest).rotation;
-            let torso = pelvis_rot.try_slerp(&chest_rot, 0.5, 1e-9).unwrap_or(pelvis_rot);
+            let torso = pelvis_rot
+                .try_slerp(&chest_rot, 0.5, 1e-9)
+                .unwrap_or(pelvis_rot);
             let inv = torso.inverse();
             let local = |s: Segment| inv * dir(&g(s).start, &g(s).end);
             HFrame {
@@ -88,10 +107,16 @@ fn raw_features(view: &SegmentView) -> Vec<HFrame> {
                     [local(Segment::LeftUpperArm), local(Segment::LeftLowerArm)],
                     [local(Segment::RightUpperArm), local(Segment::RightLowerArm)],
                 ],
-                leg: [[local(Segment::LeftThigh), local(Segment::LeftShin)], [local(Segment::RightThigh), local(Segment::RightShin)]],
+                leg: [
+                    [local(Segment::LeftThigh), local(Segment::LeftShin)],
+                    [local(Segment::RightThigh), local(Segment::RightShin)],
+                ],
                 ankle: [g(Segment::LeftFoot).start, g(Segment::RightFoot).start],
                 toe: [g(Segment::LeftFoot).end, g(Segment::RightFoot).end],
-                foot_yaw: [yaw_of(&g(Segment::LeftFoot).rotation), yaw_of(&g(Segment::RightFoot).rotation)],
+                foot_yaw: [
+                    yaw_of(&g(Segment::LeftFoot).rotation),
+                    yaw_of(&g(Segment::RightFoot).rotation),
+                ],
                 contact: [f.contact[0] as u8 as f64, f.contact[1] as u8 as f64],
             }
         })
@@ -111,7 +136,10 @@ pub(crate) fn measure(view: &SegmentView) -> HMeasures {
     let mut lows = Vec::new();
     let mut all_lows = Vec::new();
     for f in &view.frames {
-        for (side, seg) in [Segment::LeftFoot, Segment::RightFoot].into_iter().enumerate() {
+        for (side, seg) in [Segment::LeftFoot, Segment::RightFoot]
+            .into_iter()
+            .enumerate()
+        {
             let p = f.get(seg);
             let low = p.start.z.min(p.end.z);
             all_lows.push(low);
@@ -120,22 +148,54 @@ pub(crate) fn measure(view: &SegmentView) -> HMeasures {
             }
         }
     }
-    let ground_z = if lows.len() >= 4 { percentile(lows, 0.5) } else { percentile(all_lows, 0.02) };
+    let ground_z = if lows.len() >= 4 {
+        percentile(lows, 0.5)
+    } else {
+        percentile(all_lows, 0.02)
+    };
     let mut ankle = Vec::new();
     for f in &view.frames {
-        for (side, seg) in [Segment::LeftFoot, Segment::RightFoot].into_iter().enumerate() {
+        for (side, seg) in [Segment::LeftFoot, Segment::RightFoot]
+            .into_iter()
+            .enumerate()
+        {
             if f.contact[side] {
                 ankle.push(f.get(seg).start.z - ground_z);
             }
         }
     }
-    let ankle_height = if ankle.is_empty() { 0.05 } else { percentile(ankle, 0.5).max(0.0) };
-    let len = |s: Segment| percentile(view.frames.iter().map(|f| (f.get(s).end - f.get(s).start).norm()).collect(), 0.5);
-    let leg_length = (len(Segment::LeftThigh) + len(Segment::LeftShin) + len(Segment::RightThigh) + len(Segment::RightShin)) / 2.0
+    let ankle_height = if ankle.is_empty() {
+        0.05
+    } else {
+        percentile(ankle, 0.5).max(0.0)
+    };
+    let len = |s: Segment| {
+        percentile(
+            view.frames
+                .iter()
+                .map(|f| (f.get(s).end - f.get(s).start).norm())
+                .collect(),
+            0.5,
+        )
+    };
+    let leg_length = (len(Segment::LeftThigh)
+        + len(Segment::LeftShin)
+        + len(Segment::RightThigh)
+        + len(Segment::RightShin))
+        / 2.0
         + ankle_height;
-    let stand = percentile(view.frames.iter().map(|f| f.get(Segment::Pelvis).start.z - ground_z).collect(), 0.9);
+    let stand = percentile(
+        view.frames
+            .iter()
+            .map(|f| f.get(Segment::Pelvis).start.z - ground_z)
+            .collect(),
+        0.9,
+    );
     let hip_width = percentile(
-        view.frames.iter().map(|f| (f.get(Segment::LeftThigh).start - f.get(Segment::RightThigh).start).norm()).collect(),
+        view.frames
+            .iter()
+            .map(|f| (f.get(Segment::LeftThigh).start - f.get(Segment::RightThigh).start).norm())
+            .collect(),
         0.5,
     );
     HMeasures {
@@ -173,7 +233,9 @@ pub(crate) fn resample(view: &SegmentView, fps: f64, sigma_s: f64) -> Vec<HFrame
             let mut qh = nalgebra::Vector4::zeros();
             let mut yaw = [nalgebra::Vector2::zeros(); 2];
             let ref_t = raw[ci.clamp(0, n_in as isize - 1) as usize].torso.coords;
-            let ref_h = raw[ci.clamp(0, n_in as isize - 1) as usize].head_in_torso.coords;
+            let ref_h = raw[ci.clamp(0, n_in as isize - 1) as usize]
+                .head_in_torso
+                .coords;
             for (i, f) in raw.iter().enumerate().take(hi + 1).skip(lo) {
                 let w = (-0.5 * ((i as f64 - c) / sigma).powi(2)).exp();
                 wsum += w;
@@ -195,7 +257,13 @@ pub(crate) fn resample(view: &SegmentView, fps: f64, sigma_s: f64) -> Vec<HFrame
                 let b = f.head_in_torso.coords;
                 qh += if b.dot(&ref_h) < 0.0 { -b } else { b } * w;
             }
-            let unit = |v: Vector3<f64>| if v.norm() > 1e-9 { v.normalize() } else { -Vector3::z() };
+            let unit = |v: Vector3<f64>| {
+                if v.norm() > 1e-9 {
+                    v.normalize()
+                } else {
+                    -Vector3::z()
+                }
+            };
             let quat = |v: nalgebra::Vector4<f64>| {
                 if v.norm() > 1e-12 {
                     UnitQuaternion::from_quaternion(nalgebra::Quaternion::from(v))
@@ -207,8 +275,14 @@ pub(crate) fn resample(view: &SegmentView, fps: f64, sigma_s: f64) -> Vec<HFrame
                 pelvis: Point3::from(pelvis / wsum),
                 torso: quat(qt),
                 head_in_torso: quat(qh),
-                arm: [[unit(arm[0][0]), unit(arm[0][1])], [unit(arm[1][0]), unit(arm[1][1])]],
-                leg: [[unit(leg[0][0]), unit(leg[0][1])], [unit(leg[1][0]), unit(leg[1][1])]],
+                arm: [
+                    [unit(arm[0][0]), unit(arm[0][1])],
+                    [unit(arm[1][0]), unit(arm[1][1])],
+                ],
+                leg: [
+                    [unit(leg[0][0]), unit(leg[0][1])],
+                    [unit(leg[1][0]), unit(leg[1][1])],
+                ],
                 ankle: [Point3::from(ankle[0] / wsum), Point3::from(ankle[1] / wsum)],
                 toe: [Point3::from(toe[0] / wsum), Point3::from(toe[1] / wsum)],
                 foot_yaw: [yaw[0].y.atan2(yaw[0].x), yaw[1].y.atan2(yaw[1].x)],

@@ -25,7 +25,9 @@ impl ChainPath {
 
     /// Position in `joints` of the joint whose child is `link` (the link must be on the path).
     pub fn index_of_link(&self, model: &Model, link: usize) -> Option<usize> {
-        self.joints.iter().position(|&j| model.joints[j].child_link == link)
+        self.joints
+            .iter()
+            .position(|&j| model.joints[j].child_link == link)
     }
 }
 
@@ -34,13 +36,26 @@ impl ChainPath {
 pub(crate) enum Goal {
     /// A point on the link after path element `at` (offset in that link's frame) at `pos`,
     /// and that link's orientation at `rot` (weighted by `rot_scale_m` metres per radian).
-    Pose { at: usize, offset: Vector3<f64>, pos: Point3<f64>, rot: UnitQuaternion<f64>, rot_scale_m: f64 },
+    Pose {
+        at: usize,
+        offset: Vector3<f64>,
+        pos: Point3<f64>,
+        rot: UnitQuaternion<f64>,
+        rot_scale_m: f64,
+    },
     /// Two points (each on the link after its path element) at two positions.
-    Points { a: (usize, Point3<f64>), b: (usize, Point3<f64>) },
+    Points {
+        a: (usize, Point3<f64>),
+        b: (usize, Point3<f64>),
+    },
     /// Only the orientation of the link after `at`.
     Orientation { at: usize, rot: UnitQuaternion<f64> },
     /// Move a point on the link after `at` (offset in its frame) to `pos`, nothing else.
-    Point { at: usize, offset: Vector3<f64>, pos: Point3<f64> },
+    Point {
+        at: usize,
+        offset: Vector3<f64>,
+        pos: Point3<f64>,
+    },
 }
 
 /// Result of a solve: remaining position error (m) and orientation error (rad).
@@ -56,7 +71,12 @@ pub(crate) struct Limits<'a> {
 }
 
 /// Frames of every path element for the chain's joint values in `q` (torso frame).
-fn path_frames(model: &Model, path: &ChainPath, q: &[f64], out: &mut [Isometry3<f64>; 16]) -> usize {
+fn path_frames(
+    model: &Model,
+    path: &ChainPath,
+    q: &[f64],
+    out: &mut [Isometry3<f64>; 16],
+) -> usize {
     let mut t = Isometry3::identity();
     for (k, &ji) in path.joints.iter().enumerate() {
         let j = &model.joints[ji];
@@ -71,7 +91,14 @@ fn path_frames(model: &Model, path: &ChainPath, q: &[f64], out: &mut [Isometry3<
 
 /// Solves in place; `q` holds all of the robot's joints (profile order), only this
 /// chain's entries change. Returns the residual after at most `iters` steps.
-pub(crate) fn solve(model: &Model, path: &ChainPath, goal: &Goal, q: &mut [f64], lim: &Limits, iters: usize) -> Residual {
+pub(crate) fn solve(
+    model: &Model,
+    path: &ChainPath,
+    goal: &Goal,
+    q: &mut [f64],
+    lim: &Limits,
+    iters: usize,
+) -> Residual {
     let mut frames = [Isometry3::identity(); 16];
     let n = path.dofs.len().min(MAX_DOF);
     let lambda2 = 1e-6;
@@ -81,7 +108,12 @@ pub(crate) fn solve(model: &Model, path: &ChainPath, goal: &Goal, q: &mut [f64],
         let mut r = Vector6::zeros();
         let mut jac: SMatrix<f64, 6, MAX_DOF> = SMatrix::zeros();
         // Fill one 3-row block: positional error of a point attached after element `at`.
-        let mut point_rows = |row: usize, at: usize, x: Point3<f64>, target: Point3<f64>, r: &mut Vector6<f64>, jac: &mut SMatrix<f64, 6, MAX_DOF>| {
+        let mut point_rows = |row: usize,
+                              at: usize,
+                              x: Point3<f64>,
+                              target: Point3<f64>,
+                              r: &mut Vector6<f64>,
+                              jac: &mut SMatrix<f64, 6, MAX_DOF>| {
             let e = target - x;
             r.fixed_rows_mut::<3>(row).copy_from(&e);
             let mut col = 0;
@@ -91,14 +123,20 @@ pub(crate) fn solve(model: &Model, path: &ChainPath, goal: &Goal, q: &mut [f64],
                     if col < MAX_DOF && k <= at {
                         let a = frames[k].rotation * axis.into_inner();
                         let p = Point3::from(frames[k].translation.vector);
-                        jac.fixed_slice_mut::<3, 1>(row, col).copy_from(&a.cross(&(x - p)));
+                        jac.fixed_slice_mut::<3, 1>(row, col)
+                            .copy_from(&a.cross(&(x - p)));
                     }
                     col += 1;
                 }
             }
             e.norm()
         };
-        let mut rot_rows = |row: usize, at: usize, target: &UnitQuaternion<f64>, scale: f64, r: &mut Vector6<f64>, jac: &mut SMatrix<f64, 6, MAX_DOF>| {
+        let mut rot_rows = |row: usize,
+                            at: usize,
+                            target: &UnitQuaternion<f64>,
+                            scale: f64,
+                            r: &mut Vector6<f64>,
+                            jac: &mut SMatrix<f64, 6, MAX_DOF>| {
             let e = (target * frames[at].rotation.inverse()).scaled_axis();
             r.fixed_rows_mut::<3>(row).copy_from(&(e * scale));
             let mut col = 0;
@@ -107,7 +145,8 @@ pub(crate) fn solve(model: &Model, path: &ChainPath, goal: &Goal, q: &mut [f64],
                 if let Some(axis) = j.axis {
                     if col < MAX_DOF && k <= at {
                         let a = frames[k].rotation * axis.into_inner();
-                        jac.fixed_slice_mut::<3, 1>(row, col).copy_from(&(a * scale));
+                        jac.fixed_slice_mut::<3, 1>(row, col)
+                            .copy_from(&(a * scale));
                     }
                     col += 1;
                 }
@@ -115,7 +154,13 @@ pub(crate) fn solve(model: &Model, path: &ChainPath, goal: &Goal, q: &mut [f64],
             e.norm()
         };
         match *goal {
-            Goal::Pose { at, offset, pos, rot, rot_scale_m } => {
+            Goal::Pose {
+                at,
+                offset,
+                pos,
+                rot,
+                rot_scale_m,
+            } => {
                 let x = frames[at] * Point3::from(offset);
                 res.pos_m = point_rows(0, at, x, pos, &mut r, &mut jac);
                 res.rot_rad = rot_rows(3, at, &rot, rot_scale_m, &mut r, &mut jac);

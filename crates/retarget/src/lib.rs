@@ -32,11 +32,11 @@ mod solve;
 mod trajectory;
 
 pub use error::RetargetError;
+pub use pfc::pfc;
 pub use proportions::Proportions;
+pub use report::{check, AttenuatedSpan, CheckFigures, LowerBodyLimits, RetargetReport};
 pub use robot::{shipped_robots, Foot, JointSpec, Robot, SafeStop};
 pub use servo::{BusKind, Rating, ServoModel, SERVO_TABLE};
-pub use pfc::pfc;
-pub use report::{check, AttenuatedSpan, CheckFigures, RetargetReport};
 pub use solve::{retarget, RetargetOptions, Retargeted};
 pub use trajectory::{Provenance, Trajectory};
 

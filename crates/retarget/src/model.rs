@@ -111,9 +111,7 @@ impl Model {
             let com = pose_iso(&l.inertial.origin) * Point3::origin();
             let mut capsules = Vec::new();
             for c in &l.collision {
-                if let Some(cap) = capsule_of(&c.geometry, &pose_iso(&c.origin)) {
-                    capsules.push(cap);
-                }
+                capsules.extend(capsules_of(&c.geometry, &pose_iso(&c.origin)));
             }
             links.push(Link {
                 name: l.name.clone(),
@@ -298,30 +296,53 @@ fn check_inertia(i: &Matrix3<f64>) -> Result<(), String> {
     Ok(())
 }
 
-/// One capsule per collision shape: cylinders and capsules map exactly, a box becomes a
-/// capsule along its longest side with the larger remaining half-extent as radius, a
-/// sphere a zero-length capsule. Meshes are skipped (this project ships simple shapes).
-fn capsule_of(g: &urdf_rs::Geometry, link_from_shape: &Isometry3<f64>) -> Option<Capsule> {
-    let (half, radius, axis) = match g {
+/// Capsules per collision shape: cylinders and capsules map exactly, a sphere is a
+/// zero-length capsule; a box becomes one capsule along its longest side (radius: the
+/// larger remaining half-extent), or, for a flat plate like a sole (width more than twice
+/// its thickness), two thin capsules along its long edges. Meshes are skipped (this
+/// project ships simple shapes).
+fn capsules_of(g: &urdf_rs::Geometry, link_from_shape: &Isometry3<f64>) -> Vec<Capsule> {
+    let cap = |axis: Vector3<f64>, half: f64, center: Vector3<f64>, radius: f64| Capsule {
+        a: link_from_shape * Point3::from(center - axis * half),
+        b: link_from_shape * Point3::from(center + axis * half),
+        radius,
+    };
+    match g {
         urdf_rs::Geometry::Cylinder { radius, length }
         | urdf_rs::Geometry::Capsule { radius, length } => {
-            ((length / 2.0 - radius).max(0.0), *radius, Vector3::z())
+            vec![cap(
+                Vector3::z(),
+                (length / 2.0 - radius).max(0.0),
+                Vector3::zeros(),
+                *radius,
+            )]
         }
-        urdf_rs::Geometry::Sphere { radius } => (0.0, *radius, Vector3::z()),
+        urdf_rs::Geometry::Sphere { radius } => {
+            vec![cap(Vector3::z(), 0.0, Vector3::zeros(), *radius)]
+        }
         urdf_rs::Geometry::Box { size } => {
             let s = size.0;
-            let k = (0..3).max_by(|&a, &b| s[a].total_cmp(&s[b])).unwrap_or(0);
-            let others: Vec<f64> = (0..3).filter(|&i| i != k).map(|i| s[i] / 2.0).collect();
-            let r = others.iter().cloned().fold(0.0, f64::max);
-            let mut ax = Vector3::zeros();
-            ax[k] = 1.0;
-            ((s[k] / 2.0 - r).max(0.0), r, ax)
+            let mut idx = [0usize, 1, 2];
+            idx.sort_by(|&a, &b| s[b].total_cmp(&s[a]));
+            let [l, w, h] = idx;
+            let unit = |k: usize| {
+                let mut v = Vector3::zeros();
+                v[k] = 1.0;
+                v
+            };
+            if s[w] > 2.0 * s[h] {
+                let r = s[h] / 2.0;
+                let off = s[w] / 2.0 - r;
+                let half = (s[l] / 2.0 - r).max(0.0);
+                vec![
+                    cap(unit(l), half, unit(w) * off, r),
+                    cap(unit(l), half, -unit(w) * off, r),
+                ]
+            } else {
+                let r = s[w] / 2.0;
+                vec![cap(unit(l), (s[l] / 2.0 - r).max(0.0), Vector3::zeros(), r)]
+            }
         }
-        urdf_rs::Geometry::Mesh { .. } => return None,
-    };
-    Some(Capsule {
-        a: link_from_shape * Point3::from(-axis * half),
-        b: link_from_shape * Point3::from(axis * half),
-        radius,
-    })
+        urdf_rs::Geometry::Mesh { .. } => Vec::new(),
+    }
 }

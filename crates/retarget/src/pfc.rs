@@ -11,7 +11,7 @@
 use crate::human::HFrame;
 use crate::robot::Robot;
 use crate::trajectory::Trajectory;
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Quaternion};
+use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion};
 
 /// PFC of a clip: per frame root position and two points per foot (ankle, toe), z-up.
 /// Foot speeds are horizontal displacements per frame (as EDGE), the root acceleration's
@@ -49,7 +49,10 @@ pub fn pfc(root: &[Point3<f64>], feet: &[[[Point3<f64>; 2]; 2]]) -> f64 {
 /// PFC of the (resampled) human input.
 pub(crate) fn pfc_human(h: &[HFrame], _fps: f64) -> f64 {
     let root: Vec<Point3<f64>> = h.iter().map(|f| f.pelvis).collect();
-    let feet: Vec<[[Point3<f64>; 2]; 2]> = h.iter().map(|f| [[f.ankle[0], f.toe[0]], [f.ankle[1], f.toe[1]]]).collect();
+    let feet: Vec<[[Point3<f64>; 2]; 2]> = h
+        .iter()
+        .map(|f| [[f.ankle[0], f.toe[0]], [f.ankle[1], f.toe[1]]])
+        .collect();
     pfc(&root, &feet)
 }
 

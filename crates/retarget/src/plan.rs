@@ -27,11 +27,18 @@ pub(crate) struct PlanKnobs {
 /// foot only for at least `min_swing` frames, and only with time to shift its weight.
 pub(crate) fn detect_swings(h: &[HFrame], k: &PlanKnobs) -> Vec<Swing> {
     let n = h.len();
-    let mut c: Vec<[bool; 2]> = h.iter().map(|f| [f.contact[0] >= 0.5, f.contact[1] >= 0.5]).collect();
+    let mut c: Vec<[bool; 2]> = h
+        .iter()
+        .map(|f| [f.contact[0] >= 0.5, f.contact[1] >= 0.5])
+        .collect();
     // Flight frames: the lower foot stays down.
     for (t, ct) in c.iter_mut().enumerate() {
         if !ct[0] && !ct[1] {
-            let lower = if h[t].ankle[0].z <= h[t].ankle[1].z { 0 } else { 1 };
+            let lower = if h[t].ankle[0].z <= h[t].ankle[1].z {
+                0
+            } else {
+                1
+            };
             ct[lower] = true;
         }
     }
@@ -44,7 +51,11 @@ pub(crate) fn detect_swings(h: &[HFrame], k: &PlanKnobs) -> Vec<Swing> {
                 while t < n && !c[t][side] {
                     t += 1;
                 }
-                runs.push(Swing { side, start: s, end: t - 1 });
+                runs.push(Swing {
+                    side,
+                    start: s,
+                    end: t - 1,
+                });
             } else {
                 t += 1;
             }
@@ -55,7 +66,9 @@ pub(crate) fn detect_swings(h: &[HFrame], k: &PlanKnobs) -> Vec<Swing> {
     let mut merged: Vec<Swing> = Vec::new();
     for r in runs {
         if let Some(last) = merged.iter_mut().rev().find(|m| m.side == r.side) {
-            if r.start <= last.end + k.min_stance && !overlaps_other(&c, r.side, last.end + 1, r.start) {
+            if r.start <= last.end + k.min_stance
+                && !overlaps_other(&c, r.side, last.end + 1, r.start)
+            {
                 last.end = r.end;
                 continue;
             }
@@ -70,7 +83,11 @@ pub(crate) fn detect_swings(h: &[HFrame], k: &PlanKnobs) -> Vec<Swing> {
         }
         if let Some(prev) = out.last() {
             let gap = s.start as isize - prev.end as isize - 1;
-            let need = if prev.side == s.side { k.min_stance } else { k.lead + k.lag };
+            let need = if prev.side == s.side {
+                k.min_stance
+            } else {
+                k.lead + k.lag
+            };
             if gap < need as isize {
                 continue;
             }
@@ -137,7 +154,11 @@ pub(crate) fn build(h: &[HFrame], swings: &[Swing], k: &StepKnobs) -> Plan {
         Rotation2::new(-k.nominal[other].yaw) * (k.nominal[side].xy - k.nominal[other].xy)
     };
     let mut t = 0;
-    for sw in swings.iter().chain(std::iter::once(&Swing { side: 0, start: n, end: n })) {
+    for sw in swings.iter().chain(std::iter::once(&Swing {
+        side: 0,
+        start: n,
+        end: n,
+    })) {
         while t < sw.start.min(n) {
             feet[t] = cur;
             t += 1;
@@ -155,11 +176,18 @@ pub(crate) fn build(h: &[HFrame], swings: &[Swing], k: &StepKnobs) -> Plan {
         let rel_h0 = Vector2::new(0.0, side_sign * k.human_hip_width);
         let r0 = nominal_rel(a);
         let mut rel = r0 + (rel_h - rel_h0) * k.leg_scale;
-        rel.x = rel.x.clamp(r0.x - 0.3 * k.robot_leg, r0.x + 0.3 * k.robot_leg);
-        let lat = (rel.y * side_sign).clamp(r0.y * side_sign, r0.y * side_sign + 0.25 * k.robot_leg);
+        rel.x = rel
+            .x
+            .clamp(r0.x - 0.2 * k.robot_leg, r0.x + 0.2 * k.robot_leg);
+        let lat =
+            (rel.y * side_sign).clamp(r0.y * side_sign, r0.y * side_sign + 0.15 * k.robot_leg);
         rel.y = lat * side_sign;
         let rel = r0 + (rel - r0) * alpha;
-        let yaw_rel = if k.has_yaw { wrap(hb.foot_yaw[a] - hb.foot_yaw[b]).clamp(-0.35, 0.35) * alpha } else { 0.0 };
+        let yaw_rel = if k.has_yaw {
+            wrap(hb.foot_yaw[a] - hb.foot_yaw[b]).clamp(-0.25, 0.25) * alpha
+        } else {
+            0.0
+        };
         let base = cur[b];
         let p1 = FootPose {
             xy: base.xy + Rotation2::new(base.yaw) * rel,
@@ -192,8 +220,12 @@ pub(crate) fn build(h: &[HFrame], swings: &[Swing], k: &StepKnobs) -> Plan {
     }
     // Support targets: the stance foot during a swing and `lead`/`lag` frames around it,
     // else the middle of both feet; then smoothed, so the weight shifts before lift-off.
-    let mut support_raw: Vec<Point2<f64>> = (0..n).map(|t| Point2::from((feet[t][0].xy.coords + feet[t][1].xy.coords) / 2.0)).collect();
-    let mut human_raw: Vec<Point2<f64>> = (0..n).map(|t| Point2::from((h[t].ankle[0].xy().coords + h[t].ankle[1].xy().coords) / 2.0)).collect();
+    let mut support_raw: Vec<Point2<f64>> = (0..n)
+        .map(|t| Point2::from((feet[t][0].xy.coords + feet[t][1].xy.coords) / 2.0))
+        .collect();
+    let mut human_raw: Vec<Point2<f64>> = (0..n)
+        .map(|t| Point2::from((h[t].ankle[0].xy().coords + h[t].ankle[1].xy().coords) / 2.0))
+        .collect();
     for sw in swings {
         let b = 1 - sw.side;
         let lo = sw.start.saturating_sub(k.lead);
@@ -208,11 +240,20 @@ pub(crate) fn build(h: &[HFrame], swings: &[Swing], k: &StepKnobs) -> Plan {
     let heading = feet
         .iter()
         .map(|f| {
-            let v = Vector2::new(f[0].yaw.cos() + f[1].yaw.cos(), f[0].yaw.sin() + f[1].yaw.sin());
+            let v = Vector2::new(
+                f[0].yaw.cos() + f[1].yaw.cos(),
+                f[0].yaw.sin() + f[1].yaw.sin(),
+            );
             v.y.atan2(v.x)
         })
         .collect();
-    Plan { stance, feet, support, heading, human_support }
+    Plan {
+        stance,
+        feet,
+        support,
+        heading,
+        human_support,
+    }
 }
 
 pub(crate) fn smooth_points(p: &[Point2<f64>], sigma: f64) -> Vec<Point2<f64>> {
@@ -257,7 +298,9 @@ fn smooth_padded(x: &[f64], sigma: f64, pad: Option<(f64, f64)>) -> Vec<f64> {
         return x.to_vec();
     }
     let half = (3.0 * sigma).ceil() as isize;
-    let w: Vec<f64> = (-half..=half).map(|d| (-0.5 * (d as f64 / sigma).powi(2)).exp()).collect();
+    let w: Vec<f64> = (-half..=half)
+        .map(|d| (-0.5 * (d as f64 / sigma).powi(2)).exp())
+        .collect();
     (0..n)
         .map(|t| {
             let mut s = 0.0;
@@ -288,5 +331,12 @@ fn smooth_padded(x: &[f64], sigma: f64, pad: Option<(f64, f64)>) -> Vec<f64> {
 /// Minimum over a window of `w` frames either side.
 pub(crate) fn sliding_min(x: &[f64], w: usize) -> Vec<f64> {
     let n = x.len();
-    (0..n).map(|t| x[t.saturating_sub(w)..(t + w + 1).min(n)].iter().cloned().fold(f64::INFINITY, f64::min)).collect()
+    (0..n)
+        .map(|t| {
+            x[t.saturating_sub(w)..(t + w + 1).min(n)]
+                .iter()
+                .cloned()
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect()
 }

@@ -67,6 +67,23 @@ pub struct RetargetReport {
     /// PFC (EDGE) of the human input and of the robot (robot judged at human size).
     pub pfc_human: f64,
     pub pfc_robot: f64,
+    /// Frames that needed lower-body attenuation in the first full pass, by reason.
+    pub lower_body_limits: LowerBodyLimits,
+    /// Lower-body passes run (each re-solves the clip with the reduced amplitude).
+    pub lower_body_passes: usize,
+}
+
+/// Why lower-body frames were infeasible before attenuation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct LowerBodyLimits {
+    /// A planted or swinging foot out of the leg's reach (or only reachable past a limit).
+    pub reach: usize,
+    /// COM projection closer than the margin to the support polygon's edge.
+    pub balance: usize,
+    /// Leg joint speed or acceleration over the bound.
+    pub speed_accel: usize,
+    /// Leg capsules closer than the minimum distance.
+    pub leg_collision: usize,
 }
 
 /// Physical figures of a trajectory on a robot.
@@ -104,8 +121,16 @@ pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures
     let n = t.frames();
     let dt = 1.0 / t.fps;
     let nj = robot.joints.len();
-    let vmax: Vec<f64> = robot.joints.iter().map(|j| j.servo.speed_at(robot.supply_voltage_v) * o.speed_fraction).collect();
-    let amax: Vec<f64> = robot.joints.iter().map(|j| j.servo.max_accel_rad_s2 * o.accel_fraction).collect();
+    let vmax: Vec<f64> = robot
+        .joints
+        .iter()
+        .map(|j| j.servo.speed_at(robot.supply_voltage_v) * o.speed_fraction)
+        .collect();
+    let amax: Vec<f64> = robot
+        .joints
+        .iter()
+        .map(|j| j.servo.max_accel_rad_s2 * o.accel_fraction)
+        .collect();
     let (mut lv, mut sv, mut av) = (0, 0, 0);
     let (mut sr, mut ar): (f64, f64) = (0.0, 0.0);
     for i in 0..n {
@@ -147,7 +172,10 @@ pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures
     let mut anchor: [Option<[Point3<f64>; 4]>; 2] = [None, None];
     for i in 0..n {
         let poses = m.fk(&base_of(t, i), &t.angles[i]);
-        let corners = [c.feet[0].corners(&poses[c.feet[0].link]), c.feet[1].corners(&poses[c.feet[1].link])];
+        let corners = [
+            c.feet[0].corners(&poses[c.feet[0].link]),
+            c.feet[1].corners(&poses[c.feet[1].link]),
+        ];
         let mut low = f64::INFINITY;
         for s in 0..2 {
             for p in &corners[s] {
@@ -159,7 +187,9 @@ pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures
                 continue;
             }
             for cap in &l.capsules {
-                low = low.min((poses[li] * cap.a).z - cap.radius).min((poses[li] * cap.b).z - cap.radius);
+                low = low
+                    .min((poses[li] * cap.a).z - cap.radius)
+                    .min((poses[li] * cap.b).z - cap.radius);
             }
         }
         pen = pen.max(-low * 1000.0);
@@ -173,7 +203,8 @@ pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures
                 match &anchor[s] {
                     Some(a) => {
                         for (p, q) in corners[s].iter().zip(a) {
-                            slip = slip.max(((p.x - q.x).powi(2) + (p.y - q.y).powi(2)).sqrt() * 1000.0);
+                            slip = slip
+                                .max(((p.x - q.x).powi(2) + (p.y - q.y).powi(2)).sqrt() * 1000.0);
                         }
                     }
                     None => anchor[s] = Some(corners[s]),
@@ -210,11 +241,17 @@ pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures
 
 /// Mean and max angle (deg) between human and robot limb directions in their torso frames
 /// (upper arm, forearm, thigh, shank on both sides).
-pub(crate) fn tracking_error(t: &Trajectory, robot: &Robot, h: &[HFrame], setup: &Setup) -> (f64, f64) {
+pub(crate) fn tracking_error(
+    t: &Trajectory,
+    robot: &Robot,
+    h: &[HFrame],
+    setup: &Setup,
+) -> (f64, f64) {
     let m = &robot.model;
     let c = &robot.chains;
     let (mut sum, mut max, mut cnt) = (0.0, 0.0f64, 0usize);
-    let jpos = |poses: &[Isometry3<f64>], j: usize| poses[m.joints[j].child_link] * Point3::origin();
+    let jpos =
+        |poses: &[Isometry3<f64>], j: usize| poses[m.joints[j].child_link] * Point3::origin();
     for i in 0..t.frames().min(h.len()) {
         let poses = m.fk(&Isometry3::identity(), &t.angles[i]);
         for s in 0..2 {
@@ -226,12 +263,20 @@ pub(crate) fn tracking_error(t: &Trajectory, robot: &Robot, h: &[HFrame], setup:
             let hip = jpos(&poses, leg.hip_joint);
             let knee = jpos(&poses, leg.mid_joint);
             let ankle = jpos(&poses, leg.end_joint);
-            for (a, b, hd) in [(sh, el, h[i].arm[s][0]), (el, hand, h[i].arm[s][1]), (hip, knee, h[i].leg[s][0]), (knee, ankle, h[i].leg[s][1])] {
+            for (a, b, hd) in [
+                (sh, el, h[i].arm[s][0]),
+                (el, hand, h[i].arm[s][1]),
+                (hip, knee, h[i].leg[s][0]),
+                (knee, ankle, h[i].leg[s][1]),
+            ] {
                 let d = b - a;
                 if d.norm() < 1e-9 {
                     continue;
                 }
-                let ang = (d.normalize().dot(&hd)).clamp(-1.0, 1.0).acos().to_degrees();
+                let ang = (d.normalize().dot(&hd))
+                    .clamp(-1.0, 1.0)
+                    .acos()
+                    .to_degrees();
                 sum += ang;
                 max = max.max(ang);
                 cnt += 1;

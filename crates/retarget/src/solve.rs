@@ -21,11 +21,13 @@ use crate::geometry::{convex_hull, project_inside, signed_distance};
 use crate::human;
 use crate::ik::{self, ChainPath, Goal, Limits, MAX_DOF};
 use crate::plan::{self, FootPose, PlanKnobs, StepKnobs, Swing};
-use crate::report::{self, AttenuatedSpan, RetargetReport};
+use crate::report::{self, AttenuatedSpan, LowerBodyLimits, RetargetReport};
 use crate::robot::Robot;
 use crate::trajectory::{Provenance, Trajectory};
 use dancebot_motion::SegmentView;
-use nalgebra::{Isometry3, Point2, Point3, Rotation2, Translation3, UnitQuaternion, Vector2, Vector3};
+use nalgebra::{
+    Isometry3, Point2, Point3, Rotation2, Translation3, UnitQuaternion, Vector2, Vector3,
+};
 
 /// Knobs of the solve. Defaults are the documented behaviour; every constraint is on.
 #[derive(Debug, Clone, PartialEq)]
@@ -88,7 +90,10 @@ impl RetargetOptions {
             if v.is_finite() && v >= lo && v <= hi {
                 Ok(())
             } else {
-                Err(RetargetError::Option { option: name.into(), problem: format!("{v} is outside [{lo}, {hi}]") })
+                Err(RetargetError::Option {
+                    option: name.into(),
+                    problem: format!("{v} is outside [{lo}, {hi}]"),
+                })
             }
         };
         check("fps", self.fps, 5.0, 500.0)?;
@@ -103,7 +108,10 @@ impl RetargetOptions {
         check("min_stance_s", self.min_stance_s, 0.0, 5.0)?;
         check("weight_shift_s", self.weight_shift_s, 0.05, 2.0)?;
         if let Some(b) = self.beats_s.iter().find(|b| !b.is_finite() || **b < 0.0) {
-            return Err(RetargetError::Option { option: "beats_s".into(), problem: format!("{b} is not a time") });
+            return Err(RetargetError::Option {
+                option: "beats_s".into(),
+                problem: format!("{b} is not a time"),
+            });
         }
         Ok(())
     }
@@ -153,15 +161,34 @@ impl<'r> Setup<'r> {
                 Ok(())
             }
         };
-        let legs = [ChainPath::to_link(m, c.legs[0].end_link), ChainPath::to_link(m, c.legs[1].end_link)];
-        let arms = [ChainPath::to_link(m, c.arms[0].end_link), ChainPath::to_link(m, c.arms[1].end_link)];
+        let legs = [
+            ChainPath::to_link(m, c.legs[0].end_link),
+            ChainPath::to_link(m, c.legs[1].end_link),
+        ];
+        let arms = [
+            ChainPath::to_link(m, c.arms[0].end_link),
+            ChainPath::to_link(m, c.arms[1].end_link),
+        ];
         for p in legs.iter().chain(arms.iter()) {
             too_long(p, "limb")?;
         }
-        let at = |p: &ChainPath, link: usize| p.index_of_link(m, link).unwrap_or(p.joints.len() - 1);
-        let foot_at = [at(&legs[0], c.legs[0].end_link), at(&legs[1], c.legs[1].end_link)];
-        let hand_at = [at(&arms[0], c.arms[0].end_link), at(&arms[1], c.arms[1].end_link)];
-        let elbow_at = [0, 1].map(|s| arms[s].joints.iter().position(|&j| j == c.arms[s].mid_joint).unwrap_or(0));
+        let at =
+            |p: &ChainPath, link: usize| p.index_of_link(m, link).unwrap_or(p.joints.len() - 1);
+        let foot_at = [
+            at(&legs[0], c.legs[0].end_link),
+            at(&legs[1], c.legs[1].end_link),
+        ];
+        let hand_at = [
+            at(&arms[0], c.arms[0].end_link),
+            at(&arms[1], c.arms[1].end_link),
+        ];
+        let elbow_at = [0, 1].map(|s| {
+            arms[s]
+                .joints
+                .iter()
+                .position(|&j| j == c.arms[s].mid_joint)
+                .unwrap_or(0)
+        });
         let head = match &c.head {
             Some((dofs, link)) if !dofs.is_empty() => {
                 let p = ChainPath::to_link(m, *link);
@@ -202,14 +229,19 @@ impl<'r> Setup<'r> {
         let has_yaw = legs.iter().all(|p| {
             p.joints.iter().any(|&j| {
                 let jj = &m.joints[j];
-                jj.axis.map(|a| (poses0[jj.child_link].rotation * a.into_inner()).z.abs() > 0.9).unwrap_or(false)
+                jj.axis
+                    .map(|a| (poses0[jj.child_link].rotation * a.into_inner()).z.abs() > 0.9)
+                    .unwrap_or(false)
             })
         });
         let shoulder0 = [c.arms[0].root0, c.arms[1].root0];
         let hand0 = [0, 1].map(|s| poses0[c.arms[s].end_link] * Point3::origin());
         let upper_len = [0, 1].map(|s| (c.arms[s].mid0 - c.arms[s].root0).norm());
         let fore_len = [0, 1].map(|s| (hand0[s] - c.arms[s].mid0).norm());
-        let head_rot0 = head.as_ref().map(|(p, a)| ik::frame_at(m, p, &q0, *a).rotation).unwrap_or_default();
+        let head_rot0 = head
+            .as_ref()
+            .map(|(p, a)| ik::frame_at(m, p, &q0, *a).rotation)
+            .unwrap_or_default();
         let mut leg_links = vec![false; m.links.len()];
         for p in &legs {
             for &j in &p.joints {
@@ -258,7 +290,10 @@ impl<'r> Setup<'r> {
         for (i, v) in q.iter_mut().enumerate() {
             *v = v.clamp(setup.lo[i], setup.hi[i]);
         }
-        let base = Isometry3::from_parts(Translation3::new(0.0, 0.0, z_nominal), UnitQuaternion::identity());
+        let base = Isometry3::from_parts(
+            Translation3::new(0.0, 0.0, z_nominal),
+            UnitQuaternion::identity(),
+        );
         for s in 0..2 {
             setup.solve_leg(s, &base, &nominal_feet[s], &mut q, 200);
         }
@@ -272,11 +307,21 @@ impl<'r> Setup<'r> {
     }
 
     pub fn foot_link_pose(&self, s: usize, f: &FootPose) -> Isometry3<f64> {
-        let sole = Isometry3::from_parts(Translation3::new(f.xy.x, f.xy.y, f.z), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), f.yaw));
+        let sole = Isometry3::from_parts(
+            Translation3::new(f.xy.x, f.xy.y, f.z),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), f.yaw),
+        );
         sole * self.sole_to_link[s]
     }
 
-    pub fn solve_leg(&self, s: usize, base: &Isometry3<f64>, f: &FootPose, q: &mut [f64], iters: usize) -> ik::Residual {
+    pub fn solve_leg(
+        &self,
+        s: usize,
+        base: &Isometry3<f64>,
+        f: &FootPose,
+        q: &mut [f64],
+        iters: usize,
+    ) -> ik::Residual {
         let t = base.inverse() * self.foot_link_pose(s, f);
         let goal = Goal::Pose {
             at: self.foot_at[s],
@@ -285,11 +330,27 @@ impl<'r> Setup<'r> {
             rot: t.rotation,
             rot_scale_m: 0.05,
         };
-        ik::solve(&self.robot.model, &self.legs[s], &goal, q, &Limits { lo: &self.lo, hi: &self.hi }, iters)
+        ik::solve(
+            &self.robot.model,
+            &self.legs[s],
+            &goal,
+            q,
+            &Limits {
+                lo: &self.lo,
+                hi: &self.hi,
+            },
+            iters,
+        )
     }
 
     fn bounds(&self) -> Bounds<'_> {
-        Bounds { lo: &self.lo, hi: &self.hi, vmax: &self.vmax, amax: &self.amax, dt: self.dt }
+        Bounds {
+            lo: &self.lo,
+            hi: &self.hi,
+            vmax: &self.vmax,
+            amax: &self.amax,
+            dt: self.dt,
+        }
     }
 }
 
@@ -315,7 +376,13 @@ fn rz(a: f64) -> UnitQuaternion<f64> {
 
 /// Robot base orientation: the human torso relative to the human's feet heading, scaled
 /// by `alpha`, tilt clamped, placed on the robot's feet heading.
-fn base_rotation(torso: &UnitQuaternion<f64>, psi_h: f64, psi_r: f64, alpha: f64, has_yaw: bool) -> UnitQuaternion<f64> {
+fn base_rotation(
+    torso: &UnitQuaternion<f64>,
+    psi_h: f64,
+    psi_r: f64,
+    alpha: f64,
+    has_yaw: bool,
+) -> UnitQuaternion<f64> {
     let rel = rz(-psi_h) * torso;
     let z = rel * Vector3::z();
     let tilt = UnitQuaternion::rotation_between(&Vector3::z(), &z).unwrap_or_default();
@@ -323,10 +390,14 @@ fn base_rotation(torso: &UnitQuaternion<f64>, psi_h: f64, psi_r: f64, alpha: f64
     let yaw = yaw_part.scaled_axis().z;
     let mut sa = tilt.scaled_axis() * alpha;
     let ang = sa.norm();
-    if ang > 0.3 {
-        sa *= 0.3 / ang;
+    if ang > 0.2 {
+        sa *= 0.2 / ang;
     }
-    let yaw = if has_yaw { (yaw * alpha).clamp(-0.4, 0.4) } else { 0.0 };
+    let yaw = if has_yaw {
+        (yaw * alpha).clamp(-0.4, 0.4)
+    } else {
+        0.0
+    };
     rz(psi_r) * UnitQuaternion::from_scaled_axis(sa) * rz(yaw)
 }
 
@@ -344,8 +415,16 @@ pub struct Retargeted {
 /// Retargets a human clip to `robot`. Errors on unusable input (NaN, < 2 frames, bad
 /// frame rate) or options; otherwise always returns a trajectory inside the joint limits,
 /// speeds and accelerations, with the report saying where amplitude was reduced.
-pub fn retarget(view: &SegmentView, robot: &Robot, o: &RetargetOptions) -> Result<Retargeted, RetargetError> {
-    let what = if o.source.is_empty() { "motion".to_string() } else { o.source.clone() };
+pub fn retarget(
+    view: &SegmentView,
+    robot: &Robot,
+    o: &RetargetOptions,
+) -> Result<Retargeted, RetargetError> {
+    let what = if o.source.is_empty() {
+        "motion".to_string()
+    } else {
+        o.source.clone()
+    };
     o.validate()?;
     human::validate(view, &what)?;
     let setup = Setup::new(robot, o)?;
@@ -362,17 +441,40 @@ pub fn retarget(view: &SegmentView, robot: &Robot, o: &RetargetOptions) -> Resul
     // ---- upper body: raw IK, then amplitude reduction per chain -------------------------
     let mut raw = vec![setup.q_nominal.clone(); n];
     let mut q = setup.q_nominal.clone();
-    let lim = Limits { lo: &setup.lo, hi: &setup.hi };
+    let lim = Limits {
+        lo: &setup.lo,
+        hi: &setup.hi,
+    };
     for t in 0..n {
         for s in 0..2 {
             let e = setup.shoulder0[s] + h[t].arm[s][0] * setup.upper_len[s];
             let w = e + h[t].arm[s][1] * setup.fore_len[s];
-            let goal = Goal::Points { a: (setup.elbow_at[s], e), b: (setup.hand_at[s], w) };
-            ik::solve(&robot.model, &setup.arms[s], &goal, &mut q, &lim, if t == 0 { 60 } else { 12 });
+            let goal = Goal::Points {
+                a: (setup.elbow_at[s], e),
+                b: (setup.hand_at[s], w),
+            };
+            ik::solve(
+                &robot.model,
+                &setup.arms[s],
+                &goal,
+                &mut q,
+                &lim,
+                if t == 0 { 60 } else { 12 },
+            );
         }
         if let Some((p, at)) = &setup.head {
-            let goal = Goal::Orientation { at: *at, rot: h[t].head_in_torso * setup.head_rot0 };
-            ik::solve(&robot.model, p, &goal, &mut q, &lim, if t == 0 { 60 } else { 10 });
+            let goal = Goal::Orientation {
+                at: *at,
+                rot: h[t].head_in_torso * setup.head_rot0,
+            };
+            ik::solve(
+                &robot.model,
+                p,
+                &goal,
+                &mut q,
+                &lim,
+                if t == 0 { 60 } else { 10 },
+            );
         }
         push_arms_clear(&setup, &Isometry3::identity(), &mut q);
         raw[t].copy_from_slice(&q);
@@ -386,8 +488,30 @@ pub fn retarget(view: &SegmentView, robot: &Robot, o: &RetargetOptions) -> Resul
     if let Some((p, _)) = &setup.head {
         chains_upper.push(("head".into(), p.dofs.clone()));
     }
+    // Every part fades in from the nominal pose over the first half second and back out
+    // over the last: the robot starts and ends at rest.
+    let fade = frames(0.5).max(1);
+    let ramp: Vec<f64> = (0..n)
+        .map(|t| {
+            let e = t.min(n - 1 - t) as f64 / fade as f64;
+            if e >= 1.0 {
+                1.0
+            } else {
+                0.5 - 0.5 * (std::f64::consts::PI * e).cos()
+            }
+        })
+        .collect();
     for (name, dofs) in &chains_upper {
-        let a = attenuate_chain(&raw, &mut out, dofs, &b, 0.3 * fps, frames(0.25).max(2), headroom);
+        let a = attenuate_chain(
+            &raw,
+            &mut out,
+            dofs,
+            &b,
+            0.3 * fps,
+            frames(0.25).max(2),
+            headroom,
+            &ramp,
+        );
         upper_alpha.push((name.clone(), a));
     }
 
@@ -401,21 +525,34 @@ pub fn retarget(view: &SegmentView, robot: &Robot, o: &RetargetOptions) -> Resul
     let mut swings: Vec<Swing> = plan::detect_swings(&h, &knobs);
     let detected_steps = swings.len();
     let psi_h: Vec<f64> = {
-        let c: Vec<f64> = h.iter().map(|f| (unit2(f.foot_yaw[0]) + unit2(f.foot_yaw[1])).x).collect();
-        let s: Vec<f64> = h.iter().map(|f| (unit2(f.foot_yaw[0]) + unit2(f.foot_yaw[1])).y).collect();
+        let c: Vec<f64> = h
+            .iter()
+            .map(|f| (unit2(f.foot_yaw[0]) + unit2(f.foot_yaw[1])).x)
+            .collect();
+        let s: Vec<f64> = h
+            .iter()
+            .map(|f| (unit2(f.foot_yaw[0]) + unit2(f.foot_yaw[1])).y)
+            .collect();
         let (c, s) = (plan::smooth(&c, 0.3 * fps), plan::smooth(&s, 0.3 * fps));
         c.iter().zip(&s).map(|(c, s)| s.atan2(*c)).collect()
     };
-    let pelvis_h: Vec<f64> = plan::smooth(&h.iter().map(|f| f.pelvis.z - hm.ground_z).collect::<Vec<_>>(), 0.05 * fps);
-    let mut alpha = vec![1.0; n];
-    let mut req_lower = vec![1.0; n];
+    let pelvis_h: Vec<f64> = plan::smooth(
+        &h.iter()
+            .map(|f| f.pelvis.z - hm.ground_z)
+            .collect::<Vec<_>>(),
+        0.05 * fps,
+    );
+    let mut req_lower = ramp.clone();
+    let mut alpha = crate::filter::smooth_alpha(&req_lower, frames(0.3).max(2));
     let win = frames(0.3).max(2);
     let mut legs_q = vec![setup.q_nominal.clone(); n];
     let mut bases = vec![Isometry3::identity(); n];
     let mut plan_out = None;
     let mut leg_res = vec![ik::Residual::default(); n];
     let mut offsets = vec![Vector2::zeros(); n];
-    for iter in 0..14 {
+    let mut first_reasons = LowerBodyLimits::default();
+    let mut passes = 0;
+    for iter in 0..24 {
         let p = plan::build(
             &h,
             &swings,
@@ -443,7 +580,8 @@ pub fn retarget(view: &SegmentView, robot: &Robot, o: &RetargetOptions) -> Resul
             let a = alpha[t];
             let rot = base_rotation(&h[t].torso, psi_h[t], p.heading[t], a, setup.has_yaw);
             let drop = (hm.stand_pelvis_height - pelvis_h[t]).max(0.0) * leg_scale;
-            let mut z = (setup.z_nominal - a * drop).max(setup.z_straight - 0.35 * robot.proportions.leg_length_m);
+            let mut z = (setup.z_nominal - a * drop)
+                .max(setup.z_straight - 0.35 * robot.proportions.leg_length_m);
             let poly = support_polygon(&setup, &p.feet[t], p.stance[t]);
             let sway_h = Rotation2::new(-psi_h[t]) * (h[t].pelvis.xy() - p.human_support[t]);
             let mut sway = Rotation2::new(p.heading[t]) * sway_h * leg_scale;
@@ -451,7 +589,8 @@ pub fn retarget(view: &SegmentView, robot: &Robot, o: &RetargetOptions) -> Resul
             if sway.norm() > cap {
                 sway *= cap / sway.norm();
             }
-            let com_target = project_inside(&poly, &(p.support[t] + sway * a), o.com_margin_m + 0.003);
+            let com_target =
+                project_inside(&poly, &(p.support[t] + sway * a), o.com_margin_m + 0.003);
             let xy = com_target.coords + offsets[t];
             // Keep both legs within reach: cap the base height over each foot's ankle.
             for s in 0..2 {
@@ -468,7 +607,10 @@ pub fn retarget(view: &SegmentView, robot: &Robot, o: &RetargetOptions) -> Resul
             zs.push(z);
         }
         // Erode then smooth: the result never exceeds any frame's cap, and is smooth.
-        let zs = plan::smooth(&plan::sliding_min(&zs, frames(0.15).max(1)), (0.05 * fps).max(0.5));
+        let zs = plan::smooth(
+            &plan::sliding_min(&zs, frames(0.15).max(1)),
+            (0.05 * fps).max(0.5),
+        );
         let mut q = out[0].clone();
         for (i, v) in setup.q_nominal.iter().enumerate() {
             if setup.legs[0].dofs.contains(&i) || setup.legs[1].dofs.contains(&i) {
@@ -476,6 +618,7 @@ pub fn retarget(view: &SegmentView, robot: &Robot, o: &RetargetOptions) -> Resul
             }
         }
         let mut bad = vec![false; n];
+        let mut reasons = LowerBodyLimits::default();
         let mut actual = vec![Vector2::zeros(); n];
         for t in 0..n {
             for i in 0..nj {
@@ -486,21 +629,40 @@ pub fn retarget(view: &SegmentView, robot: &Robot, o: &RetargetOptions) -> Resul
             let base = Isometry3::from_parts(Translation3::new(xys[t].x, xys[t].y, zs[t]), rots[t]);
             let mut res = [ik::Residual::default(); 2];
             for s in 0..2 {
-                res[s] = setup.solve_leg(s, &base, &p.feet[t][s], &mut q, if t == 0 { 80 } else { 20 });
+                res[s] = setup.solve_leg(
+                    s,
+                    &base,
+                    &p.feet[t][s],
+                    &mut q,
+                    if t == 0 { 80 } else { 20 },
+                );
             }
             let poses = robot.model.fk(&base, &q);
             let com = robot.model.com(&poses);
             actual[t] = base.translation.vector.xy() - com.xy().coords;
             let margin = signed_distance(&polys[t], &com.xy());
-            leg_res[t] = ik::Residual { pos_m: res[0].pos_m.max(res[1].pos_m), rot_rad: res[0].rot_rad.max(res[1].rot_rad) };
-            if leg_res[t].pos_m > 1e-3 || leg_res[t].rot_rad > 0.02 || margin < o.com_margin_m - 5e-4 {
+            leg_res[t] = ik::Residual {
+                pos_m: res[0].pos_m.max(res[1].pos_m),
+                rot_rad: res[0].rot_rad.max(res[1].rot_rad),
+            };
+            if leg_res[t].pos_m > 1e-3 || leg_res[t].rot_rad > 0.02 {
                 bad[t] = true;
+                reasons.reach += 1;
+            }
+            if margin < o.com_margin_m - 5e-4 {
+                bad[t] = true;
+                reasons.balance += 1;
             }
             if let Some(c) = &setup.collider {
                 for &(i, j) in &c.pairs {
                     let (li, lj) = (c.caps[i].link, c.caps[j].link);
-                    if setup.leg_links[li] && setup.leg_links[lj] && crate::collide::distance(&c.caps[i], &c.caps[j], &poses).0 < o.min_link_distance_m {
+                    if setup.leg_links[li]
+                        && setup.leg_links[lj]
+                        && crate::collide::distance(&c.caps[i], &c.caps[j], &poses).0
+                            < o.min_link_distance_m
+                    {
                         bad[t] = true;
+                        reasons.leg_collision += 1;
                     }
                 }
             }
@@ -510,14 +672,24 @@ pub fn retarget(view: &SegmentView, robot: &Robot, o: &RetargetOptions) -> Resul
         }
         // The COM sits `offset` from the base; follow its slow part next pass.
         offsets = smooth_vec2(&actual, (0.06 * fps).max(0.5));
-        let leg_dofs: Vec<usize> = setup.legs[0].dofs.iter().chain(&setup.legs[1].dofs).copied().collect();
-        for t in 1..n {
+        let leg_dofs: Vec<usize> = setup.legs[0]
+            .dofs
+            .iter()
+            .chain(&setup.legs[1].dofs)
+            .copied()
+            .collect();
+        for t in 0..n {
             if ratio_at(&legs_q, &leg_dofs, &b, t) > headroom {
                 bad[t] = true;
-                bad[t - 1] = true;
+                bad[t.saturating_sub(1)] = true;
+                reasons.speed_accel += 1;
             }
         }
         plan_out = Some(p);
+        if iter == 1 {
+            first_reasons = reasons;
+        }
+        passes = iter + 1;
         if !bad.iter().any(|&x| x) && iter >= 1 {
             break;
         }
@@ -529,12 +701,40 @@ pub fn retarget(view: &SegmentView, robot: &Robot, o: &RetargetOptions) -> Resul
         let mut cancel = Vec::new();
         for t in (0..n).filter(|&t| bad[t]) {
             if snapshot[t] < 0.05 {
-                if let Some(k) = swings.iter().position(|s| t + knobs.lead >= s.start && t <= s.end + knobs.lag) {
+                if let Some(k) = swings
+                    .iter()
+                    .position(|s| t + knobs.lead >= s.start && t <= s.end + knobs.lag)
+                {
                     cancel.push(k);
                 }
             }
-            let to = snapshot[t] * 0.55;
-            dip(&mut req_lower, t, if to < 0.05 { 0.0 } else { to }, win);
+            // Late passes go straight to the nominal pose and drop nearby steps, so the
+            // loop always ends feasible.
+            let late = iter >= 6;
+            let to = if late { 0.0 } else { snapshot[t] * 0.55 };
+            if late {
+                let reach = knobs.lead + win;
+                let mut hit = false;
+                for (k, s) in swings.iter().enumerate() {
+                    if t + reach >= s.start && t <= s.end + reach {
+                        cancel.push(k);
+                        hit = true;
+                    }
+                }
+                // Far from any step, the stance itself (where the last step put the foot)
+                // is the problem: undo that step.
+                if !hit {
+                    if let Some(k) = swings.iter().rposition(|s| s.end < t) {
+                        cancel.push(k);
+                    }
+                }
+            }
+            dip(
+                &mut req_lower,
+                t,
+                if to < 0.05 { 0.0 } else { to },
+                if late { 2 * win } else { win },
+            );
         }
         alpha = crate::filter::smooth_alpha(&req_lower, win);
         cancel.sort();
@@ -557,30 +757,51 @@ pub fn retarget(view: &SegmentView, robot: &Robot, o: &RetargetOptions) -> Resul
             row
         })
         .collect();
-    for row in qs.iter_mut() {
-        push_arms_clear(&setup, &Isometry3::identity(), row);
+    // Pushing arms clear can make them too fast and the net can bring them back into
+    // contact: alternate a few times (the net only touches what breaks a bound).
+    let mut net_frames = 0;
+    for _ in 0..5 {
+        for row in qs.iter_mut() {
+            push_arms_clear(&setup, &Isometry3::identity(), row);
+        }
+        net_frames = safety_net(&mut qs, &b);
+        if net_frames == 0 {
+            break;
+        }
     }
-    let net_frames = safety_net(&mut qs, &b);
 
     let beats: Vec<usize> = {
-        let mut v: Vec<usize> = o.beats_s.iter().map(|&s| (s * fps).round() as usize).filter(|&f| f < n).collect();
+        let mut v: Vec<usize> = o
+            .beats_s
+            .iter()
+            .map(|&s| (s * fps).round() as usize)
+            .filter(|&f| f < n)
+            .collect();
         v.sort();
         v.dedup();
         v
     };
     let mut spans = Vec::new();
-    for (name, a) in upper_alpha.iter().chain(std::iter::once(&("lower body".to_string(), alpha.clone()))) {
-        spans.extend(spans_of(name, a, fps));
+    for (name, a) in upper_alpha
+        .iter()
+        .chain(std::iter::once(&("lower body".to_string(), alpha.clone())))
+    {
+        spans.extend(spans_of(name, a, &ramp, fps));
     }
     let attenuated_frames = (0..n)
-        .filter(|&t| alpha[t] < 0.99 || upper_alpha.iter().any(|(_, a)| a[t] < 0.99))
+        .filter(|&t| {
+            alpha[t] < ramp[t] - 0.01 || upper_alpha.iter().any(|(_, a)| a[t] < ramp[t] - 0.01)
+        })
         .count();
     let mut notes = vec![format!(
         "fps {fps}, limit margin {} rad, speed {}x no-load at {} V, accel {}x table, COM margin {} m, self-collision {} ({} m), leg scale {leg_scale:.3}",
         o.limit_margin_rad, o.speed_fraction, robot.supply_voltage_v, o.accel_fraction, o.com_margin_m, o.self_collision, o.min_link_distance_m
     )];
     for s in &spans {
-        notes.push(format!("{}: frames {}..={} ({:.2}-{:.2} s) amplitude down to {:.2}", s.part, s.start, s.end, s.start_s, s.end_s, s.min_amplitude));
+        notes.push(format!(
+            "{}: frames {}..={} ({:.2}-{:.2} s) amplitude down to {:.2}",
+            s.part, s.start, s.end, s.start_s, s.end_s, s.min_amplitude
+        ));
     }
     let trajectory = Trajectory {
         joint_names: robot.joint_names(),
@@ -637,6 +858,8 @@ pub fn retarget(view: &SegmentView, robot: &Robot, o: &RetargetOptions) -> Resul
         leg_ik_error_mm_max: leg_res.iter().map(|r| r.pos_m * 1000.0).fold(0.0, f64::max),
         pfc_human,
         pfc_robot,
+        lower_body_limits: first_reasons,
+        lower_body_passes: passes,
     };
     Ok(Retargeted { trajectory, report })
 }
@@ -646,9 +869,12 @@ pub fn retarget(view: &SegmentView, robot: &Robot, o: &RetargetOptions) -> Resul
 fn push_arms_clear(setup: &Setup, base: &Isometry3<f64>, q: &mut [f64]) {
     let Some(col) = &setup.collider else { return };
     let m = &setup.robot.model;
-    let lim = Limits { lo: &setup.lo, hi: &setup.hi };
+    let lim = Limits {
+        lo: &setup.lo,
+        hi: &setup.hi,
+    };
     let want = setup.min_distance + 0.006;
-    for _ in 0..8 {
+    for _ in 0..12 {
         let poses = m.fk(base, q);
         let mut worst: Option<(f64, usize, usize, usize)> = None;
         for &(i, j) in &col.pairs {
@@ -675,31 +901,40 @@ fn push_arms_clear(setup: &Setup, base: &Isometry3<f64>, q: &mut [f64]) {
         }
         let nrm = nrm.normalize();
         let link = col.caps[ac].link;
-        let Some(at) = setup.arms[s].index_of_link(m, link) else { return };
+        let Some(at) = setup.arms[s].index_of_link(m, link) else {
+            return;
+        };
         let target_w = pa + nrm * (want - d + 0.002);
         let link_pose = poses[link];
         let offset = link_pose.inverse() * pa;
         let target = base.inverse() * target_w;
-        let goal = Goal::Point { at, offset: offset.coords, pos: target };
+        let goal = Goal::Point {
+            at,
+            offset: offset.coords,
+            pos: target,
+        };
         ik::solve(m, &setup.arms[s], &goal, q, &lim, 4);
     }
 }
 
-
 fn smooth_vec2(v: &[Vector2<f64>], sigma: f64) -> Vec<Vector2<f64>> {
     let x = plan::smooth(&v.iter().map(|p| p.x).collect::<Vec<_>>(), sigma);
     let y = plan::smooth(&v.iter().map(|p| p.y).collect::<Vec<_>>(), sigma);
-    x.into_iter().zip(y).map(|(a, b)| Vector2::new(a, b)).collect()
+    x.into_iter()
+        .zip(y)
+        .map(|(a, b)| Vector2::new(a, b))
+        .collect()
 }
 
-fn spans_of(part: &str, a: &[f64], fps: f64) -> Vec<AttenuatedSpan> {
+/// Spans where the amplitude is below the start/end fade (the fade itself is not counted).
+fn spans_of(part: &str, a: &[f64], ramp: &[f64], fps: f64) -> Vec<AttenuatedSpan> {
     let mut out = Vec::new();
     let mut t = 0;
     while t < a.len() {
-        if a[t] < 0.99 {
+        if a[t] < ramp[t] - 0.01 {
             let s = t;
             let mut lowest: f64 = 1.0;
-            while t < a.len() && a[t] < 0.99 {
+            while t < a.len() && a[t] < ramp[t] - 0.01 {
                 lowest = lowest.min(a[t]);
                 t += 1;
             }
@@ -717,4 +952,3 @@ fn spans_of(part: &str, a: &[f64], fps: f64) -> Vec<AttenuatedSpan> {
     }
     out
 }
-

@@ -62,7 +62,11 @@ impl Default for Dance {
 }
 
 fn seg(start: Point3<f64>, end: Point3<f64>, rotation: UnitQuaternion<f64>) -> SegmentPose {
-    SegmentPose { start, end, rotation }
+    SegmentPose {
+        start,
+        end,
+        rotation,
+    }
 }
 
 /// Two-link leg: knee bending forward for hip and ankle positions.
@@ -72,16 +76,25 @@ fn knee(hip: Point3<f64>, ankle: Point3<f64>, l: f64) -> Point3<f64> {
     let mid = hip + d * 0.5;
     let h = (l * l - (n / 2.0).powi(2)).max(0.0).sqrt();
     let side = d.cross(&Vector3::y());
-    let fwd = if side.norm() > 1e-9 { -side.normalize() } else { Vector3::x() };
+    let fwd = if side.norm() > 1e-9 {
+        -side.normalize()
+    } else {
+        Vector3::x()
+    };
     let fwd = if fwd.x < 0.0 { -fwd } else { fwd };
     mid + fwd * h
 }
 
 pub fn clip(d: &Dance) -> SegmentView {
     let n = (d.seconds * d.fps).round() as usize + 1;
-    let mut state = d.seed.wrapping_mul(2862933555777941757).wrapping_add(3037000493);
+    let mut state = d
+        .seed
+        .wrapping_mul(2862933555777941757)
+        .wrapping_add(3037000493);
     let mut rnd = move || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     };
     let leg_l = 0.42;
@@ -90,7 +103,11 @@ pub fn clip(d: &Dance) -> SegmentView {
     for t in 0..n {
         let s = t as f64 / d.fps;
         let w = |hz: f64| (2.0 * PI * hz * s).sin();
-        let off = if s >= d.seconds / 2.0 { d.teleport } else { Vector3::zeros() };
+        let off = if s >= d.seconds / 2.0 {
+            d.teleport
+        } else {
+            Vector3::zeros()
+        };
         // Steps: alternate feet; the lifted foot rises 8 cm and moves forward.
         let mut contact = [true, true];
         let mut lifted = feet;
@@ -109,23 +126,42 @@ pub fn clip(d: &Dance) -> SegmentView {
         }
         let mean_x = (lifted[0].x + lifted[1].x) / 2.0;
         let yaw = d.twist * w(0.3);
-        let torso = UnitQuaternion::from_euler_angles(0.5 * d.twist * w(0.7), 0.5 * d.twist * w(0.4), yaw);
-        let pelvis = Point3::new(mean_x, d.sway_m * w(d.sway_hz), 0.95 - d.squat_m * (0.5 - 0.5 * (2.0 * PI * d.squat_hz * s).cos()));
+        let torso =
+            UnitQuaternion::from_euler_angles(0.5 * d.twist * w(0.7), 0.5 * d.twist * w(0.4), yaw);
+        let pelvis = Point3::new(
+            mean_x,
+            d.sway_m * w(d.sway_hz),
+            0.95 - d.squat_m * (0.5 - 0.5 * (2.0 * PI * d.squat_hz * s).cos()),
+        );
         let chest = pelvis + torso * Vector3::new(0.0, 0.0, 0.5);
         let head_top = chest + torso * Vector3::new(0.0, 0.0, 0.25);
-        let hips = [pelvis + torso * Vector3::new(0.0, 0.1, -0.05), pelvis + torso * Vector3::new(0.0, -0.1, -0.05)];
+        let hips = [
+            pelvis + torso * Vector3::new(0.0, 0.1, -0.05),
+            pelvis + torso * Vector3::new(0.0, -0.1, -0.05),
+        ];
         let mut segs = Vec::with_capacity(15);
         segs.push(seg(pelvis, chest, torso));
-        segs.push(seg(chest, chest + torso * Vector3::new(0.0, 0.0, 0.1), torso));
-        segs.push(seg(chest + torso * Vector3::new(0.0, 0.0, 0.1), head_top, torso * UnitQuaternion::from_euler_angles(0.0, 0.3 * w(0.5), 0.0)));
+        segs.push(seg(
+            chest,
+            chest + torso * Vector3::new(0.0, 0.0, 0.1),
+            torso,
+        ));
+        segs.push(seg(
+            chest + torso * Vector3::new(0.0, 0.0, 0.1),
+            head_top,
+            torso * UnitQuaternion::from_euler_angles(0.0, 0.3 * w(0.5), 0.0),
+        ));
         for side in 0..2 {
             let sy = if side == 0 { 1.0 } else { -1.0 };
             let sh = chest + torso * Vector3::new(0.0, 0.18 * sy, 0.0);
             // Arms from hanging down, waved forward/up and out.
             let a = d.arm_amp * w(d.arm_hz) + 0.3;
-            let up = torso * Vector3::new(a.sin() * 0.7, sy * (0.3 + 0.5 * a.abs().sin()), -a.cos()).normalize();
+            let up = torso
+                * Vector3::new(a.sin() * 0.7, sy * (0.3 + 0.5 * a.abs().sin()), -a.cos())
+                    .normalize();
             let el = sh + up * 0.28;
-            let fore = torso * Vector3::new(0.6, sy * 0.2, -0.5 + 0.6 * w(d.arm_hz * 2.0)).normalize();
+            let fore =
+                torso * Vector3::new(0.6, sy * 0.2, -0.5 + 0.6 * w(d.arm_hz * 2.0)).normalize();
             let wr = el + fore * 0.25;
             segs.push(seg(sh, el, torso));
             segs.push(seg(el, wr, torso));
@@ -155,7 +191,10 @@ pub fn clip(d: &Dance) -> SegmentView {
         if d.nan_at == Some(t) {
             arr[4].end.x = f64::NAN;
         }
-        frames.push(SegmentFrame { segments: arr, contact });
+        frames.push(SegmentFrame {
+            segments: arr,
+            contact,
+        });
     }
     SegmentView { fps: d.fps, frames }
 }

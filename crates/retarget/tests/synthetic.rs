@@ -7,12 +7,20 @@ fn assert_safe(rep: &dancebot_retarget::RetargetReport, what: &str) {
     assert_eq!(rep.limit_violations, 0, "{what}");
     assert_eq!(rep.speed_violations, 0, "{what}");
     assert_eq!(rep.accel_violations, 0, "{what}");
-    assert!(rep.max_speed_ratio <= 1.0 + 1e-6 && rep.max_accel_ratio <= 1.0 + 1e-6, "{what}");
+    assert!(
+        rep.max_speed_ratio <= 1.0 + 1e-6 && rep.max_accel_ratio <= 1.0 + 1e-6,
+        "{what}"
+    );
 }
 
 #[test]
 fn calm_dance_is_tracked_without_violations_on_both_robots() {
-    let d = Dance { arm_amp: 0.4, arm_hz: 0.5, squat_m: 0.06, ..Default::default() };
+    let d = Dance {
+        arm_amp: 0.4,
+        arm_hz: 0.5,
+        squat_m: 0.06,
+        ..Default::default()
+    };
     for name in ["op3", "sts18"] {
         let r = Robot::load(name).unwrap();
         let out = retarget(&clip(&d), &r, &RetargetOptions::default()).unwrap();
@@ -34,17 +42,36 @@ fn calm_dance_is_tracked_without_violations_on_both_robots() {
 #[test]
 fn fast_arms_are_attenuated_locally_not_sped_up() {
     // 3 Hz full-amplitude arm waves are far beyond a 4.5 rad/s servo.
-    let d = Dance { arm_amp: 1.2, arm_hz: 3.0, ..Default::default() };
+    let d = Dance {
+        arm_amp: 1.2,
+        arm_hz: 3.0,
+        ..Default::default()
+    };
     let r = Robot::load("op3").unwrap();
     let out = retarget(&clip(&d), &r, &RetargetOptions::default()).unwrap();
     assert_safe(&out.report, "fast arms");
     assert!(out.report.attenuated_frames > 0);
-    assert!(out.report.attenuated_spans.iter().any(|s| s.part.contains("arm")), "{:?}", out.report.attenuated_spans);
+    assert!(
+        out.report
+            .attenuated_spans
+            .iter()
+            .any(|s| s.part.contains("arm")),
+        "{:?}",
+        out.report.attenuated_spans
+    );
 }
 
 #[test]
 fn steps_keep_planted_feet_fixed_and_balance_over_the_stance_foot() {
-    let d = Dance { step_every_s: 1.2, step_s: 0.45, step_m: 0.15, arm_amp: 0.3, arm_hz: 0.5, squat_m: 0.03, ..Default::default() };
+    let d = Dance {
+        step_every_s: 1.2,
+        step_s: 0.45,
+        step_m: 0.15,
+        arm_amp: 0.3,
+        arm_hz: 0.5,
+        squat_m: 0.03,
+        ..Default::default()
+    };
     for name in ["op3", "sts18"] {
         let r = Robot::load(name).unwrap();
         let out = retarget(&clip(&d), &r, &RetargetOptions::default()).unwrap();
@@ -52,7 +79,10 @@ fn steps_keep_planted_feet_fixed_and_balance_over_the_stance_foot() {
         assert_safe(rep, name);
         assert!(rep.steps_detected >= 2, "{name}: {rep:?}");
         assert!(rep.steps_kept >= 1, "{name}: {rep:?}");
-        assert!(out.trajectory.stance.iter().any(|s| !s[0] || !s[1]), "{name}: the robot never lifts a foot");
+        assert!(
+            out.trajectory.stance.iter().any(|s| !s[0] || !s[1]),
+            "{name}: the robot never lifts a foot"
+        );
         assert!(rep.foot_slip_mm_max <= 5.0, "{name}: {rep:?}");
         assert!(rep.com_margin_min_m >= 0.0, "{name}: {rep:?}");
         assert!(rep.ground_penetration_mm_max <= 1.0, "{name}: {rep:?}");
@@ -62,24 +92,42 @@ fn steps_keep_planted_feet_fixed_and_balance_over_the_stance_foot() {
 #[test]
 fn nan_and_bad_input_are_errors_naming_the_frame() {
     let r = Robot::load("op3").unwrap();
-    let d = Dance { nan_at: Some(7), ..Default::default() };
-    let o = RetargetOptions { source: "synthetic.bvh".into(), ..Default::default() };
+    let d = Dance {
+        nan_at: Some(7),
+        ..Default::default()
+    };
+    let o = RetargetOptions {
+        source: "synthetic.bvh".into(),
+        ..Default::default()
+    };
     let e = retarget(&clip(&d), &r, &o).unwrap_err().to_string();
     assert!(e.contains("synthetic.bvh") && e.contains("frame 7"), "{e}");
     let mut v = clip(&Dance::default());
     v.frames.truncate(1);
-    assert!(retarget(&v, &r, &o).unwrap_err().to_string().contains("at least 2"));
+    assert!(retarget(&v, &r, &o)
+        .unwrap_err()
+        .to_string()
+        .contains("at least 2"));
     let mut v = clip(&Dance::default());
     v.fps = 0.0;
     assert!(retarget(&v, &r, &o).is_err());
-    let bad = RetargetOptions { fps: -1.0, ..Default::default() };
-    assert!(retarget(&clip(&Dance::default()), &r, &bad).unwrap_err().to_string().contains("fps"));
+    let bad = RetargetOptions {
+        fps: -1.0,
+        ..Default::default()
+    };
+    assert!(retarget(&clip(&Dance::default()), &r, &bad)
+        .unwrap_err()
+        .to_string()
+        .contains("fps"));
 }
 
 #[test]
 fn beats_are_marked_at_their_frames() {
     let r = Robot::load("sts18").unwrap();
-    let o = RetargetOptions { beats_s: vec![0.5, 1.0, 1.5, 99.0], ..Default::default() };
+    let o = RetargetOptions {
+        beats_s: vec![0.5, 1.0, 1.5, 99.0],
+        ..Default::default()
+    };
     let out = retarget(&clip(&Dance::default()), &r, &o).unwrap();
     assert_eq!(out.trajectory.beats, vec![25, 50, 75]);
 }
