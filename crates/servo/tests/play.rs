@@ -262,3 +262,79 @@ fn op3_sixty_second_dance_in_real_time() {
         );
     }
 }
+
+#[test]
+fn latency_offset_commands_the_pose_ahead_of_the_music() {
+    let robot = robot("sts18");
+    let clock = virtual_clock();
+    let emu = emulator(&robot, &[], clock.clone());
+    let mut bus = open(&robot, &emu);
+    let traj = dance(&robot, 6.0);
+    let opts = PlayOptions {
+        latency_s: 0.1,
+        start_delay_s: 0.25,
+        ..Default::default()
+    };
+    let player = Player::new(bus.as_mut(), &robot, &traj, opts, clock.as_ref()).unwrap();
+    let mut music = None;
+    let report = player
+        .run(&traj, &AtomicBool::new(false), &mut |t| music = Some(t))
+        .unwrap();
+    assert_eq!(report.stop, StopCause::Finished);
+    let t0 = music.unwrap().as_secs_f64();
+    let st = emu.state();
+    let j = &robot.joints[4];
+    let col = traj.joint_index(&j.name).unwrap();
+    let mut checked = 0;
+    for g in st.goals.iter().filter(|g| g.motor_id == j.motor_id) {
+        let t = g.t.as_secs_f64();
+        if t >= t0 && t < report.stop_at_s - 1e-9 {
+            assert!(
+                (g.ticks - j.rad_to_ticks(sample(&traj, col, t - t0 + 0.1))).abs() <= 1,
+                "at {t}"
+            );
+            checked += 1;
+        }
+    }
+    // The dance ends 0.1 s early: the last 0.1 s of poses were sent ahead.
+    assert!(
+        (5.85 * 50.0..=5.95 * 50.0).contains(&(checked as f64)),
+        "{checked}"
+    );
+}
+
+#[test]
+fn hold_profile_keeps_torque_and_the_last_pose() {
+    let mut robot = robot("op3");
+    robot.safe_stop = dancebot_retarget::SafeStop::Hold;
+    let clock = virtual_clock();
+    let emu = emulator(&robot, &["drop:9@3"], clock.clone());
+    let mut bus = open(&robot, &emu);
+    let traj = dance(&robot, 6.0);
+    let player = Player::new(
+        bus.as_mut(),
+        &robot,
+        &traj,
+        PlayOptions::default(),
+        clock.as_ref(),
+    )
+    .unwrap();
+    let report = player
+        .run(&traj, &AtomicBool::new(false), &mut |_| {})
+        .unwrap();
+    assert!(
+        matches!(report.stop, StopCause::NoResponse { motor_id: 9, .. }),
+        "{:?}",
+        report.stop
+    );
+    let st = emu.state();
+    assert!(
+        st.servos.iter().all(|s| s.torque_on()),
+        "hold keeps torque on"
+    );
+    let last_t = st.goals.last().unwrap().t;
+    assert!(
+        last_t.as_secs_f64() <= report.stop_at_s + 1e-9,
+        "no goal after the stop"
+    );
+}
