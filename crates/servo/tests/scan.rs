@@ -59,3 +59,74 @@ fn register_write_read_round_trip_both_protocols() {
         assert!(v > 7.0, "{name}: voltage {v}");
     }
 }
+
+fn bus_of(
+    protocol: dancebot_servo::Protocol,
+    servos: Vec<dancebot_servo::emulator::VirtualServo>,
+) -> (
+    dancebot_servo::emulator::Emulator,
+    Box<dyn dancebot_servo::ServoBus>,
+) {
+    use dancebot_servo::emulator::{Emulator, EmulatorOptions};
+    let emu = Emulator::start(
+        servos,
+        vec![],
+        EmulatorOptions {
+            protocol,
+            wire_baud: None,
+        },
+        Arc::new(RealClock::new()),
+    )
+    .unwrap();
+    let mut opts = dancebot_servo::BusOptions::new(1_000_000);
+    opts.response_timeout = std::time::Duration::from_millis(60);
+    let bus = dancebot_servo::bus::open(protocol, std::path::Path::new(emu.path()), opts).unwrap();
+    (emu, bus)
+}
+
+#[test]
+fn scs_without_sync_read_falls_back_to_reads_big_endian() {
+    use dancebot_servo::emulator::VirtualServo;
+    let scs = dancebot_servo::table::by_name("SCS0009").unwrap();
+    let servos = (1..=3)
+        .map(|id| VirtualServo::new(id, scs.clone(), 300 + i32::from(id)))
+        .collect();
+    let (_emu, mut bus) = bus_of(dancebot_servo::Protocol::FeetechScs, servos);
+    let found = bus.scan(0..=10).unwrap();
+    assert_eq!(
+        found
+            .iter()
+            .map(|f| (f.motor_id, f.model_number))
+            .collect::<Vec<_>>(),
+        vec![(1, 1284), (2, 1284), (3, 1284)]
+    );
+    let states = bus.read_states(&scs, &[1, 2, 3]).unwrap();
+    let pos: Vec<i32> = states
+        .iter()
+        .map(|s| s.as_ref().unwrap().position_ticks)
+        .collect();
+    assert_eq!(pos, vec![301, 302, 303]);
+}
+
+#[test]
+fn xl320_and_xm430_report_hardware_errors() {
+    use dancebot_servo::emulator::VirtualServo;
+    use dancebot_servo::HwFault;
+    for (name, fault) in [
+        ("XL-320", HwFault::Overload),
+        ("XL-320", HwFault::Voltage),
+        ("XM430-W350", HwFault::Overheat),
+        ("XL430-W250", HwFault::Overload),
+    ] {
+        let t = dancebot_servo::table::by_name(name).unwrap();
+        let mut faulty = VirtualServo::new(2, t.clone(), 500);
+        faulty.inject(fault);
+        let servos = vec![VirtualServo::new(1, t.clone(), 500), faulty];
+        let (_emu, mut bus) = bus_of(dancebot_servo::Protocol::Dynamixel, servos);
+        let states = bus.read_states(&t, &[1, 2]).unwrap();
+        let s1 = states[0].as_ref().unwrap();
+        let s2 = states[1].as_ref().unwrap();
+        assert_eq!((s1.position_ticks, s1.fault_bits), (500, 0), "{name}");
+        assert_eq!(t.faults(s2.fault_bits), vec![fault], "{name}");
+    }
+}
