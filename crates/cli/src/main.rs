@@ -32,6 +32,11 @@ enum Command {
     Calibrate(cmd::calibrate::CalibrateArgs),
     /// Virtual servos of a robot on a pseudo-terminal; prints the device path.
     Emulate(cmd::emulate::EmulateArgs),
+    /// Check a trajectory (built-in kinematic check or MuJoCo physics); exit 2 when it fails.
+    Check(cmd::check::CheckArgs),
+    /// Install optional run-time pieces (`setup mujoco`: the project venv with MuJoCo).
+    #[command(subcommand)]
+    Setup(cmd::setup::SetupCmd),
 }
 
 fn main() -> ExitCode {
@@ -43,6 +48,8 @@ fn main() -> ExitCode {
         Command::Scan(a) => cmd::scan::run(a, cli.json),
         Command::Calibrate(a) => cmd::calibrate::run(a, cli.json),
         Command::Emulate(a) => cmd::emulate::run(a, cli.json),
+        Command::Check(a) => cmd::check::run(a, cli.json),
+        Command::Setup(c) => cmd::setup::run(c, cli.json),
     };
     match result {
         Ok(code) => code,

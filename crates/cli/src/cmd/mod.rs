@@ -3,8 +3,10 @@
 //! up to `main`, which prints them and exits 1. A failed check returns `ExitCode::from(2)`.
 
 pub mod calibrate;
+pub mod check;
 pub mod emulate;
 pub mod motion;
 pub mod music;
 pub mod play;
 pub mod scan;
+pub mod setup;

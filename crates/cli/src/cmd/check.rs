@@ -1,0 +1,120 @@
+//! `dancebot check`: the built-in or MuJoCo check of a trajectory, with an optional preview.
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use dancebot_retarget::{Robot, Trajectory};
+use dancebot_sim::{Backend, CheckOptions, Thresholds};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum CheckKind {
+    /// Kinematic and quasi-static: limits, speeds, COM margin, slip, gravity torque.
+    Builtin,
+    /// Physics in MuJoCo (install it with `dancebot setup mujoco`).
+    Mujoco,
+}
+
+#[derive(Args)]
+pub struct CheckArgs {
+    /// Trajectory JSON (from `dancebot retarget`).
+    #[arg(long)]
+    traj: PathBuf,
+    /// Robot: a shipped name (op3, sts18) or a profile TOML.
+    #[arg(long)]
+    robot: String,
+    /// Which check to run.
+    #[arg(long = "check", value_enum, default_value = "builtin")]
+    kind: CheckKind,
+    /// Write timeline.png, timeline.svg and dance.gif into this folder.
+    #[arg(long)]
+    preview: Option<PathBuf>,
+    /// JSON file overriding some pass/fail thresholds (the rest keep their defaults).
+    #[arg(long)]
+    thresholds: Option<PathBuf>,
+    /// Rate at which targets are sent to the servos, as the player does (Hz).
+    #[arg(long, default_value_t = 100.0)]
+    control_rate: f64,
+}
+
+pub fn run(a: CheckArgs, json: bool) -> anyhow::Result<ExitCode> {
+    let robot = Robot::load(&a.robot).with_context(|| format!("loading robot {}", a.robot))?;
+    let traj =
+        Trajectory::load_json(&a.traj).with_context(|| format!("reading {}", a.traj.display()))?;
+    let mut opts = CheckOptions {
+        control_rate_hz: a.control_rate,
+        ..CheckOptions::default()
+    };
+    if let Some(p) = &a.thresholds {
+        let text =
+            std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+        opts.thresholds = serde_json::from_str::<Thresholds>(&text)
+            .with_context(|| format!("{}: not a thresholds JSON", p.display()))?;
+    }
+    let backend = match a.kind {
+        CheckKind::Builtin => Backend::Builtin,
+        CheckKind::Mujoco => Backend::Mujoco,
+    };
+    if a.preview.is_some() && backend == Backend::Mujoco {
+        opts.record_fps = 30.0;
+    }
+    let (report, rec) = dancebot_sim::check(&traj, &robot, backend, &opts)?;
+    let mut files = Vec::new();
+    let mut note = None;
+    if let Some(dir) = &a.preview {
+        let (f, fallback) = dancebot_sim::write_preview(dir, &traj, &robot, rec.as_ref())?;
+        files = f;
+        note = fallback
+            .map(|why| format!("stick-figure animation instead of MuJoCo's renderer: {why}"));
+    }
+    if json {
+        let mut v = serde_json::to_value(&report)?;
+        if !files.is_empty() {
+            v["preview"] = serde_json::json!(files);
+        }
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        let verdict = if report.passed { "PASS" } else { "FAIL" };
+        println!(
+            "{verdict} ({:?} check, {} on {}, {:.1} s)",
+            report.backend,
+            a.traj.display(),
+            robot.name,
+            report.duration_s
+        );
+        for f in &report.failures {
+            println!("  - {f}");
+        }
+        let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
+        println!(
+            "  tilt max {}°, slip max {:.2} mm, tracking mean/max {}/{}°, torque saturated {}, self-contacts {}, {:.1}x real time",
+            opt(report.max_tilt_deg),
+            report.foot_slip_mm_max,
+            opt(report.tracking_error_deg_mean),
+            opt(report.tracking_error_deg_max),
+            opt(report.torque_saturation_fraction),
+            report.self_collision_contacts,
+            report.realtime_factor
+        );
+        if report.backend == Backend::Builtin {
+            println!(
+                "  COM margin min {} mm, speed {}x, accel {}x, gravity torque {}x stall, limit violations {}",
+                opt(report.com_margin_mm_min),
+                opt(report.speed_fraction_max),
+                opt(report.accel_fraction_max),
+                opt(report.gravity_torque_fraction_max),
+                report.joint_limit_violations.unwrap_or(0)
+            );
+        }
+        for f in &files {
+            println!("  wrote {}", f.display());
+        }
+        if let Some(n) = &note {
+            println!("  note: {n}");
+        }
+    }
+    Ok(if report.passed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(2)
+    })
+}
