@@ -9,5 +9,6 @@ pub mod train;
 pub mod genre;
 pub mod checkpoint;
 pub mod config;
+pub mod diffusion;
 pub mod model;
 pub mod prng;
