@@ -2,6 +2,7 @@
 //! crates. Exit codes: 0 ok, 1 error, 2 a check failed.
 
 mod cmd;
+mod pipeline;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -24,6 +25,16 @@ enum Command {
     Motion(cmd::motion::MotionCmd),
     /// Analyse a song: duration, sample rate, tempo, beats, downbeats, 8-count phrases.
     Music(cmd::music::MusicArgs),
+    /// Generate a dance from a song and a genre (GCDance with --checkpoint, else the built-in choreographer).
+    Generate(cmd::generate::GenerateArgs),
+    /// The whole job: generate a dance, retarget it to a robot, check it in simulation, write everything; optionally play it.
+    Dance(cmd::dance::DanceArgs),
+    /// Qualify a robot: every song × genre × robot through generate → retarget → check, with a summary table.
+    Validate(cmd::validate::ValidateArgs),
+    /// Retarget a motion file to a robot: trajectory JSON (and CSV) plus a report.
+    Retarget(cmd::retarget::RetargetArgs),
+    /// List robot profiles with their measured proportions.
+    Robots(cmd::robots::RobotsArgs),
     /// Play a trajectory on the robot's servos, in time with the music.
     Play(cmd::play::PlayArgs),
     /// List serial adapters (VID:PID), or the servos on one bus.
@@ -44,6 +55,11 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Motion(c) => cmd::motion::run(c, cli.json),
         Command::Music(a) => cmd::music::run(a, cli.json),
+        Command::Generate(a) => cmd::generate::run(a, cli.json),
+        Command::Dance(a) => cmd::dance::run(a, cli.json),
+        Command::Validate(a) => cmd::validate::run(a, cli.json),
+        Command::Retarget(a) => cmd::retarget::run(a, cli.json),
+        Command::Robots(a) => cmd::robots::run(a, cli.json),
         Command::Play(a) => cmd::play::run(a, cli.json),
         Command::Scan(a) => cmd::scan::run(a, cli.json),
         Command::Calibrate(a) => cmd::calibrate::run(a, cli.json),

@@ -4,9 +4,14 @@
 
 pub mod calibrate;
 pub mod check;
+pub mod dance;
 pub mod emulate;
+pub mod generate;
 pub mod motion;
 pub mod music;
 pub mod play;
+pub mod retarget;
+pub mod robots;
 pub mod scan;
 pub mod setup;
+pub mod validate;

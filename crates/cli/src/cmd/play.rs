@@ -120,3 +120,47 @@ pub fn run(a: PlayArgs, json: bool) -> anyhow::Result<ExitCode> {
         }
     })
 }
+
+/// `dance --port`: play a just-checked trajectory with the default player settings, after
+/// the user confirms (or `--yes`).
+pub fn play_after_dance(
+    robot_arg: &str,
+    robot_name: &str,
+    traj: &std::path::Path,
+    port: &std::path::Path,
+    music: Option<&std::path::Path>,
+    yes: bool,
+    json: bool,
+) -> anyhow::Result<ExitCode> {
+    if !yes {
+        use std::io::{BufRead, Write};
+        eprint!(
+            "About to move the servos of {} on {} (the robot ramps slowly to the first pose, \
+             then dances; Ctrl-C stops safely). Type 'yes' to start: ",
+            robot_name,
+            port.display()
+        );
+        std::io::stderr().flush().ok();
+        let mut line = String::new();
+        std::io::stdin().lock().read_line(&mut line)?;
+        if line.trim() != "yes" {
+            anyhow::bail!(
+                "not confirmed; nothing was sent to the servos (use --yes to skip the question)"
+            );
+        }
+    }
+    let args = PlayArgs {
+        traj: traj.to_path_buf(),
+        robot: robot_arg.to_string(),
+        port: port.to_path_buf(),
+        music: music.map(|m| m.to_path_buf()),
+        audio_cmd: "aplay -q {}".into(),
+        rate: 50.0,
+        start_delay_ms: 0.0,
+        latency_ms: 0.0,
+        calibration: None,
+        max_temp: 70.0,
+        timeout_ms: 5,
+    };
+    run(args, json)
+}

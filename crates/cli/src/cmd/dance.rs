@@ -1,0 +1,357 @@
+//! `dancebot dance`: the whole job — generate, retarget, check, write everything, and
+//! optionally play on the servos.
+use crate::pipeline::{self, GenerateOptions, SongSource};
+use anyhow::{bail, Context, Result};
+use clap::{Args, ValueEnum};
+use dancebot_retarget::{retarget, RetargetOptions, Robot};
+use dancebot_sim::{Backend, CheckOptions};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
+pub enum CheckKind {
+    /// Kinematic and quasi-static (always available).
+    Builtin,
+    /// MuJoCo physics (install it with `dancebot setup mujoco`).
+    Mujoco,
+}
+
+impl CheckKind {
+    pub fn backend(self) -> Backend {
+        match self {
+            CheckKind::Builtin => Backend::Builtin,
+            CheckKind::Mujoco => Backend::Mujoco,
+        }
+    }
+}
+
+#[derive(Args)]
+#[command(
+    after_help = "Examples:\n  dancebot dance --demo --genre popping --robot op3\n  \
+dancebot dance --music song.ogg --genre \"graceful Chinese classical dance\" --robot sts18 --check mujoco\n  \
+dancebot dance --music song.ogg --genre hiphop --robot op3 --port /dev/ttyUSB0\n\n\
+Writes into --out: motion.pkl (GCDance pickle), trajectory.json, trajectory.csv, report.json,\n\
+timeline.png, timeline.svg, dance.gif. Exit 0 passed, 2 the check failed, 1 error."
+)]
+pub struct DanceArgs {
+    /// Audio file (wav, flac, mp3, ogg).
+    #[arg(long)]
+    pub music: Option<PathBuf>,
+    /// Use a short song the program synthesizes (drums, bass, chords at 120 BPM).
+    #[arg(long)]
+    pub demo: bool,
+    /// A FineDance genre name (popping, HanTang, ...) or a free-text description.
+    #[arg(long)]
+    pub genre: String,
+    /// Robot: a shipped name (op3, sts18) or a profile TOML.
+    #[arg(long)]
+    pub robot: String,
+    /// GCDance checkpoint; without it the built-in choreographer dances.
+    #[arg(long)]
+    pub checkpoint: Option<PathBuf>,
+    /// DDIM steps for GCDance.
+    #[arg(long, default_value_t = 50)]
+    pub steps: usize,
+    /// Which simulation check gates the dance.
+    #[arg(long = "check", value_enum, default_value = "builtin")]
+    pub check: CheckKind,
+    /// Output folder (replaced if it holds an earlier dancebot result).
+    #[arg(long, default_value = "dance-out")]
+    pub out: PathBuf,
+    /// Random seed: the same seed gives the same dance.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// After a passed check, play on the servos on this serial port.
+    #[arg(long)]
+    pub port: Option<PathBuf>,
+    /// Play without asking for confirmation.
+    #[arg(long)]
+    pub yes: bool,
+    /// Play even though the check failed.
+    #[arg(long)]
+    pub force: bool,
+    /// Skip the animation (dance.gif); the plots are still written.
+    #[arg(long)]
+    pub no_animation: bool,
+}
+
+/// Everything one run produced, for report.json and the summary.
+#[derive(serde::Serialize)]
+pub struct DanceSummary {
+    pub music: String,
+    pub genre: pipeline::GenreChoice,
+    pub generator: pipeline::GeneratorInfo,
+    pub robot: String,
+    pub tempo_bpm: f64,
+    pub beats: usize,
+    pub passed: bool,
+    pub retarget: dancebot_retarget::RetargetReport,
+    pub check: dancebot_sim::Report,
+    pub files: Vec<PathBuf>,
+    pub seconds: f64,
+}
+
+/// One song × genre × robot through generate → retarget → check, writing into `dir`.
+pub struct Job<'a> {
+    pub source: &'a SongSource,
+    pub genre_text: &'a str,
+    pub robot: &'a Robot,
+    pub gen: &'a GenerateOptions,
+    pub check: CheckKind,
+    pub animation: bool,
+}
+
+pub fn run_job(job: &Job, dir: &Path, progress: &ProgressBar) -> Result<DanceSummary> {
+    let t0 = Instant::now();
+    let genre = pipeline::resolve_genre(job.genre_text)?;
+    progress.set_message(format!("analysing {}", job.source.label()));
+    let song = job.source.load()?;
+    progress.set_message(format!(
+        "generating {} ({})",
+        genre.genre,
+        if job.gen.checkpoint.is_some() {
+            "GCDance"
+        } else {
+            "choreographer"
+        }
+    ));
+    let (motion, generator) = pipeline::generate(&song, genre.genre, job.gen)?;
+    progress.set_message(format!("retargeting to {}", job.robot.name));
+    let opts = RetargetOptions {
+        beats_s: song.beat_times_s.clone(),
+        source: format!(
+            "{} ({}, {})",
+            job.source.label(),
+            genre.genre,
+            generator.name
+        ),
+        ..RetargetOptions::default()
+    };
+    let out = retarget(&motion.segment_view(), job.robot, &opts)?;
+    progress.set_message(format!("{:?} check", job.check));
+    let mut check_opts = CheckOptions::default();
+    if job.animation && job.check == CheckKind::Mujoco {
+        check_opts.record_fps = 30.0;
+    }
+    let (report, rec) =
+        dancebot_sim::check(&out.trajectory, job.robot, job.check.backend(), &check_opts)?;
+
+    progress.set_message("writing results");
+    let mut files = Vec::new();
+    let mut put = |name: &str, bytes: &[u8]| -> Result<()> {
+        let p = dir.join(name);
+        std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))?;
+        files.push(p);
+        Ok(())
+    };
+    put(
+        "motion.pkl",
+        &dancebot_motion::formats::gcdance_pickle_bytes(&motion),
+    )?;
+    put(
+        "trajectory.json",
+        serde_json::to_string(&out.trajectory)?.as_bytes(),
+    )?;
+    put("trajectory.csv", out.trajectory.to_csv().as_bytes())?;
+    if job.animation {
+        let (f, _fallback) =
+            dancebot_sim::write_preview(dir, &out.trajectory, job.robot, rec.as_ref())?;
+        files.extend(f);
+    } else {
+        files.extend(dancebot_sim::write_timeline(
+            dir,
+            &out.trajectory,
+            job.robot,
+        )?);
+    }
+    let passed =
+        report.passed && out.report.limit_violations == 0 && out.report.speed_violations == 0;
+    let mut summary = DanceSummary {
+        music: job.source.label(),
+        genre,
+        generator,
+        robot: job.robot.name.clone(),
+        tempo_bpm: song.tempo_bpm,
+        beats: song.beat_times_s.len(),
+        passed,
+        retarget: out.report,
+        check: report,
+        files,
+        seconds: 0.0,
+    };
+    summary.files.push(dir.join("report.json"));
+    summary.seconds = t0.elapsed().as_secs_f64();
+    std::fs::write(
+        dir.join("report.json"),
+        serde_json::to_string_pretty(&summary)?,
+    )
+    .with_context(|| format!("writing {}", dir.join("report.json").display()))?;
+    Ok(summary)
+}
+
+/// A spinner on stderr (hidden when stderr is not a terminal or output is JSON).
+pub fn spinner(json: bool) -> ProgressBar {
+    if json {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new_spinner();
+    pb.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed}] {msg}").expect("valid template"),
+    );
+    pb.enable_steady_tick(Duration::from_millis(120));
+    pb
+}
+
+/// Runs `f` on a fresh temporary folder next to `out`, then moves it to `out`: an error
+/// leaves no partial output folder behind.
+pub fn with_output_dir<T>(out: &Path, f: impl FnOnce(&Path) -> Result<T>) -> Result<T> {
+    if out.exists()
+        && !out.join("report.json").is_file()
+        && out
+            .read_dir()
+            .map(|mut d| d.next().is_some())
+            .unwrap_or(true)
+    {
+        bail!(
+            "{}: exists and is not an earlier dancebot result; choose another --out",
+            out.display()
+        );
+    }
+    let parent = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
+    let name = out
+        .file_name()
+        .context("--out has no folder name")?
+        .to_string_lossy()
+        .to_string();
+    let tmp = parent.join(format!(".{name}.partial-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+    match f(&tmp) {
+        Ok(v) => {
+            if out.exists() {
+                std::fs::remove_dir_all(out)
+                    .with_context(|| format!("replacing {}", out.display()))?;
+            }
+            std::fs::rename(&tmp, out)
+                .with_context(|| format!("moving results to {}", out.display()))?;
+            Ok(v)
+        }
+        Err(e) => {
+            let _ = std::fs::remove_dir_all(&tmp);
+            Err(e)
+        }
+    }
+}
+
+pub fn run(a: DanceArgs, json: bool) -> Result<ExitCode> {
+    let source = SongSource::from_args(a.music.clone(), a.demo)?;
+    if let SongSource::File(p) = &source {
+        if !p.is_file() {
+            bail!(
+                "{}: no such file; give an audio file (wav, flac, mp3, ogg) or use --demo",
+                p.display()
+            );
+        }
+    }
+    pipeline::resolve_genre(&a.genre)?; // fail fast, before any work
+    let robot = Robot::load(&a.robot).with_context(|| format!("loading robot {}", a.robot))?;
+    let gen = GenerateOptions {
+        checkpoint: a.checkpoint.clone(),
+        seed: a.seed,
+        steps: a.steps,
+    };
+    let job = Job {
+        source: &source,
+        genre_text: &a.genre,
+        robot: &robot,
+        gen: &gen,
+        check: a.check,
+        animation: !a.no_animation,
+    };
+    let pb = spinner(json);
+    let result = with_output_dir(&a.out, |dir| run_job(&job, dir, &pb));
+    pb.finish_and_clear();
+    let mut s = result?;
+    for f in &mut s.files {
+        *f = a.out.join(f.file_name().expect("files have names"));
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&s)?);
+    } else {
+        print_summary(&s, &a.out);
+    }
+    if !s.passed {
+        if a.port.is_some() && !a.force {
+            eprintln!("not playing on the servos: the check failed (use --force to play anyway)");
+        }
+        if !(a.port.is_some() && a.force) {
+            return Ok(ExitCode::from(2));
+        }
+    }
+    if let Some(port) = &a.port {
+        return crate::cmd::play::play_after_dance(
+            &a.robot,
+            &robot.name,
+            &a.out.join("trajectory.json"),
+            port,
+            a.music.as_deref(),
+            a.yes,
+            json,
+        );
+    }
+    Ok(if s.passed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(2)
+    })
+}
+
+fn print_summary(s: &DanceSummary, out: &Path) {
+    let r = &s.retarget;
+    let c = &s.check;
+    println!("generator:  {} — {}", s.generator.name, s.generator.detail);
+    println!(
+        "genre:      {} ({} from {:?}, {:.0} %)",
+        s.genre.genre,
+        s.genre.how,
+        s.genre.text,
+        s.genre.confidence * 100.0
+    );
+    println!(
+        "music:      {} ({:.1} BPM, {} beats)",
+        s.music, s.tempo_bpm, s.beats
+    );
+    println!(
+        "robot:      {} — {} frames at {} fps ({:.1} s)",
+        s.robot, r.frames, r.fps, r.duration_s
+    );
+    println!(
+        "retarget:   limits {} / speed {} / accel {} violations, max speed {:.0} % of servo, slip {:.2} mm, COM margin {:.1} mm, self-collision frames {}, tracking {:.1}° mean / {:.1}° max, attenuated frames {}",
+        r.limit_violations, r.speed_violations, r.accel_violations, r.max_speed_ratio * 100.0, r.foot_slip_mm_max, r.com_margin_min_m * 1e3, r.self_collision_frames, r.tracking_error_deg_mean, r.tracking_error_deg_max, r.attenuated_frames
+    );
+    let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
+    println!(
+        "check:      {:?}: {} — fell {}, tilt max {}°, slip {:.2} mm, torque saturated {}",
+        c.backend,
+        if c.passed { "PASS" } else { "FAIL" },
+        c.fell.map_or("-".into(), |f| f.to_string()),
+        opt(c.max_tilt_deg),
+        c.foot_slip_mm_max,
+        opt(c.torque_saturation_fraction)
+    );
+    for f in &c.failures {
+        println!("            - {f}");
+    }
+    println!(
+        "wrote:      {} ({} files, {:.1} s)",
+        out.display(),
+        s.files.len(),
+        s.seconds
+    );
+}

@@ -1,0 +1,87 @@
+//! `dancebot generate`: a song and a genre → a dance (official GCDance pickle).
+use crate::pipeline::{self, GenerateOptions, SongSource};
+use anyhow::Result;
+use clap::Args;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Args)]
+#[command(
+    after_help = "Examples:\n  dancebot generate --music song.ogg --genre popping --out dance.pkl\n  \
+dancebot generate --demo --genre \"graceful Chinese classical dance\" --seed 3 --out dance.pkl\n  \
+dancebot generate --music song.wav --genre Jazz --checkpoint gcdance.safetensors --out dance.pkl"
+)]
+pub struct GenerateArgs {
+    /// Audio file (wav, flac, mp3, ogg).
+    #[arg(long)]
+    pub music: Option<PathBuf>,
+    /// Use the built-in synthesized demo song instead of a file.
+    #[arg(long)]
+    pub demo: bool,
+    /// A FineDance genre name (popping, HanTang, ...) or a free-text description.
+    #[arg(long)]
+    pub genre: String,
+    /// GCDance checkpoint (.safetensors or official .pt); without it the built-in
+    /// choreographer dances.
+    #[arg(long)]
+    pub checkpoint: Option<PathBuf>,
+    /// DDIM steps for GCDance.
+    #[arg(long, default_value_t = 50)]
+    pub steps: usize,
+    /// Random seed: the same seed gives the same dance.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output pickle (GCDance/EDGE format: smpl_poses, smpl_trans, full_pose).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn run(a: GenerateArgs, json: bool) -> Result<ExitCode> {
+    let source = SongSource::from_args(a.music, a.demo)?;
+    let genre = pipeline::resolve_genre(&a.genre)?;
+    let song = source.load()?;
+    let opts = GenerateOptions {
+        checkpoint: a.checkpoint,
+        seed: a.seed,
+        steps: a.steps,
+    };
+    let (motion, generator) = pipeline::generate(&song, genre.genre, &opts)?;
+    pipeline::write_atomic(
+        &a.out,
+        &dancebot_motion::formats::gcdance_pickle_bytes(&motion),
+    )?;
+    if json {
+        let v = serde_json::json!({
+            "music": source.label(),
+            "genre": genre,
+            "generator": generator,
+            "frames": motion.len(),
+            "fps": motion.fps,
+            "duration_s": motion.duration_s(),
+            "out": a.out,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!("generator: {} — {}", generator.name, generator.detail);
+        println!(
+            "genre:     {} ({}, {:.0} %)",
+            genre.genre,
+            genre.how,
+            genre.confidence * 100.0
+        );
+        println!(
+            "music:     {} ({:.1} s, {:.1} BPM)",
+            source.label(),
+            song.duration_s,
+            song.tempo_bpm
+        );
+        println!(
+            "wrote {}: {} frames at {} fps ({:.1} s)",
+            a.out.display(),
+            motion.len(),
+            motion.fps,
+            motion.duration_s()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,307 @@
+//! `dancebot validate`: every song × genre × robot through generate → retarget → check, in
+//! simulation only. How a user qualifies a robot before it ever dances on hardware.
+use crate::cmd::dance::{run_job, CheckKind, Job};
+use crate::pipeline::{self, GenerateOptions, SongSource};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use dancebot_retarget::Robot;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Args)]
+#[command(
+    after_help = "Examples:\n  dancebot validate --music ../songs --genre popping --genre kun --robot op3 --robot sts18\n  \
+dancebot validate --demo --genre jazz --robot op3 --check mujoco --csv runs.csv\n\n\
+Exit 0 when every run passed, 2 when any failed, 1 on an error."
+)]
+pub struct ValidateArgs {
+    /// Audio files, or folders whose audio files are all used.
+    #[arg(long, num_args = 1..)]
+    pub music: Vec<PathBuf>,
+    /// Also run the built-in demo song.
+    #[arg(long)]
+    pub demo: bool,
+    /// Genres (names or descriptions); repeat the flag or list several.
+    #[arg(long, num_args = 1.., required = true)]
+    pub genre: Vec<String>,
+    /// Robots (shipped names or profile files).
+    #[arg(long, num_args = 1.., required = true)]
+    pub robot: Vec<String>,
+    /// GCDance checkpoint; without it the built-in choreographer dances.
+    #[arg(long)]
+    pub checkpoint: Option<PathBuf>,
+    #[arg(long = "check", value_enum, default_value = "builtin")]
+    pub check: CheckKind,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Keep every run's outputs under this folder (one subfolder per run).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write the summary table as CSV.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+}
+
+#[derive(Serialize)]
+pub struct Row {
+    pub music: String,
+    pub genre: String,
+    pub robot: String,
+    pub generator: String,
+    pub passed: bool,
+    pub fell: Option<bool>,
+    pub slip_mm_max: f64,
+    pub violations: usize,
+    pub tracking_deg_max: f64,
+    pub seconds: f64,
+    pub error: Option<String>,
+}
+
+const AUDIO_EXT: [&str; 5] = ["wav", "flac", "mp3", "ogg", "oga"];
+
+fn songs(a: &ValidateArgs) -> Result<Vec<SongSource>> {
+    let mut out = Vec::new();
+    for p in &a.music {
+        if p.is_dir() {
+            let mut files: Vec<PathBuf> = std::fs::read_dir(p)
+                .with_context(|| format!("reading folder {}", p.display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| {
+                    f.extension()
+                        .and_then(|e| e.to_str())
+                        .is_some_and(|e| AUDIO_EXT.contains(&e.to_ascii_lowercase().as_str()))
+                })
+                .collect();
+            files.sort();
+            if files.is_empty() {
+                bail!(
+                    "{}: no audio files (wav, flac, mp3, ogg) in this folder",
+                    p.display()
+                );
+            }
+            out.extend(files.into_iter().map(SongSource::File));
+        } else if p.is_file() {
+            out.push(SongSource::File(p.clone()));
+        } else {
+            bail!("{}: no such file or folder", p.display());
+        }
+    }
+    if a.demo {
+        out.push(SongSource::Demo);
+    }
+    if out.is_empty() {
+        bail!("no music: give --music FILE|DIR... and/or --demo");
+    }
+    Ok(out)
+}
+
+pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
+    let songs = songs(&a)?;
+    for g in &a.genre {
+        pipeline::resolve_genre(g)?;
+    }
+    let robots: Vec<Robot> = a
+        .robot
+        .iter()
+        .map(|r| Robot::load(r).with_context(|| format!("loading robot {r}")))
+        .collect::<Result<_>>()?;
+    let gen = GenerateOptions {
+        checkpoint: a.checkpoint.clone(),
+        seed: a.seed,
+        steps: 50,
+    };
+    let total = songs.len() * a.genre.len() * robots.len();
+    let pb = if json {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(total as u64)
+    };
+    pb.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} [{elapsed}<{eta}] {msg}")
+            .expect("valid template"),
+    );
+    let scratch = std::env::temp_dir().join(format!("dancebot-validate-{}", std::process::id()));
+    let mut rows = Vec::new();
+    for song in &songs {
+        for genre in &a.genre {
+            for robot in &robots {
+                pb.set_message(format!("{} · {genre} · {}", song.label(), robot.name));
+                let run_name = format!("{:03}-{}-{}", rows.len(), sanitize(genre), robot.name);
+                let dir = match &a.out {
+                    Some(o) => o.join(&run_name),
+                    None => scratch.join(&run_name),
+                };
+                std::fs::create_dir_all(&dir)
+                    .with_context(|| format!("creating {}", dir.display()))?;
+                let job = Job {
+                    source: song,
+                    genre_text: genre,
+                    robot,
+                    gen: &gen,
+                    check: a.check,
+                    animation: false,
+                };
+                let t0 = std::time::Instant::now();
+                let row = match run_job(&job, &dir, &ProgressBar::hidden()) {
+                    Ok(s) => Row {
+                        music: s.music,
+                        genre: s.genre.genre.to_string(),
+                        robot: s.robot,
+                        generator: s.generator.name.to_string(),
+                        passed: s.passed,
+                        fell: s.check.fell,
+                        slip_mm_max: s.check.foot_slip_mm_max.max(s.retarget.foot_slip_mm_max),
+                        violations: s.retarget.limit_violations
+                            + s.retarget.speed_violations
+                            + s.retarget.accel_violations,
+                        tracking_deg_max: s.retarget.tracking_error_deg_max,
+                        seconds: s.seconds,
+                        error: None,
+                    },
+                    Err(e) => Row {
+                        music: song.label(),
+                        genre: genre.clone(),
+                        robot: robot.name.clone(),
+                        generator: if gen.checkpoint.is_some() {
+                            "gcdance"
+                        } else {
+                            "choreo"
+                        }
+                        .into(),
+                        passed: false,
+                        fell: None,
+                        slip_mm_max: f64::NAN,
+                        violations: 0,
+                        tracking_deg_max: f64::NAN,
+                        seconds: t0.elapsed().as_secs_f64(),
+                        error: Some(format!("{e:#}")),
+                    },
+                };
+                rows.push(row);
+                pb.inc(1);
+            }
+        }
+    }
+    pb.finish_and_clear();
+    if a.out.is_none() {
+        let _ = std::fs::remove_dir_all(&scratch);
+    }
+    if let Some(p) = &a.csv {
+        pipeline::write_atomic(p, to_csv(&rows).as_bytes())?;
+    }
+    let failed = rows.iter().filter(|r| !r.passed).count();
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(
+                &serde_json::json!({ "runs": rows.len(), "failed": failed, "rows": rows })
+            )?
+        );
+    } else {
+        print_table(&rows);
+    }
+    Ok(if failed == 0 {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(2)
+    })
+}
+
+fn sanitize(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
+        .take(24)
+        .collect()
+}
+
+fn to_csv(rows: &[Row]) -> String {
+    let mut s = String::from("music,genre,robot,generator,passed,fell,slip_mm_max,violations,tracking_deg_max,seconds,error\n");
+    for r in rows {
+        let q = |v: &str| format!("\"{}\"", v.replace('"', "\"\""));
+        s += &format!(
+            "{},{},{},{},{},{},{:.3},{},{:.3},{:.2},{}\n",
+            q(&r.music),
+            q(&r.genre),
+            q(&r.robot),
+            r.generator,
+            r.passed,
+            r.fell.map_or(String::new(), |f| f.to_string()),
+            r.slip_mm_max,
+            r.violations,
+            r.tracking_deg_max,
+            r.seconds,
+            q(r.error.as_deref().unwrap_or(""))
+        );
+    }
+    s
+}
+
+fn print_table(rows: &[Row]) {
+    println!(
+        "{:<40} {:<12} {:<6} {:<6} {:>5} {:>9} {:>5} {:>9} {:>7}",
+        "music", "genre", "robot", "result", "fell", "slip mm", "viol", "track °", "time s"
+    );
+    for r in rows {
+        let music: String = r
+            .music
+            .chars()
+            .rev()
+            .take(40)
+            .collect::<Vec<_>>()
+            .into_iter()
+            .rev()
+            .collect();
+        println!(
+            "{:<40} {:<12} {:<6} {:<6} {:>5} {:>9.2} {:>5} {:>9.1} {:>7.1}",
+            music,
+            r.genre,
+            r.robot,
+            if r.passed {
+                "pass"
+            } else if r.error.is_some() {
+                "ERROR"
+            } else {
+                "FAIL"
+            },
+            r.fell.map_or("-".into(), |f| if f {
+                "yes".into()
+            } else {
+                "no".to_string()
+            }),
+            r.slip_mm_max,
+            r.violations,
+            r.tracking_deg_max,
+            r.seconds
+        );
+        if let Some(e) = &r.error {
+            println!("    {e}");
+        }
+    }
+    let failed = rows.iter().filter(|r| !r.passed).count();
+    let falls = rows.iter().filter(|r| r.fell == Some(true)).count();
+    let slip = rows
+        .iter()
+        .map(|r| r.slip_mm_max)
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    let viol: usize = rows.iter().map(|r| r.violations).sum();
+    let worst = rows
+        .iter()
+        .map(|r| r.tracking_deg_max)
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    let time: f64 = rows.iter().map(|r| r.seconds).sum();
+    println!(
+        "{} runs, {} failed, {falls} falls, max slip {slip:.2} mm, {viol} violations, worst tracking {worst:.1}°, {time:.1} s",
+        rows.len(),
+        failed
+    );
+}

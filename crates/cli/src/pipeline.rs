@@ -1,0 +1,172 @@
+//! The shared steps of `generate`, `dance` and `validate`: find the song, resolve the genre,
+//! pick the generator. Each step returns plain values and errors that name their input.
+
+use anyhow::{bail, Context, Result};
+use dancebot_motion::genre::Genre;
+use dancebot_motion::Motion;
+use dancebot_music::Song;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Tempo and length of the song `--demo` synthesizes.
+pub const DEMO_TEMPO_BPM: f64 = 120.0;
+pub const DEMO_BARS: usize = 8;
+
+/// Where the music comes from.
+#[derive(Debug, Clone)]
+pub enum SongSource {
+    File(PathBuf),
+    /// The song the program synthesizes itself (`--demo`).
+    Demo,
+}
+
+impl SongSource {
+    pub fn from_args(music: Option<PathBuf>, demo: bool) -> Result<SongSource> {
+        match (music, demo) {
+            (Some(_), true) => bail!("give either --music FILE or --demo, not both"),
+            (Some(p), false) => Ok(SongSource::File(p)),
+            (None, true) => Ok(SongSource::Demo),
+            (None, false) => bail!("no music: give --music FILE (wav, flac, mp3, ogg) or --demo"),
+        }
+    }
+
+    pub fn label(&self) -> String {
+        match self {
+            SongSource::File(p) => p.display().to_string(),
+            SongSource::Demo => format!("demo song ({DEMO_TEMPO_BPM} BPM, {DEMO_BARS} bars)"),
+        }
+    }
+
+    /// Decodes and analyses the song (beats, phrases, features).
+    pub fn load(&self) -> Result<Song> {
+        match self {
+            SongSource::File(p) => Ok(Song::from_file(p)?),
+            SongSource::Demo => {
+                let d = dancebot_music::demo::demo_song(DEMO_TEMPO_BPM, DEMO_BARS);
+                Ok(Song::from_samples(&d.samples, d.sample_rate, "demo")?)
+            }
+        }
+    }
+}
+
+/// How a genre was chosen from the user's text.
+#[derive(Debug, Clone, Serialize)]
+pub struct GenreChoice {
+    pub genre: Genre,
+    /// The text the user gave.
+    pub text: String,
+    /// `"name"` for an exact genre name, `"classifier"` for free text.
+    pub how: &'static str,
+    /// Classifier probability of the chosen genre (1 for an exact name).
+    pub confidence: f64,
+}
+
+/// A genre name ("popping", "HanTang") or a free-text description ("graceful Chinese
+/// classical dance") → one of the 16 FineDance genres. Text that matches nothing well is an
+/// error listing the closest genres, never a silent guess.
+pub fn resolve_genre(text: &str) -> Result<GenreChoice> {
+    if let Ok(g) = text.parse::<Genre>() {
+        return Ok(GenreChoice {
+            genre: g,
+            text: text.to_string(),
+            how: "name",
+            confidence: 1.0,
+        });
+    }
+    let c = dancebot_gcdance::genre::classify(text);
+    match c.genre {
+        Some(g) => Ok(GenreChoice {
+            genre: g,
+            text: text.to_string(),
+            how: "classifier",
+            confidence: c.confidence,
+        }),
+        None => {
+            let closest: Vec<String> = c
+                .closest(3)
+                .iter()
+                .map(|(g, p)| format!("{g} ({:.0} %)", p * 100.0))
+                .collect();
+            bail!(
+                "genre {text:?} matches no genre well; closest: {}. Use one of: {} \
+                 (see `dancebot genres`)",
+                closest.join(", "),
+                Genre::names()
+            )
+        }
+    }
+}
+
+/// Which generator made a motion, for every output.
+#[derive(Debug, Clone, Serialize)]
+pub struct GeneratorInfo {
+    /// `"gcdance"` or `"choreo"`.
+    pub name: &'static str,
+    /// A human-readable line: checkpoint path or "built-in choreographer".
+    pub detail: String,
+    pub seed: u64,
+}
+
+/// Generation options shared by `generate` and `dance`.
+#[derive(Debug, Clone)]
+pub struct GenerateOptions {
+    pub checkpoint: Option<PathBuf>,
+    pub seed: u64,
+    pub steps: usize,
+}
+
+/// Runs GCDance when a checkpoint is given, else the built-in choreographer.
+pub fn generate(
+    song: &Song,
+    genre: Genre,
+    opts: &GenerateOptions,
+) -> Result<(Motion, GeneratorInfo)> {
+    match &opts.checkpoint {
+        Some(ckpt) => generate_gcdance(song, genre, ckpt, opts),
+        None => {
+            let motion = dancebot_choreo::choreograph(song, genre, opts.seed)
+                .with_context(|| format!("choreographing {}", song.name))?;
+            Ok((
+                motion,
+                GeneratorInfo {
+                    name: "choreo",
+                    detail: "built-in beat-synced choreographer (no --checkpoint given)".into(),
+                    seed: opts.seed,
+                },
+            ))
+        }
+    }
+}
+
+fn generate_gcdance(
+    _song: &Song,
+    _genre: Genre,
+    ckpt: &Path,
+    _opts: &GenerateOptions,
+) -> Result<(Motion, GeneratorInfo)> {
+    bail!(
+        "{}: GCDance checkpoint generation is not wired into the CLI yet; \
+         run without --checkpoint to use the built-in choreographer",
+        ckpt.display()
+    )
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so a
+/// failure never leaves a half-written file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path.file_name().context("output path has no file name")?;
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| {
+        let _ = std::fs::remove_file(&tmp);
+        format!("writing {}", path.display())
+    })
+}
