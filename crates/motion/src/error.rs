@@ -4,7 +4,8 @@ use std::path::PathBuf;
 
 #[derive(Debug, thiserror::Error)]
 pub enum MotionError {
-    #[error("{path}: {source}")]
+    /// The file could not be read or written (the OS error is the source).
+    #[error("{path}: cannot access the file")]
     Io {
         path: PathBuf,
         #[source]

@@ -8,6 +8,28 @@
 //!
 //! The one boundary type is [`Motion`]: SMPL-X body-model parameters (52 joints,
 //! axis-angle, GCDance order) plus root translation, y-up metres, at a fixed frame rate.
+//! The retargeter's input is [`SegmentView`] (z-up metres, floor at 0), made from a
+//! `Motion` ([`Motion::segment_view`]) or straight from any file ([`load_segments`]).
+//! [`load`] reads every supported file as a `Motion` (BVH and the AMP humanoid are
+//! fitted to SMPL-X, see [`fit`]).
+//!
+//! ```
+//! use dancebot_motion::{Motion, MotionFormat, Segment};
+//! // The SMPL-X rest pose, standing still for one second.
+//! let m = Motion {
+//!     fps: 30.0,
+//!     poses: vec![[[0.0; 3]; 52]; 30],
+//!     trans: vec![[0.0; 3]; 30],
+//!     contacts: Vec::new(),
+//!     format: MotionFormat::Generated { generator: "doc".into() },
+//! };
+//! let view = m.segment_view();
+//! let thigh = view.frames[0].get(Segment::LeftThigh);
+//! // z-up: the knee is below the hip, and both feet stand on the floor.
+//! assert!(thigh.end.z < thigh.start.z);
+//! assert_eq!(view.frames[0].contact, [true, true]);
+//! assert!((view.mean_length(Segment::LeftThigh) - 0.383).abs() < 1e-3);
+//! ```
 
 pub mod bvh;
 pub mod error;

@@ -284,6 +284,63 @@ impl Motion {
     }
 }
 
+/// AIST++/Bailando `extract_kinetic_features` (frame_time 1/60, up = y, sliding window
+/// 2): per joint [mean horizontal KE, mean vertical KE, mean energy expenditure], in
+/// joint order. `positions` is (T, J) points, as GC feeds it: body joints 0..21 (or hands
+/// 25..54) minus the set's first joint at frame 0. Reproduces the upstream precedence bug
+/// in the acceleration term (`v1 = p[k] - p[k-1] / frame_time`), which the published
+/// FID_k numbers carry. Fewer than 3 frames give zeros.
+pub fn kinetic_features(positions: &[Vec<Vector3<f64>>]) -> Vec<f64> {
+    const FRAME_TIME: f64 = 1.0 / 60.0;
+    const WINDOW: isize = 2;
+    let n = positions.len();
+    let joints = positions.first().map_or(0, Vec::len);
+    if n < 3 {
+        return vec![0.0; 3 * joints];
+    }
+    let mut out = Vec::with_capacity(3 * joints);
+    for j in 0..joints {
+        let (mut hor, mut ver, mut energy) = (0.0, 0.0, 0.0);
+        for i in 1..n as isize {
+            // Mean velocity over the window (frames i+k-1 → i+k).
+            let mut v = Vector3::zeros();
+            let mut count = 0.0;
+            for k in -WINDOW..=WINDOW {
+                let (a, b) = (i + k - 1, i + k);
+                if a < 0 || b >= n as isize {
+                    continue;
+                }
+                v += positions[b as usize][j] - positions[a as usize][j];
+                count += 1.0;
+            }
+            let v = v / (count * FRAME_TIME);
+            hor += v.x * v.x + v.z * v.z;
+            ver += v.y * v.y;
+            let mut acc = Vector3::zeros();
+            let mut count = 0.0;
+            for k in -WINDOW..=WINDOW {
+                let (a, b, c) = (i + k - 1, i + k, i + k + 1);
+                if a < 0 || c >= n as isize {
+                    continue;
+                }
+                let (pa, pb, pc) = (
+                    positions[a as usize][j],
+                    positions[b as usize][j],
+                    positions[c as usize][j],
+                );
+                let v2 = (pc - pb) / FRAME_TIME;
+                let v1 = pb - pa / FRAME_TIME; // sic (upstream)
+                acc += (v2 - v1) / FRAME_TIME;
+                count += 1.0;
+            }
+            energy += (acc / count).norm();
+        }
+        let m = (n - 1) as f64;
+        out.extend([hor / m, ver / m, energy / m]);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -92,7 +92,7 @@ fn bad_bvh_files_are_errors() {
     );
     let extra = format!("{text} 1.0\n");
     rejects(&s.file("extra.bvh", extra.as_bytes()), "more values");
-    rejects(Path::new("/nonexistent/dir/missing.bvh"), "No such file");
+    rejects(Path::new("/nonexistent/dir/missing.bvh"), "cannot access");
 }
 
 #[test]

@@ -93,3 +93,31 @@ fn foot_skate_of_a_standing_motion_is_small_and_of_a_sliding_one_large() {
         s.mean_mm_per_stance
     );
 }
+
+#[test]
+fn kinetic_features_match_bailando_body_and_hand() {
+    use nalgebra::Vector3;
+    for clip in 0..3 {
+        let fp = full_pose(clip);
+        for (set, first, last) in [("body", 0usize, 22usize), ("hand", 25, 55)] {
+            let origin = Vector3::from(fp[0][first]);
+            let pos: Vec<Vec<Vector3<f64>>> = fp
+                .iter()
+                .map(|f| {
+                    (first..last)
+                        .map(|j| Vector3::from(f[j]) - origin)
+                        .collect()
+                })
+                .collect();
+            let ours = kinetic_features(&pos);
+            let (want, _) = npy(&format!("metrics/kinetic_clip{clip}_{set}.npy"));
+            assert_eq!(ours.len(), want.len());
+            for (i, (a, b)) in ours.iter().zip(&want).enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-4 * b.abs().max(1e-6),
+                    "clip {clip} {set}[{i}]: {a} vs {b}"
+                );
+            }
+        }
+    }
+}
