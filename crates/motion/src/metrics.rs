@@ -290,6 +290,8 @@ impl Motion {
 /// 25..54) minus the set's first joint at frame 0. Reproduces the upstream precedence bug
 /// in the acceleration term (`v1 = p[k] - p[k-1] / frame_time`), which the published
 /// FID_k numbers carry. Fewer than 3 frames give zeros.
+// Index loops mirror the upstream window arithmetic (frames i+k-1, i+k, i+k+1).
+#[allow(clippy::needless_range_loop)]
 pub fn kinetic_features(positions: &[Vec<Vector3<f64>>]) -> Vec<f64> {
     const FRAME_TIME: f64 = 1.0 / 60.0;
     const WINDOW: isize = 2;
