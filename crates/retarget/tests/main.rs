@@ -1,5 +1,7 @@
 //! Integration tests of dancebot-retarget, one binary.
 mod clips;
+mod props;
 mod robots;
 mod synth;
 mod synthetic;
+mod third_robot;
