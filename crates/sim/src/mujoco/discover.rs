@@ -14,14 +14,17 @@ pub const LIB_ENV: &str = "DANCEBOT_MUJOCO_LIB";
 pub fn find_library() -> Result<PathBuf, MujocoError> {
     let mut searched = Vec::new();
     if let Some(v) = std::env::var_os(LIB_ENV) {
+        // An explicit choice is never silently replaced by another library.
         let p = PathBuf::from(v);
-        searched.push(format!("${LIB_ENV}={}", p.display()));
         if p.is_file() {
             return Ok(p);
         }
         if let Some(found) = lib_in_dir(&p) {
             return Ok(found);
         }
+        return Err(MujocoError::NotFound {
+            searched: vec![format!("${LIB_ENV}={}", p.display())],
+        });
     }
     for venv in project_venvs() {
         searched.push(venv.display().to_string());

@@ -49,3 +49,21 @@ pub enum MujocoError {
         reason: String,
     },
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn not_found_names_the_places_searched_and_the_install_command() {
+        let e = MujocoError::NotFound {
+            searched: vec!["/x/.venv".into()],
+        }
+        .to_string();
+        assert!(
+            e.contains("/x/.venv") && e.contains("dancebot setup mujoco") && e.contains(LIB_ENV),
+            "{e}"
+        );
+        assert!(e.contains(MUJOCO_CORE_VERSION));
+    }
+}
