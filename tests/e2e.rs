@@ -1,1 +1,164 @@
-// End-to-end tests of the `dancebot` binary.
+//! End-to-end tests of the `dancebot` binary: the README's main job on both robots, a real
+//! song through `dance` and `play` over the servo emulator, the MuJoCo gate, and bad input.
+
+use dancebot_retarget::Robot;
+use dancebot_servo::emulator::Emulator;
+use dancebot_servo::RealClock;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::Arc;
+
+const OUTPUTS: [&str; 7] = [
+    "motion.pkl",
+    "trajectory.json",
+    "trajectory.csv",
+    "report.json",
+    "timeline.png",
+    "timeline.svg",
+    "dance.gif",
+];
+
+fn shared() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared")
+}
+
+fn dancebot(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dancebot"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("run dancebot")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dancebot-e2e-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn report(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap()
+}
+
+/// No `.partial-*` folder or output folder is left behind by a failed run.
+fn assert_clean(dir: &Path, out: &str) {
+    assert!(!dir.join(out).exists(), "{out} was created by a failed run");
+    let leftovers: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().to_string())
+        .filter(|n| n.contains("partial"))
+        .collect();
+    assert!(leftovers.is_empty(), "left behind: {leftovers:?}");
+}
+
+#[test]
+fn demo_dance_passes_builtin_check_on_both_robots() {
+    let dir = scratch("demo");
+    for robot in ["op3", "sts18"] {
+        let o = dancebot(
+            &["dance", "--demo", "--genre", "popping", "--robot", robot, "--out", robot],
+            &dir,
+        );
+        assert!(o.status.success(), "{robot}: {}", text(&o));
+        let out = dir.join(robot);
+        for f in OUTPUTS {
+            let len = std::fs::metadata(out.join(f)).map(|m| m.len()).unwrap_or(0);
+            assert!(len > 100, "{robot}: {f} missing or empty");
+        }
+        let r = report(&out);
+        assert_eq!(r["passed"], true, "{robot}");
+        assert_eq!(r["generator"]["name"], "choreo");
+        assert_eq!(r["check"]["backend"], "builtin");
+        assert_eq!(r["retarget"]["limit_violations"], 0);
+        assert_eq!(r["retarget"]["speed_violations"], 0);
+        // The demo song is 8 bars at 120 BPM: the beat tracker must find its grid.
+        let bpm = r["tempo_bpm"].as_f64().unwrap();
+        assert!((bpm - 120.0).abs() < 2.0, "tempo {bpm}");
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        assert!(stdout.contains("choreo"), "output must say which generator ran");
+    }
+}
+
+#[test]
+fn real_song_dances_and_plays_over_the_emulator() {
+    let dir = scratch("play");
+    let song = shared().join("data/music/librosa_data/sorohanro_-_solo-trumpet-06.ogg");
+    let song = song.to_str().unwrap();
+    let o = dancebot(
+        &["dance", "--music", song, "--genre", "jazz", "--robot", "sts18", "--out", "d", "--no-animation"],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let robot = Robot::load("sts18").unwrap();
+    let traj = dancebot_retarget::Trajectory::load_json(&dir.join("d/trajectory.json")).unwrap();
+    let emu = Emulator::for_robot(&robot, vec![], None, Arc::new(RealClock::new())).unwrap();
+    let o = dancebot(
+        // A generous status timeout: this test shares a loaded VM with the emulator thread.
+        &["play", "--traj", "d/trajectory.json", "--robot", "sts18", "--port", emu.path(), "--timeout-ms", "50"],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let st = emu.state();
+    // Every servo received goals for the whole dance (ramp-in included) at ~50 Hz.
+    let expect = (traj.duration_s() * 50.0) as usize;
+    for j in &robot.joints {
+        let goals: Vec<i32> = st.goals.iter().filter(|g| g.motor_id == j.motor_id).map(|g| g.ticks).collect();
+        assert!(goals.len() >= expect, "servo {} got {} goals, dance needs {expect}", j.motor_id, goals.len());
+        let (a, b) = (j.rad_to_ticks(j.limits_rad.0), j.rad_to_ticks(j.limits_rad.1));
+        let (lo, hi) = (a.min(b), a.max(b));
+        assert!(
+            goals.iter().all(|&g| g >= lo && g <= hi),
+            "servo {} left its limits {lo}..{hi}",
+            j.motor_id
+        );
+    }
+}
+
+#[test]
+fn mujoco_check_gates_the_demo_dance() {
+    if let Err(e) = dancebot_sim::mujoco::Mujoco::load() {
+        eprintln!("SKIPPED: MuJoCo not found ({e}); run `dancebot setup mujoco` to enable this test");
+        return;
+    }
+    let dir = scratch("mujoco");
+    for robot in ["op3", "sts18"] {
+        let o = dancebot(
+            &["dance", "--demo", "--genre", "hiphop", "--robot", robot, "--check", "mujoco", "--out", robot, "--no-animation"],
+            &dir,
+        );
+        assert!(o.status.success(), "{robot}: {}", text(&o));
+        let r = report(&dir.join(robot));
+        assert_eq!(r["check"]["backend"], "mujoco");
+        assert_eq!(r["check"]["fell"], false, "{robot}");
+    }
+}
+
+#[test]
+fn bad_inputs_fail_cleanly_with_a_named_problem() {
+    let dir = scratch("bad");
+    std::fs::write(dir.join("corrupt.wav"), b"RIFF\x10\x00\x00\x00WAVEfmt garbage that is not audio").unwrap();
+    let cases: [(&[&str], &str); 4] = [
+        (&["dance", "--music", "missing.ogg", "--genre", "popping", "--robot", "op3", "--out", "o"], "missing.ogg"),
+        (&["dance", "--music", "corrupt.wav", "--genre", "popping", "--robot", "op3", "--out", "o"], "corrupt.wav"),
+        (&["dance", "--demo", "--genre", "popping", "--robot", "no_such_robot", "--out", "o"], "no_such_robot"),
+        (&["dance", "--demo", "--genre", "zxqv blorptang", "--robot", "op3", "--out", "o"], "closest"),
+    ];
+    for (args, needle) in cases {
+        let o = dancebot(args, &dir);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", text(&o));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle), "{args:?}: error must mention {needle:?}: {err}");
+        assert_clean(&dir, "o");
+    }
+}
