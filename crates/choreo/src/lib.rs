@@ -5,17 +5,26 @@
 //!
 //! [`choreograph`] is the whole stage: it reads the song's beats, 8-count phrases and
 //! loudness, picks one move per phrase from the genre's mix (energy-matched, never the
-//! same move twice in a row, mirrored at random), keys every move on the tracked beats,
-//! plans the feet so a standing foot never slides, and solves the legs with SMPL-X
-//! inverse kinematics so the pelvis height always matches them. Same song, genre and
-//! seed give the same dance.
+//! same move twice in a row, sides alternating), keys every move on the tracked beats
+//! with zero-velocity accents on them, plans the feet so a standing foot never moves,
+//! and solves the legs with SMPL-X inverse kinematics so the pelvis height always
+//! matches them. Same song, genre and seed give the same dance; seeds vary the moves.
+//!
+//! Output: [`Motion`] at 30 fps, one frame per song feature frame, 52 GCDance joints
+//! (axis-angle), `trans` y-up metres with the floor at the SMPL-X rest feet (a standing
+//! rest pose has `trans` = 0), contacts (0/1) for joints 7, 8, 10, 11 set exactly while
+//! the foot is planted.
+//!
+//! Modules: `rhythm` (beat clock, segments), `vocab` (25 moves: 11 street, 7 Chinese
+//! classical, 7 folk), `style` (each genre's mix and feel), `plan` (sequencer), `render`
+//! (key timeline, foot planner, speed governor), `ik` (analytic leg IK), `pose`.
 //!
 //! ```no_run
-//! use dancebot_choreo::choreograph;
-//! use dancebot_motion::genre::Genre;
+//! use dancebot_choreo::{choreograph, Genre};
 //! let song = dancebot_music::Song::from_file("song.ogg")?;
-//! let dance = choreograph(&song, Genre::Popping, 7)?;
-//! assert_eq!(dance.fps, 30.0);
+//! let genre: Genre = "hip-hop".parse()?;
+//! let dance = choreograph(&song, genre, 7)?;
+//! assert_eq!(dance.len(), song.n_frames);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 

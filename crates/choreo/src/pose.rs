@@ -200,6 +200,24 @@ impl Pose {
         }
     }
 
+    /// The pose with a genre's carriage added: a torso offset and a lift of both arms.
+    pub fn carried(&self, torso: [f64; 3], arm_lift: f64) -> Pose {
+        let lift = |a: Arm| Arm {
+            elev: (a.elev + arm_lift).clamp(-1.5, 1.5),
+            ..a
+        };
+        Pose {
+            chest: [
+                self.chest[0] + torso[0],
+                self.chest[1] + torso[1],
+                self.chest[2] + torso[2],
+            ],
+            l_arm: lift(self.l_arm),
+            r_arm: lift(self.r_arm),
+            ..*self
+        }
+    }
+
     /// Upper-body movement scaled about the neutral pose by `k` (energy and genre size).
     pub fn scaled(&self, k: f64) -> Pose {
         let n = Pose::NEUTRAL;

@@ -2,9 +2,10 @@
 //! planner that keeps a foot fixed whenever it stands, and leg IK so the pelvis and
 //! legs agree.
 
-use dancebot_motion::skeleton::smplx_rest_joints_f64;
+use dancebot_motion::fk::fk_from_local;
+use dancebot_motion::skeleton::{gcdance_to_smplx, smplx_rest_joints_f64, N_SMPLX};
 use dancebot_motion::{Motion, MotionFormat, N_JOINTS};
-use nalgebra::{Rotation3, Vector3};
+use nalgebra::{Matrix3, Rotation3, Vector3};
 use std::f64::consts::PI;
 
 use crate::ik::{Leg, LEFT_LEG, RIGHT_LEG};
@@ -28,6 +29,8 @@ const ANKLE_RELAX_LIFT: f64 = 0.08;
 const MAX_DROP: f64 = 0.16;
 /// σ of the pelvis path low-pass, frames.
 const PELVIS_SMOOTH_FRAMES: f64 = 2.5;
+/// Fastest any joint may move, metres per frame (4.5 m/s at 30 fps).
+const MAX_JOINT_STEP_M: f64 = 0.15;
 /// Keys closer than this (beats) are merged: the later one wins.
 const MIN_KEY_GAP: f64 = 0.2;
 /// Softness of the pelvis-height limit (m): the pelvis eases into the legs' reach
@@ -94,7 +97,7 @@ pub fn timeline(
                     &mut keys,
                     Key {
                         beat,
-                        pose: pose.scaled(p.size),
+                        pose: pose.scaled(p.size).carried(style.posture, style.arm_lift),
                         bounce,
                     },
                 );
@@ -140,12 +143,11 @@ fn split_double_steps(keys: Vec<Key>) -> Vec<Key> {
                 } else {
                     bl.grounded()
                 };
-                let (first_a, first_b, second_a, second_b) = if left_first {
-                    (al, bl, ar, br)
+                let (first_b, second_a, second_b) = if left_first {
+                    (bl, ar, br)
                 } else {
-                    (ar, br, al, bl)
+                    (br, al, bl)
                 };
-                let _ = first_a;
                 let third = !first_b.grounded();
                 let phases = if third { 3.0 } else { 2.0 };
                 let mut mids: Vec<(Foot, Foot)> = vec![(grounded(first_b), second_a)];
@@ -345,6 +347,8 @@ pub fn render(
     // are solved afterwards, so the feet are unaffected.
     let xs = gaussian_smooth(&states.iter().map(|s| s.pxz[0]).collect::<Vec<_>>(), PELVIS_SMOOTH_FRAMES);
     let zs = gaussian_smooth(&states.iter().map(|s| s.pxz[1]).collect::<Vec<_>>(), PELVIS_SMOOTH_FRAMES);
+    let mut prev_up: Option<Pose> = None;
+    let mut prev_joints: Option<[Vector3<f64>; N_SMPLX]> = None;
     for (st, (px, pz)) in states.iter().zip(xs.into_iter().zip(zs)) {
         let FrameState {
             up,
@@ -374,35 +378,34 @@ pub fn render(
             local[leg.joints.knee] = sol.knee;
             local[leg.joints.ankle] = relaxed_ankle(leg, &prot, &sol, target, ft.lift, rest[leg.joints.foot].y);
         }
-        let [s1, s2, s3] = spine_rotations(up.chest);
-        local[3] = s1;
-        local[6] = s2;
-        local[9] = s3;
-        let [neck, head] = neck_rotations(up.head);
-        local[12] = neck;
-        local[15] = head;
-        let [lc, ls, le, lw] = left_arm_rotations(&up.l_arm);
-        let [rc, rs, re, rw] = right_arm_rotations(&up.r_arm);
-        for (j, r) in [
-            (13, lc),
-            (16, ls),
-            (18, le),
-            (20, lw),
-            (14, rc),
-            (17, rs),
-            (19, re),
-            (21, rw),
-        ] {
-            local[j] = r;
+        set_upper_body(&mut local, up, &hands);
+        let t = pelvis - rest[0];
+        let t = [t.x, t.y, t.z];
+
+        // Speed governor: where a sharp hit would move some joint faster than a dancer
+        // can (arm swings at fast tempi), the upper body eases toward the pose instead
+        // of snapping to it. The legs are left alone, so the feet stay planted.
+        let mut up = *up;
+        let mut joints = world_joints(&local, &t);
+        if let (Some(pu), Some(pj)) = (&prev_up, &prev_joints) {
+            for _ in 0..4 {
+                let step = max_step(&joints, pj);
+                if step <= MAX_JOINT_STEP_M {
+                    break;
+                }
+                up = pu.lerp_upper(&up, 0.97 * MAX_JOINT_STEP_M / step);
+                set_upper_body(&mut local, &up, &hands);
+                joints = world_joints(&local, &t);
+            }
         }
-        local[22..].copy_from_slice(&hands);
+        prev_up = Some(up);
+        prev_joints = Some(joints);
 
         poses.push(local.map(|r| {
             let v = r.scaled_axis();
             [v.x, v.y, v.z]
         }));
-        let t = pelvis - rest[0];
-        trans.push([t.x, t.y, t.z]);
+        trans.push(t);
         let (cl, cr) = (
             f32::from(u8::from(lf.planted)),
             f32::from(u8::from(rf.planted)),
@@ -418,6 +421,46 @@ pub fn render(
             generator: generator.to_string(),
         },
     }
+}
+
+/// Torso, head, arms and hands of `up` into the local rotations.
+fn set_upper_body(local: &mut [Rotation3<f64>; N_JOINTS], up: &Pose, hands: &[Rotation3<f64>; 30]) {
+    let [s1, s2, s3] = spine_rotations(up.chest);
+    local[3] = s1;
+    local[6] = s2;
+    local[9] = s3;
+    let [neck, head] = neck_rotations(up.head);
+    local[12] = neck;
+    local[15] = head;
+    let [lc, ls, le, lw] = left_arm_rotations(&up.l_arm);
+    let [rc, rs, re, rw] = right_arm_rotations(&up.r_arm);
+    for (j, r) in [
+        (13, lc),
+        (16, ls),
+        (18, le),
+        (20, lw),
+        (14, rc),
+        (17, rs),
+        (19, re),
+        (21, rw),
+    ] {
+        local[j] = r;
+    }
+    local[22..].copy_from_slice(hands);
+}
+
+/// World joint positions (official SMPL-X FK) of GCDance local rotations.
+fn world_joints(local: &[Rotation3<f64>; N_JOINTS], trans: &[f64; 3]) -> [Vector3<f64>; N_SMPLX] {
+    let mut m = [Matrix3::identity(); N_SMPLX];
+    for (j, r) in local.iter().enumerate() {
+        m[gcdance_to_smplx(j)] = *r.matrix();
+    }
+    fk_from_local(&m, trans).positions
+}
+
+/// Largest distance any joint moved between two frames.
+fn max_step(a: &[Vector3<f64>; N_SMPLX], b: &[Vector3<f64>; N_SMPLX]) -> f64 {
+    a.iter().zip(b).map(|(p, q)| (p - q).norm()).fold(0.0, f64::max)
 }
 
 /// A foot in the air is not held flat: the ankle relaxes part of the way toward the

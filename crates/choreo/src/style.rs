@@ -23,6 +23,11 @@ pub struct Style {
     pub finger_curl: f64,
     /// Above this tempo a move beat lasts two music beats (half-time feel).
     pub half_time_above_bpm: f64,
+    /// The genre's carriage, added to every pose: torso [bend forward, twist, lean]
+    /// and arm elevation (rad). Street dancers sit forward into the groove, classical
+    /// dancers lift the chest and carry the arms higher.
+    pub posture: [f64; 3],
+    pub arm_lift: f64,
 }
 
 const STREET_HALF: f64 = 165.0;
@@ -47,6 +52,8 @@ pub fn style(g: Genre) -> Style {
             step_height: 0.08,
             finger_curl: 0.3,
             half_time_above_bpm: STREET_HALF,
+            posture: [0.06, 0.0, 0.0],
+            arm_lift: -0.05,
         },
         Genre::Locking => Style {
             mix: &[
@@ -63,6 +70,8 @@ pub fn style(g: Genre) -> Style {
             step_height: 0.1,
             finger_curl: 0.6,
             half_time_above_bpm: STREET_HALF,
+            posture: [0.1, 0.0, 0.0],
+            arm_lift: 0.0,
         },
         Genre::Breaking => Style {
             mix: &[
@@ -79,6 +88,8 @@ pub fn style(g: Genre) -> Style {
             step_height: 0.12,
             finger_curl: 0.5,
             half_time_above_bpm: STREET_HALF,
+            posture: [0.14, 0.0, 0.0],
+            arm_lift: -0.1,
         },
         Genre::Hiphop => Style {
             mix: &[
@@ -95,6 +106,8 @@ pub fn style(g: Genre) -> Style {
             step_height: 0.09,
             finger_curl: 0.5,
             half_time_above_bpm: STREET_HALF,
+            posture: [0.12, 0.0, 0.0],
+            arm_lift: -0.1,
         },
         Genre::Urban => Style {
             mix: &[
@@ -112,6 +125,8 @@ pub fn style(g: Genre) -> Style {
             step_height: 0.09,
             finger_curl: 0.4,
             half_time_above_bpm: STREET_HALF,
+            posture: [0.08, 0.0, 0.0],
+            arm_lift: 0.0,
         },
         Genre::Korean => Style {
             mix: &[
@@ -128,6 +143,8 @@ pub fn style(g: Genre) -> Style {
             step_height: 0.08,
             finger_curl: 0.2,
             half_time_above_bpm: STREET_HALF,
+            posture: [0.03, 0.0, 0.0],
+            arm_lift: 0.05,
         },
         Genre::Choreography => Style {
             mix: &[
@@ -145,6 +162,8 @@ pub fn style(g: Genre) -> Style {
             step_height: 0.1,
             finger_curl: 0.15,
             half_time_above_bpm: 140.0,
+            posture: [0.0, 0.0, 0.0],
+            arm_lift: 0.1,
         },
         Genre::Jazz => Style {
             mix: &[
@@ -161,6 +180,8 @@ pub fn style(g: Genre) -> Style {
             step_height: 0.1,
             finger_curl: 0.0,
             half_time_above_bpm: STREET_HALF,
+            posture: [-0.03, 0.0, 0.0],
+            arm_lift: 0.12,
         },
         Genre::ShenYun => Style {
             mix: &[
@@ -178,6 +199,8 @@ pub fn style(g: Genre) -> Style {
             step_height: 0.07,
             finger_curl: 0.25,
             half_time_above_bpm: CLASSICAL_HALF,
+            posture: [-0.06, 0.0, 0.0],
+            arm_lift: 0.15,
         },
         Genre::HanTang => Style {
             mix: &[
@@ -194,6 +217,8 @@ pub fn style(g: Genre) -> Style {
             step_height: 0.06,
             finger_curl: 0.3,
             half_time_above_bpm: CLASSICAL_HALF,
+            posture: [-0.04, 0.0, 0.0],
+            arm_lift: 0.2,
         },
         Genre::Kun => Style {
             mix: &[
@@ -209,6 +234,8 @@ pub fn style(g: Genre) -> Style {
             step_height: 0.05,
             finger_curl: 0.35,
             half_time_above_bpm: 100.0,
+            posture: [0.02, 0.0, 0.0],
+            arm_lift: 0.1,
         },
         Genre::Chinese => Style {
             mix: &[
@@ -225,6 +252,8 @@ pub fn style(g: Genre) -> Style {
             step_height: 0.07,
             finger_curl: 0.2,
             half_time_above_bpm: CLASSICAL_HALF,
+            posture: [-0.05, 0.0, 0.0],
+            arm_lift: 0.12,
         },
         Genre::DunHuang => Style {
             mix: &[
@@ -241,6 +270,8 @@ pub fn style(g: Genre) -> Style {
             step_height: 0.06,
             finger_curl: 0.4,
             half_time_above_bpm: CLASSICAL_HALF,
+            posture: [0.0, 0.0, 0.08],
+            arm_lift: 0.18,
         },
         Genre::Dai => Style {
             mix: &[("peacock", 3.0), ("dai_step", 2.0), ("lusheng_sway", 1.0)],
@@ -252,6 +283,8 @@ pub fn style(g: Genre) -> Style {
             step_height: 0.06,
             finger_curl: 0.1,
             half_time_above_bpm: FOLK_HALF,
+            posture: [0.08, 0.0, 0.06],
+            arm_lift: 0.05,
         },
         Genre::Miao => Style {
             mix: &[
@@ -268,6 +301,8 @@ pub fn style(g: Genre) -> Style {
             step_height: 0.1,
             finger_curl: 0.4,
             half_time_above_bpm: FOLK_HALF,
+            posture: [0.1, 0.0, 0.0],
+            arm_lift: -0.05,
         },
         Genre::Wei => Style {
             mix: &[
@@ -283,6 +318,8 @@ pub fn style(g: Genre) -> Style {
             step_height: 0.08,
             finger_curl: 0.2,
             half_time_above_bpm: FOLK_HALF,
+            posture: [-0.08, 0.0, 0.0],
+            arm_lift: 0.2,
         },
     }
 }

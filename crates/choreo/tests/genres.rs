@@ -3,7 +3,7 @@
 
 use crate::common::{dance, song};
 use crate::metrics::kinetic_sliced;
-use dancebot_choreo::{Genre, GenreFamily};
+use dancebot_choreo::Genre;
 
 fn dist(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt()
@@ -51,7 +51,6 @@ fn genres_differ_far_more_than_seeds() {
     );
     assert!(mean_between > 2.0 * within, "between {mean_between} within {within}");
     assert!(mean_cross > 2.5 * within, "cross-family {mean_cross} within {within}");
-    let _ = GenreFamily::Street;
 }
 
 #[test]

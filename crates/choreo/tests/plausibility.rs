@@ -144,8 +144,9 @@ fn nothing_jumps_between_frames() {
         for t in 1..m.len() {
             for k in 0..55 {
                 let d: f64 = (0..3).map(|a| (j[t][k][a] - j[t - 1][k][a]).powi(2)).sum::<f64>().sqrt();
-                // 6 m/s at 30 fps: a fast punch, never a teleport.
-                assert!(d < 0.2, "{name}: joint {k} moves {d} m between frames {} and {t}", t - 1);
+                // The renderer's governor holds 4.5 m/s (0.15 m/frame): fast hands,
+                // never a teleport.
+                assert!(d < 0.16, "{name}: joint {k} moves {d} m between frames {} and {t}", t - 1);
             }
             let dp: f64 = (0..3).map(|a| (m.trans[t][a] - m.trans[t - 1][a]).powi(2)).sum::<f64>().sqrt();
             assert!(dp < 0.05, "{name}: pelvis moves {dp} m at frame {t}");
