@@ -49,14 +49,24 @@ pub struct Checkpoint {
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
-    move |source| TrainError::Io { path: path.to_path_buf(), source }
+    move |source| TrainError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
 fn bad(path: &Path, problem: impl Into<String>) -> TrainError {
-    TrainError::Checkpoint { path: path.to_path_buf(), problem: problem.into() }
+    TrainError::Checkpoint {
+        path: path.to_path_buf(),
+        problem: problem.into(),
+    }
 }
 
-fn write_safetensors(path: &Path, tensors: &HashMap<String, Tensor>, meta: Option<HashMap<String, String>>) -> Result<(), TrainError> {
+fn write_safetensors(
+    path: &Path,
+    tensors: &HashMap<String, Tensor>,
+    meta: Option<HashMap<String, String>>,
+) -> Result<(), TrainError> {
     let mut sorted: Vec<(&String, &Tensor)> = tensors.iter().collect();
     sorted.sort_by(|a, b| a.0.cmp(b.0));
     safetensors::serialize_to_file(sorted, meta, path).map_err(|e| bad(path, e.to_string()))
@@ -76,7 +86,11 @@ pub fn checkpoint_name(step: u64) -> String {
 
 /// Writes a checkpoint of `trainer` into `out/step-NNNNNNNN/` and returns that folder.
 /// `model_config` is the model's config JSON string (stored as safetensors metadata too).
-pub fn save<M: Denoiser>(trainer: &Trainer<M>, model_config: &str, out: &Path) -> Result<PathBuf, TrainError> {
+pub fn save<M: Denoiser>(
+    trainer: &Trainer<M>,
+    model_config: &str,
+    out: &Path,
+) -> Result<PathBuf, TrainError> {
     std::fs::create_dir_all(out).map_err(io(out))?;
     let final_dir = out.join(checkpoint_name(trainer.step));
     let tmp = out.join(format!(".{}.tmp", checkpoint_name(trainer.step)));
@@ -84,13 +98,24 @@ pub fn save<M: Denoiser>(trainer: &Trainer<M>, model_config: &str, out: &Path) -
         std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
     }
     std::fs::create_dir_all(&tmp).map_err(io(&tmp))?;
-    let meta = Some(HashMap::from([("config".to_string(), model_config.to_string())]));
-    let weights: HashMap<String, Tensor> = trainer.params().iter().map(|(n, v)| (n.clone(), v.as_tensor().clone())).collect();
+    let meta = Some(HashMap::from([(
+        "config".to_string(),
+        model_config.to_string(),
+    )]));
+    let weights: HashMap<String, Tensor> = trainer
+        .params()
+        .iter()
+        .map(|(n, v)| (n.clone(), v.as_tensor().clone()))
+        .collect();
     write_safetensors(&tmp.join("model.safetensors"), &weights, meta.clone())?;
     write_safetensors(&tmp.join("ema.safetensors"), &trainer.ema.tensors(), meta)?;
-    write_safetensors(&tmp.join("optimizer.safetensors"), &trainer.optim.state_tensors(), None)?;
-    let model_config: serde_json::Value =
-        serde_json::from_str(model_config).map_err(|e| bad(&tmp, format!("model config is not JSON: {e}")))?;
+    write_safetensors(
+        &tmp.join("optimizer.safetensors"),
+        &trainer.optim.state_tensors(),
+        None,
+    )?;
+    let model_config: serde_json::Value = serde_json::from_str(model_config)
+        .map_err(|e| bad(&tmp, format!("model config is not JSON: {e}")))?;
     let state = CheckpointState {
         format: CHECKPOINT_FORMAT,
         step: trainer.step,
@@ -115,9 +140,16 @@ pub fn save<M: Denoiser>(trainer: &Trainer<M>, model_config: &str, out: &Path) -
 pub fn load(dir: &Path, device: &Device) -> Result<Checkpoint, TrainError> {
     let cfg_path = dir.join("config.json");
     let text = std::fs::read_to_string(&cfg_path).map_err(io(&cfg_path))?;
-    let state: CheckpointState = serde_json::from_str(&text).map_err(|e| bad(&cfg_path, e.to_string()))?;
+    let state: CheckpointState =
+        serde_json::from_str(&text).map_err(|e| bad(&cfg_path, e.to_string()))?;
     if state.format != CHECKPOINT_FORMAT {
-        return Err(bad(&cfg_path, format!("checkpoint format {} (this build reads {CHECKPOINT_FORMAT})", state.format)));
+        return Err(bad(
+            &cfg_path,
+            format!(
+                "checkpoint format {} (this build reads {CHECKPOINT_FORMAT})",
+                state.format
+            ),
+        ));
     }
     Ok(Checkpoint {
         dir: dir.to_path_buf(),
@@ -132,7 +164,10 @@ pub fn load(dir: &Path, device: &Device) -> Result<Checkpoint, TrainError> {
 pub fn latest(out: &Path) -> Option<PathBuf> {
     let rd = std::fs::read_dir(out).ok()?;
     rd.filter_map(|e| e.ok())
-        .filter(|e| e.file_name().to_string_lossy().starts_with("step-") && e.path().join("config.json").exists())
+        .filter(|e| {
+            e.file_name().to_string_lossy().starts_with("step-")
+                && e.path().join("config.json").exists()
+        })
         .map(|e| e.path())
         .max()
 }
@@ -143,23 +178,47 @@ impl<M: Denoiser> Trainer<M> {
     pub fn restore(&mut self, ckpt: &Checkpoint) -> Result<(), TrainError> {
         let dir = &ckpt.dir;
         for (name, var) in self.params() {
-            let t = ckpt.model.get(name).ok_or_else(|| bad(dir, format!("model.safetensors has no tensor {name}")))?;
+            let t = ckpt
+                .model
+                .get(name)
+                .ok_or_else(|| bad(dir, format!("model.safetensors has no tensor {name}")))?;
             if t.dims() != var.as_tensor().dims() {
-                return Err(bad(dir, format!("{name} has shape {:?} in the checkpoint, {:?} in the model", t.dims(), var.as_tensor().dims())));
+                return Err(bad(
+                    dir,
+                    format!(
+                        "{name} has shape {:?} in the checkpoint, {:?} in the model",
+                        t.dims(),
+                        var.as_tensor().dims()
+                    ),
+                ));
             }
             var.set(&t.to_device(var.device())?)?;
         }
         if ckpt.model.len() != self.params().len() {
-            return Err(bad(dir, format!("checkpoint has {} tensors, the model {}", ckpt.model.len(), self.params().len())));
+            return Err(bad(
+                dir,
+                format!(
+                    "checkpoint has {} tensors, the model {}",
+                    ckpt.model.len(),
+                    self.params().len()
+                ),
+            ));
         }
         let params = self.params().to_vec();
-        self.ema = super::ema::Ema::restore(&params, ckpt.state.train.ema_decay, &ckpt.ema).map_err(|e| bad(dir, e))?;
-        self.optim = Optimizer::restore(ckpt.state.train.optimizer.clone(), &ckpt.optimizer, &ckpt.state.optimizer_steps).map_err(|e| bad(dir, e))?;
+        self.ema = super::ema::Ema::restore(&params, ckpt.state.train.ema_decay, &ckpt.ema)
+            .map_err(|e| bad(dir, e))?;
+        self.optim = Optimizer::restore(
+            ckpt.state.train.optimizer.clone(),
+            &ckpt.optimizer,
+            &ckpt.state.optimizer_steps,
+        )
+        .map_err(|e| bad(dir, e))?;
         self.cfg = ckpt.state.train.clone();
         self.step = ckpt.state.step;
         self.cursor = ckpt.state.cursor;
         self.mtl_state = ckpt.state.mtl.clone();
-        self.set_rng_state(&ckpt.state.rng).map_err(|e| bad(dir, e))?;
+        self.set_rng_state(&ckpt.state.rng)
+            .map_err(|e| bad(dir, e))?;
         Ok(())
     }
 }

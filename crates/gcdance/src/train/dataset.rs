@@ -3,7 +3,10 @@
 //! A clip is a 30 fps 319-d motion plus its per-frame music condition and a genre. Windows
 //! are 120 frames at stride 12, kept when the mean over dims of the per-dim std over time
 //! is > 0.07 (population std, numpy's default); each window's root (dims 4..6) is made
-//! relative to its first frame in [`Dataset::batch`].
+//! relative to its first frame in [`Dataset::batch`]. Sources whose hand dims never move
+//! (BVH without fingers) are filtered on the 139 body dims instead (see [`std_dims`]): with
+//! 180 constant dims no real BVH window reaches 0.07 (measured 0.038-0.049 over all dims,
+//! 0.074-0.092 over the body dims, on the shared clips).
 //!
 //! Layouts read by [`load_dir`]:
 //! - **FineDance**: `motion/NNN.npy` (T, 315) or `motion_fea319/NNN.npy` (T, 319); music as
@@ -57,7 +60,13 @@ pub struct DatasetOptions {
 impl DatasetOptions {
     /// Official windows for a model whose condition is `cond_dim` wide.
     pub fn new(cond_dim: usize) -> Self {
-        Self { window: WINDOW, stride: STRIDE, min_std: MIN_STD, cond_dim, cache_dir: None }
+        Self {
+            window: WINDOW,
+            stride: STRIDE,
+            min_std: MIN_STD,
+            cond_dim,
+            cache_dir: None,
+        }
     }
 }
 
@@ -87,15 +96,39 @@ pub struct Dataset {
     pub missing_music: usize,
 }
 
+/// Body part of the frame (contacts, root, 22 body joints); the rest is the hands.
+pub const BODY_DIMS: usize = 139;
+
+/// How many leading dims the std filter averages over: all 319, or only the 139 body dims
+/// when the hand dims never move (BVH fits without finger data; there the 180 constant hand
+/// dims would pull every window under 0.07, see the module doc).
+pub fn std_dims(motion: &[f32], frames: usize) -> usize {
+    let hands_move = (BODY_DIMS..NFEATS).any(|d| {
+        let first = motion[d];
+        (1..frames).any(|t| (motion[t * NFEATS + d] - first).abs() > 1e-6)
+    });
+    if hands_move {
+        NFEATS
+    } else {
+        BODY_DIMS
+    }
+}
+
 /// Start frames of the kept windows of a (T, 319) motion.
 pub fn window_starts(motion: &[f32], frames: usize, opts: &DatasetOptions) -> Vec<usize> {
     let mut out = Vec::new();
     if frames < opts.window {
         return out;
     }
+    let dims = std_dims(motion, frames);
     let mut s = 0;
     while s + opts.window <= frames {
-        if mean_std(&motion[s * NFEATS..(s + opts.window) * NFEATS], opts.window) > opts.min_std {
+        if mean_std(
+            &motion[s * NFEATS..(s + opts.window) * NFEATS],
+            opts.window,
+            dims,
+        ) > opts.min_std
+        {
             out.push(s);
         }
         s += opts.stride;
@@ -103,15 +136,18 @@ pub fn window_starts(motion: &[f32], frames: usize, opts: &DatasetOptions) -> Ve
     out
 }
 
-/// Mean over the 319 dims of the population std over time.
-fn mean_std(w: &[f32], t: usize) -> f64 {
+/// Mean over the first `dims` dims of the population std over time.
+fn mean_std(w: &[f32], t: usize, dims: usize) -> f64 {
     let mut total = 0.0;
-    for d in 0..NFEATS {
+    for d in 0..dims {
         let mean = (0..t).map(|i| f64::from(w[i * NFEATS + d])).sum::<f64>() / t as f64;
-        let var = (0..t).map(|i| (f64::from(w[i * NFEATS + d]) - mean).powi(2)).sum::<f64>() / t as f64;
+        let var = (0..t)
+            .map(|i| (f64::from(w[i * NFEATS + d]) - mean).powi(2))
+            .sum::<f64>()
+            / t as f64;
         total += var.sqrt();
     }
-    total / NFEATS as f64
+    total / dims as f64
 }
 
 impl Dataset {
@@ -120,9 +156,20 @@ impl Dataset {
         let windows = clips
             .iter()
             .enumerate()
-            .flat_map(|(c, clip)| window_starts(&clip.motion, clip.frames, opts).into_iter().map(move |s| (c, s)))
+            .flat_map(|(c, clip)| {
+                window_starts(&clip.motion, clip.frames, opts)
+                    .into_iter()
+                    .map(move |s| (c, s))
+            })
             .collect();
-        Self { clips, windows, window: opts.window, cond_dim: opts.cond_dim, missing_wav2clip: 0, missing_music: 0 }
+        Self {
+            clips,
+            windows,
+            window: opts.window,
+            cond_dim: opts.cond_dim,
+            missing_wav2clip: 0,
+            missing_music: 0,
+        }
     }
 
     pub fn len(&self) -> usize {
@@ -135,7 +182,12 @@ impl Dataset {
 
     /// The batch of windows `idx`: motion with its root relative to the window's first
     /// frame, the music condition, and `text(genre)` as the text vector.
-    pub fn batch(&self, idx: &[usize], text: &dyn Fn(Genre) -> Vec<f32>, device: &Device) -> Result<Batch, TrainError> {
+    pub fn batch(
+        &self,
+        idx: &[usize],
+        text: &dyn Fn(Genre) -> Vec<f32>,
+        device: &Device,
+    ) -> Result<Batch, TrainError> {
         let w = self.window;
         let mut motion = Vec::with_capacity(idx.len() * w * NFEATS);
         let mut cond = Vec::with_capacity(idx.len() * w * self.cond_dim);
@@ -155,7 +207,10 @@ impl Dataset {
             cond.extend_from_slice(&clip.cond[s * self.cond_dim..(s + w) * self.cond_dim]);
             let v = text(clip.genre);
             if *text_dim.get_or_insert(v.len()) != v.len() {
-                return Err(TrainError::Data { path: clip.name.clone().into(), problem: "text vectors of different widths".into() });
+                return Err(TrainError::Data {
+                    path: clip.name.clone().into(),
+                    problem: "text vectors of different widths".into(),
+                });
             }
             texts.extend(v);
         }
@@ -170,14 +225,25 @@ impl Dataset {
 }
 
 fn data_err(path: &Path, problem: impl Into<String>) -> TrainError {
-    TrainError::Data { path: path.to_path_buf(), problem: problem.into() }
+    TrainError::Data {
+        path: path.to_path_buf(),
+        problem: problem.into(),
+    }
 }
 
 /// Reads a 2-d f32/f64 `.npy` as (rows, cols, data).
 fn read_npy_2d(path: &Path) -> Result<(usize, usize, Vec<f32>), TrainError> {
     let t = Tensor::read_npy(path).map_err(|e| data_err(path, e.to_string()))?;
-    let (r, c) = t.dims2().map_err(|_| data_err(path, format!("expected a 2-d array, got shape {:?}", t.dims())))?;
-    let v = t.to_dtype(candle_core::DType::F32)?.flatten_all()?.to_vec1::<f32>()?;
+    let (r, c) = t.dims2().map_err(|_| {
+        data_err(
+            path,
+            format!("expected a 2-d array, got shape {:?}", t.dims()),
+        )
+    })?;
+    let v = t
+        .to_dtype(candle_core::DType::F32)?
+        .flatten_all()?
+        .to_vec1::<f32>()?;
     if v.iter().any(|x| !x.is_finite()) {
         return Err(data_err(path, "contains NaN or infinity"));
     }
@@ -186,7 +252,10 @@ fn read_npy_2d(path: &Path) -> Result<(usize, usize, Vec<f32>), TrainError> {
 
 fn write_npy(path: &Path, rows: usize, cols: usize, data: &[f32]) -> Result<(), TrainError> {
     if let Some(p) = path.parent() {
-        std::fs::create_dir_all(p).map_err(|source| TrainError::Io { path: p.to_path_buf(), source })?;
+        std::fs::create_dir_all(p).map_err(|source| TrainError::Io {
+            path: p.to_path_buf(),
+            source,
+        })?;
     }
     Tensor::from_slice(data, (rows, cols), &Device::Cpu)?
         .write_npy(path)
@@ -196,12 +265,22 @@ fn write_npy(path: &Path, rows: usize, cols: usize, data: &[f32]) -> Result<(), 
 /// Cache file name for a source file: stem + size + mtime, so an edited source is redone.
 fn cache_path(cache: &Path, src: &Path, kind: &str) -> Option<PathBuf> {
     let meta = std::fs::metadata(src).ok()?;
-    let mtime = meta.modified().ok()?.duration_since(std::time::UNIX_EPOCH).ok()?.as_secs();
+    let mtime = meta
+        .modified()
+        .ok()?
+        .duration_since(std::time::UNIX_EPOCH)
+        .ok()?
+        .as_secs();
     let stem = src.file_stem()?.to_string_lossy();
     Some(cache.join(format!("{stem}-{}-{mtime}.{kind}.npy", meta.len())))
 }
 
-fn cached(cache: Option<&Path>, src: &Path, kind: &str, make: impl FnOnce() -> Result<(usize, usize, Vec<f32>), TrainError>) -> Result<(usize, usize, Vec<f32>), TrainError> {
+fn cached(
+    cache: Option<&Path>,
+    src: &Path,
+    kind: &str,
+    make: impl FnOnce() -> Result<(usize, usize, Vec<f32>), TrainError>,
+) -> Result<(usize, usize, Vec<f32>), TrainError> {
     let Some(cp) = cache.and_then(|c| cache_path(c, src, kind)) else {
         return make();
     };
@@ -239,7 +318,8 @@ fn resample_nearest(m: &dancebot_motion::Motion, fps: f64) -> dancebot_motion::M
     let mut out = m.clone();
     if (m.fps - fps).abs() > 1e-9 {
         let n = ((m.len() as f64) * fps / m.fps).floor() as usize;
-        let pick = |i: usize| (((i as f64) * m.fps / fps).round() as usize).min(m.len().saturating_sub(1));
+        let pick =
+            |i: usize| (((i as f64) * m.fps / fps).round() as usize).min(m.len().saturating_sub(1));
         out.poses = (0..n).map(|i| m.poses[pick(i)]).collect();
         out.trans = (0..n).map(|i| m.trans[pick(i)]).collect();
         out.fps = fps;
@@ -251,14 +331,20 @@ fn resample_nearest(m: &dancebot_motion::Motion, fps: f64) -> dancebot_motion::M
 /// STFT-real music features (T, 193) of an audio file.
 pub fn audio_stft(path: &Path, cache: Option<&Path>) -> Result<(usize, Vec<f32>), TrainError> {
     let (t, _, v) = cached(cache, path, "stft", || {
-        let song = dancebot_music::Song::from_file(path).map_err(|e| data_err(path, e.to_string()))?;
+        let song =
+            dancebot_music::Song::from_file(path).map_err(|e| data_err(path, e.to_string()))?;
         Ok((song.n_frames, STFT_DIM, song.stft_real))
     })?;
     Ok((t, v))
 }
 
 /// Music condition of a clip: `[wav2clip (or zeros) | stft (or zeros)]` per frame.
-fn assemble_cond(frames: usize, cond_dim: usize, w2c: Option<&(usize, Vec<f32>)>, stft: Option<&(usize, Vec<f32>)>) -> Vec<f32> {
+fn assemble_cond(
+    frames: usize,
+    cond_dim: usize,
+    w2c: Option<&(usize, Vec<f32>)>,
+    stft: Option<&(usize, Vec<f32>)>,
+) -> Vec<f32> {
     let w2c_dim = cond_dim.saturating_sub(STFT_DIM);
     let mut out = vec![0f32; frames * cond_dim];
     for t in 0..frames {
@@ -281,14 +367,23 @@ const AUDIO_EXT: [&str; 4] = ["wav", "mp3", "ogg", "flac"];
 const MOTION_EXT: [&str; 3] = ["bvh", "npy", "pkl"];
 
 fn find_with_stem(dir: &Path, stem: &str, exts: &[&str]) -> Option<PathBuf> {
-    exts.iter().map(|e| dir.join(format!("{stem}.{e}"))).find(|p| p.exists())
+    exts.iter()
+        .map(|e| dir.join(format!("{stem}.{e}")))
+        .find(|p| p.exists())
 }
 
 fn sorted_files(dir: &Path, exts: &[&str]) -> Result<Vec<PathBuf>, TrainError> {
-    let rd = std::fs::read_dir(dir).map_err(|source| TrainError::Io { path: dir.to_path_buf(), source })?;
+    let rd = std::fs::read_dir(dir).map_err(|source| TrainError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
     let mut v: Vec<PathBuf> = rd
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_file() && p.extension().is_some_and(|e| exts.iter().any(|x| e.eq_ignore_ascii_case(x))))
+        .filter(|p| {
+            p.is_file()
+                && p.extension()
+                    .is_some_and(|e| exts.iter().any(|x| e.eq_ignore_ascii_case(x)))
+        })
         .collect();
     v.sort();
     Ok(v)
@@ -296,14 +391,28 @@ fn sorted_files(dir: &Path, exts: &[&str]) -> Result<Vec<PathBuf>, TrainError> {
 
 /// FineDance's `dance_lable_data.json`: song id ("001") → `style2` genre.
 pub fn read_label_json(path: &Path) -> Result<HashMap<String, Genre>, TrainError> {
-    let text = std::fs::read_to_string(path).map_err(|source| TrainError::Io { path: path.to_path_buf(), source })?;
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| data_err(path, e.to_string()))?;
-    let arr = v.as_array().ok_or_else(|| data_err(path, "expected a JSON list of song records"))?;
+    let text = std::fs::read_to_string(path).map_err(|source| TrainError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| data_err(path, e.to_string()))?;
+    let arr = v
+        .as_array()
+        .ok_or_else(|| data_err(path, "expected a JSON list of song records"))?;
     let mut out = HashMap::new();
     for (i, r) in arr.iter().enumerate() {
-        let file = r["filename"].as_str().ok_or_else(|| data_err(path, format!("record {i} has no \"filename\"")))?;
-        let style = r["style2"].as_str().ok_or_else(|| data_err(path, format!("record {i} has no \"style2\"")))?;
-        let g: Genre = style.parse().map_err(|e: dancebot_motion::genre::UnknownGenre| data_err(path, format!("record {i}: {e}")))?;
+        let file = r["filename"]
+            .as_str()
+            .ok_or_else(|| data_err(path, format!("record {i} has no \"filename\"")))?;
+        let style = r["style2"]
+            .as_str()
+            .ok_or_else(|| data_err(path, format!("record {i} has no \"style2\"")))?;
+        let g: Genre = style
+            .parse()
+            .map_err(|e: dancebot_motion::genre::UnknownGenre| {
+                data_err(path, format!("record {i}: {e}"))
+            })?;
         out.insert(file.to_string(), g);
     }
     Ok(out)
@@ -332,7 +441,12 @@ pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, TrainError
     let cache = opts.cache_dir.as_deref();
     let mut clips = Vec::new();
     let (mut missing_w2c, mut missing_music) = (0, 0);
-    let mut push = |name: String, path: &Path, genre: Genre, w2c: Option<(usize, Vec<f32>)>, stft: Option<(usize, Vec<f32>)>| -> Result<(), TrainError> {
+    let mut push = |name: String,
+                    path: &Path,
+                    genre: Genre,
+                    w2c: Option<(usize, Vec<f32>)>,
+                    stft: Option<(usize, Vec<f32>)>|
+     -> Result<(), TrainError> {
         let (t, motion) = motion_frames(path, cache)?;
         let mut frames = t;
         for f in [&w2c, &stft].into_iter().flatten() {
@@ -346,24 +460,54 @@ pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, TrainError
         }
         if let Some((n, v)) = &w2c {
             if v.len() != n * opts.cond_dim.saturating_sub(STFT_DIM) {
-                return Err(data_err(path, format!("Wav2CLIP features are not {} wide", opts.cond_dim - STFT_DIM)));
+                return Err(data_err(
+                    path,
+                    format!(
+                        "Wav2CLIP features are not {} wide",
+                        opts.cond_dim - STFT_DIM
+                    ),
+                ));
             }
         }
         let cond = assemble_cond(frames, opts.cond_dim, w2c.as_ref(), stft.as_ref());
-        clips.push(Clip { name, motion: motion[..frames * NFEATS].to_vec(), cond, genre, frames });
+        clips.push(Clip {
+            name,
+            motion: motion[..frames * NFEATS].to_vec(),
+            cond,
+            genre,
+            frames,
+        });
         Ok(())
     };
 
-    let finedance_motion = ["motion_fea319", "motion"].iter().map(|d| dir.join(d)).find(|d| d.is_dir());
+    let finedance_motion = ["motion_fea319", "motion"]
+        .iter()
+        .map(|d| dir.join(d))
+        .find(|d| d.is_dir());
     if let Some(mdir) = finedance_motion.filter(|_| !dir.join("motions").is_dir()) {
-        let labels_path = [dir.join("dance_lable_data.json"), dir.join("../dance_lable_data.json")].into_iter().find(|p| p.exists());
+        let labels_path = [
+            dir.join("dance_lable_data.json"),
+            dir.join("../dance_lable_data.json"),
+        ]
+        .into_iter()
+        .find(|p| p.exists());
         let labels = match &labels_path {
             Some(p) => read_label_json(p)?,
-            None => return Err(data_err(dir, "FineDance layout without dance_lable_data.json (genre labels)")),
+            None => {
+                return Err(data_err(
+                    dir,
+                    "FineDance layout without dance_lable_data.json (genre labels)",
+                ))
+            }
         };
         for p in sorted_files(&mdir, &["npy"])? {
-            let stem = p.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
-            let genre = *labels.get(&stem).ok_or_else(|| data_err(&p, format!("song {stem} is not in dance_lable_data.json")))?;
+            let stem = p
+                .file_stem()
+                .map(|s| s.to_string_lossy().to_string())
+                .unwrap_or_default();
+            let genre = *labels.get(&stem).ok_or_else(|| {
+                data_err(&p, format!("song {stem} is not in dance_lable_data.json"))
+            })?;
             let w2c = match dir.join("wav2clip_fea").join(format!("{stem}.npy")) {
                 w if w.exists() => Some(read_npy_2d(&w).map(|(r, _, v)| (r, v))?),
                 _ => None,
@@ -379,8 +523,12 @@ pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, TrainError
         }
     } else if dir.join("motions").is_dir() {
         for p in sorted_files(&dir.join("motions"), &["pkl"])? {
-            let stem = p.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
-            let genre = aist_genre(&stem).ok_or_else(|| data_err(&p, "AIST++ name without a known gXX genre code"))?;
+            let stem = p
+                .file_stem()
+                .map(|s| s.to_string_lossy().to_string())
+                .unwrap_or_default();
+            let genre = aist_genre(&stem)
+                .ok_or_else(|| data_err(&p, "AIST++ name without a known gXX genre code"))?;
             let music_id = stem.split('_').find(|s| s.starts_with('m')).unwrap_or("");
             let stft = match find_with_stem(&dir.join("wav"), music_id, &AUDIO_EXT) {
                 Some(a) => Some(audio_stft(&a, cache)?),
@@ -391,30 +539,55 @@ pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, TrainError
     } else {
         let genres_json = dir.join("genres.json");
         let genres: HashMap<String, String> = if genres_json.exists() {
-            let text = std::fs::read_to_string(&genres_json).map_err(|source| TrainError::Io { path: genres_json.clone(), source })?;
-            serde_json::from_str(&text).map_err(|e| data_err(&genres_json, format!("expected {{\"file stem\": \"genre\"}}: {e}")))?
+            let text = std::fs::read_to_string(&genres_json).map_err(|source| TrainError::Io {
+                path: genres_json.clone(),
+                source,
+            })?;
+            serde_json::from_str(&text).map_err(|e| {
+                data_err(
+                    &genres_json,
+                    format!("expected {{\"file stem\": \"genre\"}}: {e}"),
+                )
+            })?
         } else {
             HashMap::new()
         };
         let mut files = sorted_files(dir, &MOTION_EXT)?;
         // one level of genre-named subfolders
         let mut subdirs: Vec<PathBuf> = std::fs::read_dir(dir)
-            .map_err(|source| TrainError::Io { path: dir.to_path_buf(), source })?
+            .map_err(|source| TrainError::Io {
+                path: dir.to_path_buf(),
+                source,
+            })?
             .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.is_dir() && !p.file_name().is_some_and(|n| n.to_string_lossy().starts_with('.')))
+            .filter(|p| {
+                p.is_dir()
+                    && !p
+                        .file_name()
+                        .is_some_and(|n| n.to_string_lossy().starts_with('.'))
+            })
             .collect();
         subdirs.sort();
         for s in subdirs {
             files.extend(sorted_files(&s, &MOTION_EXT)?);
         }
         for p in files {
-            let stem = p.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
-            let folder = p.parent().and_then(|d| d.file_name()).map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+            let stem = p
+                .file_stem()
+                .map(|s| s.to_string_lossy().to_string())
+                .unwrap_or_default();
+            let folder = p
+                .parent()
+                .and_then(|d| d.file_name())
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_default();
             let label = genres.get(&stem).cloned().unwrap_or(folder);
             let genre: Genre = label
                 .parse()
                 .map_err(|e: dancebot_motion::genre::UnknownGenre| data_err(&p, format!("no genre: add it to genres.json or put the file in a genre folder ({e})")))?;
-            let audio = p.parent().and_then(|d| find_with_stem(d, &stem, &AUDIO_EXT));
+            let audio = p
+                .parent()
+                .and_then(|d| find_with_stem(d, &stem, &AUDIO_EXT));
             let stft = match audio {
                 Some(a) => Some(audio_stft(&a, cache)?),
                 None => None,
@@ -429,7 +602,13 @@ pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, TrainError
     ds.missing_wav2clip = missing_w2c;
     ds.missing_music = missing_music;
     if ds.is_empty() {
-        return Err(data_err(dir, format!("no window of {} frames passes the motion-variation filter (mean std > {})", opts.window, opts.min_std)));
+        return Err(data_err(
+            dir,
+            format!(
+                "no window of {} frames passes the motion-variation filter (mean std > {})",
+                opts.window, opts.min_std
+            ),
+        ));
     }
     Ok(ds)
 }
@@ -439,7 +618,9 @@ mod tests {
     use super::*;
 
     fn synthetic(frames: usize, amp: f32) -> Vec<f32> {
-        (0..frames * NFEATS).map(|i| amp * (((i / NFEATS) as f32) * 0.3 + (i % NFEATS) as f32).sin()).collect()
+        (0..frames * NFEATS)
+            .map(|i| amp * (((i / NFEATS) as f32) * 0.3 + (i % NFEATS) as f32).sin())
+            .collect()
     }
 
     #[test]
@@ -447,10 +628,23 @@ mod tests {
         let opts = DatasetOptions::new(705);
         let moving = synthetic(300, 1.0);
         // starts 0, 12, ..., 180 (180 + 120 = 300)
-        assert_eq!(window_starts(&moving, 300, &opts), (0..=180).step_by(12).collect::<Vec<_>>());
+        assert_eq!(
+            window_starts(&moving, 300, &opts),
+            (0..=180).step_by(12).collect::<Vec<_>>()
+        );
         let still = synthetic(300, 0.05); // std ≈ 0.035 < 0.07
         assert!(window_starts(&still, 300, &opts).is_empty());
         assert!(window_starts(&moving, 119, &opts).is_empty());
+        // hands that never move (BVH without fingers): the filter looks at the body dims
+        let mut no_hands = synthetic(300, 0.12); // per-dim std ≈ 0.085
+        for t in 0..300 {
+            for d in BODY_DIMS..NFEATS {
+                no_hands[t * NFEATS + d] = 0.5;
+            }
+        }
+        assert_eq!(std_dims(&no_hands, 300), BODY_DIMS);
+        assert_eq!(std_dims(&moving, 300), NFEATS);
+        assert_eq!(window_starts(&no_hands, 300, &opts).len(), 16);
     }
 
     #[test]
@@ -458,10 +652,18 @@ mod tests {
         let opts = DatasetOptions::new(200);
         let motion = synthetic(150, 1.0);
         let cond: Vec<f32> = (0..150 * 200).map(|i| (i / 200) as f32).collect();
-        let clip = Clip { name: "c".into(), motion: motion.clone(), cond, genre: Genre::Jazz, frames: 150 };
+        let clip = Clip {
+            name: "c".into(),
+            motion: motion.clone(),
+            cond,
+            genre: Genre::Jazz,
+            frames: 150,
+        };
         let ds = Dataset::from_clips(vec![clip], &opts);
         assert_eq!(ds.windows, vec![(0, 0), (0, 12), (0, 24)]);
-        let b = ds.batch(&[1], &|g| vec![g.index() as f32; 3], &Device::Cpu).unwrap();
+        let b = ds
+            .batch(&[1], &|g| vec![g.index() as f32; 3], &Device::Cpu)
+            .unwrap();
         let m: Vec<Vec<Vec<f32>>> = b.motion.to_vec3().unwrap();
         assert_eq!(m[0][0][4..7], [0.0, 0.0, 0.0]);
         let t5 = 12 + 5;
@@ -469,7 +671,10 @@ mod tests {
         assert_eq!(m[0][5][100], motion[t5 * NFEATS + 100]);
         let c: Vec<Vec<Vec<f32>>> = b.cond.to_vec3().unwrap();
         assert_eq!(c[0][0][0], 12.0);
-        assert_eq!(b.text.to_vec2::<f32>().unwrap(), vec![vec![Genre::Jazz.index() as f32; 3]]);
+        assert_eq!(
+            b.text.to_vec2::<f32>().unwrap(),
+            vec![vec![Genre::Jazz.index() as f32; 3]]
+        );
     }
 
     #[test]
@@ -483,8 +688,14 @@ mod tests {
         assert_eq!(m["063"], Genre::Breaking);
         std::fs::write(&p, r#"[{"filename":"001","style2":"Salsa"}]"#).unwrap();
         let e = read_label_json(&p).unwrap_err().to_string();
-        assert!(e.contains("dance_lable_data.json") && e.contains("Salsa"), "{e}");
-        assert_eq!(aist_genre("gBR_sBM_cAll_d04_mBR0_ch01"), Some(Genre::Breaking));
+        assert!(
+            e.contains("dance_lable_data.json") && e.contains("Salsa"),
+            "{e}"
+        );
+        assert_eq!(
+            aist_genre("gBR_sBM_cAll_d04_mBR0_ch01"),
+            Some(Genre::Breaking)
+        );
         assert_eq!(aist_genre("gJB_sFM_cAll_d09_mJB5_ch07"), Some(Genre::Jazz));
         assert_eq!(aist_genre("xyz"), None);
         std::fs::remove_dir_all(&dir).unwrap();

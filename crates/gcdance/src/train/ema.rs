@@ -24,12 +24,22 @@ impl Ema {
     }
 
     /// Restores saved shadow weights; every parameter must be present with its shape.
-    pub fn restore(params: &[(String, Var)], decay: f64, saved: &HashMap<String, Tensor>) -> std::result::Result<Self, String> {
+    pub fn restore(
+        params: &[(String, Var)],
+        decay: f64,
+        saved: &HashMap<String, Tensor>,
+    ) -> std::result::Result<Self, String> {
         let mut shadow = Vec::with_capacity(params.len());
         for (n, v) in params {
-            let t = saved.get(n).ok_or_else(|| format!("EMA weights have no tensor {n}"))?;
+            let t = saved
+                .get(n)
+                .ok_or_else(|| format!("EMA weights have no tensor {n}"))?;
             if t.dims() != v.as_tensor().dims() {
-                return Err(format!("EMA tensor {n} has shape {:?}, the model {:?}", t.dims(), v.as_tensor().dims()));
+                return Err(format!(
+                    "EMA tensor {n} has shape {:?}, the model {:?}",
+                    t.dims(),
+                    v.as_tensor().dims()
+                ));
             }
             shadow.push((n.clone(), t.clone()));
         }
@@ -39,7 +49,8 @@ impl Ema {
     /// One update: `old * beta + (1 - beta) * new` (EDGE `EMA.update_average`).
     pub fn update(&mut self, params: &[(String, Var)]) -> Result<()> {
         for ((_, s), (_, v)) in self.shadow.iter_mut().zip(params) {
-            *s = (s.affine(self.decay, 0.0)? + v.as_tensor().detach().affine(1.0 - self.decay, 0.0)?)?;
+            *s = (s.affine(self.decay, 0.0)?
+                + v.as_tensor().detach().affine(1.0 - self.decay, 0.0)?)?;
         }
         Ok(())
     }

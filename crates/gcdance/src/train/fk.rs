@@ -19,73 +19,9 @@ pub const N_FK_JOINTS: usize = 55;
 /// Number of rotated joints in the 319-d frame (SMPL-X without jaw and eyes).
 pub const N_POSE_JOINTS: usize = 52;
 
-/// `smplx_parents` of GC `vis.py` (spec Appendix A).
-pub const SMPLX_PARENTS: [i32; N_FK_JOINTS] = [
-    -1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 15, 15, 15, 20, 25,
-    26, 20, 28, 29, 20, 31, 32, 20, 34, 35, 20, 37, 38, 21, 40, 41, 21, 43, 44, 21, 46, 47, 21,
-    49, 50, 21, 52, 53,
-];
-
-/// SMPL-X neutral rest joints `J` (metres, y-up), FineDance `smplx_neu_J_1.npy` = spec
-/// Appendix A. Kept here (not only in dancebot-motion's f64 FK) because the loss needs them
-/// as f32 tensor constants on the training device.
-pub const SMPLX_REST_JOINTS: [[f32; 3]; N_FK_JOINTS] = [
-    [0.00312326, -0.35140747, 0.01203655],
-    [0.06131266, -0.44417092, -0.01396464],
-    [-0.06014422, -0.45531550, -0.00921382],
-    [0.00036057, -0.24151686, -0.01558108],
-    [0.11600812, -0.82292438, -0.02336070],
-    [-0.10435417, -0.81769550, -0.02603770],
-    [0.00980826, -0.10966361, -0.02152107],
-    [0.07255466, -1.22598386, -0.05523665],
-    [-0.08893737, -1.22842336, -0.04622997],
-    [-0.00152215, -0.05742846, 0.00692583],
-    [0.11981198, -1.28398108, 0.06297968],
-    [-0.12774977, -1.28675175, 0.07281902],
-    [-0.01368661, 0.10773861, -0.02468951],
-    [0.04484200, 0.02751528, -0.00029465],
-    [-0.04921708, 0.02691022, -0.00647407],
-    [0.01109687, 0.26819038, -0.00395225],
-    [0.16408104, 0.08524330, -0.01575559],
-    [-0.15179482, 0.08043467, -0.01914260],
-    [0.41820389, 0.01309278, -0.05821444],
-    [-0.42294440, 0.04394219, -0.04560969],
-    [0.67019063, 0.03631401, -0.06068652],
-    [-0.67221183, 0.03940964, -0.06093487],
-    [-0.00466776, 0.26767069, -0.00959140],
-    [0.03159928, 0.31083211, 0.06219517],
-    [-0.03159987, 0.31083193, 0.06219434],
-    [0.77209264, 0.02762586, -0.04133539],
-    [0.80404109, 0.02984413, -0.03832494],
-    [0.82658601, 0.02749405, -0.03827037],
-    [0.77958822, 0.02998634, -0.06466734],
-    [0.81019944, 0.03079375, -0.06869000],
-    [0.83371460, 0.02878500, -0.07280421],
-    [0.75423747, 0.02177467, -0.10443614],
-    [0.76970828, 0.02064310, -0.11643556],
-    [0.78524160, 0.01897853, -0.12765253],
-    [0.76763463, 0.02704637, -0.08803119],
-    [0.79568172, 0.02853184, -0.09329713],
-    [0.81850362, 0.02707355, -0.10039142],
-    [0.71082652, 0.01833729, -0.03507564],
-    [0.72784185, 0.01931310, -0.01009750],
-    [0.74836522, 0.01415354, 0.00542557],
-    [-0.77209240, 0.02762678, -0.04133492],
-    [-0.80404079, 0.02984467, -0.03832409],
-    [-0.82658565, 0.02749529, -0.03826869],
-    [-0.77958810, 0.02998770, -0.06466869],
-    [-0.81019932, 0.03079517, -0.06869151],
-    [-0.83371472, 0.02878584, -0.07280558],
-    [-0.75423843, 0.02177521, -0.10443778],
-    [-0.76970887, 0.02064314, -0.11643656],
-    [-0.78524232, 0.01897841, -0.12765285],
-    [-0.76763511, 0.02704771, -0.08803362],
-    [-0.79568177, 0.02853291, -0.09329949],
-    [-0.81850386, 0.02707412, -0.10039224],
-    [-0.71082497, 0.01833522, -0.03507352],
-    [-0.72784036, 0.01931132, -0.01009594],
-    [-0.74836576, 0.01415412, 0.00542560],
-];
+/// `smplx_parents` of GC `vis.py` and the SMPL-X neutral rest joints (spec Appendix A),
+/// shared with dancebot-motion's f64 FK so both use the same skeleton.
+pub use dancebot_motion::skeleton::{SMPLX_PARENTS, SMPLX_REST_JOINTS};
 
 /// 55-joint index → index into the 52 rotations, with jaw and eyes (22, 23, 24) mapped to an
 /// identity appended at 52 (the official code inserts 9 zeros of axis-angle there).
@@ -136,7 +72,9 @@ impl SmplxFk {
                 .iter()
                 .map(|&j| {
                     let p = SMPLX_PARENTS[j] as usize;
-                    prev.iter().position(|&q| q == p).expect("parent is one level up") as u32
+                    prev.iter()
+                        .position(|&q| q == p)
+                        .expect("parent is one level up") as u32
                 })
                 .collect();
             let rel: Vec<f32> = joints
@@ -248,9 +186,15 @@ mod tests {
         let got = rotation_6d_to_matrix(&d6.to_device(&dev).unwrap()).unwrap();
         // rows 0..3 are near-degenerate (a2 ≈ c·a1): f32 loses digits there, so they get
         // the looser bound; the rest must meet the README's f32 tolerance (2e-6).
-        let rest = max_abs_diff(&got.narrow(0, 4, 60).unwrap(), &want.narrow(0, 4, 60).unwrap());
+        let rest = max_abs_diff(
+            &got.narrow(0, 4, 60).unwrap(),
+            &want.narrow(0, 4, 60).unwrap(),
+        );
         assert!(rest < 2e-6, "6D decode off by {rest}");
-        let degenerate = max_abs_diff(&got.narrow(0, 0, 4).unwrap(), &want.narrow(0, 0, 4).unwrap());
+        let degenerate = max_abs_diff(
+            &got.narrow(0, 0, 4).unwrap(),
+            &want.narrow(0, 0, 4).unwrap(),
+        );
         assert!(degenerate < 1e-3, "degenerate rows off by {degenerate}");
     }
 
@@ -268,7 +212,10 @@ mod tests {
         // and against FK of the original axis-angle poses (f64 reference)
         let want64 = Tensor::read_npy(golden("fk/joints55_f64.npy")).unwrap();
         let d64 = max_abs_diff(&got, &want64);
-        assert!(d64 < 1e-5, "FK(6D) vs f64 FK of the axis-angle poses: {d64}");
+        assert!(
+            d64 < 1e-5,
+            "FK(6D) vs f64 FK of the axis-angle poses: {d64}"
+        );
     }
 
     #[test]
@@ -282,11 +229,21 @@ mod tests {
             .broadcast_as((1, 52, 6))
             .unwrap();
         let root = Tensor::new(&[[0.5f32, -1.0, 2.0]], &dev).unwrap();
-        let got: Vec<Vec<f32>> = fk.forward_6d(&eye6, &root).unwrap().squeeze(0).unwrap().to_vec2().unwrap();
+        let got: Vec<Vec<f32>> = fk
+            .forward_6d(&eye6, &root)
+            .unwrap()
+            .squeeze(0)
+            .unwrap()
+            .to_vec2()
+            .unwrap();
         for (j, p) in got.iter().enumerate() {
             for k in 0..3 {
                 let want = SMPLX_REST_JOINTS[j][k] + [0.5, -1.0, 2.0][k];
-                assert!((p[k] - want).abs() < 1e-6, "joint {j} axis {k}: {} vs {want}", p[k]);
+                assert!(
+                    (p[k] - want).abs() < 1e-6,
+                    "joint {j} axis {k}: {} vs {want}",
+                    p[k]
+                );
             }
         }
     }
@@ -295,25 +252,51 @@ mod tests {
     fn fk_is_differentiable() {
         let dev = Device::Cpu;
         let fk = SmplxFk::new(&dev).unwrap();
-        let rot6d = Tensor::read_npy(golden("fk/rot6d_52.npy")).unwrap().narrow(0, 1, 2).unwrap();
+        let rot6d = Tensor::read_npy(golden("fk/rot6d_52.npy"))
+            .unwrap()
+            .narrow(0, 1, 2)
+            .unwrap();
         let var = candle_core::Var::from_tensor(&rot6d).unwrap();
         let root = Tensor::zeros((2, 3), DType::F32, &dev).unwrap();
         let joints = fk.forward_6d(var.as_tensor(), &root).unwrap();
         // d/dθ of the left wrist height w.r.t. the 6D of the left shoulder is non-zero,
         // and finite differences agree with autograd.
-        let pick = |j: &Tensor| j.narrow(1, 20, 1).unwrap().narrow(2, 1, 1).unwrap().sum_all().unwrap();
+        let pick = |j: &Tensor| {
+            j.narrow(1, 20, 1)
+                .unwrap()
+                .narrow(2, 1, 1)
+                .unwrap()
+                .sum_all()
+                .unwrap()
+        };
         let grads = pick(&joints).backward().unwrap();
         let g = grads.get(var.as_tensor()).unwrap();
-        let g_shoulder: Vec<f32> = g.narrow(0, 0, 1).unwrap().narrow(1, 16, 1).unwrap().flatten_all().unwrap().to_vec1().unwrap();
+        let g_shoulder: Vec<f32> = g
+            .narrow(0, 0, 1)
+            .unwrap()
+            .narrow(1, 16, 1)
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1()
+            .unwrap();
         let h = 1e-2f32;
         for k in 0..6 {
             let mut bump = vec![0f32; 2 * 52 * 6];
             bump[16 * 6 + k] = h;
             let b = Tensor::from_vec(bump, (2, 52, 6), &dev).unwrap();
-            let up = pick(&fk.forward_6d(&(&rot6d + &b).unwrap(), &root).unwrap()).to_scalar::<f32>().unwrap();
-            let dn = pick(&fk.forward_6d(&(&rot6d - &b).unwrap(), &root).unwrap()).to_scalar::<f32>().unwrap();
+            let up = pick(&fk.forward_6d(&(&rot6d + &b).unwrap(), &root).unwrap())
+                .to_scalar::<f32>()
+                .unwrap();
+            let dn = pick(&fk.forward_6d(&(&rot6d - &b).unwrap(), &root).unwrap())
+                .to_scalar::<f32>()
+                .unwrap();
             let fd = (up - dn) / (2.0 * h);
-            assert!((fd - g_shoulder[k]).abs() < 2e-3 + 0.02 * fd.abs(), "6D comp {k}: fd {fd} vs autograd {}", g_shoulder[k]);
+            assert!(
+                (fd - g_shoulder[k]).abs() < 2e-3 + 0.02 * fd.abs(),
+                "6D comp {k}: fd {fd} vs autograd {}",
+                g_shoulder[k]
+            );
         }
         assert!(g_shoulder.iter().any(|v| v.abs() > 1e-3));
     }

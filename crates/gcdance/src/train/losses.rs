@@ -94,7 +94,11 @@ pub fn diffusion_losses(
 ) -> Result<TaskLosses> {
     let (b, t, c) = pred.dims3()?;
     if target.dims() != pred.dims() {
-        candle_core::bail!("target shape {:?} differs from prediction {:?}", target.dims(), pred.dims());
+        candle_core::bail!(
+            "target shape {:?} differs from prediction {:?}",
+            target.dims(),
+            pred.dims()
+        );
     }
     if c != NFEATS {
         candle_core::bail!("motion frames have {c} dims, expected {NFEATS}");
@@ -119,7 +123,13 @@ pub fn diffusion_losses(
     let feet_idx = Tensor::new(&FOOT_JOINTS, pred.device())?;
     let feet = pred_joints.index_select(&feet_idx, 2)?; // (B,T,4,3)
     let foot_v = (feet.narrow(1, 1, t - 1)? - feet.narrow(1, 0, t - 1)?)?;
-    let foot_v = Tensor::cat(&[foot_v, Tensor::zeros((b, 1, 4, 3), pred.dtype(), pred.device())?], 1)?;
+    let foot_v = Tensor::cat(
+        &[
+            foot_v,
+            Tensor::zeros((b, 1, 4, 3), pred.dtype(), pred.device())?,
+        ],
+        1,
+    )?;
     let static_mask = pred
         .narrow(2, 0, CONTACT_DIMS)?
         .detach()
@@ -134,7 +144,10 @@ pub fn diffusion_losses(
         let picked = log_p.gather(&labels.unsqueeze(1)?, 1)?.squeeze(1)?;
         per_sample.push(picked.neg()?);
     }
-    let tasks = per_sample.iter().map(|l| l.mean(0)).collect::<Result<Vec<_>>>()?;
+    let tasks = per_sample
+        .iter()
+        .map(|l| l.mean(0))
+        .collect::<Result<Vec<_>>>()?;
     let per_sample = per_sample.iter().map(|l| l.detach()).collect();
     Ok(TaskLosses { tasks, per_sample })
 }
@@ -160,7 +173,12 @@ mod tests {
         let got = l.values().unwrap();
         for (i, key) in ["L_simple", "L_vel", "L_fk", "L_foot"].iter().enumerate() {
             let want = v[key].as_f64().unwrap();
-            assert!(rel(got[i], want) < 1e-5, "{key}: {} vs {want} (rel {})", got[i], rel(got[i], want));
+            assert!(
+                rel(got[i], want) < 1e-5,
+                "{key}: {} vs {want} (rel {})",
+                got[i],
+                rel(got[i], want)
+            );
             let per: Vec<f32> = l.per_sample[i].to_vec1().unwrap();
             let want_per = v[format!("{key}_per_sample")].as_array().unwrap();
             for (g, w) in per.iter().zip(want_per) {
@@ -168,7 +186,11 @@ mod tests {
                 assert!(rel(*g as f64, w) < 1e-5, "{key} per sample: {g} vs {w}");
             }
         }
-        let total = l.weighted_sum(&EDGE_WEIGHTS).unwrap().to_scalar::<f32>().unwrap() as f64;
+        let total = l
+            .weighted_sum(&EDGE_WEIGHTS)
+            .unwrap()
+            .to_scalar::<f32>()
+            .unwrap() as f64;
         let want = v["total_fixed_weight"].as_f64().unwrap();
         assert!(rel(total, want) < 1e-5, "total {total} vs {want}");
     }
@@ -177,7 +199,10 @@ mod tests {
     fn fk_of_loss_inputs_matches_golden() {
         let dev = Device::Cpu;
         let fk = SmplxFk::new(&dev).unwrap();
-        for (x, j) in [("losses/pred.npy", "losses/fk_pred.npy"), ("losses/target.npy", "losses/fk_target.npy")] {
+        for (x, j) in [
+            ("losses/pred.npy", "losses/fk_pred.npy"),
+            ("losses/target.npy", "losses/fk_target.npy"),
+        ] {
             let got = motion_fk(&fk, &Tensor::read_npy(golden(x)).unwrap()).unwrap();
             let d = max_abs_diff(&got, &Tensor::read_npy(golden(j)).unwrap());
             assert!(d < 1e-5, "{j}: {d}");
@@ -196,10 +221,20 @@ mod tests {
             let c = Tensor::full(v, (2, 120, 4), &dev).unwrap();
             Tensor::cat(&[c, target.narrow(2, 4, 315).unwrap()], 2).unwrap()
         };
-        let at = diffusion_losses(&fk, &set_contacts(0.95), &target, None).unwrap().values().unwrap();
+        let at = diffusion_losses(&fk, &set_contacts(0.95), &target, None)
+            .unwrap()
+            .values()
+            .unwrap();
         assert_eq!(at[3], 0.0);
         assert!(at[2] < 1e-12, "fk loss {}", at[2]);
-        let above = diffusion_losses(&fk, &set_contacts(0.951), &target, None).unwrap().values().unwrap();
-        assert!(above[3] > 1e-6, "moving feet marked static must cost: {}", above[3]);
+        let above = diffusion_losses(&fk, &set_contacts(0.951), &target, None)
+            .unwrap()
+            .values()
+            .unwrap();
+        assert!(
+            above[3] > 1e-6,
+            "moving feet marked static must cost: {}",
+            above[3]
+        );
     }
 }

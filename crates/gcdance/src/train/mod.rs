@@ -5,24 +5,31 @@
 //! port fixes). Scale-out stays with the official PyTorch + accelerate recipe.
 
 pub mod checkpoint;
+pub mod dataset;
 pub mod ema;
 mod error;
 pub mod fk;
 pub mod losses;
 pub mod mtl;
 pub mod optim;
+pub mod run;
 pub mod schedule;
+pub mod session;
 pub mod trainer;
 
 #[cfg(test)]
-mod testutil;
+mod seqmodel_tests;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod testutil;
 
+pub use checkpoint::{Checkpoint, CheckpointState};
+pub use dataset::{Dataset, DatasetOptions};
+pub use error::TrainError;
 pub use fk::SmplxFk;
 pub use losses::{diffusion_losses, TaskLosses, EDGE_WEIGHTS};
 pub use mtl::{aligned_mtl, nash_mtl, MtlMethod, MtlState};
 pub use optim::{OptimConfig, Optimizer, OptimizerKind};
+pub use run::{run, RunOptions, RunSummary, StopReason};
 pub use trainer::{Batch, Denoiser, StepReport, TrainConfig, Trainer};
-pub use error::TrainError;
-pub use checkpoint::{Checkpoint, CheckpointState};

@@ -30,7 +30,9 @@ impl std::str::FromStr for MtlMethod {
             "fixed" => Ok(Self::Fixed),
             "aligned" => Ok(Self::Aligned),
             "nash" => Ok(Self::Nash),
-            other => Err(format!("unknown MTL method {other:?}: expected fixed, aligned or nash")),
+            other => Err(format!(
+                "unknown MTL method {other:?}: expected fixed, aligned or nash"
+            )),
         }
     }
 }
@@ -50,16 +52,22 @@ pub type Gram = Vec<Vec<f64>>;
 
 /// Eigen-decomposition of a symmetric matrix by cyclic Jacobi rotations. Returns the
 /// eigenvalues and the eigenvectors as the COLUMNS of `v` (`a = v diag(λ) vᵀ`), unsorted.
+#[allow(clippy::needless_range_loop)] // index notation mirrors the textbook algorithm
 pub fn symmetric_eigen(a: &Gram) -> (Vec<f64>, Gram) {
     let n = a.len();
     let mut a = a.clone();
-    let mut v: Gram = (0..n).map(|i| (0..n).map(|j| f64::from(u8::from(i == j))).collect()).collect();
+    let mut v: Gram = (0..n)
+        .map(|i| (0..n).map(|j| f64::from(u8::from(i == j))).collect())
+        .collect();
     for _sweep in 0..100 {
         let off: f64 = (0..n)
             .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
             .map(|(i, j)| a[i][j] * a[i][j])
             .sum();
-        let scale: f64 = (0..n).map(|i| a[i][i] * a[i][i]).sum::<f64>().max(f64::MIN_POSITIVE);
+        let scale: f64 = (0..n)
+            .map(|i| a[i][i] * a[i][i])
+            .sum::<f64>()
+            .max(f64::MIN_POSITIVE);
         if off <= scale * 1e-32 {
             break;
         }
@@ -129,7 +137,11 @@ pub fn aligned_mtl(gram: &Gram) -> Aligned {
         }
     }
     let weights = w.iter().map(|row| row.iter().sum()).collect();
-    Aligned { weights, w, eigenvalues }
+    Aligned {
+        weights,
+        w,
+        eigenvalues,
+    }
 }
 
 /// Result of Nash-MTL on one Gram matrix.
@@ -168,10 +180,13 @@ pub enum NashError {
 pub fn nash_mtl(gram: &Gram, init: Option<&[f64]>) -> Result<Nash, NashError> {
     let k = gram.len();
     let nf = gram.iter().flatten().map(|x| x * x).sum::<f64>().sqrt();
-    if !nf.is_finite() || nf <= 0.0 || (0..k).any(|i| !(gram[i][i] > 0.0)) {
+    if !nf.is_finite() || nf <= 0.0 || (0..k).any(|i| gram[i][i].is_nan() || gram[i][i] <= 0.0) {
         return Err(NashError::Degenerate);
     }
-    let kn: Gram = gram.iter().map(|r| r.iter().map(|x| x / nf).collect()).collect();
+    let kn: Gram = gram
+        .iter()
+        .map(|r| r.iter().map(|x| x / nf).collect())
+        .collect();
     let f = |b: &[f64]| -> f64 {
         let kb = matvec(&kn, b);
         0.5 * dot(b, &kb) - b.iter().map(|x| x.ln()).sum::<f64>()
@@ -187,10 +202,17 @@ pub fn nash_mtl(gram: &Gram, init: Option<&[f64]>) -> Result<Nash, NashError> {
         let kb = matvec(&kn, &beta);
         let grad: Vec<f64> = (0..k).map(|i| kb[i] - 1.0 / beta[i]).collect();
         // Converged when every product βᵢ(Kβ)ᵢ is 1 to machine precision.
-        let residual = (0..k).map(|i| (beta[i] * kb[i] - 1.0).abs()).fold(0.0, f64::max);
+        let residual = (0..k)
+            .map(|i| (beta[i] * kb[i] - 1.0).abs())
+            .fold(0.0, f64::max);
         if residual < 1e-13 {
             let s = nf.sqrt();
-            return Ok(Nash { alpha: beta.iter().map(|b| b / s).collect(), normalization_factor: nf, iterations: it, residual });
+            return Ok(Nash {
+                alpha: beta.iter().map(|b| b / s).collect(),
+                normalization_factor: nf,
+                iterations: it,
+                residual,
+            });
         }
         let mut h = kn.clone();
         for i in 0..k {
@@ -232,6 +254,7 @@ fn matvec(m: &Gram, x: &[f64]) -> Vec<f64> {
     m.iter().map(|r| dot(r, x)).collect()
 }
 
+#[allow(clippy::needless_range_loop)]
 /// Cholesky solve of a symmetric positive definite system; None if not SPD.
 fn solve_spd(a: &Gram, b: &[f64]) -> Option<Vec<f64>> {
     let n = a.len();
@@ -240,7 +263,7 @@ fn solve_spd(a: &Gram, b: &[f64]) -> Option<Vec<f64>> {
         for j in 0..=i {
             let s: f64 = a[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
             if i == j {
-                if !(s > 0.0) {
+                if s.is_nan() || s <= 0.0 {
                     return None;
                 }
                 l[i][i] = s.sqrt();
@@ -264,15 +287,38 @@ fn solve_spd(a: &Gram, b: &[f64]) -> Option<Vec<f64>> {
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
 pub struct MtlState {
     /// Nash: the previous step's α (upstream `prvs_alpha`), used as warm start and as the
-    /// fallback when the fixed point does not exist.
+    /// fallback when the fixed point does not exist. Stored as IEEE bit patterns: a JSON
+    /// decimal read back by serde_json may differ in the last bit, and the warm start
+    /// would then break bit-identical resume.
+    #[serde(with = "f64_bits")]
     pub nash_prev_alpha: Option<Vec<f64>>,
     /// Nash: how many steps fell back to the previous weights.
     pub nash_failures: u64,
 }
 
+mod f64_bits {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &Option<Vec<f64>>, s: S) -> Result<S::Ok, S::Error> {
+        v.as_ref()
+            .map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>())
+            .serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<f64>>, D::Error> {
+        let bits: Option<Vec<u64>> = Option::deserialize(d)?;
+        Ok(bits.map(|b| b.into_iter().map(f64::from_bits).collect()))
+    }
+}
+
 /// Task weights for one step. `gram` is `G Gᵀ` (unused for `Fixed`); `n_tasks` is 4 or 5
 /// (the genre task gets weight 1 under `Fixed`).
-pub fn task_weights(method: MtlMethod, gram: Option<&Gram>, n_tasks: usize, state: &mut MtlState) -> Vec<f64> {
+pub fn task_weights(
+    method: MtlMethod,
+    gram: Option<&Gram>,
+    n_tasks: usize,
+    state: &mut MtlState,
+) -> Vec<f64> {
     let fixed = || {
         let mut w = super::losses::EDGE_WEIGHTS.to_vec();
         w.resize(n_tasks, 1.0);
@@ -288,23 +334,34 @@ pub fn task_weights(method: MtlMethod, gram: Option<&Gram>, n_tasks: usize, stat
             }
             Err(_) => {
                 state.nash_failures += 1;
-                state.nash_prev_alpha.clone().unwrap_or_else(|| vec![1.0; n_tasks])
+                state
+                    .nash_prev_alpha
+                    .clone()
+                    .unwrap_or_else(|| vec![1.0; n_tasks])
             }
         },
     }
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
     use crate::train::testutil::{golden, golden_json};
     use candle_core::Tensor;
 
     fn case(i: usize) -> (Vec<Vec<f32>>, Gram) {
-        let g: Vec<Vec<f32>> = Tensor::read_npy(golden(&format!("mtl/case{i}_G.npy"))).unwrap().to_vec2().unwrap();
+        let g: Vec<Vec<f32>> = Tensor::read_npy(golden(&format!("mtl/case{i}_G.npy")))
+            .unwrap()
+            .to_vec2()
+            .unwrap();
         let gram = g
             .iter()
-            .map(|a| g.iter().map(|b| a.iter().zip(b).map(|(x, y)| *x as f64 * *y as f64).sum()).collect())
+            .map(|a| {
+                g.iter()
+                    .map(|b| a.iter().zip(b).map(|(x, y)| *x as f64 * *y as f64).sum())
+                    .collect()
+            })
             .collect();
         (g, gram)
     }
@@ -333,26 +390,51 @@ mod tests {
             let a = aligned_mtl(&gram);
             let want_l = v["cases"][c]["aligned_eigenvalues_f64"].as_array().unwrap();
             let want_w = v["cases"][c]["aligned_weights_f64"].as_array().unwrap();
-            assert_eq!(a.eigenvalues.len(), v["cases"][c]["aligned_rank_f64"].as_u64().unwrap() as usize);
+            assert_eq!(
+                a.eigenvalues.len(),
+                v["cases"][c]["aligned_rank_f64"].as_u64().unwrap() as usize
+            );
             for (x, y) in a.eigenvalues.iter().zip(want_l) {
-                assert!(rel_err(*x, y.as_f64().unwrap(), 0.0) < 1e-8, "case {c} λ {x} vs {y}");
+                assert!(
+                    rel_err(*x, y.as_f64().unwrap(), 0.0) < 1e-8,
+                    "case {c} λ {x} vs {y}"
+                );
             }
             for (x, y) in a.weights.iter().zip(want_w) {
-                assert!(rel_err(*x, y.as_f64().unwrap(), 0.0) < 1e-8, "case {c} w {x} vs {y}");
+                assert!(
+                    rel_err(*x, y.as_f64().unwrap(), 0.0) < 1e-8,
+                    "case {c} w {x} vs {y}"
+                );
             }
-            let wm: Vec<Vec<f64>> = Tensor::read_npy(golden(&format!("mtl/case{c}_aligned_W_f64.npy"))).unwrap().to_vec2().unwrap();
+            let wm: Vec<Vec<f64>> =
+                Tensor::read_npy(golden(&format!("mtl/case{c}_aligned_W_f64.npy")))
+                    .unwrap()
+                    .to_vec2()
+                    .unwrap();
             let wmax = wm.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
             for i in 0..4 {
                 for j in 0..4 {
-                    assert!(rel_err(a.w[i][j], wm[i][j], 1e-3 * wmax) < 1e-8, "case {c} W[{i}][{j}] {} vs {}", a.w[i][j], wm[i][j]);
+                    assert!(
+                        rel_err(a.w[i][j], wm[i][j], 1e-3 * wmax) < 1e-8,
+                        "case {c} W[{i}][{j}] {} vs {}",
+                        a.w[i][j],
+                        wm[i][j]
+                    );
                 }
             }
             // aligned gradient Gᵀ W 1 = Σ wᵢ gᵢ
-            let ag: Vec<f64> = Tensor::read_npy(golden(&format!("mtl/case{c}_aligned_grad_f64.npy"))).unwrap().to_vec1().unwrap();
+            let ag: Vec<f64> =
+                Tensor::read_npy(golden(&format!("mtl/case{c}_aligned_grad_f64.npy")))
+                    .unwrap()
+                    .to_vec1()
+                    .unwrap();
             let gmax = ag.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             for (p, want) in ag.iter().enumerate() {
                 let got: f64 = (0..4).map(|i| a.weights[i] * g[i][p] as f64).sum();
-                assert!(rel_err(got, *want, 1e-3 * gmax) < 1e-8, "case {c} grad[{p}] {got} vs {want}");
+                assert!(
+                    rel_err(got, *want, 1e-3 * gmax) < 1e-8,
+                    "case {c} grad[{p}] {got} vs {want}"
+                );
             }
         }
     }
@@ -364,14 +446,27 @@ mod tests {
             let (_, gram) = case(c);
             let n = nash_mtl(&gram, None).unwrap();
             let nf = v["cases"][c]["nash_normalization_factor"].as_f64().unwrap();
-            assert!(rel_err(n.normalization_factor, nf, 0.0) < 1e-6, "case {c} nf {} vs {nf}", n.normalization_factor);
-            let want = v["cases"][c]["nash_exact_fixed_point_f64"].as_array().unwrap();
+            assert!(
+                rel_err(n.normalization_factor, nf, 0.0) < 1e-6,
+                "case {c} nf {} vs {nf}",
+                n.normalization_factor
+            );
+            let want = v["cases"][c]["nash_exact_fixed_point_f64"]
+                .as_array()
+                .unwrap();
             let official = v["cases"][c]["nash_alpha"].as_array().unwrap();
             for i in 0..4 {
                 let w = want[i].as_f64().unwrap();
-                assert!(rel_err(n.alpha[i], w, 0.0) < 1e-4, "case {c} α{i} {} vs {w}", n.alpha[i]);
+                assert!(
+                    rel_err(n.alpha[i], w, 0.0) < 1e-4,
+                    "case {c} α{i} {} vs {w}",
+                    n.alpha[i]
+                );
                 let o = official[i].as_f64().unwrap();
-                assert!(rel_err(n.alpha[i], o, 0.0) < 1e-4, "case {c} α{i} vs official ECOS {o}");
+                assert!(
+                    rel_err(n.alpha[i], o, 0.0) < 1e-4,
+                    "case {c} α{i} vs official ECOS {o}"
+                );
             }
             // warm start from a perturbed α lands on the same point
             let init: Vec<f64> = n.alpha.iter().map(|a| a * 1.7).collect();
@@ -387,8 +482,14 @@ mod tests {
         // g1 = −g0: GGᵀ is singular along (1, 1) and the fixed point does not exist.
         let gram = vec![vec![1.0, -1.0], vec![-1.0, 1.0]];
         assert!(nash_mtl(&gram, None).is_err());
-        let mut st = MtlState { nash_prev_alpha: Some(vec![0.3, 0.4]), ..Default::default() };
-        assert_eq!(task_weights(MtlMethod::Nash, Some(&gram), 2, &mut st), vec![0.3, 0.4]);
+        let mut st = MtlState {
+            nash_prev_alpha: Some(vec![0.3, 0.4]),
+            ..Default::default()
+        };
+        assert_eq!(
+            task_weights(MtlMethod::Nash, Some(&gram), 2, &mut st),
+            vec![0.3, 0.4]
+        );
         assert_eq!(st.nash_failures, 1);
     }
 }

@@ -20,7 +20,9 @@ impl std::str::FromStr for OptimizerKind {
         match s.to_ascii_lowercase().as_str() {
             "adan" => Ok(Self::Adan),
             "adamw" => Ok(Self::AdamW),
-            other => Err(format!("unknown optimizer {other:?}: expected adan or adamw")),
+            other => Err(format!(
+                "unknown optimizer {other:?}: expected adan or adamw"
+            )),
         }
     }
 }
@@ -39,12 +41,24 @@ pub struct OptimConfig {
 impl OptimConfig {
     /// GC_Dance `train.py`: Adan(lr 2e-4, betas (0.02, 0.08, 0.01), weight_decay 0.02).
     pub fn adan() -> Self {
-        Self { kind: OptimizerKind::Adan, lr: 2e-4, weight_decay: 0.02, betas: [0.02, 0.08, 0.01], eps: 1e-8 }
+        Self {
+            kind: OptimizerKind::Adan,
+            lr: 2e-4,
+            weight_decay: 0.02,
+            betas: [0.02, 0.08, 0.01],
+            eps: 1e-8,
+        }
     }
 
     /// AdamW with the same lr and decay, β = (0.9, 0.999).
     pub fn adamw() -> Self {
-        Self { kind: OptimizerKind::AdamW, lr: 2e-4, weight_decay: 0.02, betas: [0.9, 0.999, 0.0], eps: 1e-8 }
+        Self {
+            kind: OptimizerKind::AdamW,
+            lr: 2e-4,
+            weight_decay: 0.02,
+            betas: [0.9, 0.999, 0.0],
+            eps: 1e-8,
+        }
     }
 
     /// The preset for a kind.
@@ -73,7 +87,10 @@ pub struct Optimizer {
 
 impl Optimizer {
     pub fn new(cfg: OptimConfig) -> Self {
-        Self { cfg, state: BTreeMap::new() }
+        Self {
+            cfg,
+            state: BTreeMap::new(),
+        }
     }
 
     pub fn config(&self) -> &OptimConfig {
@@ -122,11 +139,18 @@ impl Optimizer {
 
     /// Step count of every parameter that has state.
     pub fn steps(&self) -> BTreeMap<String, u64> {
-        self.state.iter().map(|(k, s)| (k.clone(), s.step)).collect()
+        self.state
+            .iter()
+            .map(|(k, s)| (k.clone(), s.step))
+            .collect()
     }
 
     /// Rebuilds the optimizer from [`Self::state_tensors`] and [`Self::steps`].
-    pub fn restore(cfg: OptimConfig, tensors: &HashMap<String, Tensor>, steps: &BTreeMap<String, u64>) -> std::result::Result<Self, String> {
+    pub fn restore(
+        cfg: OptimConfig,
+        tensors: &HashMap<String, Tensor>,
+        steps: &BTreeMap<String, u64>,
+    ) -> std::result::Result<Self, String> {
         let mut state = BTreeMap::new();
         for (name, &step) in steps {
             let get = |k: &str| tensors.get(&format!("{name}/{k}")).cloned();
@@ -138,8 +162,16 @@ impl Optimizer {
                     step,
                     m: get("m").ok_or_else(|| missing("m"))?,
                     n: get("n").ok_or_else(|| missing("n"))?,
-                    v: if adan { Some(get("v").ok_or_else(|| missing("v"))?) } else { None },
-                    prev_grad: if adan { Some(get("prev_grad").ok_or_else(|| missing("prev_grad"))?) } else { None },
+                    v: if adan {
+                        Some(get("v").ok_or_else(|| missing("v"))?)
+                    } else {
+                        None
+                    },
+                    prev_grad: if adan {
+                        Some(get("prev_grad").ok_or_else(|| missing("prev_grad"))?)
+                    } else {
+                        None
+                    },
                 },
             );
         }
@@ -173,7 +205,8 @@ fn adan_step(cfg: &OptimConfig, var: &Var, g: &Tensor, st: &mut ParamState) -> R
     let step_size = denom.recip()?.affine(cfg.lr, 0.0)?;
     // data.addcmul_(wss, m * correct_m + (1 - beta2) * v * correct_v, value=-1).div_(1 + wd*lr)
     let dir = (st.m.affine(cm, 0.0)? + v.affine(1.0 - b2, 0.0)?.affine(cv, 0.0)?)?;
-    let theta = (var.as_tensor() - (step_size * dir)?)?.affine(1.0 / (1.0 + cfg.weight_decay * cfg.lr), 0.0)?;
+    let theta = (var.as_tensor() - (step_size * dir)?)?
+        .affine(1.0 / (1.0 + cfg.weight_decay * cfg.lr), 0.0)?;
     var.set(&theta)?;
     st.v = Some(v);
     st.prev_grad = Some(g.clone());
@@ -189,7 +222,9 @@ fn adamw_step(cfg: &OptimConfig, var: &Var, g: &Tensor, st: &mut ParamState) -> 
     st.n = (st.n.affine(b2, 0.0)? + g.sqr()?.affine(1.0 - b2, 0.0)?)?;
     let bc1 = 1.0 - b1.powi(k);
     let bc2 = 1.0 - b2.powi(k);
-    let decayed = var.as_tensor().affine(1.0 - cfg.lr * cfg.weight_decay, 0.0)?;
+    let decayed = var
+        .as_tensor()
+        .affine(1.0 - cfg.lr * cfg.weight_decay, 0.0)?;
     let denom = st.n.affine(1.0 / bc2, 0.0)?.sqrt()?.affine(1.0, cfg.eps)?;
     let upd = (st.m.affine(cfg.lr / bc1, 0.0)? / denom)?;
     var.set(&(decayed - upd)?)?;
@@ -213,7 +248,9 @@ mod tests {
             }
             let s = (k + 1) as i32;
             let c = |b: f64| 1.0 / (1.0 - (1.0 - b).powi(s));
-            th = (th - cfg.lr / ((n * c(b3)).sqrt() + cfg.eps) * (m * c(b1) + (1.0 - b2) * v * c(b2))) / (1.0 + cfg.weight_decay * cfg.lr);
+            th = (th
+                - cfg.lr / ((n * c(b3)).sqrt() + cfg.eps) * (m * c(b1) + (1.0 - b2) * v * c(b2)))
+                / (1.0 + cfg.weight_decay * cfg.lr);
             prev = g;
         }
         th
@@ -222,13 +259,23 @@ mod tests {
     #[test]
     fn adan_matches_scalar_reference_and_first_step_only_decays() {
         let dev = Device::Cpu;
-        let cfg = OptimConfig { lr: 0.05, ..OptimConfig::adan() };
+        let cfg = OptimConfig {
+            lr: 0.05,
+            ..OptimConfig::adan()
+        };
         let var = Var::from_tensor(&Tensor::new(&[1.5f64, -0.7], &dev).unwrap()).unwrap();
         let params = vec![("w".to_string(), var.clone())];
         let mut opt = Optimizer::new(cfg.clone());
-        let gs = [[0.3, -1.0], [0.1, 0.5], [-0.4, 0.2], [0.9, 0.0], [0.2, -0.3]];
+        let gs = [
+            [0.3, -1.0],
+            [0.1, 0.5],
+            [-0.4, 0.2],
+            [0.9, 0.0],
+            [0.2, -0.3],
+        ];
         for (k, g) in gs.iter().enumerate() {
-            opt.step(&params, &[Some(Tensor::new(g, &dev).unwrap())]).unwrap();
+            opt.step(&params, &[Some(Tensor::new(g, &dev).unwrap())])
+                .unwrap();
             if k == 0 {
                 let th: Vec<f64> = var.as_tensor().to_vec1().unwrap();
                 let d = 1.0 + cfg.weight_decay * cfg.lr;
@@ -237,28 +284,47 @@ mod tests {
         }
         let th: Vec<f64> = var.as_tensor().to_vec1().unwrap();
         for i in 0..2 {
-            let want = adan_ref([1.5, -0.7][i], &gs.iter().map(|g| g[i]).collect::<Vec<_>>(), &cfg);
-            assert!((th[i] - want).abs() < 1e-12, "param {i}: {} vs {want}", th[i]);
+            let want = adan_ref(
+                [1.5, -0.7][i],
+                &gs.iter().map(|g| g[i]).collect::<Vec<_>>(),
+                &cfg,
+            );
+            assert!(
+                (th[i] - want).abs() < 1e-12,
+                "param {i}: {} vs {want}",
+                th[i]
+            );
         }
     }
 
     #[test]
     fn adamw_first_step_moves_by_lr() {
         let dev = Device::Cpu;
-        let cfg = OptimConfig { weight_decay: 0.0, ..OptimConfig::adamw() };
+        let cfg = OptimConfig {
+            weight_decay: 0.0,
+            ..OptimConfig::adamw()
+        };
         let var = Var::from_tensor(&Tensor::new(&[1.0f64, 1.0], &dev).unwrap()).unwrap();
         let mut opt = Optimizer::new(cfg.clone());
-        opt.step(&[("w".into(), var.clone())], &[Some(Tensor::new(&[2.0f64, -3.0], &dev).unwrap())]).unwrap();
+        opt.step(
+            &[("w".into(), var.clone())],
+            &[Some(Tensor::new(&[2.0f64, -3.0], &dev).unwrap())],
+        )
+        .unwrap();
         let th: Vec<f64> = var.as_tensor().to_vec1().unwrap();
         // bias-corrected m/√v = sign(g) on step 1
-        assert!((th[0] - (1.0 - cfg.lr)).abs() < 1e-9 && (th[1] - (1.0 + cfg.lr)).abs() < 1e-9, "{th:?}");
+        assert!(
+            (th[0] - (1.0 - cfg.lr)).abs() < 1e-9 && (th[1] - (1.0 + cfg.lr)).abs() < 1e-9,
+            "{th:?}"
+        );
     }
 
     #[test]
     fn state_round_trip_continues_identically() {
         let dev = Device::Cpu;
         for cfg in [OptimConfig::adan(), OptimConfig::adamw()] {
-            let mk = || Var::from_tensor(&Tensor::new(&[0.2f32, -0.1, 0.4], &dev).unwrap()).unwrap();
+            let mk =
+                || Var::from_tensor(&Tensor::new(&[0.2f32, -0.1, 0.4], &dev).unwrap()).unwrap();
             let (a, b) = (mk(), mk());
             let g = |s: f32| Some(Tensor::new(&[s, -2.0 * s, 0.5], &dev).unwrap());
             let mut oa = Optimizer::new(cfg.clone());
@@ -270,7 +336,10 @@ mod tests {
             let pb = vec![("p".to_string(), b.clone())];
             oa.step(&pa, &[g(-0.7)]).unwrap();
             ob.step(&pb, &[g(-0.7)]).unwrap();
-            let (va, vb): (Vec<f32>, Vec<f32>) = (a.as_tensor().to_vec1().unwrap(), b.as_tensor().to_vec1().unwrap());
+            let (va, vb): (Vec<f32>, Vec<f32>) = (
+                a.as_tensor().to_vec1().unwrap(),
+                b.as_tensor().to_vec1().unwrap(),
+            );
             assert_eq!(va, vb);
             assert_eq!(a.as_tensor().dtype(), DType::F32);
         }

@@ -30,7 +30,9 @@ impl NoiseSchedule {
             .collect();
         let a0 = abar[0];
         let abar: Vec<f64> = abar.iter().map(|a| a / a0).collect();
-        let betas: Vec<f32> = (0..n).map(|i| (1.0 - abar[i + 1] / abar[i]).min(0.999) as f32).collect();
+        let betas: Vec<f32> = (0..n)
+            .map(|i| (1.0 - abar[i + 1] / abar[i]).min(0.999) as f32)
+            .collect();
         let mut prod = 1.0f64;
         let acp: Vec<f32> = betas
             .iter()
@@ -68,18 +70,33 @@ mod tests {
         let s = NoiseSchedule::cosine();
         for (name, v) in [
             ("sqrt_alphas_cumprod", &s.sqrt_alphas_cumprod),
-            ("sqrt_one_minus_alphas_cumprod", &s.sqrt_one_minus_alphas_cumprod),
+            (
+                "sqrt_one_minus_alphas_cumprod",
+                &s.sqrt_one_minus_alphas_cumprod,
+            ),
         ] {
-            let want: Vec<f32> = Tensor::read_npy(golden(&format!("diffusion/{name}.npy"))).unwrap().to_vec1().unwrap();
+            let want: Vec<f32> = Tensor::read_npy(golden(&format!("diffusion/{name}.npy")))
+                .unwrap()
+                .to_vec1()
+                .unwrap();
             for (i, (a, b)) in v.iter().zip(&want).enumerate() {
-                assert!((a - b).abs() <= 2e-6 * b.abs().max(1e-3), "{name}[{i}] {a} vs {b}");
+                assert!(
+                    (a - b).abs() <= 2e-6 * b.abs().max(1e-3),
+                    "{name}[{i}] {a} vs {b}"
+                );
             }
         }
         let x0 = Tensor::read_npy(golden("diffusion/step_q_x0.npy")).unwrap();
         let eps = Tensor::read_npy(golden("diffusion/step_q_eps.npy")).unwrap();
-        let t: Vec<i64> = Tensor::read_npy(golden("diffusion/q_t.npy")).unwrap().to_vec1().unwrap();
+        let t: Vec<i64> = Tensor::read_npy(golden("diffusion/q_t.npy"))
+            .unwrap()
+            .to_vec1()
+            .unwrap();
         let got = s.q_sample(&x0, &t, &eps).unwrap();
-        let d = max_abs_diff(&got, &Tensor::read_npy(golden("diffusion/step_q_xt.npy")).unwrap());
+        let d = max_abs_diff(
+            &got,
+            &Tensor::read_npy(golden("diffusion/step_q_xt.npy")).unwrap(),
+        );
         assert!(d < 1e-6, "q_sample off by {d}");
     }
 }

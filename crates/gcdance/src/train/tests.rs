@@ -19,9 +19,20 @@ struct Tiny {
 }
 
 impl Denoiser for Tiny {
-    fn denoise(&self, x_t: &Tensor, cond: &Tensor, _t: &[i64], text: &Tensor, keep_body: &Tensor, _keep_hand: &Tensor) -> Result<Tensor> {
+    fn denoise(
+        &self,
+        x_t: &Tensor,
+        cond: &Tensor,
+        _t: &[i64],
+        text: &Tensor,
+        keep_body: &Tensor,
+        _keep_hand: &Tensor,
+    ) -> Result<Tensor> {
         let b = x_t.dim(0)?;
-        let c = self.cond.forward(cond)?.broadcast_mul(&keep_body.reshape((b, 1, 1))?)?;
+        let c = self
+            .cond
+            .forward(cond)?
+            .broadcast_mul(&keep_body.reshape((b, 1, 1))?)?;
         let tx = self.text.forward(text)?.unsqueeze(1)?;
         (self.x.forward(x_t)? + c)?.broadcast_add(&tx)
     }
@@ -30,15 +41,39 @@ impl Denoiser for Tiny {
 fn tiny(dev: &Device) -> (Tiny, Vec<(String, Var)>) {
     let vm = VarMap::new();
     let vb = VarBuilder::from_varmap(&vm, DType::F32, dev);
-    let m = Tiny { x: linear(319, 319, vb.pp("x")).unwrap(), cond: linear(16, 319, vb.pp("cond")).unwrap(), text: linear(8, 319, vb.pp("text")).unwrap() };
-    let params = vm.data().lock().unwrap().iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+    let m = Tiny {
+        x: linear(319, 319, vb.pp("x")).unwrap(),
+        cond: linear(16, 319, vb.pp("cond")).unwrap(),
+        text: linear(8, 319, vb.pp("text")).unwrap(),
+    };
+    let params = vm
+        .data()
+        .lock()
+        .unwrap()
+        .iter()
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect();
     (m, params)
 }
 
 fn batch(dev: &Device) -> Batch {
     let motion = Tensor::read_npy(golden("losses/target.npy")).unwrap();
-    let cond = Tensor::arange(0f32, (2 * 120 * 16) as f32, dev).unwrap().reshape((2, 120, 16)).unwrap().affine(1e-3, -1.0).unwrap().sin().unwrap();
-    let text = Tensor::new(&[[0.1f32, -0.2, 0.3, 0.0, 0.5, -0.1, 0.2, 0.05], [0.0, 0.1, -0.3, 0.2, 0.1, 0.4, -0.2, 0.3]], dev).unwrap();
+    let cond = Tensor::arange(0f32, (2 * 120 * 16) as f32, dev)
+        .unwrap()
+        .reshape((2, 120, 16))
+        .unwrap()
+        .affine(1e-3, -1.0)
+        .unwrap()
+        .sin()
+        .unwrap();
+    let text = Tensor::new(
+        &[
+            [0.1f32, -0.2, 0.3, 0.0, 0.5, -0.1, 0.2, 0.05],
+            [0.0, 0.1, -0.3, 0.2, 0.1, 0.4, -0.2, 0.3],
+        ],
+        dev,
+    )
+    .unwrap();
     Batch { motion, cond, text }
 }
 
@@ -50,21 +85,43 @@ fn train_per_task_gradients_combine_to_the_weighted_loss_gradient() {
     let fk = SmplxFk::new(&dev).unwrap();
     let b = batch(&dev);
     let keep = Tensor::ones(2, DType::F32, &dev).unwrap();
-    let pred = m.denoise(&b.motion, &b.cond, &[3, 500], &b.text, &keep, &keep).unwrap();
+    let pred = m
+        .denoise(&b.motion, &b.cond, &[3, 500], &b.text, &keep, &keep)
+        .unwrap();
     let losses = diffusion_losses(&fk, &pred, &b.motion, None).unwrap();
     let per_task: Vec<Vec<Option<Tensor>>> = losses
         .tasks
         .iter()
         .map(|l| {
             let g = l.backward().unwrap();
-            params.iter().map(|(_, v)| g.get(v.as_tensor()).cloned()).collect()
+            params
+                .iter()
+                .map(|(_, v)| g.get(v.as_tensor()).cloned())
+                .collect()
         })
         .collect();
     let gram = gram_matrix(&per_task).unwrap();
     // diagonal = squared gradient norms, computed independently
     for (i, g) in per_task.iter().enumerate() {
-        let sq: f64 = g.iter().flatten().map(|t| t.sqr().unwrap().sum_all().unwrap().to_dtype(DType::F64).unwrap().to_scalar::<f64>().unwrap()).sum();
-        assert!((gram[i][i] - sq).abs() <= 1e-4 * sq, "task {i}: {} vs {sq}", gram[i][i]);
+        let sq: f64 = g
+            .iter()
+            .flatten()
+            .map(|t| {
+                t.sqr()
+                    .unwrap()
+                    .sum_all()
+                    .unwrap()
+                    .to_dtype(DType::F64)
+                    .unwrap()
+                    .to_scalar::<f64>()
+                    .unwrap()
+            })
+            .sum();
+        assert!(
+            (gram[i][i] - sq).abs() <= 1e-4 * sq,
+            "task {i}: {} vs {sq}",
+            gram[i][i]
+        );
         assert!(sq > 0.0, "task {i} has no gradient");
     }
     let w = aligned_mtl(&gram).weights;
@@ -72,9 +129,25 @@ fn train_per_task_gradients_combine_to_the_weighted_loss_gradient() {
     let direct = losses.weighted_sum(&w).unwrap().backward().unwrap();
     for ((name, v), c) in params.iter().zip(&combined) {
         let d = direct.get(v.as_tensor()).unwrap();
-        let diff = (d - c.as_ref().unwrap()).unwrap().abs().unwrap().max_all().unwrap().to_scalar::<f32>().unwrap();
-        let scale = d.abs().unwrap().max_all().unwrap().to_scalar::<f32>().unwrap();
-        assert!(diff <= 1e-4 * scale + 1e-9, "{name}: {diff} (scale {scale})");
+        let diff = (d - c.as_ref().unwrap())
+            .unwrap()
+            .abs()
+            .unwrap()
+            .max_all()
+            .unwrap()
+            .to_scalar::<f32>()
+            .unwrap();
+        let scale = d
+            .abs()
+            .unwrap()
+            .max_all()
+            .unwrap()
+            .to_scalar::<f32>()
+            .unwrap();
+        assert!(
+            diff <= 1e-4 * scale + 1e-9,
+            "{name}: {diff} (scale {scale})"
+        );
     }
 }
 
@@ -84,20 +157,47 @@ fn train_mtl_methods_give_different_updates() {
     let b = batch(&dev);
     let mut finals = Vec::new();
     let (_, params0) = tiny(&dev);
-    let start: Vec<(String, Tensor)> = params0.iter().map(|(n, v)| (n.clone(), v.as_tensor().copy().unwrap())).collect();
+    let start: Vec<(String, Tensor)> = params0
+        .iter()
+        .map(|(n, v)| (n.clone(), v.as_tensor().copy().unwrap()))
+        .collect();
     for mtl in [MtlMethod::Fixed, MtlMethod::Aligned, MtlMethod::Nash] {
         let (m, params) = tiny(&dev);
         for (n, v) in &params {
-            v.set(&start.iter().find(|(k, _)| k == n).unwrap().1).unwrap();
+            v.set(&start.iter().find(|(k, _)| k == n).unwrap().1)
+                .unwrap();
         }
-        let cfg = TrainConfig { mtl, batch_size: 2, optimizer: OptimConfig { lr: 1e-3, ..OptimConfig::adamw() }, ..TrainConfig::default() };
+        let cfg = TrainConfig {
+            mtl,
+            batch_size: 2,
+            optimizer: OptimConfig {
+                lr: 1e-3,
+                ..OptimConfig::adamw()
+            },
+            ..TrainConfig::default()
+        };
         let mut tr = Trainer::new(m, params, cfg, &dev).unwrap();
         let r = tr.step(&b).unwrap();
         match mtl {
             MtlMethod::Fixed => assert_eq!(r.weights, super::EDGE_WEIGHTS.to_vec()),
-            _ => assert!(r.weights.iter().zip(super::EDGE_WEIGHTS).any(|(a, b)| (a - b).abs() > 1e-3), "{mtl}: {:?}", r.weights),
+            _ => assert!(
+                r.weights
+                    .iter()
+                    .zip(super::EDGE_WEIGHTS)
+                    .any(|(a, b)| (a - b).abs() > 1e-3),
+                "{mtl}: {:?}",
+                r.weights
+            ),
         }
-        finals.push(tr.params()[0].1.as_tensor().flatten_all().unwrap().to_vec1::<f32>().unwrap());
+        finals.push(
+            tr.params()[0]
+                .1
+                .as_tensor()
+                .flatten_all()
+                .unwrap()
+                .to_vec1::<f32>()
+                .unwrap(),
+        );
     }
     assert_ne!(finals[0], finals[1]);
     assert_ne!(finals[1], finals[2]);
@@ -109,7 +209,12 @@ fn train_resume_continues_bit_identically() {
     let b = batch(&dev);
     let out = std::env::temp_dir().join(format!("gcdance-resume-{}", std::process::id()));
     for mtl in [MtlMethod::Fixed, MtlMethod::Aligned, MtlMethod::Nash] {
-        let cfg = TrainConfig { mtl, batch_size: 2, seed: 7, ..TrainConfig::default() };
+        let cfg = TrainConfig {
+            mtl,
+            batch_size: 2,
+            seed: 7,
+            ..TrainConfig::default()
+        };
         let (m, params) = tiny(&dev);
         let mut a = Trainer::new(m, params, cfg.clone(), &dev).unwrap();
         for _ in 0..2 {
@@ -123,7 +228,16 @@ fn train_resume_continues_bit_identically() {
         }
         // a fresh process: new (differently initialised) model, restored from disk
         let (m2, params2) = tiny(&dev);
-        let mut r = Trainer::new(m2, params2, TrainConfig { seed: 99, ..cfg.clone() }, &dev).unwrap();
+        let mut r = Trainer::new(
+            m2,
+            params2,
+            TrainConfig {
+                seed: 99,
+                ..cfg.clone()
+            },
+            &dev,
+        )
+        .unwrap();
         r.restore(&checkpoint::load(&dir, &dev).unwrap()).unwrap();
         assert_eq!(r.step, 2);
         for ra in &a_reports {
@@ -133,13 +247,25 @@ fn train_resume_continues_bit_identically() {
         }
         for ((na, va), (nb, vb)) in a.params().iter().zip(r.params()) {
             assert_eq!(na, nb);
-            let (x, y): (Vec<f32>, Vec<f32>) = (va.as_tensor().flatten_all().unwrap().to_vec1().unwrap(), vb.as_tensor().flatten_all().unwrap().to_vec1().unwrap());
-            assert!(x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits()), "{mtl}: {na} differs after resume");
+            let (x, y): (Vec<f32>, Vec<f32>) = (
+                va.as_tensor().flatten_all().unwrap().to_vec1().unwrap(),
+                vb.as_tensor().flatten_all().unwrap().to_vec1().unwrap(),
+            );
+            assert!(
+                x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits()),
+                "{mtl}: {na} differs after resume"
+            );
         }
         let (ea, eb) = (a.ema.tensors(), r.ema.tensors());
         for (k, t) in &ea {
-            let (x, y): (Vec<f32>, Vec<f32>) = (t.flatten_all().unwrap().to_vec1().unwrap(), eb[k].flatten_all().unwrap().to_vec1().unwrap());
-            assert!(x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits()), "{mtl}: EMA {k} differs");
+            let (x, y): (Vec<f32>, Vec<f32>) = (
+                t.flatten_all().unwrap().to_vec1().unwrap(),
+                eb[k].flatten_all().unwrap().to_vec1().unwrap(),
+            );
+            assert!(
+                x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits()),
+                "{mtl}: EMA {k} differs"
+            );
         }
         assert_eq!(a.rng_state(), r.rng_state());
         assert_eq!(a.mtl_state, r.mtl_state);
@@ -156,6 +282,9 @@ fn train_checkpoint_errors_name_the_problem() {
     let dir = checkpoint::save(&a, "{}", &out).unwrap();
     std::fs::remove_file(dir.join("optimizer.safetensors")).unwrap();
     let e = checkpoint::load(&dir, &dev).err().unwrap().to_string();
-    assert!(e.contains("optimizer.safetensors") && e.contains("missing"), "{e}");
+    assert!(
+        e.contains("optimizer.safetensors") && e.contains("missing"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&out).unwrap();
 }

@@ -26,10 +26,30 @@ use serde::{Deserialize, Serialize};
 /// The denoiser as training sees it: x̂0 from (x_t, music, t, text) with per-sample keep
 /// masks (1 = keep the music condition, 0 = null embeddings) for the body and hand decoders.
 pub trait Denoiser {
-    fn denoise(&self, x_t: &Tensor, cond: &Tensor, t: &[i64], text: &Tensor, keep_body: &Tensor, keep_hand: &Tensor) -> Result<Tensor>;
+    fn denoise(
+        &self,
+        x_t: &Tensor,
+        cond: &Tensor,
+        t: &[i64],
+        text: &Tensor,
+        keep_body: &Tensor,
+        keep_hand: &Tensor,
+    ) -> Result<Tensor>;
 }
 
-// SEQMODEL_IMPL
+impl Denoiser for crate::model::SeqModel {
+    fn denoise(
+        &self,
+        x_t: &Tensor,
+        cond: &Tensor,
+        t: &[i64],
+        text: &Tensor,
+        keep_body: &Tensor,
+        keep_hand: &Tensor,
+    ) -> Result<Tensor> {
+        self.forward_masked(x_t, cond, t, text, keep_body, keep_hand, None)
+    }
+}
 
 /// Training hyper-parameters (saved in every checkpoint).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -47,7 +67,14 @@ impl Default for TrainConfig {
     /// The official recipe: Adan, EMA 0.9999, condition dropout 0.25; Nash-MTL as the
     /// official default `--mtl_method` (here really applied); batch 60 (release snapshot).
     fn default() -> Self {
-        Self { mtl: MtlMethod::Nash, optimizer: OptimConfig::adan(), batch_size: 60, ema_decay: EMA_DECAY, cond_drop_prob: 0.25, seed: 0 }
+        Self {
+            mtl: MtlMethod::Nash,
+            optimizer: OptimConfig::adan(),
+            batch_size: 60,
+            ema_decay: EMA_DECAY,
+            cond_drop_prob: 0.25,
+            seed: 0,
+        }
     }
 }
 
@@ -107,7 +134,12 @@ pub struct Trainer<M> {
 impl<M: Denoiser> Trainer<M> {
     /// A fresh run. `params` are all trainable tensors with their state-dict names (e.g.
     /// `VarMap::data()`); they are sorted by name so every reduction runs in a fixed order.
-    pub fn new(model: M, mut params: Vec<(String, Var)>, cfg: TrainConfig, device: &Device) -> Result<Self> {
+    pub fn new(
+        model: M,
+        mut params: Vec<(String, Var)>,
+        cfg: TrainConfig,
+        device: &Device,
+    ) -> Result<Self> {
         params.sort_by(|a, b| a.0.cmp(&b.0));
         Ok(Self {
             ema: Ema::new(&params, cfg.ema_decay)?,
@@ -136,12 +168,19 @@ impl<M: Denoiser> Trainer<M> {
 
     /// Current position of the random stream.
     pub fn rng_state(&self) -> RngState {
-        RngState { seed: self.rng.get_seed(), stream: self.rng.get_stream(), word_pos: self.rng.get_word_pos().to_string() }
+        RngState {
+            seed: self.rng.get_seed(),
+            stream: self.rng.get_stream(),
+            word_pos: self.rng.get_word_pos().to_string(),
+        }
     }
 
     /// Puts the random stream back where [`Self::rng_state`] was taken.
     pub fn set_rng_state(&mut self, s: &RngState) -> std::result::Result<(), String> {
-        let pos: u128 = s.word_pos.parse().map_err(|e| format!("rng word_pos {:?}: {e}", s.word_pos))?;
+        let pos: u128 = s
+            .word_pos
+            .parse()
+            .map_err(|e| format!("rng word_pos {:?}: {e}", s.word_pos))?;
         let mut rng = ChaCha8Rng::from_seed(s.seed);
         rng.set_stream(s.stream);
         rng.set_word_pos(pos);
@@ -166,7 +205,15 @@ impl<M: Denoiser> Trainer<M> {
 
     fn keep_mask(&mut self, b: usize) -> Result<Tensor> {
         let p = self.cfg.cond_drop_prob;
-        let keep: Vec<f32> = (0..b).map(|_| if self.rng.random::<f64>() < 1.0 - p { 1.0 } else { 0.0 }).collect();
+        let keep: Vec<f32> = (0..b)
+            .map(|_| {
+                if self.rng.random::<f64>() < 1.0 - p {
+                    1.0
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         Tensor::from_vec(keep, b, &self.device)
     }
 
@@ -175,10 +222,15 @@ impl<M: Denoiser> Trainer<M> {
     pub fn next_indices(&mut self, n_items: usize) -> std::result::Result<Vec<usize>, String> {
         let bs = self.cfg.batch_size;
         if bs == 0 || n_items < bs {
-            return Err(format!("{n_items} training windows are fewer than one batch of {bs}"));
+            return Err(format!(
+                "{n_items} training windows are fewer than one batch of {bs}"
+            ));
         }
         if self.cursor.pos + bs > n_items {
-            self.cursor = DataCursor { epoch: self.cursor.epoch + 1, pos: 0 };
+            self.cursor = DataCursor {
+                epoch: self.cursor.epoch + 1,
+                pos: 0,
+            };
         }
         let perm = epoch_permutation(self.cfg.seed, self.cursor.epoch, n_items);
         let out = perm[self.cursor.pos..self.cursor.pos + bs].to_vec();
@@ -189,12 +241,16 @@ impl<M: Denoiser> Trainer<M> {
     /// One optimizer step on `batch`.
     pub fn step(&mut self, batch: &Batch) -> Result<StepReport> {
         let (b, l, c) = batch.motion.dims3()?;
-        let t: Vec<i64> = (0..b).map(|_| self.rng.random_range(0..N_TIMESTEPS as i64)).collect();
+        let t: Vec<i64> = (0..b)
+            .map(|_| self.rng.random_range(0..N_TIMESTEPS as i64))
+            .collect();
         let noise = Tensor::from_vec(self.randn(b * l * c), (b, l, c), &self.device)?;
         let keep_body = self.keep_mask(b)?;
         let keep_hand = self.keep_mask(b)?;
         let x_t = self.schedule.q_sample(&batch.motion, &t, &noise)?;
-        let pred = self.model.denoise(&x_t, &batch.cond, &t, &batch.text, &keep_body, &keep_hand)?;
+        let pred =
+            self.model
+                .denoise(&x_t, &batch.cond, &t, &batch.text, &keep_body, &keep_hand)?;
         let losses = diffusion_losses(&self.fk, &pred, &batch.motion, None)?;
         let values = losses.values()?;
         let (weights, grads) = match self.cfg.mtl {
@@ -204,8 +260,11 @@ impl<M: Denoiser> Trainer<M> {
                 (w, self.collect(&store))
             }
             method => {
-                let per_task: Vec<Vec<Option<Tensor>>> =
-                    losses.tasks.iter().map(|l| Ok(self.collect(&l.backward()?))).collect::<Result<_>>()?;
+                let per_task: Vec<Vec<Option<Tensor>>> = losses
+                    .tasks
+                    .iter()
+                    .map(|l| Ok(self.collect(&l.backward()?)))
+                    .collect::<Result<_>>()?;
                 let gram = gram_matrix(&per_task)?;
                 let w = task_weights(method, Some(&gram), losses.len(), &mut self.mtl_state);
                 (w.clone(), combine(&per_task, &w)?)
@@ -215,11 +274,19 @@ impl<M: Denoiser> Trainer<M> {
         self.ema.update(&self.params)?;
         self.step += 1;
         let total = values.iter().zip(&weights).map(|(l, w)| l * w).sum();
-        Ok(StepReport { step: self.step, losses: values, weights, total })
+        Ok(StepReport {
+            step: self.step,
+            losses: values,
+            weights,
+            total,
+        })
     }
 
     fn collect(&self, store: &GradStore) -> Vec<Option<Tensor>> {
-        self.params.iter().map(|(_, v)| store.get(v.as_tensor()).cloned()).collect()
+        self.params
+            .iter()
+            .map(|(_, v)| store.get(v.as_tensor()).cloned())
+            .collect()
     }
 }
 
@@ -230,7 +297,8 @@ pub fn fixed_weights() -> Vec<f64> {
 
 /// Deterministic Fisher–Yates permutation for one epoch.
 pub fn epoch_permutation(seed: u64, epoch: u64, n: usize) -> Vec<usize> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ epoch.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
+    let mut rng =
+        ChaCha8Rng::seed_from_u64(seed ^ epoch.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
     let mut p: Vec<usize> = (0..n).collect();
     for i in (1..n).rev() {
         let j = rng.random_range(0..=i);
@@ -241,6 +309,7 @@ pub fn epoch_permutation(seed: u64, epoch: u64, n: usize) -> Vec<usize> {
 
 /// `G Gᵀ` of the per-task gradients (`per_task[task][param]`), accumulated in f64 over
 /// parameters; a missing gradient counts as zero.
+#[allow(clippy::needless_range_loop)] // p indexes parameters across all tasks
 pub fn gram_matrix(per_task: &[Vec<Option<Tensor>>]) -> Result<Gram> {
     let k = per_task.len();
     let n_params = per_task.first().map_or(0, |g| g.len());

@@ -1,0 +1,185 @@
+//! A training session of the real [`SeqModel`]: build (or resume) the model, its trainer,
+//! the dataset and the genre text table from a few options. This is what `dancebot train`
+//! calls; it keeps the CLI thin.
+
+use super::checkpoint;
+use super::dataset::{load_dir, Dataset, DatasetOptions};
+use super::run::RunOptions;
+use super::trainer::{TrainConfig, Trainer};
+use super::TrainError;
+use crate::config::ModelConfig;
+use crate::genre::GenreTable;
+use crate::model::{Ops, SeqModel};
+use candle_core::{DType, Device, Var};
+use candle_nn::{VarBuilder, VarMap};
+use std::path::{Path, PathBuf};
+
+/// The small configuration of the golden model tests (latent 64, 2 layers, 4 heads,
+/// dropout 0): 567,487 parameters, for quick runs and tests.
+pub fn small_model_config() -> ModelConfig {
+    ModelConfig {
+        latent_dim: 64,
+        ff_size: 128,
+        num_layers: 2,
+        num_heads: 4,
+        dropout: 0.0,
+        cond_feature_dim: 64 + 193,
+        ..ModelConfig::official()
+    }
+}
+
+/// Everything `dancebot train` decides.
+#[derive(Debug, Clone)]
+pub struct SessionOptions {
+    pub data: PathBuf,
+    pub out: PathBuf,
+    pub train: TrainConfig,
+    pub model: ModelConfig,
+    pub total_steps: u64,
+    pub checkpoint_every: u64,
+    /// Resume from this checkpoint folder (its model and training config win).
+    pub resume: Option<PathBuf>,
+    /// Genre text table (`.safetensors`/`.npy`/`.json`); None: a placeholder table seeded
+    /// by the training seed (no meaning, but reproducible).
+    pub genre_table: Option<PathBuf>,
+    /// Feature cache folder (default `<out>/cache`).
+    pub cache: Option<PathBuf>,
+}
+
+/// A ready-to-run session.
+pub struct Session {
+    pub trainer: Trainer<SeqModel>,
+    pub data: Dataset,
+    pub table: GenreTable,
+    pub run: RunOptions,
+    pub resumed_from: Option<PathBuf>,
+    pub model: ModelConfig,
+}
+
+/// A randomly initialised SeqModel in training mode with its named parameters.
+pub fn new_model(
+    cfg: &ModelConfig,
+    device: &Device,
+) -> candle_core::Result<(SeqModel, Vec<(String, Var)>)> {
+    let vm = VarMap::new();
+    let vb = VarBuilder::from_varmap(&vm, DType::F32, device);
+    let mut model = SeqModel::new(cfg, vb)?;
+    model.set_ops(Ops {
+        differentiable: true,
+        dropout: (cfg.dropout > 0.0).then_some(cfg.dropout as f32),
+    });
+    let params = vm
+        .data()
+        .lock()
+        .map_err(|_| candle_core::Error::Msg("VarMap lock poisoned".into()))?
+        .iter()
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect();
+    Ok((model, params))
+}
+
+/// Builds the session; on resume the checkpoint's model and training configs are used.
+pub fn prepare(opts: &SessionOptions, device: &Device) -> Result<Session, TrainError> {
+    let ckpt = match &opts.resume {
+        Some(dir) => Some(checkpoint::load(dir, device)?),
+        None => None,
+    };
+    let (model_cfg, train_cfg) = match &ckpt {
+        Some(c) => {
+            let m = ModelConfig::from_json(&c.state.model_config.to_string()).map_err(|e| {
+                TrainError::Checkpoint {
+                    path: c.dir.clone(),
+                    problem: e.to_string(),
+                }
+            })?;
+            (m, c.state.train.clone())
+        }
+        None => {
+            opts.model.validate().map_err(|e| TrainError::Data {
+                path: opts.out.clone(),
+                problem: format!("model config: {e}"),
+            })?;
+            (opts.model.clone(), opts.train.clone())
+        }
+    };
+    let (model, params) = new_model(&model_cfg, device)?;
+    let mut trainer = Trainer::new(model, params, train_cfg.clone(), device)?;
+    if let Some(c) = &ckpt {
+        trainer.restore(c)?;
+    }
+    let table = match &opts.genre_table {
+        Some(p) => GenreTable::load(p).map_err(|e| TrainError::Data {
+            path: p.clone(),
+            problem: e.to_string(),
+        })?,
+        None => GenreTable::placeholder(model_cfg.text_dim(), train_cfg.seed),
+    };
+    if table.width() != model_cfg.text_dim() {
+        return Err(TrainError::Data {
+            path: opts.genre_table.clone().unwrap_or_default(),
+            problem: format!(
+                "genre table is {} wide, the model's text input {}",
+                table.width(),
+                model_cfg.text_dim()
+            ),
+        });
+    }
+    let mut dopts = DatasetOptions::new(model_cfg.cond_feature_dim);
+    dopts.cache_dir = Some(opts.cache.clone().unwrap_or_else(|| opts.out.join("cache")));
+    let data = load_dir(&opts.data, &dopts)?;
+    if data.len() < trainer.cfg.batch_size {
+        return Err(TrainError::Data {
+            path: opts.data.clone(),
+            problem: format!(
+                "{} training windows, fewer than one batch of {}",
+                data.len(),
+                trainer.cfg.batch_size
+            ),
+        });
+    }
+    let run = RunOptions {
+        total_steps: opts.total_steps,
+        checkpoint_every: opts.checkpoint_every,
+        out: opts.out.clone(),
+        model_config_json: model_cfg.to_json(),
+    };
+    Ok(Session {
+        trainer,
+        data,
+        table,
+        run,
+        resumed_from: ckpt.map(|c| c.dir),
+        model: model_cfg,
+    })
+}
+
+/// The newest checkpoint under `out`, for `--resume` without a path.
+pub fn latest_checkpoint(out: &Path) -> Option<PathBuf> {
+    checkpoint::latest(out)
+}
+
+/// `cpu`, `cuda` or `cuda:N`.
+pub fn parse_device(name: &str) -> Result<Device, TrainError> {
+    let bad = |problem: String| TrainError::Data {
+        path: PathBuf::from(name),
+        problem,
+    };
+    match name {
+        "cpu" => Ok(Device::Cpu),
+        n if n == "cuda" || n.starts_with("cuda:") => {
+            let ord: usize = n
+                .strip_prefix("cuda:")
+                .unwrap_or("0")
+                .parse()
+                .map_err(|e| bad(format!("device index: {e}")))?;
+            Device::new_cuda(ord).map_err(|e| {
+                bad(format!(
+                    "cannot open CUDA device {ord} (is this a CUDA build?): {e}"
+                ))
+            })
+        }
+        other => Err(bad(format!(
+            "unknown device {other:?}: expected cpu or cuda[:N]"
+        ))),
+    }
+}
