@@ -40,7 +40,10 @@ fn bench(c: &mut Criterion) {
             b.iter(|| check_builtin(&traj, &robot, &Thresholds::default()).unwrap())
         });
         if let Some(mj) = &mj {
-            let opts = CheckOptions::default();
+            let opts = CheckOptions {
+                stop_on_fall: false,
+                ..CheckOptions::default()
+            };
             let r = check_mujoco(mj, &traj, &robot, &opts).unwrap();
             eprintln!(
                 "{name}: {:.1} s dance, MuJoCo {} passed={} realtime_factor {:.1}x (one run, incl. compile + 1 s settle)",

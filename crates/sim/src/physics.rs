@@ -23,6 +23,8 @@ pub struct CheckOptions {
     pub mjcf: MjcfOptions,
     /// Record the simulated pose at this rate for previews (0 = don't).
     pub record_fps: f64,
+    /// Stop at the first fall (true) or simulate the whole clip (benchmarks, previews).
+    pub stop_on_fall: bool,
 }
 
 impl Default for CheckOptions {
@@ -33,6 +35,7 @@ impl Default for CheckOptions {
             settle_s: 1.0,
             mjcf: MjcfOptions::default(),
             record_fps: 0.0,
+            stop_on_fall: true,
         }
     }
 }
@@ -223,8 +226,14 @@ pub fn run_mujoco(
         max_tilt = max_tilt.max(tilt);
         let blew_up = qpos.iter().any(|v| !v.is_finite()) || sim.bad_qacc_count() > bad0;
         if blew_up || qpos[2] < t.fall_height_fraction * standing_z || tilt > t.fall_tilt_deg {
-            fell_at = Some(t_after);
-            break;
+            fell_at = fell_at.or(Some(t_after));
+            if opts.stop_on_fall || blew_up {
+                break;
+            }
+        }
+        if fell_at.is_some() {
+            // Keep simulating for the picture only; figures stop at the fall.
+            continue;
         }
 
         // Tracking against the targets just applied.
@@ -292,7 +301,7 @@ pub fn run_mujoco(
     });
     report.tracking_error_deg_max = Some(err_max);
     report.torque_saturation_fraction = Some(sat_ticks as f64 / ticks.max(1) as f64);
-    let simulated = fell_at.unwrap_or(end_s).max(tick_s);
+    let simulated = (ticks as f64 * tick_s).max(tick_s);
     report.realtime_factor = simulated / wall.elapsed().as_secs_f64().max(1e-9);
     report.judge();
     Ok((report, rec))

@@ -83,3 +83,27 @@ fn leaning_past_the_support_polygon_falls_in_mujoco() {
         }
     }
 }
+
+#[test]
+fn a_fall_reports_the_same_figures_whether_or_not_the_run_goes_on() {
+    let Some(mj) = mujoco_or_skip("fall_figures_stop_at_the_fall") else {
+        return;
+    };
+    let robot = Robot::load("sts18").unwrap();
+    let traj = lean(&robot, 0.6, 1.5, 4.0);
+    let a = check_mujoco(&mj, &traj, &robot, &CheckOptions::default()).unwrap();
+    let b = check_mujoco(
+        &mj,
+        &traj,
+        &robot,
+        &CheckOptions {
+            stop_on_fall: false,
+            ..CheckOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(a.fell_at_s, b.fell_at_s);
+    assert_eq!(a.foot_slip_mm_max, b.foot_slip_mm_max);
+    assert_eq!(a.tracking_error_deg_max, b.tracking_error_deg_max);
+    assert_eq!(a.failures, b.failures);
+}

@@ -56,6 +56,8 @@ pub fn run(a: CheckArgs, json: bool) -> anyhow::Result<ExitCode> {
     };
     if a.preview.is_some() && backend == Backend::Mujoco {
         opts.record_fps = 30.0;
+        // Show the whole clip, fall included; the figures still stop at the fall.
+        opts.stop_on_fall = false;
     }
     let (report, rec) = dancebot_sim::check(&traj, &robot, backend, &opts)?;
     let mut files = Vec::new();
