@@ -1,7 +1,17 @@
 //! dancebot-sim: checks a `Trajectory` before any servo moves.
 //!
-//! Owns the built-in kinematic/quasi-static check, the MuJoCo physics check (libmujoco
-//! loaded at run time), the shared `Report`, and the preview plot and animation.
+//! Owns the built-in kinematic/quasi-static check ([`check_builtin`]), the MuJoCo physics
+//! check ([`check_mujoco`]; libmujoco loaded at run time, see [`mujoco`]), the shared
+//! [`Report`] with its configurable [`Thresholds`], the MJCF generated from a robot
+//! ([`robot_mjcf`]), and the preview plot and animation ([`write_preview`]).
+//!
+//! ```
+//! use dancebot_sim::{Backend, Report, Thresholds};
+//! let mut r = Report::new(Backend::Builtin, "op3", 50, 1.0, &Thresholds::default());
+//! r.com_margin_mm_min = Some(-3.0); // centre of mass 3 mm outside the feet
+//! r.judge();
+//! assert!(!r.passed && r.failures[0].contains("centre of mass"));
+//! ```
 
 mod builtin;
 mod interp;
