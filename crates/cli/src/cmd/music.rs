@@ -50,11 +50,22 @@ pub fn run(args: MusicArgs, json: bool) -> anyhow::Result<ExitCode> {
     };
     println!("file         {}", s.file);
     println!("duration     {:.3} s", s.duration_s);
-    println!("sample rate  {} Hz (analysed at {} Hz)", s.sample_rate, s.model_sample_rate);
+    println!(
+        "sample rate  {} Hz (analysed at {} Hz)",
+        s.sample_rate, s.model_sample_rate
+    );
     println!("frames       {} at 30 fps", s.frames);
     println!("tempo        {:.2} BPM", s.tempo_bpm);
-    println!("beats ({})   {}", s.beat_times_s.len(), list(s.beat_times_s));
-    println!("downbeats ({}) {}", s.downbeat_times_s.len(), list(s.downbeat_times_s));
+    println!(
+        "beats ({})   {}",
+        s.beat_times_s.len(),
+        list(s.beat_times_s)
+    );
+    println!(
+        "downbeats ({}) {}",
+        s.downbeat_times_s.len(),
+        list(s.downbeat_times_s)
+    );
     println!("phrases ({}):", s.phrases.len());
     for p in s.phrases {
         println!(
