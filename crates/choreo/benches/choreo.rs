@@ -17,7 +17,9 @@ fn bench(c: &mut Criterion) {
             b.iter(|| choreograph(black_box(&song), genre, 0).expect("dance"))
         });
     }
-    g.bench_function("plan_only", |b| b.iter(|| plan(black_box(&song), Genre::Jazz, 0).expect("plan")));
+    g.bench_function("plan_only", |b| {
+        b.iter(|| plan(black_box(&song), Genre::Jazz, 0).expect("plan"))
+    });
     g.finish();
 }
 

@@ -7,7 +7,11 @@ use std::time::Instant;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let path = args.get(1).ok_or("usage: dance_song FILE GENRE [SEED]")?;
-    let genre: Genre = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(Genre::Hiphop);
+    let genre: Genre = args
+        .get(2)
+        .map(|s| s.parse())
+        .transpose()?
+        .unwrap_or(Genre::Hiphop);
     let seed: u64 = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(0);
     let t0 = Instant::now();
     let song = dancebot_music::Song::from_file(path)?;

@@ -248,7 +248,9 @@ struct FrameState {
 /// Gaussian low-pass (σ in frames, edges held), for the pelvis's horizontal path.
 fn gaussian_smooth(x: &[f64], sigma: f64) -> Vec<f64> {
     let r = (3.0 * sigma).ceil() as isize;
-    let w: Vec<f64> = (-r..=r).map(|k| (-((k * k) as f64) / (2.0 * sigma * sigma)).exp()).collect();
+    let w: Vec<f64> = (-r..=r)
+        .map(|k| (-((k * k) as f64) / (2.0 * sigma * sigma)).exp())
+        .collect();
     let n = x.len() as isize;
     (0..n)
         .map(|t| {
@@ -345,8 +347,14 @@ pub fn render(
     // The weight shift can turn quickly where a move change splits a beat into two
     // steps; a light low-pass of the pelvis's horizontal path keeps it human. The legs
     // are solved afterwards, so the feet are unaffected.
-    let xs = gaussian_smooth(&states.iter().map(|s| s.pxz[0]).collect::<Vec<_>>(), PELVIS_SMOOTH_FRAMES);
-    let zs = gaussian_smooth(&states.iter().map(|s| s.pxz[1]).collect::<Vec<_>>(), PELVIS_SMOOTH_FRAMES);
+    let xs = gaussian_smooth(
+        &states.iter().map(|s| s.pxz[0]).collect::<Vec<_>>(),
+        PELVIS_SMOOTH_FRAMES,
+    );
+    let zs = gaussian_smooth(
+        &states.iter().map(|s| s.pxz[1]).collect::<Vec<_>>(),
+        PELVIS_SMOOTH_FRAMES,
+    );
     let mut prev_up: Option<Pose> = None;
     let mut prev_joints: Option<[Vector3<f64>; N_SMPLX]> = None;
     for (st, (px, pz)) in states.iter().zip(xs.into_iter().zip(zs)) {
@@ -376,7 +384,8 @@ pub fn render(
             let sol = leg.solve(&pelvis, &prot, target, &ry(ft.yaw), &knee_dir);
             local[leg.joints.hip] = sol.hip;
             local[leg.joints.knee] = sol.knee;
-            local[leg.joints.ankle] = relaxed_ankle(leg, &prot, &sol, target, ft.lift, rest[leg.joints.foot].y);
+            local[leg.joints.ankle] =
+                relaxed_ankle(leg, &prot, &sol, target, ft.lift, rest[leg.joints.foot].y);
         }
         set_upper_body(&mut local, up, &hands);
         let t = pelvis - rest[0];
@@ -460,7 +469,10 @@ fn world_joints(local: &[Rotation3<f64>; N_JOINTS], trans: &[f64; 3]) -> [Vector
 
 /// Largest distance any joint moved between two frames.
 fn max_step(a: &[Vector3<f64>; N_SMPLX], b: &[Vector3<f64>; N_SMPLX]) -> f64 {
-    a.iter().zip(b).map(|(p, q)| (p - q).norm()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p - q).norm())
+        .fold(0.0, f64::max)
 }
 
 /// A foot in the air is not held flat: the ankle relaxes part of the way toward the

@@ -175,7 +175,10 @@ impl Rhythm {
         filled.dedup();
         let mut bounds: Vec<(f64, f64)> = Vec::new();
         for (i, &s) in filled.iter().enumerate() {
-            let e = filled.get(i + 1).copied().unwrap_or(end.floor().max(s + 1.0));
+            let e = filled
+                .get(i + 1)
+                .copied()
+                .unwrap_or(end.floor().max(s + 1.0));
             if e <= s {
                 continue;
             }

@@ -6,7 +6,11 @@ use crate::metrics::kinetic_sliced;
 use dancebot_choreo::Genre;
 
 fn dist(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt()
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt()
 }
 
 #[test]
@@ -15,18 +19,32 @@ fn genres_differ_far_more_than_seeds() {
     let seeds = [0u64, 1];
     let feats: Vec<Vec<Vec<f64>>> = Genre::ALL
         .iter()
-        .map(|&g| seeds.iter().map(|&sd| kinetic_sliced(&dance(s, g, sd).motion)).collect())
+        .map(|&g| {
+            seeds
+                .iter()
+                .map(|&sd| kinetic_sliced(&dance(s, g, sd).motion))
+                .collect()
+        })
         .collect();
     // z-score every dimension over all dances, as FID_k/Div_k normalise.
     let all: Vec<&Vec<f64>> = feats.iter().flatten().collect();
     let dims = all[0].len();
-    let mean: Vec<f64> = (0..dims).map(|d| all.iter().map(|f| f[d]).sum::<f64>() / all.len() as f64).collect();
+    let mean: Vec<f64> = (0..dims)
+        .map(|d| all.iter().map(|f| f[d]).sum::<f64>() / all.len() as f64)
+        .collect();
     let std: Vec<f64> = (0..dims)
-        .map(|d| (all.iter().map(|f| (f[d] - mean[d]).powi(2)).sum::<f64>() / all.len() as f64).sqrt() + 1e-10)
+        .map(|d| {
+            (all.iter().map(|f| (f[d] - mean[d]).powi(2)).sum::<f64>() / all.len() as f64).sqrt()
+                + 1e-10
+        })
         .collect();
     let z: Vec<Vec<Vec<f64>>> = feats
         .iter()
-        .map(|g| g.iter().map(|f| (0..dims).map(|d| (f[d] - mean[d]) / std[d]).collect()).collect())
+        .map(|g| {
+            g.iter()
+                .map(|f| (0..dims).map(|d| (f[d] - mean[d]) / std[d]).collect())
+                .collect()
+        })
         .collect();
     let n = Genre::ALL.len();
     let within: f64 = (0..n).map(|g| dist(&z[g][0], &z[g][1])).sum::<f64>() / n as f64;
@@ -49,8 +67,14 @@ fn genres_differ_far_more_than_seeds() {
          (min {min_between:.3}), two families {mean_cross:.3}; ratio {:.2}",
         mean_between / within
     );
-    assert!(mean_between > 2.0 * within, "between {mean_between} within {within}");
-    assert!(mean_cross > 2.5 * within, "cross-family {mean_cross} within {within}");
+    assert!(
+        mean_between > 2.0 * within,
+        "between {mean_between} within {within}"
+    );
+    assert!(
+        mean_cross > 2.5 * within,
+        "cross-family {mean_cross} within {within}"
+    );
 }
 
 #[test]
@@ -59,6 +83,10 @@ fn a_genre_dances_mostly_its_own_family() {
     for g in Genre::ALL {
         let c = dance(s, g, 2);
         let own = c.moves.iter().filter(|m| m.family == g.family()).count();
-        assert!(own * 10 >= c.moves.len() * 6, "{g}: {own} of {} moves from its family", c.moves.len());
+        assert!(
+            own * 10 >= c.moves.len() * 6,
+            "{g}: {own} of {} moves from its family",
+            c.moves.len()
+        );
     }
 }

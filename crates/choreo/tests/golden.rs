@@ -41,7 +41,10 @@ fn kinetic_features_match_the_official_code() {
         let got = kinetic_features(clip);
         for (d, (a, b)) in got.iter().zip(&want).enumerate() {
             let b = f64::from(*b);
-            assert!((a - b).abs() <= 1e-3 * b.abs().max(1.0), "clip {c} dim {d}: {a} vs {b}");
+            assert!(
+                (a - b).abs() <= 1e-3 * b.abs().max(1.0),
+                "clip {c} dim {d}: {a} vs {b}"
+            );
         }
     }
 }

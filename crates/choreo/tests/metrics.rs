@@ -35,7 +35,10 @@ pub fn bas_sliced(music_beats: &[Vec<usize>], motion: &Motion) -> (f64, usize) {
         .enumerate()
         .take_while(|(k, _)| k * STRIDE + SLICE <= joints.len())
         .filter_map(|(k, mb)| {
-            beat_alignment_score(mb, &kinematic_beats(&joints[k * STRIDE..k * STRIDE + SLICE]))
+            beat_alignment_score(
+                mb,
+                &kinematic_beats(&joints[k * STRIDE..k * STRIDE + SLICE]),
+            )
         })
         .collect();
     let n = scores.len();
@@ -138,4 +141,3 @@ pub fn kinetic_sliced(motion: &Motion) -> Vec<f64> {
     }
     mean
 }
-

@@ -47,7 +47,14 @@ fn pfc_and_foot_skate_at_or_below_real_dance_clips() {
     let real_skate = median(real.iter().map(|r| r.2).collect());
     let (mut ours_pfc, mut ours_skate, mut ours_detected) = (Vec::new(), Vec::new(), Vec::new());
     for s in ["Choice", "Hungarian", "Vibe_Ace"] {
-        for g in [Genre::Breaking, Genre::Popping, Genre::ShenYun, Genre::DunHuang, Genre::Miao, Genre::Wei] {
+        for g in [
+            Genre::Breaking,
+            Genre::Popping,
+            Genre::ShenYun,
+            Genre::DunHuang,
+            Genre::Miao,
+            Genre::Wei,
+        ] {
             let m = dance(song(s), g, 1).motion;
             let p = pfc_sliced(&m.segment_view());
             let (flag, det) = skate_flagged_and_detected(&m);
@@ -68,8 +75,20 @@ fn pfc_and_foot_skate_at_or_below_real_dance_clips() {
         max(&ours_detected)
     );
     // Every dance at or below the typical real clip.
-    assert!(max(&ours_pfc) <= real_pfc, "PFC {} vs real {real_pfc}", max(&ours_pfc));
-    assert!(max(&ours_detected) <= real_skate, "skate {} vs real {real_skate}", max(&ours_detected));
+    assert!(
+        max(&ours_pfc) <= real_pfc,
+        "PFC {} vs real {real_pfc}",
+        max(&ours_pfc)
+    );
+    assert!(
+        max(&ours_detected) <= real_skate,
+        "skate {} vs real {real_skate}",
+        max(&ours_detected)
+    );
     // With its own flags a planted foot does not move at all.
-    assert!(max(&ours_skate) < 1e-3, "flagged skate {}", max(&ours_skate));
+    assert!(
+        max(&ours_skate) < 1e-3,
+        "flagged skate {}",
+        max(&ours_skate)
+    );
 }

@@ -47,7 +47,10 @@ fn planted_feet_stay_exactly_in_place_on_the_floor() {
                     rest[joint][1]
                 );
                 if t + 1 < m.len() && m.contacts[t + 1][c] > 0.5 {
-                    let d: f64 = (0..3).map(|k| (j[t + 1][joint][k] - j[t][joint][k]).powi(2)).sum::<f64>().sqrt();
+                    let d: f64 = (0..3)
+                        .map(|k| (j[t + 1][joint][k] - j[t][joint][k]).powi(2))
+                        .sum::<f64>()
+                        .sqrt();
                     assert!(d < 1e-6, "{name}: joint {joint} slides {d} m at frame {t}");
                 }
             }
@@ -66,14 +69,23 @@ fn the_body_always_stands_on_a_foot_and_never_sinks_into_the_floor() {
         for t in 0..m.len() {
             let c = m.contacts[t];
             assert!(c.iter().all(|&x| x == 0.0 || x == 1.0), "{name}: {c:?}");
-            assert!(c[0] == 1.0 || c[1] == 1.0, "{name}: frame {t} has no foot on the floor");
+            assert!(
+                c[0] == 1.0 || c[1] == 1.0,
+                "{name}: frame {t} has no foot on the floor"
+            );
             for &joint in &FEET {
                 let above = j[t][joint][1] - rest[joint][1];
-                assert!(above > -1e-6, "{name}: frame {t} joint {joint} is {above} m below the floor");
+                assert!(
+                    above > -1e-6,
+                    "{name}: frame {t} joint {joint} is {above} m below the floor"
+                );
             }
             // Pelvis above the feet by at least a bent leg, at most a straight one.
             let hip_height = j[t][0][1] - rest[10][1];
-            assert!((0.6..=0.95).contains(&hip_height), "{name}: frame {t} pelvis at {hip_height} m");
+            assert!(
+                (0.6..=0.95).contains(&hip_height),
+                "{name}: frame {t} pelvis at {hip_height} m"
+            );
         }
     }
 }
@@ -118,21 +130,40 @@ fn joint_angles_stay_inside_human_ranges() {
                 let r = rot(aa);
                 let angle = if j == 0 {
                     // Tilt of the pelvis: angle between its up axis and the world's.
-                    (r * Vector3::y()).dot(&Vector3::y()).clamp(-1.0, 1.0).acos()
+                    (r * Vector3::y())
+                        .dot(&Vector3::y())
+                        .clamp(-1.0, 1.0)
+                        .acos()
                 } else {
                     r.angle()
                 };
-                assert!(angle <= max[j] + 1e-9, "{name}: frame {t} joint {j} at {angle} rad");
+                assert!(
+                    angle <= max[j] + 1e-9,
+                    "{name}: frame {t} joint {j} at {angle} rad"
+                );
             }
             // Knees are hinges that only flex (about +x).
             for k in [4, 5] {
                 let aa = p[k];
-                assert!(aa[1].abs() < 1e-9 && aa[2].abs() < 1e-9, "{name}: knee {k} {aa:?}");
-                assert!((0.1..=2.5).contains(&aa[0]), "{name}: frame {t} knee {k} flexion {}", aa[0]);
+                assert!(
+                    aa[1].abs() < 1e-9 && aa[2].abs() < 1e-9,
+                    "{name}: knee {k} {aa:?}"
+                );
+                assert!(
+                    (0.1..=2.5).contains(&aa[0]),
+                    "{name}: frame {t} knee {k} flexion {}",
+                    aa[0]
+                );
             }
             // Elbows bend forward only: left flexion is −y, right +y (SMPL-X T-pose).
-            assert!(rot(&p[18]).scaled_axis().y <= 1e-9, "{name}: frame {t} left elbow hyperextends");
-            assert!(rot(&p[19]).scaled_axis().y >= -1e-9, "{name}: frame {t} right elbow hyperextends");
+            assert!(
+                rot(&p[18]).scaled_axis().y <= 1e-9,
+                "{name}: frame {t} left elbow hyperextends"
+            );
+            assert!(
+                rot(&p[19]).scaled_axis().y >= -1e-9,
+                "{name}: frame {t} right elbow hyperextends"
+            );
         }
     }
 }
@@ -143,12 +174,22 @@ fn nothing_jumps_between_frames() {
         let j = m.joints();
         for t in 1..m.len() {
             for k in 0..55 {
-                let d: f64 = (0..3).map(|a| (j[t][k][a] - j[t - 1][k][a]).powi(2)).sum::<f64>().sqrt();
+                let d: f64 = (0..3)
+                    .map(|a| (j[t][k][a] - j[t - 1][k][a]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
                 // The renderer's governor holds 4.5 m/s (0.15 m/frame): fast hands,
                 // never a teleport.
-                assert!(d < 0.16, "{name}: joint {k} moves {d} m between frames {} and {t}", t - 1);
+                assert!(
+                    d < 0.16,
+                    "{name}: joint {k} moves {d} m between frames {} and {t}",
+                    t - 1
+                );
             }
-            let dp: f64 = (0..3).map(|a| (m.trans[t][a] - m.trans[t - 1][a]).powi(2)).sum::<f64>().sqrt();
+            let dp: f64 = (0..3)
+                .map(|a| (m.trans[t][a] - m.trans[t - 1][a]).powi(2))
+                .sum::<f64>()
+                .sqrt();
             assert!(dp < 0.05, "{name}: pelvis moves {dp} m at frame {t}");
         }
     }

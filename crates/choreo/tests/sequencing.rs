@@ -12,10 +12,21 @@ fn same_seed_same_dance_and_seeds_vary() {
     let b = dance(s, Genre::Hiphop, 3);
     assert_eq!(a, b);
     let plans: Vec<Vec<(&str, bool)>> = (0..4)
-        .map(|seed| plan(s, Genre::Hiphop, seed).unwrap().iter().map(|m| (m.name, m.mirrored)).collect())
+        .map(|seed| {
+            plan(s, Genre::Hiphop, seed)
+                .unwrap()
+                .iter()
+                .map(|m| (m.name, m.mirrored))
+                .collect()
+        })
         .collect();
-    let distinct = (0..4).filter(|&i| (0..i).all(|k| plans[k] != plans[i])).count();
-    assert!(distinct >= 3, "seeds give too few distinct plans: {plans:?}");
+    let distinct = (0..4)
+        .filter(|&i| (0..i).all(|k| plans[k] != plans[i]))
+        .count();
+    assert!(
+        distinct >= 3,
+        "seeds give too few distinct plans: {plans:?}"
+    );
     assert_ne!(a.motion.poses, dance(s, Genre::Hiphop, 4).motion.poses);
     // The plan alone is the plan of the full dance.
     assert_eq!(plan(s, Genre::Hiphop, 3).unwrap(), a.moves);
@@ -29,7 +40,11 @@ fn one_move_per_phrase_never_twice_in_a_row_from_the_genre_mix() {
             let c = plan(s, g, 5).unwrap();
             assert!(!c.is_empty(), "{}", s.name);
             for w in c.windows(2) {
-                assert_ne!(w[0].name, w[1].name, "{} {g}: repeat at {} s", s.name, w[1].start_s);
+                assert_ne!(
+                    w[0].name, w[1].name,
+                    "{} {g}: repeat at {} s",
+                    s.name, w[1].start_s
+                );
                 assert!((w[0].end_s - w[1].start_s).abs() < 1e-9);
             }
             for m in &c {
@@ -106,7 +121,10 @@ fn unusable_songs_are_errors_naming_the_song() {
     s.beat_times_s[3] = f64::NAN;
     let e = choreograph(&s, Genre::Jazz, 0).unwrap_err();
     assert!(matches!(e, ChoreoError::Song { .. }));
-    assert!(e.to_string().contains("Choice") && e.to_string().contains("beat 3"), "{e}");
+    assert!(
+        e.to_string().contains("Choice") && e.to_string().contains("beat 3"),
+        "{e}"
+    );
 
     let mut s = song("Choice").clone();
     s.beat_times_s.swap(4, 5);
@@ -115,7 +133,10 @@ fn unusable_songs_are_errors_naming_the_song() {
 
     let mut s = song("Choice").clone();
     s.duration_s = 0.0;
-    assert!(choreograph(&s, Genre::Jazz, 0).unwrap_err().to_string().contains("duration"));
+    assert!(choreograph(&s, Genre::Jazz, 0)
+        .unwrap_err()
+        .to_string()
+        .contains("duration"));
 }
 
 #[test]
