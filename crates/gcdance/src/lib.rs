@@ -10,5 +10,8 @@ pub mod genre;
 pub mod checkpoint;
 pub mod config;
 pub mod diffusion;
+pub mod edit;
+pub mod generate;
 pub mod model;
 pub mod prng;
+pub mod sample;
