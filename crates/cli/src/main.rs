@@ -48,6 +48,8 @@ enum Command {
     /// Install optional run-time pieces (`setup mujoco`: the project venv with MuJoCo).
     #[command(subcommand)]
     Setup(cmd::setup::SetupCmd),
+    /// Train GCDance (FineDance, AIST++ or a folder of motion files); checkpoints, resume, Ctrl-C safe.
+    Train(Box<cmd::train::TrainArgs>),
 }
 
 fn main() -> ExitCode {
@@ -66,6 +68,7 @@ fn main() -> ExitCode {
         Command::Emulate(a) => cmd::emulate::run(a, cli.json),
         Command::Check(a) => cmd::check::run(a, cli.json),
         Command::Setup(c) => cmd::setup::run(c, cli.json),
+        Command::Train(a) => cmd::train::run(*a, cli.json),
     };
     match result {
         Ok(code) => code,

@@ -14,4 +14,5 @@ pub mod retarget;
 pub mod robots;
 pub mod scan;
 pub mod setup;
+pub mod train;
 pub mod validate;
