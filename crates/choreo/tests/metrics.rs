@@ -73,6 +73,8 @@ pub fn skate_flagged_and_detected(m: &Motion) -> (FootSkate, FootSkate) {
 /// Bailando/AIST++ `extract_kinetic_features` of body joints 0..21 (66-d: per joint mean
 /// horizontal KE, vertical KE, energy expenditure; up = y, frame time 1/60, window 2),
 /// including the upstream precedence bug in the acceleration term (spec §7).
+// Index loops mirror the upstream Python line by line, which is what makes it checkable.
+#[allow(clippy::needless_range_loop)]
 pub fn kinetic_features(joints: &[[[f64; 3]; 55]]) -> Vec<f64> {
     const FT: f64 = 1.0 / 60.0;
     const W: isize = 2;

@@ -66,22 +66,22 @@ fn the_body_always_stands_on_a_foot_and_never_sinks_into_the_floor() {
     let rest = smplx_rest_joints_f64();
     for (name, m) in sample_dances() {
         let j = m.joints();
-        for t in 0..m.len() {
-            let c = m.contacts[t];
+        for (t, (c, jt)) in m.contacts.iter().zip(&j).enumerate() {
+            let c = *c;
             assert!(c.iter().all(|&x| x == 0.0 || x == 1.0), "{name}: {c:?}");
             assert!(
                 c[0] == 1.0 || c[1] == 1.0,
                 "{name}: frame {t} has no foot on the floor"
             );
             for &joint in &FEET {
-                let above = j[t][joint][1] - rest[joint][1];
+                let above = jt[joint][1] - rest[joint][1];
                 assert!(
                     above > -1e-6,
                     "{name}: frame {t} joint {joint} is {above} m below the floor"
                 );
             }
             // Pelvis above the feet by at least a bent leg, at most a straight one.
-            let hip_height = j[t][0][1] - rest[10][1];
+            let hip_height = jt[0][1] - rest[10][1];
             assert!(
                 (0.6..=0.95).contains(&hip_height),
                 "{name}: frame {t} pelvis at {hip_height} m"
@@ -173,9 +173,9 @@ fn nothing_jumps_between_frames() {
     for (name, m) in sample_dances() {
         let j = m.joints();
         for t in 1..m.len() {
-            for k in 0..55 {
+            for (k, (now, before)) in j[t].iter().zip(&j[t - 1]).enumerate() {
                 let d: f64 = (0..3)
-                    .map(|a| (j[t][k][a] - j[t - 1][k][a]).powi(2))
+                    .map(|a| (now[a] - before[a]).powi(2))
                     .sum::<f64>()
                     .sqrt();
                 // The renderer's governor holds 4.5 m/s (0.15 m/frame): fast hands,
