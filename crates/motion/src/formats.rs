@@ -113,6 +113,8 @@ fn motion_from_smpl_rows(
     fps: f64,
     format: MotionFormat,
 ) -> Result<Motion, MotionError> {
+    let edge_like =
+        format == MotionFormat::GcdancePickle && poses.first().is_some_and(|p| p.len() == 72);
     if poses.len() != trans.len() {
         return Err(bad(
             path,
@@ -142,7 +144,10 @@ fn motion_from_smpl_rows(
         m.trans
             .push([t[0] * trans_scale, t[1] * trans_scale, t[2] * trans_scale]);
     }
-    if looks_z_up(&m) {
+    // EDGE writes its SMPL-24 outputs z-up (it rotates AIST++ on load); GCDance and
+    // AIST++ files are y-up as SMPL-X is. Only SMPL-24 files without smpl_scaling (EDGE)
+    // are checked, so a floor-heavy GCDance dance is never flipped by mistake.
+    if edge_like && looks_z_up(&m) {
         z_up_to_y_up(&mut m);
     }
     m.validate(&path.display().to_string())?;
@@ -463,4 +468,44 @@ pub fn write_gcdance_pickle(m: &Motion, path: &Path) -> Result<(), MotionError> 
         path: path.to_path_buf(),
         source,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn z_up_motion_is_detected_and_turned_back_to_y_up() {
+        let mut m = Motion {
+            fps: 30.0,
+            poses: vec![[[0.0; 3]; N_JOINTS]; 20],
+            trans: vec![[0.1, 0.2, 0.3]; 20],
+            contacts: Vec::new(),
+            format: MotionFormat::GcdancePickle,
+        };
+        for (t, p) in m.poses.iter_mut().enumerate() {
+            p[4] = [0.02 * t as f64, 0.0, 0.0];
+        }
+        let want = m.joints();
+        assert!(!looks_z_up(&m));
+        // Tip the world to z-up: Rx(+90°) maps y to z.
+        let r = Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0);
+        let j0 = Vector3::from(smplx_rest_joints_f64()[0]);
+        let mut z = m.clone();
+        for (pose, tr) in z.poses.iter_mut().zip(z.trans.iter_mut()) {
+            let aa = matrix_to_axis_angle(&(r * axis_angle_to_matrix(&Vector3::from(pose[0]))));
+            pose[0] = [aa.x, aa.y, aa.z];
+            let t = r * (j0 + Vector3::from(*tr)) - j0;
+            *tr = [t.x, t.y, t.z];
+        }
+        assert!(looks_z_up(&z));
+        z_up_to_y_up(&mut z);
+        for (a, b) in z.joints().iter().zip(&want) {
+            for k in 0..55 {
+                for c in 0..3 {
+                    assert!((a[k][c] - b[k][c]).abs() < 1e-9);
+                }
+            }
+        }
+    }
 }

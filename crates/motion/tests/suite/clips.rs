@@ -338,3 +338,57 @@ fn fitted_motion_round_trips_through_both_writers() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn smplx_motion_view_obeys_the_rotation_contract() {
+    use Segment::*;
+    // The golden synthetic SMPL-X dances (GCDance FK), read as a retargeter would.
+    for clip in 0..3 {
+        let (m, _) = crate::frame319::golden_motion(clip);
+        let v = m.segment_view();
+        check_rotation_contract(
+            &format!("golden clip {clip}"),
+            &v,
+            &[
+                Chest,
+                LeftUpperArm,
+                LeftLowerArm,
+                LeftHand,
+                RightUpperArm,
+                RightLowerArm,
+                RightHand,
+                LeftThigh,
+                LeftShin,
+                LeftFoot,
+                RightThigh,
+                RightShin,
+                RightFoot,
+            ],
+        );
+        // Rest-pose bone lengths of SMPL-X survive the view exactly.
+        assert!((v.mean_length(LeftThigh) - 0.3828).abs() < 1e-3);
+        // The floor (10th percentile of the lowest foot point) is under the feet: at most
+        // a tenth of the frames dip below it, none by more than 0.1 m (synthetic bounce).
+        let lows: Vec<f64> = v
+            .frames
+            .iter()
+            .map(|f| {
+                let (l, r) = (f.get(LeftFoot), f.get(RightFoot));
+                l.start.z.min(l.end.z).min(r.start.z).min(r.end.z)
+            })
+            .collect();
+        let below = lows.iter().filter(|&&z| z < -1e-9).count();
+        assert!(
+            below <= v.len() / 10,
+            "clip {clip}: {below} frames below the floor"
+        );
+        assert!(
+            lows.iter().all(|&z| z > -0.1),
+            "clip {clip}: a foot far below the floor"
+        );
+        assert!(
+            lows.iter().any(|&z| z.abs() < 1e-9),
+            "clip {clip}: no foot on the floor"
+        );
+    }
+}

@@ -58,6 +58,7 @@ fn rodrigues_matches_official_rotmats() {
             worst = worst.max(max_abs_diff(&flat, &r[o..o + 9]));
         }
     }
+    eprintln!("fk golden: rotmats55 {worst:e}");
     assert!(worst < 1e-6, "rotmats off by {worst:e}");
 }
 
@@ -97,6 +98,7 @@ fn fk_from_6d_path_matches_joints55_from_6d() {
         ours.extend(fk_positions(&pose, &r).into_iter().flatten());
     }
     let diff = max_abs_diff(&ours, &j_ref);
+    eprintln!("fk golden: joints55_from_6d {diff:e}");
     assert!(diff < 1e-5, "{diff:e}");
 }
 

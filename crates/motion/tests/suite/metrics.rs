@@ -16,6 +16,10 @@ fn pfc_matches_official_per_clip() {
     for (clip, w) in want.iter().enumerate() {
         // Official: up index 2 although the data are y-up; body joints only matter.
         let got = pfc(&pfc_points_from_joints(&full_pose(clip)), 2);
+        eprintln!(
+            "pfc golden clip {clip}: {got} (rel {:e})",
+            (got - w).abs() / w
+        );
         assert!((got - w).abs() <= 1e-5 * w, "clip {clip}: {got} vs {w}");
         mean += got / 3.0;
     }
@@ -57,6 +61,10 @@ fn kinematic_beats_and_bas_match_official() {
         assert_eq!(ours, want, "clip {clip} motion beats");
         let music: Vec<usize> = music.iter().map(|&b| b as usize).collect();
         let ba = beat_alignment(&music, &ours);
+        eprintln!(
+            "bas golden clip {clip}: {ba} (rel {:e})",
+            (ba - bas_want).abs() / bas_want
+        );
         assert!(
             (ba - bas_want).abs() <= 1e-6 * bas_want,
             "clip {clip} BAS {ba} vs {bas_want}"
@@ -112,6 +120,12 @@ fn kinetic_features_match_bailando_body_and_hand() {
             let ours = kinetic_features(&pos);
             let (want, _) = npy(&format!("metrics/kinetic_clip{clip}_{set}.npy"));
             assert_eq!(ours.len(), want.len());
+            let rel = ours
+                .iter()
+                .zip(&want)
+                .map(|(a, b)| (a - b).abs() / b.abs().max(1e-6))
+                .fold(0.0, f64::max);
+            eprintln!("kinetic golden clip {clip} {set}: max rel {rel:e}");
             for (i, (a, b)) in ours.iter().zip(&want).enumerate() {
                 assert!(
                     (a - b).abs() <= 1e-4 * b.abs().max(1e-6),

@@ -42,6 +42,10 @@ fn axis_angle_to_matrix_quaternion_6d_match_scipy() {
         }
         worst[2] = worst[2].max(dq);
     }
+    eprintln!(
+        "rotations golden: matrix {:e}, 6d {:e}, quaternion {:e}",
+        worst[0], worst[1], worst[2]
+    );
     assert!(worst[0] < 1e-12, "matrix {:e}", worst[0]);
     assert!(worst[1] < 1e-12, "6d {:e}", worst[1]);
     assert!(worst[2] < 1e-12, "quaternion {:e}", worst[2]);
