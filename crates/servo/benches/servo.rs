@@ -134,12 +134,14 @@ fn jitter() {
             .run(&traj, &AtomicBool::new(false), &mut |_| {})
             .unwrap();
         let [p50, p99, max] = r.jitter_s;
-        let dance_s = r.stop_at_s - r.events[0].t_s;
+        // From torque-on to torque-off: ramp-in, dance and the ramp to rest.
+        let dance_s = r.events.last().map_or(0.0, |e| e.t_s) - r.events[0].t_s;
         println!(
-            "jitter op3 20 servos @ {rate} Hz (2 Mbaud wire simulated): {} cycles in {:.2} s = {:.1} Hz achieved, {} skipped; start lateness p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms; stop: {}",
+            "jitter op3 20 servos @ {rate} Hz (2 Mbaud wire simulated): {} deadlines in {:.2} s (ramp-in, dance, ramp to rest), {} run = {:.1} Hz achieved, {} skipped after stalls; start lateness p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms; stop: {}",
             r.cycles,
             dance_s,
-            (r.stop_cycle as f64) / dance_s,
+            r.cycles - r.skipped_cycles,
+            (r.cycles - r.skipped_cycles) as f64 / dance_s,
             r.skipped_cycles,
             p50 * 1e3,
             p99 * 1e3,
