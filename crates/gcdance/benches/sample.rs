@@ -1,0 +1,163 @@
+//! Full-size GCDance (87.6 M parameters, random weights) on the CPU: seconds per 4-s clip
+//! with 50 guided DDIM steps, achieved GFLOP/s against a measured matmul peak, and what
+//! batching buys (guided/unguided passes in one batch; long-form windows in one batch).
+//!
+//! `cargo bench -p dancebot-gcdance --bench sample` (set GCDANCE_BENCH_QUICK=1 to skip the
+//! full 50-step clip). Timings on a shared VM are noisy: each figure is the best of a few.
+
+use candle_core::{DType, Device, Tensor};
+use dancebot_gcdance::config::{
+    ModelConfig, BODY_FEATS, COND_HAND_WIDTH, HAND_FEATS, NFEATS, STFT_WIDTH,
+};
+use dancebot_gcdance::diffusion::Schedule;
+use dancebot_gcdance::model::SeqModel;
+use dancebot_gcdance::sample::{sample, Method, SampleOptions};
+use std::time::Instant;
+
+/// Multiply-add FLOPs (2 per MAC) of one forward pass for batch 1 (matmuls only; the
+/// element-wise work is a few percent).
+fn forward_flops(c: &ModelConfig) -> f64 {
+    let (d, f, l, m) = (
+        c.latent_dim as f64,
+        c.ff_size as f64,
+        c.seq_len as f64,
+        c.memory_len() as f64,
+    );
+    let mm = |a: f64, b: f64, k: f64| 2.0 * a * b * k;
+    let layer = mm(l, 2.0 * d, d) + mm(l, d, d) + 2.0 * mm(l, l, d) + mm(l, d, d) // self-attn
+        + mm(l, d, d) + 2.0 * mm(m, d, d) + 2.0 * mm(l, m, d) + mm(l, d, d) // cross-attn
+        + mm(l, f, d) + mm(l, d, f) // feed-forward
+        + 3.0 * mm(1.0, 2.0 * d, d); // FiLMs
+    let dec = |inp: f64, cond_in: f64| {
+        c.num_layers as f64 * layer
+            + mm(l, d, inp)
+            + mm(l, inp, d)
+            + mm(l, d, cond_in)
+            + mm(l, d, d)
+            + mm(1.0, 4.0 * d, d)
+            + mm(1.0, d, 4.0 * d)
+            + mm(1.0, 2.0 * d, 4.0 * d)
+            + 2.0 * mm(1.0, d, d)
+    };
+    dec(BODY_FEATS as f64, d)
+        + mm(l, d, STFT_WIDTH as f64)
+        + dec(HAND_FEATS as f64, (BODY_FEATS + COND_HAND_WIDTH) as f64)
+        + mm(l, COND_HAND_WIDTH as f64, c.cond_feature_dim as f64)
+}
+
+fn best_of<F: FnMut()>(n: usize, mut f: F) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..n {
+        let t = Instant::now();
+        f();
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    best
+}
+
+fn main() {
+    let dev = Device::Cpu;
+    let threads = std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| "default".into());
+    println!(
+        "candle CPU backend, threads: {threads} (available parallelism {:?})",
+        std::thread::available_parallelism()
+    );
+
+    // Matmul peak: the shapes the model runs (240×512 · 512×1536 = the batched q/k/v
+    // projection) and a square 512² reference.
+    for (m, k, n) in [
+        (512usize, 512usize, 512usize),
+        (240, 512, 1536),
+        (1024, 1024, 1024),
+    ] {
+        let a = Tensor::randn(0f32, 1.0, (m, k), &dev).unwrap();
+        let b = Tensor::randn(0f32, 1.0, (k, n), &dev).unwrap();
+        let s = best_of(20, || {
+            a.matmul(&b).unwrap();
+        });
+        println!(
+            "matmul {m}x{k}x{n}: {:.3} ms, {:.1} GFLOP/s",
+            s * 1e3,
+            2.0 * (m * k * n) as f64 / s / 1e9
+        );
+    }
+
+    let cfg = ModelConfig::official();
+    let vb = dancebot_gcdance::prng::random_varbuilder(&cfg, 1, &dev).unwrap();
+    let model = SeqModel::new(&cfg, vb).unwrap();
+    let fl = forward_flops(&cfg);
+    println!(
+        "full model: {} parameters, {:.2} GFLOP per forward (batch 1, matmuls)",
+        cfg.parameter_count(),
+        fl / 1e9
+    );
+
+    let mk = |b: usize| {
+        (
+            Tensor::randn(0f32, 1.0, (b, 120, NFEATS), &dev).unwrap(),
+            Tensor::randn(0f32, 0.3, (b, 120, cfg.cond_feature_dim), &dev).unwrap(),
+            Tensor::randn(0f32, 0.4, (b, 512), &dev).unwrap(),
+        )
+    };
+    let (x, cond, text) = mk(1);
+    let t = [500i64];
+    let s1 = best_of(3, || {
+        model.forward(&x, &cond, &t, &text, true).unwrap();
+    });
+    println!(
+        "one forward, batch 1: {:.3} s, {:.1} GFLOP/s",
+        s1,
+        fl / s1 / 1e9
+    );
+    let sb = best_of(3, || {
+        model.guided_forward(&x, &cond, &t, &text, 2.7).unwrap();
+    });
+    let ss = best_of(3, || {
+        model
+            .guided_forward_sequential(&x, &cond, &t, &text, 2.7)
+            .unwrap();
+    });
+    println!(
+        "guided step: batched cond+uncond {:.3} s ({:.1} GFLOP/s) vs two passes {:.3} s -> batching x{:.2}",
+        sb,
+        2.0 * fl / sb / 1e9,
+        ss,
+        ss / sb
+    );
+
+    for b in [4usize] {
+        let (xb, cb, tb) = mk(b);
+        let tt = vec![500i64; b];
+        let sw = best_of(2, || {
+            model.guided_forward(&xb, &cb, &tt, &tb, 2.7).unwrap();
+        });
+        println!(
+            "long-form guided step, {b} windows in one batch: {:.3} s vs {b} x one window {:.3} s -> x{:.2} ({:.1} GFLOP/s)",
+            sw,
+            b as f64 * sb,
+            b as f64 * sb / sw,
+            2.0 * b as f64 * fl / sw / 1e9
+        );
+    }
+
+    if std::env::var("GCDANCE_BENCH_QUICK").is_err() {
+        let schedule = Schedule::cosine(1000);
+        let opts = SampleOptions {
+            method: Method::Ddim {
+                steps: 50,
+                eta: 1.0,
+            },
+            ..Default::default()
+        };
+        let tclip = Instant::now();
+        let out = sample(&model, &schedule, &cond, &text, &opts, None, false).unwrap();
+        let s = tclip.elapsed().as_secs_f64();
+        assert_eq!(out.dims(), &[1, 120, NFEATS]);
+        assert_eq!(out.dtype(), DType::F32);
+        println!(
+            "one 4-s clip, 50 guided DDIM steps: {:.2} s ({:.1} GFLOP/s effective); official PyTorch on this machine: 15.4 s",
+            s,
+            100.0 * fl / s / 1e9
+        );
+    }
+}
