@@ -77,6 +77,17 @@ pub(crate) fn attenuate_chain(
     // `req` collects the dips; the α actually used is its erosion then Gaussian smoothing,
     // which never exceeds `req` and has a continuous slope (kinks in α times a fast raw
     // signal would be acceleration spikes).
+    // Frames where even the baseline alone breaks a bound cannot be helped by lowering α
+    // (the safety net handles them); dipping there would flatten the arms for nothing.
+    let mut flat = raw.to_vec();
+    for t in 0..n {
+        for (k, &d) in dofs.iter().enumerate() {
+            flat[t][d] = base[k][t];
+        }
+    }
+    let hopeless: Vec<bool> = (0..n)
+        .map(|t| ratio_at(&flat, dofs, b, t) > 0.8 * headroom)
+        .collect();
     let mut req = init.to_vec();
     let mut alpha = smooth_alpha(&req, window);
     for _ in 0..40 {
@@ -88,7 +99,7 @@ pub(crate) fn attenuate_chain(
         let mut worst = Vec::new();
         for t in 0..n {
             let r = ratio_at(out, dofs, b, t);
-            if r > headroom {
+            if r > headroom && !hopeless[t] {
                 worst.push((t, r));
             }
         }

@@ -32,7 +32,6 @@ mod solve;
 mod trajectory;
 
 pub use error::RetargetError;
-pub use pfc::pfc;
 pub use proportions::Proportions;
 pub use report::{check, AttenuatedSpan, CheckFigures, LowerBodyLimits, RetargetReport};
 pub use robot::{shipped_robots, Foot, JointSpec, Robot, SafeStop};
