@@ -1,0 +1,84 @@
+//! `dancebot robots`: the shipped robot profiles with their measured proportions.
+use anyhow::Context;
+use clap::Args;
+use dancebot_retarget::{shipped_robots, Robot};
+use std::process::ExitCode;
+
+#[derive(Args)]
+pub struct RobotsArgs {
+    /// Show only these (shipped names or profile paths); all shipped ones by default.
+    robots: Vec<String>,
+}
+
+#[derive(serde::Serialize)]
+struct Card {
+    name: String,
+    description: String,
+    profile: String,
+    urdf: String,
+    bus: &'static str,
+    baud: u32,
+    supply_voltage_v: f64,
+    dof: usize,
+    servos: Vec<String>,
+    speed_rad_s: f64,
+    proportions: dancebot_retarget::Proportions,
+}
+
+pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
+    let names: Vec<String> = if a.robots.is_empty() {
+        shipped_robots().iter().map(|s| s.to_string()).collect()
+    } else {
+        a.robots
+    };
+    let mut cards = Vec::new();
+    for n in &names {
+        let r = Robot::load(n).with_context(|| format!("loading robot {n}"))?;
+        let mut servos: Vec<String> = r.joints.iter().map(|j| j.servo.name.to_string()).collect();
+        servos.sort();
+        servos.dedup();
+        let speed = (0..r.joints.len())
+            .map(|i| r.no_load_speed_rad_s(i))
+            .fold(f64::INFINITY, f64::min);
+        cards.push(Card {
+            name: r.name.clone(),
+            description: r.description.clone(),
+            profile: r.profile_path.display().to_string(),
+            urdf: r.urdf_path.display().to_string(),
+            bus: r.bus.as_str(),
+            baud: r.baud,
+            supply_voltage_v: r.supply_voltage_v,
+            dof: r.joints.len(),
+            servos,
+            speed_rad_s: speed,
+            proportions: r.proportions.clone(),
+        });
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&cards)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    for c in &cards {
+        let p = &c.proportions;
+        println!("{}: {}", c.name, c.description);
+        println!(
+            "  {} DoF, {} on {} at {} baud, {} V (no-load {:.2} rad/s)",
+            c.dof,
+            c.servos.join(", "),
+            c.bus,
+            c.baud,
+            c.supply_voltage_v,
+            c.speed_rad_s
+        );
+        println!("  height {:.3} m, mass {:.3} kg", p.height_m, p.mass_kg);
+        println!(
+            "  leg {:.4} m (thigh {:.4}, shank {:.4}, ankle {:.4}), hip width {:.4} m",
+            p.leg_length_m, p.thigh_m, p.shank_m, p.ankle_height_m, p.hip_width_m
+        );
+        println!(
+            "  arm: upper {:.4} m, forearm {:.4} m, shoulder width {:.4} m, torso {:.4} m",
+            p.upper_arm_m, p.forearm_m, p.shoulder_width_m, p.torso_height_m
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
