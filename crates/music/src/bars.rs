@@ -30,7 +30,8 @@ pub fn bars_and_phrases(
         return (Vec::new(), Vec::new());
     }
     let bass = bass_cue(beats, log_mel, n_mels, n_frames);
-    let change2 = change_cue(beats, log_mel, n_mels, n_frames, 2);
+    let cum = cumulative(log_mel, n_mels, n_frames);
+    let change2 = change_cue(beats, &cum, n_mels, n_frames, 2);
     let zb = zscore(&bass);
     let zc = zscore(&change2);
     let phase = best_phase(nb, BEATS_PER_BAR, |i| match (zb[i], zc[i]) {
@@ -41,7 +42,7 @@ pub fn bars_and_phrases(
     let downbeats: Vec<usize> = (phase..nb).step_by(BEATS_PER_BAR).collect();
 
     // Phrase parity: which alternate downbeats start 8-counts.
-    let change4 = change_cue(beats, log_mel, n_mels, n_frames, 4);
+    let change4 = change_cue(beats, &cum, n_mels, n_frames, 4);
     let bars_per_phrase = BEATS_PER_PHRASE / BEATS_PER_BAR;
     let parity = best_phase(downbeats.len(), bars_per_phrase, |j| change4[downbeats[j]]);
     let first_start = downbeats.get(parity).copied().unwrap_or(phase.min(nb - 1));
@@ -125,26 +126,34 @@ fn bass_cue(beats: &[usize], s: &[f64], n_mels: usize, n_frames: usize) -> Vec<O
         .collect()
 }
 
+/// Per-band running sums of the (floor-shifted) log-mel spectrogram, so that any
+/// frame range's mean spectrum costs O(n_mels): `cum[t * n_mels + f] = Σ_{u<t} s[u, f]`.
+fn cumulative(s: &[f64], n_mels: usize, n_frames: usize) -> Vec<f64> {
+    let floor = s.iter().cloned().fold(f64::INFINITY, f64::min);
+    let mut cum = vec![0f64; (n_frames + 1) * n_mels];
+    for t in 0..n_frames {
+        for f in 0..n_mels {
+            cum[(t + 1) * n_mels + f] = cum[t * n_mels + f] + (s[t * n_mels + f] - floor);
+        }
+    }
+    cum
+}
+
 /// Cosine distance between the mean spectra of the `w` beats before and after each beat;
 /// `None` where the window runs off the beat grid.
 fn change_cue(
     beats: &[usize],
-    s: &[f64],
+    cum: &[f64],
     n_mels: usize,
     n_frames: usize,
     w: usize,
 ) -> Vec<Option<f64>> {
-    let floor = s.iter().cloned().fold(f64::INFINITY, f64::min);
     let mean_spec = |a: usize, b: usize| -> Vec<f64> {
+        let a = a.min(n_frames.saturating_sub(1));
         let b = b.min(n_frames).max(a + 1);
-        let mut m = vec![0f64; n_mels];
-        for t in a..b {
-            for (f, v) in m.iter_mut().enumerate() {
-                *v += s[t * n_mels + f] - floor;
-            }
-        }
-        m.iter_mut().for_each(|v| *v /= (b - a) as f64);
-        m
+        (0..n_mels)
+            .map(|f| (cum[b * n_mels + f] - cum[a * n_mels + f]) / (b - a) as f64)
+            .collect()
     };
     (0..beats.len())
         .map(|i| {
