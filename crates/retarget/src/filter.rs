@@ -54,6 +54,9 @@ pub(crate) fn ratio_at(x: &[Vec<f64>], dofs: &[usize], b: &Bounds, t: usize) -> 
 /// Amplitude reduction of one chain around a slow baseline: `x = m + α (raw − m)` with
 /// α ≤ 1 lowered locally where speed or acceleration would exceed `headroom` × bounds.
 /// Joint limits hold by convexity (raw and m are inside the box). Returns α per frame.
+// The bounds, the chain and three tuning values are all needed; a struct for one caller
+// would only move the list.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn attenuate_chain(
     raw: &[Vec<f64>],
     out: &mut [Vec<f64>],
@@ -236,7 +239,7 @@ mod tests {
             dt,
         };
         let alpha = attenuate_chain(&raw, &mut out, &[0], &b, 12.5, 12, 0.97, &vec![1.0; n]);
-        assert!(alpha.iter().all(|&a| a <= 1.0 && a >= 0.0));
+        assert!(alpha.iter().all(|a| (0.0..=1.0).contains(a)));
         for t in 1..n - 1 {
             assert!(
                 ratio_at(&out, &[0], &b, t) <= 0.97 + 1e-9,

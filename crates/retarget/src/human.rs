@@ -291,7 +291,3 @@ pub(crate) fn resample(view: &SegmentView, fps: f64, sigma_s: f64) -> Vec<HFrame
         })
         .collect()
 }
-
-pub(crate) fn torso_yaw(f: &HFrame) -> f64 {
-    yaw_of(&f.torso)
-}

@@ -108,12 +108,12 @@ pub(crate) fn solve(
         let mut r = Vector6::zeros();
         let mut jac: SMatrix<f64, 6, MAX_DOF> = SMatrix::zeros();
         // Fill one 3-row block: positional error of a point attached after element `at`.
-        let mut point_rows = |row: usize,
-                              at: usize,
-                              x: Point3<f64>,
-                              target: Point3<f64>,
-                              r: &mut Vector6<f64>,
-                              jac: &mut SMatrix<f64, 6, MAX_DOF>| {
+        let point_rows = |row: usize,
+                          at: usize,
+                          x: Point3<f64>,
+                          target: Point3<f64>,
+                          r: &mut Vector6<f64>,
+                          jac: &mut SMatrix<f64, 6, MAX_DOF>| {
             let e = target - x;
             r.fixed_rows_mut::<3>(row).copy_from(&e);
             let mut col = 0;
@@ -131,12 +131,12 @@ pub(crate) fn solve(
             }
             e.norm()
         };
-        let mut rot_rows = |row: usize,
-                            at: usize,
-                            target: &UnitQuaternion<f64>,
-                            scale: f64,
-                            r: &mut Vector6<f64>,
-                            jac: &mut SMatrix<f64, 6, MAX_DOF>| {
+        let rot_rows = |row: usize,
+                        at: usize,
+                        target: &UnitQuaternion<f64>,
+                        scale: f64,
+                        r: &mut Vector6<f64>,
+                        jac: &mut SMatrix<f64, 6, MAX_DOF>| {
             let e = (target * frames[at].rotation.inverse()).scaled_axis();
             r.fixed_rows_mut::<3>(row).copy_from(&(e * scale));
             let mut col = 0;

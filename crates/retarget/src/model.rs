@@ -29,7 +29,6 @@ pub(crate) struct Link {
 
 #[derive(Debug, Clone)]
 pub(crate) struct Joint {
-    pub name: String,
     pub parent_link: usize,
     pub child_link: usize,
     pub parent_from_joint: Isometry3<f64>,
@@ -37,7 +36,6 @@ pub(crate) struct Joint {
     pub axis: Option<Unit<Vector3<f64>>>,
     /// Index into the robot's actuated-joint order (the profile's order).
     pub dof: Option<usize>,
-    pub urdf_limits: (f64, f64),
 }
 
 /// The URDF as a tree, joints sorted parent before child.
@@ -163,13 +161,11 @@ impl Model {
                 }
             };
             joints.push(Joint {
-                name: j.name.clone(),
                 parent_link: parent,
                 child_link: child,
                 parent_from_joint: pose_iso(&j.origin),
                 axis,
                 dof,
-                urdf_limits: (j.limit.lower, j.limit.upper),
             });
         }
         let roots: Vec<usize> = (0..links.len())

@@ -3,7 +3,7 @@
 
 use crate::model::Model;
 use crate::robot::Foot;
-use nalgebra::{Isometry3, Point3, UnitQuaternion};
+use nalgebra::{Isometry3, Point3};
 use serde::Serialize;
 
 /// Lengths measured from the URDF at the zero pose (m), plus mass (kg).
@@ -80,14 +80,11 @@ pub(crate) struct Limb {
 
 #[derive(Debug, Clone)]
 pub(crate) struct Chains {
-    pub torso: usize,
     pub legs: [Limb; 2],
     pub arms: [Limb; 2],
     /// Movable joints torso → head (may be empty) and the head link.
     pub head: Option<(Vec<usize>, usize)>,
     pub feet: [Sole; 2],
-    /// World orientation of each foot link at the zero pose (base at identity).
-    pub foot0_rot: [UnitQuaternion<f64>; 2],
 }
 
 impl Chains {
@@ -189,12 +186,10 @@ impl Chains {
             }
         };
         Ok(Chains {
-            torso,
             legs,
             arms,
             head,
             feet: [sole(0), sole(1)],
-            foot0_rot: [poses[feet[0]].rotation, poses[feet[1]].rotation],
         })
     }
 }

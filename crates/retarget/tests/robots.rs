@@ -151,7 +151,8 @@ fn rand_tag() -> u64 {
 
 #[test]
 fn bad_profiles_name_the_file_and_field() {
-    let cases: Vec<(Box<dyn Fn(String) -> String>, &str)> = vec![
+    type Edit = Box<dyn Fn(String) -> String>;
+    let cases: Vec<(Edit, &str)> = vec![
         (
             Box::new(|t: String| t.replacen("servo = \"XM430-W350\"", "servo = \"XM999\"", 1)),
             "unknown servo model",

@@ -14,6 +14,7 @@ fn link(name: &str, m: f64, geom: &str, at: &str) -> String {
     format!("<link name=\"{name}\">{}<collision><origin xyz=\"{at}\"/><geometry>{geom}</geometry></collision></link>", inertial(m))
 }
 
+#[allow(clippy::too_many_arguments)] // one URDF <joint>, field by field
 fn joint(
     name: &str,
     parent: &str,
