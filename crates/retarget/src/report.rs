@@ -52,6 +52,8 @@ pub struct RetargetReport {
     /// Frames with two link capsules closer than the minimum distance.
     pub self_collision_frames: usize,
     pub min_link_distance_m: f64,
+    /// The two links that came closest (URDF names).
+    pub closest_links: Option<(String, String)>,
     /// Angle between human and robot limb directions (torso frame), over all limbs.
     pub tracking_error_deg_mean: f64,
     pub tracking_error_deg_max: f64,
@@ -101,6 +103,8 @@ pub struct CheckFigures {
     pub com_margin_per_frame: Vec<f64>,
     pub self_collision_frames: usize,
     pub min_link_distance_m: f64,
+    /// The two links that came closest (URDF names).
+    pub closest_links: Option<(String, String)>,
 }
 
 pub(crate) fn base_of(t: &Trajectory, i: usize) -> Isometry3<f64> {
@@ -169,6 +173,7 @@ pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures
     let mut margins = Vec::with_capacity(n);
     let mut coll_frames = 0;
     let mut min_dist = f64::INFINITY;
+    let mut closest = None;
     let mut anchor: [Option<[Point3<f64>; 4]>; 2] = [None, None];
     for i in 0..n {
         let poses = m.fk(&base_of(t, i), &t.angles[i]);
@@ -216,8 +221,16 @@ pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures
         let com = m.com(&poses);
         margins.push(signed_distance(&convex_hull(&pts), &Point2::new(com.x, com.y)).max(-1.0));
         if let Some(col) = &collider {
-            let (d, _) = col.min_distance(&poses);
-            min_dist = min_dist.min(d);
+            let (d, pair) = col.min_distance(&poses);
+            if d < min_dist {
+                min_dist = d;
+                closest = pair.map(|(i, j)| {
+                    (
+                        m.links[col.caps[i].link].name.clone(),
+                        m.links[col.caps[j].link].name.clone(),
+                    )
+                });
+            }
             if d < o.min_link_distance_m - 1e-4 {
                 coll_frames += 1;
             }
@@ -236,6 +249,7 @@ pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures
         com_margin_per_frame: margins,
         self_collision_frames: coll_frames,
         min_link_distance_m: if min_dist.is_finite() { min_dist } else { 0.0 },
+        closest_links: closest,
     }
 }
 

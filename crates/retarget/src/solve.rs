@@ -848,6 +848,7 @@ pub fn retarget(
         com_margin_min_m: figures.com_margin_min_m,
         self_collision_frames: figures.self_collision_frames,
         min_link_distance_m: figures.min_link_distance_m,
+        closest_links: figures.closest_links.clone(),
         tracking_error_deg_mean: tracking.0,
         tracking_error_deg_max: tracking.1,
         attenuated_frames,
