@@ -191,8 +191,12 @@ impl Robot {
         if let Some((name, profile, urdf)) = SHIPPED.iter().find(|s| s.0 == name_or_path) {
             let ppath = PathBuf::from(format!("<shipped>/robots/{name}.toml"));
             return Robot::from_strs(profile, &ppath, |rel| {
-                let upath = PathBuf::from("<shipped>/robots").join(rel);
-                Ok((urdf.to_string(), upath))
+                // Shipped profiles name "../urdf/<name>.urdf"; show it without the "..".
+                let file = Path::new(rel)
+                    .file_name()
+                    .map(PathBuf::from)
+                    .unwrap_or_default();
+                Ok((urdf.to_string(), PathBuf::from("<shipped>/urdf").join(file)))
             });
         }
         let path = Path::new(name_or_path);
