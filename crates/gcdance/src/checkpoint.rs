@@ -245,3 +245,44 @@ pub fn save_safetensors(
     )
     .map_err(|e| file_err(path, e))
 }
+
+/// What [`convert`] wrote.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ConvertSummary {
+    pub parameters: usize,
+    pub config: ModelConfig,
+    pub genre_table: bool,
+}
+
+/// Convert any readable checkpoint (official `.pt` or safetensors) into our safetensors
+/// with config metadata, after checking that the weights build a model. `genre_table`
+/// (a table file) replaces the table the input carries, if any.
+pub fn convert(
+    input: &Path,
+    output: &Path,
+    genre_table: Option<&Path>,
+) -> Result<ConvertSummary, CheckpointError> {
+    let (mut tensors, meta) = read_tensors(input)?;
+    let ck = Checkpoint::from_tensors(
+        input,
+        tensors.clone(),
+        meta.get("config").map(String::as_str),
+        &Device::Cpu,
+    )?;
+    let table = match genre_table {
+        Some(p) => Some(
+            GenreTable::load(p).map_err(|source| CheckpointError::Genre {
+                path: p.to_path_buf(),
+                source,
+            })?,
+        ),
+        None => ck.genres.clone(),
+    };
+    tensors.remove(GenreTable::KEY);
+    save_safetensors(output, &tensors, &ck.config, table.as_ref())?;
+    Ok(ConvertSummary {
+        parameters: tensors.values().map(|t| t.elem_count()).sum(),
+        config: ck.config,
+        genre_table: table.is_some(),
+    })
+}

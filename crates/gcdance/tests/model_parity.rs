@@ -152,3 +152,47 @@ fn rotary_and_timestep_tables_match_official() {
     let d = max_abs_diff(&got, &npy_f32("model/sinusoidal_emb_512_t17_823.npy"));
     assert!(d <= 1e-5, "sinusoidal {d}");
 }
+
+#[test]
+fn convert_round_trip_keeps_outputs_and_adds_table() {
+    let dir = std::env::temp_dir().join(format!("gcdance-convert-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let table = dir.join("table.json");
+    let rows: Vec<Vec<f32>> = (0..16)
+        .map(|g| (0..64).map(|i| (g * 64 + i) as f32 * 1e-3).collect())
+        .collect();
+    std::fs::write(&table, serde_json::to_string(&rows).unwrap()).unwrap();
+    let out = dir.join("small_converted.safetensors");
+    let s = dancebot_gcdance::checkpoint::convert(
+        &golden("model/small.safetensors"),
+        &out,
+        Some(&table),
+    )
+    .unwrap();
+    // 567,487 parameters + six rotary.freqs buffers (3 per decoder, 32 values each).
+    assert_eq!(s.parameters, 567_487 + 6 * 32);
+    let a = Checkpoint::load(&golden("model/small.safetensors")).unwrap();
+    let b = Checkpoint::load(&out).unwrap();
+    assert_eq!(a.config, b.config);
+    let g = b.genres.as_ref().expect("table embedded");
+    assert_eq!(
+        g.row(dancebot_gcdance::genre::Genre::Wei)[0],
+        (15 * 64) as f32 * 1e-3
+    );
+    let x = npy_f32("model/small_x.npy");
+    let cond = npy_f32("model/small_cond.npy");
+    let text = npy_f32("model/small_text.npy");
+    let t = npy_i64("model/small_t.npy");
+    let ya = a.model.forward(&x, &cond, &t, &text, true).unwrap();
+    let yb = b.model.forward(&x, &cond, &t, &text, true).unwrap();
+    assert_eq!(max_abs_diff(&ya, &yb), 0.0);
+    // Bad inputs name the file.
+    let e = Checkpoint::load(&dir.join("missing.safetensors"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("missing.safetensors"), "{e}");
+    let junk = dir.join("junk.pt");
+    std::fs::write(&junk, b"not a zip").unwrap();
+    let e = Checkpoint::load(&junk).unwrap_err().to_string();
+    assert!(e.contains("junk.pt") && e.contains("PyTorch"), "{e}");
+}
