@@ -27,6 +27,10 @@ enum Command {
     Music(cmd::music::MusicArgs),
     /// Generate a dance from a song and a genre (GCDance with --checkpoint, else the built-in choreographer).
     Generate(cmd::generate::GenerateArgs),
+    /// List the 16 FineDance genres, or classify a free-text description into one.
+    Genres(cmd::genres::GenresArgs),
+    /// Convert an official GCDance .pt checkpoint to safetensors (config + genre table inside).
+    Convert(cmd::convert::ConvertArgs),
     /// The whole job: generate a dance, retarget it to a robot, check it in simulation, write everything; optionally play it.
     Dance(cmd::dance::DanceArgs),
     /// Qualify a robot: every song × genre × robot through generate → retarget → check, with a summary table.
@@ -58,6 +62,8 @@ fn main() -> ExitCode {
         Command::Motion(c) => cmd::motion::run(c, cli.json),
         Command::Music(a) => cmd::music::run(a, cli.json),
         Command::Generate(a) => cmd::generate::run(a, cli.json),
+        Command::Genres(a) => cmd::genres::run(a, cli.json),
+        Command::Convert(a) => cmd::convert::run(a, cli.json),
         Command::Dance(a) => cmd::dance::run(a, cli.json),
         Command::Validate(a) => cmd::validate::run(a, cli.json),
         Command::Retarget(a) => cmd::retarget::run(a, cli.json),

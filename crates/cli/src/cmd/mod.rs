@@ -4,9 +4,11 @@
 
 pub mod calibrate;
 pub mod check;
+pub mod convert;
 pub mod dance;
 pub mod emulate;
 pub mod generate;
+pub mod genres;
 pub mod motion;
 pub mod music;
 pub mod play;
