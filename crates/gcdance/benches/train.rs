@@ -7,7 +7,7 @@
 //! full-size model, which takes several seconds per step on 2 cores).
 
 use candle_core::{Device, Tensor};
-use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{criterion_group, Criterion, Throughput};
 use dancebot_gcdance::config::ModelConfig;
 use dancebot_gcdance::train::session::{new_model, small_model_config};
 use dancebot_gcdance::train::{Batch, MtlMethod, TrainConfig, Trainer};
@@ -52,10 +52,46 @@ fn bench_cfg(c: &mut Criterion, label: &str, cfg: &ModelConfig, bsz: usize) {
 
 fn benches(c: &mut Criterion) {
     bench_cfg(c, "small", &small_model_config(), 4);
-    if std::env::var("DANCEBOT_BENCH_FULL").map_or(true, |v| v != "0") {
-        bench_cfg(c, "official", &ModelConfig::official(), 4);
+}
+
+/// The full-size model takes seconds per step, too slow for criterion's 10-sample minimum
+/// on 2 cores: time one warm-up step plus `DANCEBOT_BENCH_FULL_STEPS` (default 2) steps per
+/// mode by hand and print steps/s. Skip with `DANCEBOT_BENCH_FULL=0`.
+fn full_model() {
+    if std::env::var("DANCEBOT_BENCH_FULL").is_ok_and(|v| v == "0") {
+        return;
+    }
+    let steps: u32 = std::env::var("DANCEBOT_BENCH_FULL_STEPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(2);
+    let dev = Device::Cpu;
+    let cfg = ModelConfig::official();
+    let data = batch(&cfg, 4, &dev);
+    let mut fixed_s = None;
+    for mtl in [MtlMethod::Fixed, MtlMethod::Aligned, MtlMethod::Nash] {
+        let (model, params) = new_model(&cfg, &dev).unwrap();
+        let tc = TrainConfig {
+            mtl,
+            batch_size: 4,
+            ..TrainConfig::default()
+        };
+        let mut tr = Trainer::new(model, params, tc, &dev).unwrap();
+        tr.step(&data).unwrap();
+        let t0 = std::time::Instant::now();
+        for _ in 0..steps {
+            tr.step(&data).unwrap();
+        }
+        let per = t0.elapsed().as_secs_f64() / f64::from(steps);
+        let base = *fixed_s.get_or_insert(per);
+        println!("train_step/official_b4/{mtl}: {per:.2} s/step = {:.3} steps/s ({:.2}x the fixed-weight step)", 1.0 / per, per / base);
     }
 }
 
 criterion_group!(train, benches);
-criterion_main!(train);
+
+fn main() {
+    train();
+    full_model();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -13,7 +13,6 @@ pub mod losses;
 pub mod mtl;
 pub mod optim;
 pub mod run;
-pub mod schedule;
 pub mod session;
 pub mod trainer;
 

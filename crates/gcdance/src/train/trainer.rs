@@ -17,11 +17,14 @@ use super::fk::SmplxFk;
 use super::losses::{diffusion_losses, EDGE_WEIGHTS};
 use super::mtl::{task_weights, Gram, MtlMethod, MtlState};
 use super::optim::{OptimConfig, Optimizer};
-use super::schedule::{NoiseSchedule, N_TIMESTEPS};
+use crate::diffusion::Schedule;
 use candle_core::{backprop::GradStore, DType, Device, Result, Tensor, Var};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+
+/// Number of diffusion steps (spec §5).
+pub const N_TIMESTEPS: usize = 1000;
 
 /// The denoiser as training sees it: x̂0 from (x_t, music, t, text) with per-sample keep
 /// masks (1 = keep the music condition, 0 = null embeddings) for the body and hand decoders.
@@ -126,7 +129,7 @@ pub struct Trainer<M> {
     pub step: u64,
     pub cursor: DataCursor,
     pub cfg: TrainConfig,
-    schedule: NoiseSchedule,
+    schedule: Schedule,
     fk: SmplxFk,
     device: Device,
 }
@@ -148,7 +151,7 @@ impl<M: Denoiser> Trainer<M> {
             rng: ChaCha8Rng::seed_from_u64(cfg.seed),
             step: 0,
             cursor: DataCursor::default(),
-            schedule: NoiseSchedule::cosine(),
+            schedule: Schedule::cosine(N_TIMESTEPS),
             fk: SmplxFk::new(device)?,
             device: device.clone(),
             model,
