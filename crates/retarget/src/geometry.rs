@@ -4,7 +4,7 @@
 use nalgebra::{Point2, Point3, Vector2};
 
 /// Convex hull (counter-clockwise) of up to a few dozen points, Andrew's monotone chain.
-pub(crate) fn convex_hull(points: &[Point2<f64>]) -> Vec<Point2<f64>> {
+pub fn convex_hull(points: &[Point2<f64>]) -> Vec<Point2<f64>> {
     let mut p: Vec<Point2<f64>> = points.to_vec();
     p.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
     p.dedup_by(|a, b| (a.x - b.x).abs() < 1e-12 && (a.y - b.y).abs() < 1e-12);
@@ -36,7 +36,7 @@ pub(crate) fn convex_hull(points: &[Point2<f64>]) -> Vec<Point2<f64>> {
 }
 
 /// Signed distance from `x` to the boundary of convex CCW polygon `poly`: positive inside.
-pub(crate) fn signed_distance(poly: &[Point2<f64>], x: &Point2<f64>) -> f64 {
+pub fn signed_distance(poly: &[Point2<f64>], x: &Point2<f64>) -> f64 {
     if poly.len() < 3 {
         return f64::NEG_INFINITY;
     }

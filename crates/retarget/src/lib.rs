@@ -21,7 +21,7 @@
 mod collide;
 mod error;
 mod filter;
-mod geometry;
+pub mod geometry;
 mod human;
 mod ik;
 mod model;
@@ -36,7 +36,9 @@ mod trajectory;
 
 pub use error::RetargetError;
 pub use proportions::Proportions;
-pub use report::{check, AttenuatedSpan, CheckFigures, LowerBodyLimits, RetargetReport};
+pub use report::{
+    check, zmp_margins, AttenuatedSpan, CheckFigures, LowerBodyLimits, RetargetReport,
+};
 pub use robot::{shipped_robots, Foot, JointSpec, Robot, SafeStop};
 pub use servo::{BusKind, Rating, ServoModel, SERVO_TABLE};
 pub use solve::{retarget, RetargetOptions, Retargeted};

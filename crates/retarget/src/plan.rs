@@ -218,24 +218,61 @@ pub(crate) fn build(h: &[HFrame], swings: &[Swing], k: &StepKnobs) -> Plan {
         }
         cur[a] = p1;
     }
-    // Support targets: the stance foot during a swing and `lead`/`lag` frames around it,
-    // else the middle of both feet; then smoothed, so the weight shifts before lift-off.
-    let mut support_raw: Vec<Point2<f64>> = (0..n)
-        .map(|t| Point2::from((feet[t][0].xy.coords + feet[t][1].xy.coords) / 2.0))
-        .collect();
+    // Support targets: the stance foot during a swing, the middle of both feet away from
+    // steps, and minimum-jerk transitions over the `lead` frames before a lift and the `lag`
+    // frames after touch-down. (A smoothed step would be steepest right at its ends; the
+    // minimum-jerk ramp bounds the COM acceleration, which is what moves the zero-moment
+    // point, to 5.77·d/T² and ends at rest when the foot lifts.)
     let mut human_raw: Vec<Point2<f64>> = (0..n)
         .map(|t| Point2::from((h[t].ankle[0].xy().coords + h[t].ankle[1].xy().coords) / 2.0))
+        .collect();
+    let mut held: Vec<Option<Point2<f64>>> = (0..n)
+        .map(|t| {
+            Some(Point2::from(
+                (feet[t][0].xy.coords + feet[t][1].xy.coords) / 2.0,
+            ))
+        })
         .collect();
     for sw in swings {
         let b = 1 - sw.side;
         let lo = sw.start.saturating_sub(k.lead);
         let hi = (sw.end + k.lag).min(n - 1);
         for t in lo..=hi {
-            support_raw[t] = feet[t][b].xy;
             human_raw[t] = h[t].ankle[b].xy();
+            held[t] = if t >= sw.start && t <= sw.end {
+                Some(feet[t][b].xy)
+            } else {
+                None
+            };
         }
     }
-    let support = smooth_points(&support_raw, k.smooth_sigma_frames);
+    let mut support: Vec<Point2<f64>> = Vec::with_capacity(n);
+    let mut t = 0;
+    while t < n {
+        if let Some(p) = held[t] {
+            support.push(p);
+            t += 1;
+            continue;
+        }
+        let a = t;
+        while t < n && held[t].is_none() {
+            t += 1;
+        }
+        // Frames a..t are free: ramp from the last held value to the next one.
+        let from = if a > 0 { held[a - 1] } else { None };
+        let to = if t < n { held[t] } else { None };
+        let (from, to) = match (from, to) {
+            (Some(f), Some(g)) => (f, g),
+            (Some(f), None) => (f, f),
+            (None, Some(g)) => (g, g),
+            (None, None) => (Point2::origin(), Point2::origin()),
+        };
+        let len = (t - a + 1) as f64;
+        for i in a..t {
+            let m = min_jerk((i + 1 - a) as f64 / len);
+            support.push(from + (to - from) * m);
+        }
+    }
     let human_support = smooth_points(&human_raw, k.smooth_sigma_frames);
     let heading = feet
         .iter()

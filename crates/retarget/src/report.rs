@@ -49,6 +49,9 @@ pub struct RetargetReport {
     pub stance_height_mm_max: f64,
     /// Smallest signed distance of the COM projection inside the support polygon.
     pub com_margin_min_m: f64,
+    /// Smallest signed distance of the cart-table zero-moment point inside the support
+    /// polygon (see [`zmp_margins`]); negative means the robot would tip.
+    pub zmp_margin_min_m: f64,
     /// Frames with two link capsules closer than the minimum distance.
     pub self_collision_frames: usize,
     pub min_link_distance_m: f64,
@@ -82,6 +85,8 @@ pub struct LowerBodyLimits {
     pub reach: usize,
     /// COM projection closer than the margin to the support polygon's edge.
     pub balance: usize,
+    /// Zero-moment point closer than the margin to the support polygon's edge.
+    pub zmp: usize,
     /// Leg joint speed or acceleration over the bound.
     pub speed_accel: usize,
     /// Leg capsules closer than the minimum distance.
@@ -101,6 +106,8 @@ pub struct CheckFigures {
     pub stance_height_mm_max: f64,
     pub com_margin_min_m: f64,
     pub com_margin_per_frame: Vec<f64>,
+    pub zmp_margin_min_m: f64,
+    pub zmp_margin_per_frame: Vec<f64>,
     pub self_collision_frames: usize,
     pub min_link_distance_m: f64,
     /// The two links that came closest (URDF names).
@@ -175,6 +182,8 @@ pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures
     let mut min_dist = f64::INFINITY;
     let mut closest = None;
     let mut anchor: [Option<[Point3<f64>; 4]>; 2] = [None, None];
+    let mut coms = Vec::with_capacity(n);
+    let mut hulls = Vec::with_capacity(n);
     for i in 0..n {
         let poses = m.fk(&base_of(t, i), &t.angles[i]);
         let corners = [
@@ -219,7 +228,10 @@ pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures
             }
         }
         let com = m.com(&poses);
-        margins.push(signed_distance(&convex_hull(&pts), &Point2::new(com.x, com.y)).max(-1.0));
+        let hull = convex_hull(&pts);
+        margins.push(signed_distance(&hull, &Point2::new(com.x, com.y)).max(-1.0));
+        coms.push(com);
+        hulls.push(hull);
         if let Some(col) = &collider {
             let (d, pair) = col.min_distance(&poses);
             if d < min_dist {
@@ -236,6 +248,7 @@ pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures
             }
         }
     }
+    let zmp = zmp_margins(&coms, &hulls, t.fps);
     CheckFigures {
         limit_violations: lv,
         speed_violations: sv,
@@ -247,10 +260,40 @@ pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures
         stance_height_mm_max: flat,
         com_margin_min_m: margins.iter().cloned().fold(f64::INFINITY, f64::min),
         com_margin_per_frame: margins,
+        zmp_margin_min_m: zmp.iter().cloned().fold(f64::INFINITY, f64::min),
+        zmp_margin_per_frame: zmp,
         self_collision_frames: coll_frames,
         min_link_distance_m: if min_dist.is_finite() { min_dist } else { 0.0 },
         closest_links: closest,
     }
+}
+
+/// Half-width (frames) of the central difference used for the COM acceleration: ±40 ms,
+/// as the simulator's built-in check, so frame noise does not pass for dynamics.
+pub(crate) fn zmp_half_width(fps: f64) -> usize {
+    ((0.04 * fps).round() as usize).max(1)
+}
+
+/// Signed distance (m, positive inside, ≥ −1) of the cart-table zero-moment point
+/// `zmp = com_xy − z/(g + a_z) · a_xy` inside each frame's support polygon; the COM
+/// acceleration is a central difference over ±40 ms (zero on the first and last 40 ms).
+/// The same model as `dancebot-sim`'s built-in check.
+pub fn zmp_margins(com: &[Point3<f64>], support: &[Vec<Point2<f64>>], fps: f64) -> Vec<f64> {
+    let n = com.len().min(support.len());
+    let k = zmp_half_width(fps);
+    let h = k as f64 / fps;
+    (0..n)
+        .map(|i| {
+            let acc = if i >= k && i + k < n {
+                (com[i + k].coords - 2.0 * com[i].coords + com[i - k].coords) / (h * h)
+            } else {
+                nalgebra::Vector3::zeros()
+            };
+            let zmp =
+                Point2::new(com[i].x, com[i].y) - acc.xy() * (com[i].z / (9.81 + acc.z).max(0.1));
+            signed_distance(&support[i], &zmp).max(-1.0)
+        })
+        .collect()
 }
 
 /// Mean and max angle (deg) between human and robot limb directions in their torso frames

@@ -43,6 +43,9 @@ pub struct RetargetOptions {
     pub accel_fraction: f64,
     /// The COM's ground projection stays this far inside the support polygon (m).
     pub com_margin_m: f64,
+    /// The cart-table zero-moment point (COM acceleration included) stays this far
+    /// inside the support polygon (m).
+    pub zmp_margin_m: f64,
     /// Self-collision avoidance (capsule per link).
     pub self_collision: bool,
     /// Minimum distance between link capsules (m).
@@ -71,6 +74,7 @@ impl Default for RetargetOptions {
             speed_fraction: 0.8,
             accel_fraction: 1.0,
             com_margin_m: 0.01,
+            zmp_margin_m: 0.003,
             self_collision: true,
             min_link_distance_m: 0.01,
             smoothing_s: 0.04,
@@ -101,6 +105,7 @@ impl RetargetOptions {
         check("speed_fraction", self.speed_fraction, 0.05, 1.0)?;
         check("accel_fraction", self.accel_fraction, 0.05, 1.0)?;
         check("com_margin_m", self.com_margin_m, 0.0, 0.05)?;
+        check("zmp_margin_m", self.zmp_margin_m, 0.0, 0.05)?;
         check("min_link_distance_m", self.min_link_distance_m, 0.0, 0.05)?;
         check("smoothing_s", self.smoothing_s, 0.0, 1.0)?;
         check("crouch", self.crouch, 0.0, 0.3)?;
@@ -620,6 +625,7 @@ pub fn retarget(
         let mut bad = vec![false; n];
         let mut reasons = LowerBodyLimits::default();
         let mut actual = vec![Vector2::zeros(); n];
+        let mut coms = Vec::with_capacity(n);
         for t in 0..n {
             for i in 0..nj {
                 if !(setup.legs[0].dofs.contains(&i) || setup.legs[1].dofs.contains(&i)) {
@@ -640,6 +646,7 @@ pub fn retarget(
             let poses = robot.model.fk(&base, &q);
             let com = robot.model.com(&poses);
             actual[t] = base.translation.vector.xy() - com.xy().coords;
+            coms.push(com);
             let margin = signed_distance(&polys[t], &com.xy());
             leg_res[t] = ik::Residual {
                 pos_m: res[0].pos_m.max(res[1].pos_m),
@@ -669,6 +676,14 @@ pub fn retarget(
             let _ = &targets;
             legs_q[t].copy_from_slice(&q);
             bases[t] = base;
+        }
+        // Dynamic balance: the COM's acceleration moves the zero-moment point; where it
+        // leaves the (planned) support polygon the amplitude comes down there.
+        for (t, z) in report::zmp_margins(&coms, &polys, fps).iter().enumerate() {
+            if *z < o.zmp_margin_m {
+                bad[t] = true;
+                reasons.zmp += 1;
+            }
         }
         // The COM sits `offset` from the base; follow its slow part next pass.
         offsets = smooth_vec2(&actual, (0.06 * fps).max(0.5));
@@ -794,8 +809,8 @@ pub fn retarget(
         })
         .count();
     let mut notes = vec![format!(
-        "fps {fps}, limit margin {} rad, speed {}x no-load at {} V, accel {}x table, COM margin {} m, self-collision {} ({} m), leg scale {leg_scale:.3}",
-        o.limit_margin_rad, o.speed_fraction, robot.supply_voltage_v, o.accel_fraction, o.com_margin_m, o.self_collision, o.min_link_distance_m
+        "fps {fps}, limit margin {} rad, speed {}x no-load at {} V, accel {}x table, COM margin {} m, ZMP margin {} m, self-collision {} ({} m), leg scale {leg_scale:.3}",
+        o.limit_margin_rad, o.speed_fraction, robot.supply_voltage_v, o.accel_fraction, o.com_margin_m, o.zmp_margin_m, o.self_collision, o.min_link_distance_m
     )];
     for s in &spans {
         notes.push(format!(
@@ -846,6 +861,7 @@ pub fn retarget(
         ground_penetration_mm_max: figures.ground_penetration_mm_max,
         stance_height_mm_max: figures.stance_height_mm_max,
         com_margin_min_m: figures.com_margin_min_m,
+        zmp_margin_min_m: figures.zmp_margin_min_m,
         self_collision_frames: figures.self_collision_frames,
         min_link_distance_m: figures.min_link_distance_m,
         closest_links: figures.closest_links.clone(),

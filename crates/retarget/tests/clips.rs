@@ -46,10 +46,10 @@ fn every_real_clip_on_both_robots_is_safe() {
             let out = retarget(&view, &r, &o).unwrap();
             let rep = &out.report;
             eprintln!(
-                "{robot} {}: frames {} lim {} spd {} acc {} spd_ratio {:.2} slip {:.2} mm pen {:.2} mm flat {:.2} mm com_min {:.4} coll {} (min {:.4} {:?}) track {:.1}/{:.1} att {} steps {}/{} net {} ik {:.2} mm pfc {:.3}/{:.3} why {:?} passes {}",
+                "{robot} {}: frames {} lim {} spd {} acc {} spd_ratio {:.2} slip {:.2} mm pen {:.2} mm flat {:.2} mm com_min {:.4} zmp_min {:.4} coll {} (min {:.4} {:?}) track {:.1}/{:.1} att {} steps {}/{} net {} ik {:.2} mm pfc {:.3}/{:.3} why {:?} passes {}",
                 clip.file_name().unwrap().to_string_lossy(),
                 rep.frames, rep.limit_violations, rep.speed_violations, rep.accel_violations, rep.max_speed_ratio,
-                rep.foot_slip_mm_max, rep.ground_penetration_mm_max, rep.stance_height_mm_max, rep.com_margin_min_m,
+                rep.foot_slip_mm_max, rep.ground_penetration_mm_max, rep.stance_height_mm_max, rep.com_margin_min_m, rep.zmp_margin_min_m,
                 rep.self_collision_frames, rep.min_link_distance_m, rep.closest_links, rep.tracking_error_deg_mean, rep.tracking_error_deg_max,
                 rep.attenuated_frames, rep.steps_kept, rep.steps_detected, rep.safety_net_frames, rep.leg_ik_error_mm_max,
                 rep.pfc_human, rep.pfc_robot, rep.lower_body_limits, rep.lower_body_passes
@@ -62,6 +62,7 @@ fn every_real_clip_on_both_robots_is_safe() {
                 (rep.foot_slip_mm_max <= 5.0, "slip > 5 mm"),
                 (rep.ground_penetration_mm_max <= 1.0, "penetration > 1 mm"),
                 (rep.com_margin_min_m >= 0.0, "COM outside support"),
+                (rep.zmp_margin_min_m >= 0.0, "ZMP outside support"),
                 (
                     out.trajectory.com_margin_m.iter().all(|&m| m >= 0.0),
                     "COM margin < 0 on a frame",
