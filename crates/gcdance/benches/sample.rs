@@ -125,7 +125,8 @@ fn main() {
         ss / sb
     );
 
-    for b in [4usize] {
+    {
+        let b = 4usize;
         let (xb, cb, tb) = mk(b);
         let tt = vec![500i64; b];
         let sw = best_of(2, || {
