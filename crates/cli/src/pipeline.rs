@@ -139,16 +139,37 @@ pub fn generate(
 }
 
 fn generate_gcdance(
-    _song: &Song,
-    _genre: Genre,
+    song: &Song,
+    genre: Genre,
     ckpt: &Path,
-    _opts: &GenerateOptions,
+    opts: &GenerateOptions,
 ) -> Result<(Motion, GeneratorInfo)> {
-    bail!(
-        "{}: GCDance checkpoint generation is not wired into the CLI yet; \
-         run without --checkpoint to use the built-in choreographer",
-        ckpt.display()
-    )
+    use dancebot_gcdance::generate::{GcDance, GenerateOptions as GcOptions, MusicFeatures};
+    use dancebot_gcdance::sample::{Method, SampleOptions};
+    if opts.steps == 0 {
+        bail!("--steps must be at least 1");
+    }
+    let model = GcDance::load(ckpt).with_context(|| format!("loading checkpoint {}", ckpt.display()))?;
+    let gen = GcOptions {
+        sample: SampleOptions {
+            method: Method::Ddim { steps: opts.steps, eta: 1.0 },
+            seed: opts.seed,
+            ..SampleOptions::default()
+        },
+        long_form: true,
+        zero_missing_wav2clip: false,
+    };
+    let motion = model
+        .generate(&MusicFeatures::from_song(song), genre, &gen)
+        .with_context(|| format!("generating with {}", ckpt.display()))?;
+    Ok((
+        motion,
+        GeneratorInfo {
+            name: "gcdance",
+            detail: format!("GCDance diffusion model, checkpoint {}, {} DDIM steps", ckpt.display(), opts.steps),
+            seed: opts.seed,
+        },
+    ))
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so a
