@@ -67,7 +67,9 @@ fn demo_dance_passes_builtin_check_on_both_robots() {
     let dir = scratch("demo");
     for robot in ["op3", "sts18"] {
         let o = dancebot(
-            &["dance", "--demo", "--genre", "popping", "--robot", robot, "--out", robot],
+            &[
+                "dance", "--demo", "--genre", "popping", "--robot", robot, "--out", robot,
+            ],
             &dir,
         );
         assert!(o.status.success(), "{robot}: {}", text(&o));
@@ -86,7 +88,10 @@ fn demo_dance_passes_builtin_check_on_both_robots() {
         let bpm = r["tempo_bpm"].as_f64().unwrap();
         assert!((bpm - 120.0).abs() < 2.0, "tempo {bpm}");
         let stdout = String::from_utf8_lossy(&o.stdout);
-        assert!(stdout.contains("choreo"), "output must say which generator ran");
+        assert!(
+            stdout.contains("choreo"),
+            "output must say which generator ran"
+        );
     }
 }
 
@@ -96,7 +101,18 @@ fn real_song_dances_and_plays_over_the_emulator() {
     let song = shared().join("data/music/librosa_data/sorohanro_-_solo-trumpet-06.ogg");
     let song = song.to_str().unwrap();
     let o = dancebot(
-        &["dance", "--music", song, "--genre", "jazz", "--robot", "sts18", "--out", "d", "--no-animation"],
+        &[
+            "dance",
+            "--music",
+            song,
+            "--genre",
+            "jazz",
+            "--robot",
+            "sts18",
+            "--out",
+            "d",
+            "--no-animation",
+        ],
         &dir,
     );
     assert!(o.status.success(), "{}", text(&o));
@@ -105,7 +121,17 @@ fn real_song_dances_and_plays_over_the_emulator() {
     let emu = Emulator::for_robot(&robot, vec![], None, Arc::new(RealClock::new())).unwrap();
     let o = dancebot(
         // A generous status timeout: this test shares a loaded VM with the emulator thread.
-        &["play", "--traj", "d/trajectory.json", "--robot", "sts18", "--port", emu.path(), "--timeout-ms", "50"],
+        &[
+            "play",
+            "--traj",
+            "d/trajectory.json",
+            "--robot",
+            "sts18",
+            "--port",
+            emu.path(),
+            "--timeout-ms",
+            "50",
+        ],
         &dir,
     );
     assert!(o.status.success(), "{}", text(&o));
@@ -113,9 +139,22 @@ fn real_song_dances_and_plays_over_the_emulator() {
     // Every servo received goals for the whole dance (ramp-in included) at ~50 Hz.
     let expect = (traj.duration_s() * 50.0) as usize;
     for j in &robot.joints {
-        let goals: Vec<i32> = st.goals.iter().filter(|g| g.motor_id == j.motor_id).map(|g| g.ticks).collect();
-        assert!(goals.len() >= expect, "servo {} got {} goals, dance needs {expect}", j.motor_id, goals.len());
-        let (a, b) = (j.rad_to_ticks(j.limits_rad.0), j.rad_to_ticks(j.limits_rad.1));
+        let goals: Vec<i32> = st
+            .goals
+            .iter()
+            .filter(|g| g.motor_id == j.motor_id)
+            .map(|g| g.ticks)
+            .collect();
+        assert!(
+            goals.len() >= expect,
+            "servo {} got {} goals, dance needs {expect}",
+            j.motor_id,
+            goals.len()
+        );
+        let (a, b) = (
+            j.rad_to_ticks(j.limits_rad.0),
+            j.rad_to_ticks(j.limits_rad.1),
+        );
         let (lo, hi) = (a.min(b), a.max(b));
         assert!(
             goals.iter().all(|&g| g >= lo && g <= hi),
@@ -128,13 +167,27 @@ fn real_song_dances_and_plays_over_the_emulator() {
 #[test]
 fn mujoco_check_gates_the_demo_dance() {
     if let Err(e) = dancebot_sim::mujoco::Mujoco::load() {
-        eprintln!("SKIPPED: MuJoCo not found ({e}); run `dancebot setup mujoco` to enable this test");
+        eprintln!(
+            "SKIPPED: MuJoCo not found ({e}); run `dancebot setup mujoco` to enable this test"
+        );
         return;
     }
     let dir = scratch("mujoco");
     for robot in ["op3", "sts18"] {
         let o = dancebot(
-            &["dance", "--demo", "--genre", "hiphop", "--robot", robot, "--check", "mujoco", "--out", robot, "--no-animation"],
+            &[
+                "dance",
+                "--demo",
+                "--genre",
+                "hiphop",
+                "--robot",
+                robot,
+                "--check",
+                "mujoco",
+                "--out",
+                robot,
+                "--no-animation",
+            ],
             &dir,
         );
         assert!(o.status.success(), "{robot}: {}", text(&o));
@@ -147,18 +200,75 @@ fn mujoco_check_gates_the_demo_dance() {
 #[test]
 fn bad_inputs_fail_cleanly_with_a_named_problem() {
     let dir = scratch("bad");
-    std::fs::write(dir.join("corrupt.wav"), b"RIFF\x10\x00\x00\x00WAVEfmt garbage that is not audio").unwrap();
+    std::fs::write(
+        dir.join("corrupt.wav"),
+        b"RIFF\x10\x00\x00\x00WAVEfmt garbage that is not audio",
+    )
+    .unwrap();
     let cases: [(&[&str], &str); 4] = [
-        (&["dance", "--music", "missing.ogg", "--genre", "popping", "--robot", "op3", "--out", "o"], "missing.ogg"),
-        (&["dance", "--music", "corrupt.wav", "--genre", "popping", "--robot", "op3", "--out", "o"], "corrupt.wav"),
-        (&["dance", "--demo", "--genre", "popping", "--robot", "no_such_robot", "--out", "o"], "no_such_robot"),
-        (&["dance", "--demo", "--genre", "zxqv blorptang", "--robot", "op3", "--out", "o"], "closest"),
+        (
+            &[
+                "dance",
+                "--music",
+                "missing.ogg",
+                "--genre",
+                "popping",
+                "--robot",
+                "op3",
+                "--out",
+                "o",
+            ],
+            "missing.ogg",
+        ),
+        (
+            &[
+                "dance",
+                "--music",
+                "corrupt.wav",
+                "--genre",
+                "popping",
+                "--robot",
+                "op3",
+                "--out",
+                "o",
+            ],
+            "corrupt.wav",
+        ),
+        (
+            &[
+                "dance",
+                "--demo",
+                "--genre",
+                "popping",
+                "--robot",
+                "no_such_robot",
+                "--out",
+                "o",
+            ],
+            "no_such_robot",
+        ),
+        (
+            &[
+                "dance",
+                "--demo",
+                "--genre",
+                "zxqv blorptang",
+                "--robot",
+                "op3",
+                "--out",
+                "o",
+            ],
+            "closest",
+        ),
     ];
     for (args, needle) in cases {
         let o = dancebot(args, &dir);
         assert_eq!(o.status.code(), Some(1), "{args:?}: {}", text(&o));
         let err = String::from_utf8_lossy(&o.stderr);
-        assert!(err.contains(needle), "{args:?}: error must mention {needle:?}: {err}");
+        assert!(
+            err.contains(needle),
+            "{args:?}: error must mention {needle:?}: {err}"
+        );
         assert_clean(&dir, "o");
     }
 }

@@ -149,10 +149,14 @@ fn generate_gcdance(
     if opts.steps == 0 {
         bail!("--steps must be at least 1");
     }
-    let model = GcDance::load(ckpt).with_context(|| format!("loading checkpoint {}", ckpt.display()))?;
+    let model =
+        GcDance::load(ckpt).with_context(|| format!("loading checkpoint {}", ckpt.display()))?;
     let gen = GcOptions {
         sample: SampleOptions {
-            method: Method::Ddim { steps: opts.steps, eta: 1.0 },
+            method: Method::Ddim {
+                steps: opts.steps,
+                eta: 1.0,
+            },
             seed: opts.seed,
             ..SampleOptions::default()
         },
@@ -166,7 +170,11 @@ fn generate_gcdance(
         motion,
         GeneratorInfo {
             name: "gcdance",
-            detail: format!("GCDance diffusion model, checkpoint {}, {} DDIM steps", ckpt.display(), opts.steps),
+            detail: format!(
+                "GCDance diffusion model, checkpoint {}, {} DDIM steps",
+                ckpt.display(),
+                opts.steps
+            ),
             seed: opts.seed,
         },
     ))
