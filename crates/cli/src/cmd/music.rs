@@ -1,7 +1,8 @@
 //! `dancebot music FILE`: what the beat tracker hears in a song.
-use anyhow::Context;
 use clap::Args;
 use dancebot_music::Song;
+use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -25,8 +26,8 @@ struct Summary<'a> {
 }
 
 pub fn run(args: MusicArgs, json: bool) -> anyhow::Result<ExitCode> {
-    let song = Song::from_file(&args.file)
-        .with_context(|| format!("analysing {}", args.file.display()))?;
+    // MusicError already names the file.
+    let song = Song::from_file(&args.file)?;
     let s = Summary {
         file: args.file.display().to_string(),
         duration_s: song.duration_s,
@@ -39,39 +40,54 @@ pub fn run(args: MusicArgs, json: bool) -> anyhow::Result<ExitCode> {
         phrases: &song.phrases,
     };
     if json {
-        println!("{}", serde_json::to_string_pretty(&s)?);
-        return Ok(ExitCode::SUCCESS);
+        return emit(&(serde_json::to_string_pretty(&s)? + "\n"));
     }
+    let mut out = String::new();
     let list = |v: &[f64]| {
         v.iter()
             .map(|t| format!("{t:.3}"))
             .collect::<Vec<_>>()
             .join(" ")
     };
-    println!("file         {}", s.file);
-    println!("duration     {:.3} s", s.duration_s);
-    println!(
+    writeln!(out, "file         {}", s.file)?;
+    writeln!(out, "duration     {:.3} s", s.duration_s)?;
+    writeln!(
+        out,
         "sample rate  {} Hz (analysed at {} Hz)",
         s.sample_rate, s.model_sample_rate
-    );
-    println!("frames       {} at 30 fps", s.frames);
-    println!("tempo        {:.2} BPM", s.tempo_bpm);
-    println!(
+    )?;
+    writeln!(out, "frames       {} at 30 fps", s.frames)?;
+    writeln!(out, "tempo        {:.2} BPM", s.tempo_bpm)?;
+    writeln!(
+        out,
         "beats ({})   {}",
         s.beat_times_s.len(),
         list(s.beat_times_s)
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "downbeats ({}) {}",
         s.downbeat_times_s.len(),
         list(s.downbeat_times_s)
-    );
-    println!("phrases ({}):", s.phrases.len());
+    )?;
+    writeln!(out, "phrases ({}):", s.phrases.len())?;
     for p in s.phrases {
-        println!(
+        writeln!(
+            out,
             "  {:8.3} - {:8.3} s  {} beats from beat {}",
             p.start_s, p.end_s, p.n_beats, p.first_beat
-        );
+        )?;
     }
-    Ok(ExitCode::SUCCESS)
+    emit(&out)
+}
+
+/// Print, treating a closed pipe (`dancebot music x.ogg | head`) as success.
+fn emit(text: &str) -> anyhow::Result<ExitCode> {
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(ExitCode::SUCCESS),
+        r => {
+            r?;
+            Ok(ExitCode::SUCCESS)
+        }
+    }
 }
