@@ -4,14 +4,13 @@
 //! loading, the cosine diffusion schedule with DDIM/DDPM sampling, inpainting and
 //! long-form generation, genre embeddings and the free-text genre classifier.
 
-pub mod train;
-
-pub mod genre;
 pub mod checkpoint;
 pub mod config;
 pub mod diffusion;
 pub mod edit;
 pub mod generate;
+pub mod genre;
 pub mod model;
 pub mod prng;
 pub mod sample;
+pub mod train;
