@@ -6,6 +6,7 @@
 //! a COM inside the feet can still tip the robot when it accelerates; static gravity torque
 //! per joint from the URDF masses against the servo's stall torque.
 
+use dancebot_retarget::geometry::{convex_hull, signed_distance};
 use std::time::Instant;
 
 use dancebot_retarget::external::nalgebra::{
@@ -101,69 +102,6 @@ impl MassModel {
             joints,
             below,
         })
-    }
-}
-
-// Support-polygon geometry for the ZMP margin. The retargeter has the same two functions
-// (geometry.rs) but keeps them crate-private; switch to them once they are public.
-
-fn cross(o: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
-    (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
-}
-
-/// Convex hull, counter-clockwise (Andrew's monotone chain).
-fn convex_hull(points: &[Point2<f64>]) -> Vec<Point2<f64>> {
-    let mut p: Vec<Point2<f64>> = points.to_vec();
-    p.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    if p.len() < 3 {
-        return p;
-    }
-    let mut hull: Vec<Point2<f64>> = Vec::with_capacity(2 * p.len());
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &Point2<f64>>> = if pass == 0 {
-            Box::new(p.iter())
-        } else {
-            Box::new(p.iter().rev())
-        };
-        for q in iter {
-            while hull.len() >= start + 2
-                && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], q) <= 0.0
-            {
-                hull.pop();
-            }
-            hull.push(*q);
-        }
-        hull.pop();
-    }
-    hull
-}
-
-/// Signed distance from `x` to the boundary of a CCW convex polygon: positive inside.
-fn signed_distance(poly: &[Point2<f64>], x: &Point2<f64>) -> f64 {
-    let n = poly.len();
-    if n == 0 {
-        return f64::NEG_INFINITY;
-    }
-    let mut inside = n >= 3;
-    let mut best = f64::INFINITY;
-    for i in 0..n {
-        let (a, b) = (poly[i], poly[(i + 1) % n]);
-        if cross(&a, &b, x) < 0.0 {
-            inside = false;
-        }
-        let ab = b - a;
-        let t = if ab.norm_squared() > 0.0 {
-            ((x - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        best = best.min((x - (a + ab * t)).norm());
-    }
-    if inside {
-        best
-    } else {
-        -best
     }
 }
 
