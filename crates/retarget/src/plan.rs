@@ -83,10 +83,14 @@ pub(crate) fn detect_swings(h: &[HFrame], k: &PlanKnobs) -> Vec<Swing> {
         }
         if let Some(prev) = out.last() {
             let gap = s.start as isize - prev.end as isize - 1;
+            // Between lifts of opposite feet the weight goes straight from one stance foot
+            // to the other (one minimum-jerk ramp over the whole gap), so a gap of two
+            // thirds of lag + lead is enough; where even that moves the zero-moment point
+            // out of the feet, the solve's ZMP check attenuates or cancels the step.
             let need = if prev.side == s.side {
                 k.min_stance
             } else {
-                k.lead + k.lag
+                (k.lead + k.lag) * 2 / 3
             };
             if gap < need as isize {
                 continue;

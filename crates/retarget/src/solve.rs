@@ -81,7 +81,7 @@ impl Default for RetargetOptions {
             crouch: 0.08,
             min_swing_s: 0.25,
             min_stance_s: 0.2,
-            weight_shift_s: 0.3,
+            weight_shift_s: 0.45,
             beats_s: Vec::new(),
             source: String::new(),
         }

@@ -5,3 +5,4 @@ mod robots;
 mod synth;
 mod synthetic;
 mod third_robot;
+mod zmp;
