@@ -70,62 +70,20 @@ pub fn skate_flagged_and_detected(m: &Motion) -> (FootSkate, FootSkate) {
     (flagged, foot_skate(&bare.segment_view()))
 }
 
-/// Bailando/AIST++ `extract_kinetic_features` of body joints 0..21 (66-d: per joint mean
-/// horizontal KE, vertical KE, energy expenditure; up = y, frame time 1/60, window 2),
-/// including the upstream precedence bug in the acceleration term (spec §7).
-// Index loops mirror the upstream Python line by line, which is what makes it checkable.
-#[allow(clippy::needless_range_loop)]
+/// Bailando/AIST++ kinetic features (the motion crate's, golden-checked there) of body
+/// joints 0..21 relative to the root at frame 0, as GC's FID_k feeds them: 66-d.
 pub fn kinetic_features(joints: &[[[f64; 3]; 55]]) -> Vec<f64> {
-    const FT: f64 = 1.0 / 60.0;
-    const W: isize = 2;
     let root0 = joints[0][0];
-    let pos: Vec<[[f64; 3]; 22]> = joints
+    let pos: Vec<Vec<nalgebra::Vector3<f64>>> = joints
         .iter()
-        .map(|f| std::array::from_fn(|j| std::array::from_fn(|k| f[j][k] - root0[k])))
+        .map(|f| {
+            f[..22]
+                .iter()
+                .map(|p| nalgebra::Vector3::new(p[0] - root0[0], p[1] - root0[1], p[2] - root0[2]))
+                .collect()
+        })
         .collect();
-    let n = pos.len() as isize;
-    let mut out = Vec::with_capacity(66);
-    for j in 0..22 {
-        let (mut hor, mut ver, mut ene) = (0.0, 0.0, 0.0);
-        for i in 1..n {
-            let (mut vh, mut vv, mut cnt) = ([0.0; 2], 0.0, 0.0);
-            for k in -W..=W {
-                if i + k - 1 < 0 || i + k >= n {
-                    continue;
-                }
-                let (a, b) = (pos[(i + k) as usize][j], pos[(i + k - 1) as usize][j]);
-                vh[0] += a[0] - b[0];
-                vh[1] += a[2] - b[2];
-                vv += a[1] - b[1];
-                cnt += 1.0;
-            }
-            hor += (vh[0] * vh[0] + vh[1] * vh[1]) / (cnt * FT).powi(2);
-            ver += (vv / (cnt * FT)).powi(2);
-            let (mut acc, mut ca) = ([0.0; 3], 0.0);
-            for k in -W..=W {
-                if i + k - 1 < 0 || i + k + 1 >= n {
-                    continue;
-                }
-                let (p0, p1, p2) = (
-                    pos[(i + k - 1) as usize][j],
-                    pos[(i + k) as usize][j],
-                    pos[(i + k + 1) as usize][j],
-                );
-                for d in 0..3 {
-                    let v2 = (p2[d] - p1[d]) / FT;
-                    let v1 = p1[d] - p0[d] / FT; // upstream precedence bug, kept
-                    acc[d] += (v2 - v1) / FT;
-                }
-                ca += 1.0;
-            }
-            if ca > 0.0 {
-                ene += (acc.iter().map(|a| a * a).sum::<f64>()).sqrt() / ca;
-            }
-        }
-        let m = (n - 1) as f64;
-        out.extend([hor / m, ver / m, ene / m]);
-    }
-    out
+    dancebot_motion::metrics::kinetic_features(&pos)
 }
 
 /// Mean kinetic feature vector over the 120-frame slices of a motion.
