@@ -9,6 +9,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Args)]
+#[command(
+    after_help = "Examples:\n  dancebot calibrate --robot op3 --port /dev/ttyUSB0\n  dancebot calibrate --robot robots/my_robot.toml --port /dev/ttyACM0"
+)]
 pub struct CalibrateArgs {
     /// Robot profile: a shipped name (op3, sts18) or a profile file.
     #[arg(long)]

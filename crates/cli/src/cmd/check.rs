@@ -15,6 +15,9 @@ pub enum CheckKind {
 }
 
 #[derive(Args)]
+#[command(
+    after_help = "Examples:\n  dancebot check --traj dance-out/trajectory.json --robot op3\n  dancebot check --traj traj.json --robot sts18 --check mujoco --preview preview/ --json"
+)]
 pub struct CheckArgs {
     /// Trajectory JSON (from `dancebot retarget`).
     #[arg(long)]

@@ -5,6 +5,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Args)]
+#[command(
+    after_help = "Examples:\n  dancebot convert gcdance_official.pt gcdance.safetensors\n  dancebot convert model.pt model.safetensors --genre-table clip_genres.npy"
+)]
 pub struct ConvertArgs {
     /// Input checkpoint: official `train-N.pt` (ema_state_dict is used) or .safetensors.
     input: PathBuf,

@@ -10,6 +10,9 @@ use std::process::ExitCode;
 use std::sync::Arc;
 
 #[derive(Args)]
+#[command(
+    after_help = "Examples:\n  dancebot emulate --robot op3\n  dancebot emulate --robot sts18 --fault drop:3@5 --fault overheat=85:1@10"
+)]
 pub struct EmulateArgs {
     /// Robot profile: a shipped name (op3, sts18) or a profile file.
     #[arg(long)]

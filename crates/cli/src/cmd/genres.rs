@@ -4,6 +4,9 @@ use dancebot_gcdance::genre::{classify, Genre};
 use std::process::ExitCode;
 
 #[derive(Args)]
+#[command(
+    after_help = "Examples:\n  dancebot genres\n  dancebot genres --classify \"graceful Dai folk dance with flowing arms\" --json"
+)]
 pub struct GenresArgs {
     /// Classify a free-text description ("sharp robotic hits", "k-pop", ...) into a
     /// genre. Exit code 2 when nothing matches well (the closest genres are listed).

@@ -8,6 +8,9 @@ use std::process::ExitCode;
 #[derive(Subcommand)]
 pub enum MotionCmd {
     /// Print format, fps, frames, duration, skeleton, up axis, contacts, PFC and foot skate.
+    #[command(
+        after_help = "Examples:\n  dancebot motion info ../shared/data/motion/animated_drawings/jesse_dance.bvh\n  dancebot motion info dance-out/motion.pkl --json"
+    )]
     Info {
         /// A motion file (.bvh, GCDance/EDGE/AIST++ .pkl, FineDance .npy, AMP .npy).
         file: PathBuf,

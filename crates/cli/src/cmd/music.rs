@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Args)]
+#[command(after_help = "Examples:\n  dancebot music song.ogg\n  dancebot music song.mp3 --json")]
 pub struct MusicArgs {
     /// An audio file (wav, flac, mp3, ogg).
     pub file: PathBuf,

@@ -10,6 +10,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Args)]
+#[command(
+    after_help = "Examples:\n  dancebot play --traj dance-out/trajectory.json --robot op3 --port /dev/ttyUSB0 --music song.ogg\n  dancebot play --traj traj.json --robot sts18 --port /dev/ttyACM0 --rate 100 --latency-ms 40"
+)]
 pub struct PlayArgs {
     /// Trajectory JSON (from `dancebot retarget`).
     #[arg(long)]

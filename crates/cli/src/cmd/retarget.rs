@@ -6,6 +6,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Args)]
+#[command(
+    after_help = "Examples:\n  dancebot retarget --motion dance.pkl --robot op3 --out traj.json\n  dancebot retarget --motion clip.bvh --robot robots/my_robot.toml --out traj.json --csv traj.csv --json"
+)]
 pub struct RetargetArgs {
     /// Motion file (BVH, SMPL-X pickle, FineDance .npy, AIST++).
     #[arg(long)]

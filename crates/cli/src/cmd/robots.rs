@@ -5,6 +5,7 @@ use dancebot_retarget::{shipped_robots, Robot};
 use std::process::ExitCode;
 
 #[derive(Args)]
+#[command(after_help = "Examples:\n  dancebot robots\n  dancebot robots --json")]
 pub struct RobotsArgs {
     /// Show only these (shipped names or profile paths); all shipped ones by default.
     robots: Vec<String>,

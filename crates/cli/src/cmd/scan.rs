@@ -16,6 +16,9 @@ pub enum ProtocolArg {
 }
 
 #[derive(Args)]
+#[command(
+    after_help = "Examples:\n  dancebot scan\n  dancebot scan --port /dev/ttyUSB0 --protocol dynamixel --baud 2000000\n  dancebot scan --port /dev/ttyACM0 --protocol feetech --baud 1000000"
+)]
 pub struct ScanArgs {
     /// Serial device; without it, list the serial ports (USB adapters with VID:PID).
     #[arg(long)]

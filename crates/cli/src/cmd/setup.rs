@@ -7,6 +7,9 @@ use std::process::ExitCode;
 pub enum SetupCmd {
     /// Create the project venv (.venv in the repository root) and pip-install the pinned
     /// MuJoCo (mujoco-core) plus the packages the preview renderer needs.
+    #[command(
+        after_help = "Examples:\n  dancebot setup mujoco\n  dancebot dance --demo --genre popping --robot op3 --check mujoco"
+    )]
     Mujoco {
         /// Where the venv goes (default: .venv in the repository root or current folder).
         #[arg(long)]

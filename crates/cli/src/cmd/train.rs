@@ -16,6 +16,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 #[derive(Args)]
+#[command(
+    after_help = "Examples:\n  dancebot train --data FineDance/ --mtl nash --out runs/nash\n  dancebot train --data my_bvh_clips/ --mtl aligned --model small --steps 2000 --out runs/small --resume"
+)]
 pub struct TrainArgs {
     /// Training data: a FineDance folder, an AIST++ folder, or a folder of motion files
     /// (BVH/npy/pkl) with a genre per file (genres.json or genre-named subfolders).
