@@ -232,7 +232,10 @@ pub fn with_output_dir<T>(out: &Path, f: impl FnOnce(&Path) -> Result<T>) -> Res
     let tmp = parent.join(format!(".{name}.partial-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
     std::fs::create_dir(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-    match f(&tmp) {
+    let armed = interrupt_cleans(&tmp);
+    let result = f(&tmp);
+    armed.store(false, std::sync::atomic::Ordering::SeqCst);
+    match result {
         Ok(v) => {
             if out.exists() {
                 std::fs::remove_dir_all(out)
@@ -247,6 +250,36 @@ pub fn with_output_dir<T>(out: &Path, f: impl FnOnce(&Path) -> Result<T>) -> Res
             Err(e)
         }
     }
+}
+
+/// While the returned flag is set, Ctrl-C removes `tmp` and exits 130, so an interrupted
+/// run leaves nothing half-written. Cleared, Ctrl-C is left to whoever handles it next (the
+/// servo player's safe stop).
+fn interrupt_cleans(tmp: &Path) -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let armed = std::sync::Arc::new(AtomicBool::new(true));
+    let (flag, tmp) = (armed.clone(), tmp.to_path_buf());
+    std::thread::spawn(move || {
+        let Ok(rt) = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+        else {
+            return;
+        };
+        rt.block_on(async {
+            loop {
+                if tokio::signal::ctrl_c().await.is_err() {
+                    return;
+                }
+                if flag.load(Ordering::SeqCst) {
+                    let _ = std::fs::remove_dir_all(&tmp);
+                    eprintln!("interrupted: nothing was written");
+                    std::process::exit(130);
+                }
+            }
+        });
+    });
+    armed
 }
 
 pub fn run(a: DanceArgs, json: bool) -> Result<ExitCode> {
