@@ -365,7 +365,7 @@ fn print_summary(s: &DanceSummary, out: &Path) {
         s.robot, r.frames, r.fps, r.duration_s
     );
     println!(
-        "retarget:   limits {} / speed {} / accel {} violations, max speed {:.0} % of servo, slip {:.2} mm, COM margin {:.1} mm, self-collision frames {}, tracking {:.1}° mean / {:.1}° max, attenuated frames {}",
+        "retarget:   limits {} / speed {} / accel {} violations, max speed {:.0} % of the allowed, slip {:.2} mm, COM margin {:.1} mm, self-collision frames {}, tracking {:.1}° mean / {:.1}° max, attenuated frames {}",
         r.limit_violations, r.speed_violations, r.accel_violations, r.max_speed_ratio * 100.0, r.foot_slip_mm_max, r.com_margin_min_m * 1e3, r.self_collision_frames, r.tracking_error_deg_mean, r.tracking_error_deg_max, r.attenuated_frames
     );
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
