@@ -165,7 +165,7 @@ fn real_song_dances_and_plays_over_the_emulator() {
 }
 
 #[test]
-fn mujoco_check_gates_the_demo_dance() {
+fn real_song_dance_passes_the_mujoco_check_on_both_robots() {
     if let Err(e) = dancebot_sim::mujoco::Mujoco::load() {
         eprintln!(
             "SKIPPED: MuJoCo not found ({e}); run `dancebot setup mujoco` to enable this test"
@@ -173,13 +173,16 @@ fn mujoco_check_gates_the_demo_dance() {
         return;
     }
     let dir = scratch("mujoco");
+    let song = shared().join("data/music/librosa_data/sorohanro_-_solo-trumpet-06.ogg");
+    let song = song.to_str().unwrap();
     for robot in ["op3", "sts18"] {
         let o = dancebot(
             &[
                 "dance",
-                "--demo",
+                "--music",
+                song,
                 "--genre",
-                "hiphop",
+                "jazz",
                 "--robot",
                 robot,
                 "--check",
@@ -194,6 +197,10 @@ fn mujoco_check_gates_the_demo_dance() {
         let r = report(&dir.join(robot));
         assert_eq!(r["check"]["backend"], "mujoco");
         assert_eq!(r["check"]["fell"], false, "{robot}");
+        assert!(
+            r["check"]["foot_slip_mm_max"].as_f64().unwrap() <= 5.0,
+            "{robot}"
+        );
     }
 }
 
