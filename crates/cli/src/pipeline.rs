@@ -149,6 +149,10 @@ fn generate_gcdance(
     if opts.steps == 0 {
         bail!("--steps must be at least 1");
     }
+    // A `dancebot train` checkpoint folder samples from its EMA weights; a model trained
+    // without Wav2CLIP features gets zeros there, as in training.
+    let ckpt = &dancebot_gcdance::train::checkpoint::inference_weights(ckpt);
+    let zero_w2c = dancebot_gcdance::train::checkpoint::trained_without_wav2clip(ckpt);
     let model =
         GcDance::load(ckpt).with_context(|| format!("loading checkpoint {}", ckpt.display()))?;
     let gen = GcOptions {
@@ -161,7 +165,7 @@ fn generate_gcdance(
             ..SampleOptions::default()
         },
         long_form: true,
-        zero_missing_wav2clip: false,
+        zero_missing_wav2clip: zero_w2c,
     };
     let motion = model
         .generate(&MusicFeatures::from_song(song), genre, &gen)
@@ -171,9 +175,14 @@ fn generate_gcdance(
         GeneratorInfo {
             name: "gcdance",
             detail: format!(
-                "GCDance diffusion model, checkpoint {}, {} DDIM steps",
+                "GCDance diffusion model, checkpoint {}, {} DDIM steps{}",
                 ckpt.display(),
-                opts.steps
+                opts.steps,
+                if zero_w2c {
+                    " (trained without Wav2CLIP: zeros fed, as in training)"
+                } else {
+                    ""
+                }
             ),
             seed: opts.seed,
         },

@@ -5,11 +5,12 @@
 use anyhow::Context;
 use clap::Args;
 use dancebot_gcdance::train::session::{
-    latest_checkpoint, parse_device, prepare, small_model_config, SessionOptions,
+    latest_checkpoint, parse_device, prepare, small_model_config, tiny_model_config, SessionOptions,
 };
 use dancebot_gcdance::train::{
     run as train_loop, MtlMethod, OptimConfig, OptimizerKind, StopReason, TrainConfig,
 };
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -45,7 +46,8 @@ pub struct TrainArgs {
     /// Learning rate (default 2e-4).
     #[arg(long)]
     lr: Option<f64>,
-    /// Model size: "official" (87.6 M parameters), "small" (0.57 M) or a config JSON file.
+    /// Model size: "official" (87.6 M parameters), "small" (0.57 M), "tiny" (0.19 M)
+    /// or a config JSON file.
     #[arg(long, default_value = "official")]
     model: String,
     /// Resume from the newest checkpoint in --out (or from --resume-from).
@@ -66,12 +68,17 @@ pub struct TrainArgs {
     /// Device: cpu, or cuda / cuda:N (needs a CUDA build).
     #[arg(long, default_value = "cpu")]
     device: String,
+    /// Also print a plain progress line every N steps (0: only the progress bar). Every
+    /// step is logged to <out>/train-log.jsonl either way.
+    #[arg(long, default_value_t = 0)]
+    log_every: u64,
 }
 
 pub fn run(args: TrainArgs, json: bool) -> anyhow::Result<ExitCode> {
     let model = match args.model.as_str() {
         "official" => dancebot_gcdance::config::ModelConfig::official(),
         "small" => small_model_config(),
+        "tiny" => tiny_model_config(),
         path => {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("reading model config {path}"))?;
@@ -146,7 +153,22 @@ pub fn run(args: TrainArgs, json: bool) -> anyhow::Result<ExitCode> {
     let table = session.table.clone();
     let text = move |g| table.row(g).to_vec();
     let names = ["simple", "vel", "fk", "foot", "cls"];
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let log_path = args.out.join("train-log.jsonl");
+    let mut log = std::io::BufWriter::new(
+        std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&log_path)
+            .with_context(|| format!("opening {}", log_path.display()))?,
+    );
+    let started = std::time::Instant::now();
+    let first_step = session.trainer.step;
+    let mut log_err: Option<std::io::Error> = None;
     let mut on_step = |r: &dancebot_gcdance::train::StepReport| {
+        let elapsed = started.elapsed().as_secs_f64();
+        let rate = (r.step - first_step) as f64 / elapsed.max(1e-9);
         bar.set_position(r.step);
         let losses: Vec<String> = r
             .losses
@@ -155,7 +177,27 @@ pub fn run(args: TrainArgs, json: bool) -> anyhow::Result<ExitCode> {
             .map(|(l, n)| format!("{n} {l:.4}"))
             .collect();
         let w: Vec<String> = r.weights.iter().map(|w| format!("{w:.3}")).collect();
-        bar.set_message(format!("{} | w {}", losses.join(" "), w.join("/")));
+        let line = format!("{} | w {}", losses.join(" "), w.join("/"));
+        if args.log_every > 0 && (r.step % args.log_every == 0 || r.step == opts.total_steps) {
+            bar.suspend(|| {
+                eprintln!(
+                    "step {:>7}  total {:.4}  {line}  {rate:.2} steps/s",
+                    r.step, r.total
+                )
+            });
+        }
+        bar.set_message(line);
+        let entry = serde_json::json!({
+            "step": r.step,
+            "losses": r.losses,
+            "weights": r.weights,
+            "total": r.total,
+            "elapsed_s": elapsed,
+            "steps_per_s": rate,
+        });
+        if let Err(e) = writeln!(log, "{entry}") {
+            log_err.get_or_insert(e);
+        }
     };
     let summary = train_loop(
         &mut session.trainer,
@@ -167,6 +209,13 @@ pub fn run(args: TrainArgs, json: bool) -> anyhow::Result<ExitCode> {
     )
     .with_context(|| format!("training into {}", args.out.display()))?;
     bar.finish();
+    drop(on_step);
+    log.flush()
+        .map_err(|e| log_err.take().unwrap_or(e))
+        .with_context(|| format!("writing {}", log_path.display()))?;
+    if let Some(e) = log_err {
+        return Err(e).with_context(|| format!("writing {}", log_path.display()));
+    }
     if json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {

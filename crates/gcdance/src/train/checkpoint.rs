@@ -1,9 +1,11 @@
 //! Training checkpoints: a folder `step-NNNNNNNN/` with
 //!
 //! - `model.safetensors`: live weights, official state-dict names, model config JSON in the
-//!   `config` metadata entry (what the model loader reads);
-//! - `ema.safetensors`: EMA weights, same names and metadata (load this one for inference;
-//!   upstream's `ema_state_dict`);
+//!   `config` metadata entry (what the model loader reads), plus the genre text table used in
+//!   training (tensor `genre_embeddings`) and a `wav2clip` metadata entry saying whether the
+//!   music condition had Wav2CLIP features (`features`), none (`zeros`) or some (`mixed`);
+//! - `ema.safetensors`: EMA weights, same names and metadata (load this one for inference,
+//!   e.g. `dancebot generate --checkpoint <folder>`; upstream's `ema_state_dict`);
 //! - `optimizer.safetensors`: every optimizer moment, keyed `<param>/<m|v|n|prev_grad>`;
 //! - `config.json`: [`CheckpointState`]: training config, step, data cursor, random stream
 //!   position, MTL state and per-parameter optimizer step counts.
@@ -17,6 +19,7 @@ use super::mtl::MtlState;
 use super::optim::Optimizer;
 use super::trainer::{DataCursor, Denoiser, RngState, TrainConfig, Trainer};
 use super::TrainError;
+use crate::genre::{GenreTable, N_GENRES};
 use candle_core::{Device, Tensor};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
@@ -43,9 +46,99 @@ pub struct CheckpointState {
 pub struct Checkpoint {
     pub dir: PathBuf,
     pub state: CheckpointState,
+    /// Live weights (the genre table is split off into `genre_table`).
     pub model: HashMap<String, Tensor>,
     pub ema: HashMap<String, Tensor>,
     pub optimizer: HashMap<String, Tensor>,
+    /// The genre text table training used, when the checkpoint carries one.
+    pub genre_table: Option<GenreTable>,
+}
+
+/// Whether the music condition of the training data carried Wav2CLIP features.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Wav2ClipUse {
+    /// Every clip had precomputed Wav2CLIP features.
+    #[default]
+    Features,
+    /// No clip had them: that part of the condition was zero throughout training, so
+    /// sampling must feed zeros there too.
+    Zeros,
+    /// Some clips had them.
+    Mixed,
+}
+
+impl Wav2ClipUse {
+    /// From the dataset's counts.
+    pub fn from_counts(clips: usize, missing: usize) -> Self {
+        match missing {
+            0 => Self::Features,
+            m if m >= clips => Self::Zeros,
+            _ => Self::Mixed,
+        }
+    }
+
+    /// The `wav2clip` metadata value.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Features => "features",
+            Self::Zeros => "zeros",
+            Self::Mixed => "mixed",
+        }
+    }
+}
+
+/// What a checkpoint carries besides the trainer's state, so that the weights files can be
+/// sampled from directly.
+#[derive(Debug, Clone, Default)]
+pub struct SaveExtras {
+    pub genre_table: Option<GenreTable>,
+    pub wav2clip: Wav2ClipUse,
+}
+
+/// The file to sample from: `ema.safetensors` inside a training checkpoint folder, else
+/// `path` itself.
+pub fn inference_weights(path: &Path) -> PathBuf {
+    let ema = path.join("ema.safetensors");
+    if path.is_dir() && ema.is_file() {
+        ema
+    } else {
+        path.to_path_buf()
+    }
+}
+
+/// True when `weights` (a `.safetensors` file) was written by training on data without
+/// Wav2CLIP features (metadata `wav2clip = zeros`): the sampler must then feed zeros for
+/// that part of the condition, as training did. False for anything else (official `.pt`,
+/// converted checkpoints, unreadable files).
+pub fn trained_without_wav2clip(weights: &Path) -> bool {
+    read_metadata(weights)
+        .ok()
+        .and_then(|m| m.get("wav2clip").cloned())
+        .is_some_and(|v| v == Wav2ClipUse::Zeros.as_str())
+}
+
+/// The string metadata of a safetensors file, from its header only.
+pub fn read_metadata(path: &Path) -> Result<HashMap<String, String>, TrainError> {
+    use std::io::Read;
+    let mut f = std::fs::File::open(path).map_err(io(path))?;
+    let mut len = [0u8; 8];
+    f.read_exact(&mut len).map_err(io(path))?;
+    let n = u64::from_le_bytes(len);
+    if n > 100 << 20 {
+        return Err(bad(path, format!("safetensors header of {n} bytes")));
+    }
+    let mut header = vec![0u8; n as usize];
+    f.read_exact(&mut header).map_err(io(path))?;
+    let v: serde_json::Value = serde_json::from_slice(&header)
+        .map_err(|e| bad(path, format!("safetensors header: {e}")))?;
+    Ok(v.get("__metadata__")
+        .and_then(|m| m.as_object())
+        .map(|m| {
+            m.iter()
+                .filter_map(|(k, v)| Some((k.clone(), v.as_str()?.to_string())))
+                .collect()
+        })
+        .unwrap_or_default())
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
@@ -91,6 +184,16 @@ pub fn save<M: Denoiser>(
     model_config: &str,
     out: &Path,
 ) -> Result<PathBuf, TrainError> {
+    save_with(trainer, model_config, &SaveExtras::default(), out)
+}
+
+/// [`save`] with the genre table and the Wav2CLIP note in the weights files.
+pub fn save_with<M: Denoiser>(
+    trainer: &Trainer<M>,
+    model_config: &str,
+    extras: &SaveExtras,
+    out: &Path,
+) -> Result<PathBuf, TrainError> {
     std::fs::create_dir_all(out).map_err(io(out))?;
     let final_dir = out.join(checkpoint_name(trainer.step));
     let tmp = out.join(format!(".{}.tmp", checkpoint_name(trainer.step)));
@@ -98,17 +201,40 @@ pub fn save<M: Denoiser>(
         std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
     }
     std::fs::create_dir_all(&tmp).map_err(io(&tmp))?;
-    let meta = Some(HashMap::from([(
-        "config".to_string(),
-        model_config.to_string(),
-    )]));
+    let meta = Some(HashMap::from([
+        ("config".to_string(), model_config.to_string()),
+        ("format".to_string(), "dancebot-gcdance/1".to_string()),
+        ("wav2clip".to_string(), extras.wav2clip.as_str().to_string()),
+    ]));
+    let table = match &extras.genre_table {
+        Some(g) => Some(Tensor::from_vec(
+            g.as_slice().to_vec(),
+            (N_GENRES, g.width()),
+            &Device::Cpu,
+        )?),
+        None => None,
+    };
+    let with_table = |mut m: HashMap<String, Tensor>| {
+        if let Some(t) = &table {
+            m.insert(GenreTable::KEY.to_string(), t.clone());
+        }
+        m
+    };
     let weights: HashMap<String, Tensor> = trainer
         .params()
         .iter()
         .map(|(n, v)| (n.clone(), v.as_tensor().clone()))
         .collect();
-    write_safetensors(&tmp.join("model.safetensors"), &weights, meta.clone())?;
-    write_safetensors(&tmp.join("ema.safetensors"), &trainer.ema.tensors(), meta)?;
+    write_safetensors(
+        &tmp.join("model.safetensors"),
+        &with_table(weights),
+        meta.clone(),
+    )?;
+    write_safetensors(
+        &tmp.join("ema.safetensors"),
+        &with_table(trainer.ema.tensors()),
+        meta,
+    )?;
     write_safetensors(
         &tmp.join("optimizer.safetensors"),
         &trainer.optim.state_tensors(),
@@ -151,11 +277,27 @@ pub fn load(dir: &Path, device: &Device) -> Result<Checkpoint, TrainError> {
             ),
         ));
     }
+    let model_path = dir.join("model.safetensors");
+    let mut model = read_safetensors(&model_path, device)?;
+    let mut ema = read_safetensors(&dir.join("ema.safetensors"), device)?;
+    ema.remove(GenreTable::KEY);
+    let genre_table = match model.remove(GenreTable::KEY) {
+        Some(t) => {
+            let width = t.dim(1).unwrap_or(0);
+            let data = t.flatten_all()?.to_vec1::<f32>()?;
+            Some(
+                GenreTable::new(width, data)
+                    .map_err(|e| bad(&model_path, format!("genre table: {e}")))?,
+            )
+        }
+        None => None,
+    };
     Ok(Checkpoint {
         dir: dir.to_path_buf(),
-        model: read_safetensors(&dir.join("model.safetensors"), device)?,
-        ema: read_safetensors(&dir.join("ema.safetensors"), device)?,
+        model,
+        ema,
         optimizer: read_safetensors(&dir.join("optimizer.safetensors"), device)?,
+        genre_table,
         state,
     })
 }

@@ -6,6 +6,7 @@
 
 pub mod checkpoint;
 pub mod dataset;
+pub mod dropout;
 pub mod ema;
 mod error;
 pub mod fk;

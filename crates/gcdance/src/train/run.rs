@@ -20,6 +20,8 @@ pub struct RunOptions {
     pub out: PathBuf,
     /// The model's config JSON, stored with the weights.
     pub model_config_json: String,
+    /// Genre table and Wav2CLIP note written into the weights files.
+    pub extras: checkpoint::SaveExtras,
 }
 
 /// Why the loop ended.
@@ -99,5 +101,10 @@ pub fn run<M: Denoiser>(
 }
 
 fn save<M: Denoiser>(trainer: &Trainer<M>, opts: &RunOptions) -> Result<PathBuf, TrainError> {
-    checkpoint::save(trainer, &opts.model_config_json, Path::new(&opts.out))
+    checkpoint::save_with(
+        trainer,
+        &opts.model_config_json,
+        &opts.extras,
+        Path::new(&opts.out),
+    )
 }

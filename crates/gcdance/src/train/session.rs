@@ -28,6 +28,20 @@ pub fn small_model_config() -> ModelConfig {
     }
 }
 
+/// The tiny configuration for quick runs and the overfit test (latent 32, 1 layer per
+/// decoder, 2 heads, dropout 0): same architecture, a fraction of the cost per step.
+pub fn tiny_model_config() -> ModelConfig {
+    ModelConfig {
+        latent_dim: 32,
+        ff_size: 64,
+        num_layers: 1,
+        num_heads: 2,
+        dropout: 0.0,
+        cond_feature_dim: 32 + 193,
+        ..ModelConfig::official()
+    }
+}
+
 /// Everything `dancebot train` decides.
 #[derive(Debug, Clone)]
 pub struct SessionOptions {
@@ -107,12 +121,17 @@ pub fn prepare(opts: &SessionOptions, device: &Device) -> Result<Session, TrainE
     if let Some(c) = &ckpt {
         trainer.restore(c)?;
     }
-    let table = match &opts.genre_table {
-        Some(p) => GenreTable::load(p).map_err(|e| TrainError::Data {
+    // An explicit table wins; a resumed run keeps the table it was trained with.
+    let table = match (
+        &opts.genre_table,
+        ckpt.as_ref().and_then(|c| c.genre_table.clone()),
+    ) {
+        (Some(p), _) => GenreTable::load(p).map_err(|e| TrainError::Data {
             path: p.clone(),
             problem: e.to_string(),
         })?,
-        None => GenreTable::placeholder(model_cfg.text_dim(), train_cfg.seed),
+        (None, Some(t)) => t,
+        (None, None) => GenreTable::placeholder(model_cfg.text_dim(), train_cfg.seed),
     };
     if table.width() != model_cfg.text_dim() {
         return Err(TrainError::Data {
@@ -142,6 +161,10 @@ pub fn prepare(opts: &SessionOptions, device: &Device) -> Result<Session, TrainE
         checkpoint_every: opts.checkpoint_every,
         out: opts.out.clone(),
         model_config_json: model_cfg.to_json(),
+        extras: checkpoint::SaveExtras {
+            genre_table: Some(table.clone()),
+            wav2clip: checkpoint::Wav2ClipUse::from_counts(data.clips.len(), data.missing_wav2clip),
+        },
     };
     Ok(Session {
         trainer,

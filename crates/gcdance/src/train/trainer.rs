@@ -7,11 +7,12 @@
 //! pass per task for Aligned/Nash, one for the fixed weights); task weights; the combined
 //! gradient Σ wᵢ gᵢ goes to the optimizer; then the EMA.
 //!
-//! Every random draw comes from one ChaCha8 stream whose position is checkpointed, and the
-//! data order is a pure function of (seed, epoch), so a resumed run repeats the uninterrupted
-//! one bit for bit on CPU (model dropout must be 0 for that: candle's dropout draws from its
-//! own unseeded generator).
+//! Every random draw comes from one ChaCha8 stream whose position is checkpointed (model
+//! dropout included: the forward pass draws its masks from a stream seeded off it, see
+//! [`super::dropout`]), and the data order is a pure function of (seed, epoch), so a resumed
+//! run repeats the uninterrupted one bit for bit on CPU.
 
+use super::dropout;
 use super::ema::{Ema, EMA_DECAY};
 use super::fk::SmplxFk;
 use super::losses::{diffusion_losses, EDGE_WEIGHTS};
@@ -251,9 +252,13 @@ impl<M: Denoiser> Trainer<M> {
         let keep_body = self.keep_mask(b)?;
         let keep_hand = self.keep_mask(b)?;
         let x_t = self.schedule.q_sample(&batch.motion, &t, &noise)?;
-        let pred =
+        // model dropout draws from a stream seeded off ours (one draw per step)
+        let dropout_seed: u64 = self.rng.random();
+        let pred = {
+            let _seeded = dropout::seeded(dropout_seed);
             self.model
-                .denoise(&x_t, &batch.cond, &t, &batch.text, &keep_body, &keep_hand)?;
+                .denoise(&x_t, &batch.cond, &t, &batch.text, &keep_body, &keep_hand)?
+        };
         let losses = diffusion_losses(&self.fk, &pred, &batch.motion, None)?;
         let values = losses.values()?;
         let (weights, grads) = match self.cfg.mtl {
