@@ -1,10 +1,11 @@
 //! The servo table: what each supported servo model can do, and the bus it speaks.
 //!
-//! Figures come from ../shared/docs/anchors-robotics.md §4a–4c where it has them (quoted
-//! there from the ROBOTIS e-manual, Feetech datasheets, SO-ARM100 issue #134 and LeRobot's
-//! tables). Figures it lacks are marked `datasheet` below and were taken from the makers'
-//! published spec sheets. Maximum accelerations are engineering limits for a loaded joint,
-//! derived as stated per entry; they are what the retargeter never exceeds.
+//! Every entry was checked against ../shared/docs/anchors-robotics.md §4a–4c (quoted there
+//! from the ROBOTIS e-manual, Feetech datasheets, SO-ARM100 issue #134 and LeRobot's
+//! tables); each entry's comment says which figures anchors confirms and where the others
+//! come from (the ROBOTIS e-manual for XL430/XL-320, an unverified datasheet for SCS0009's
+//! ratings). Maximum accelerations are engineering limits for a loaded joint, derived or
+//! judged as stated per entry; they are what the retargeter never exceeds.
 
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -86,7 +87,9 @@ const fn kgcm(k: f64) -> f64 {
 /// Every servo model the project knows. Look up with [`ServoModel::find`].
 pub static SERVO_TABLE: &[ServoModel] = &[
     ServoModel {
-        // anchors §4a: 3.8/4.1/4.8 N·m and 43/46/57 rpm at 11.1/12.0/14.8 V; 4096 counts.
+        // Checked against anchors §4a (ROBOTIS e-manual xm430-w350): 3.8/4.1/4.8 N·m and
+        // 43/46/57 rpm at 11.1/12.0/14.8 V, 4096 counts/rev, all as below; model number
+        // 1020 and the 10–14.8 V range are the e-manual's (_data/dxl_x_info.yml), not anchors'.
         name: "XM430-W350",
         model_number: 1020,
         bus: BusKind::Dynamixel2,
@@ -111,13 +114,16 @@ pub static SERVO_TABLE: &[ServoModel] = &[
                 no_load_speed_rad_s: rpm(57.0),
             },
         ],
-        // Stall torque 3.8 N·m over the Menagerie OP3 armature 0.045 kg·m² is 84 rad/s²
-        // with no load; half of that leaves torque for gravity and the link's inertia.
+        // Derived, not a rating: stall 3.8 N·m (anchors §4a) over the Menagerie OP3
+        // armature 0.045 kg·m² (anchors §4a) is 84 rad/s² unloaded; half of that leaves
+        // torque for gravity and the link's inertia.
         max_accel_rad_s2: 40.0,
     },
     ServoModel {
-        // datasheet (ROBOTIS e-manual XL430-W250): 1.0/1.4/1.5 N·m, 47/57/61 rpm at
-        // 9/11.1/12 V; model number 1060 (as in rust-stack.md's emulator).
+        // Not in anchors (it only names 2XL430 parts). Checked against the ROBOTIS
+        // e-manual (_data/dxl_x_info.yml, docs/en/dxl/x/xl430-w250.md): 1.0/1.4/1.5 N·m and
+        // 47/57/61 rpm at 9.0/11.1/12.0 V, 4096 pulse/rev, 6.5–12.0 V, model number 1060:
+        // all as below.
         name: "XL430-W250",
         model_number: 1060,
         bus: BusKind::Dynamixel2,
@@ -142,12 +148,14 @@ pub static SERVO_TABLE: &[ServoModel] = &[
                 no_load_speed_rad_s: rpm(61.0),
             },
         ],
-        // Lighter rotor than the XM430 but a third of its torque: same loaded budget.
+        // No source: engineering judgement (a lighter rotor than the XM430 but a third of
+        // its torque), the XM430's loaded budget kept.
         max_accel_rad_s2: 40.0,
     },
     ServoModel {
-        // datasheet (ROBOTIS e-manual XL-320): 0.39 N·m and 114 rpm at 7.4 V; 0..1023
-        // over 300°, model number 350.
+        // Not in anchors. Checked against the ROBOTIS e-manual (docs/en/dxl/x/xl320.md):
+        // 0.39 N·m and 114 rpm at 7.4 V, joint mode 0–300° at 0.29°/tick (0..1023),
+        // 6–8.4 V, model number 350: all as below.
         name: "XL-320",
         model_number: 350,
         bus: BusKind::Dynamixel2,
@@ -160,11 +168,14 @@ pub static SERVO_TABLE: &[ServoModel] = &[
             stall_torque_nm: 0.39,
             no_load_speed_rad_s: rpm(114.0),
         }],
+        // No source: engineering judgement, the same budget as the X series.
         max_accel_rad_s2: 40.0,
     },
     ServoModel {
-        // anchors §4b: STS3215 C001, 19.5 kg·cm and 0.192 s/60° at 7.4 V; model number
-        // 777 (§4c), 4096 counts.
+        // Checked against anchors §4b: STS3215 C001, max 19.5 kg·cm (1.91 N·m) and
+        // 0.192 s/60° (5.45 rad/s) at 7.4 V, 4096 counts/rev; model number 777 (§4c): all
+        // as below. Anchors gives the variant's voltage as 6–7.4 V; the 8.4 V upper bound
+        // (a full 2S pack) is not from anchors.
         name: "STS3215",
         model_number: 777,
         bus: BusKind::FeetechSts,
@@ -177,14 +188,17 @@ pub static SERVO_TABLE: &[ServoModel] = &[
             stall_torque_nm: kgcm(19.5),
             no_load_speed_rad_s: per60(0.192),
         }],
-        // The Acceleration register's maximum 254 × 100 steps/s² = 38.96 rad/s²; the
-        // servo cannot be told to accelerate harder.
+        // Derived: the Acceleration register's maximum 254 (anchors §4c, LeRobot's
+        // configure_motors) × its unit of 100 steps/s² (Feetech memory table, not in
+        // anchors) = 38.96 rad/s²; the servo cannot be told to accelerate harder.
         max_accel_rad_s2: 38.0,
     },
     ServoModel {
-        // anchors §4b: STS3215 12 V (C018/C047), rated 30 kg·cm and 45 rpm at 12 V
-        // (K-Scale sysid: 4.856 rad/s at 12.1 V). Same model number as the 7.4 V part:
-        // the voltage variant is checked through the voltage registers, not the ping.
+        // Checked against anchors §4b: STS3215 12 V (C018/C047), rated 30 kg·cm and 45 rpm
+        // at 12 V, 4096 counts/rev (K-Scale sysid: 4.856 rad/s at 12.1 V, just above the
+        // 4.71 rad/s rating); as below. Same model number as the 7.4 V part (§4c): the
+        // voltage variant is checked through the voltage registers, not the ping. The
+        // 9–12.6 V range is not from anchors.
         name: "STS3215-12V",
         model_number: 777,
         bus: BusKind::FeetechSts,
@@ -197,11 +211,14 @@ pub static SERVO_TABLE: &[ServoModel] = &[
             stall_torque_nm: kgcm(30.0),
             no_load_speed_rad_s: rpm(45.0),
         }],
+        // As the 7.4 V part: the same Acceleration register.
         max_accel_rad_s2: 38.0,
     },
     ServoModel {
-        // SCS series micro servo (anchors §4c: model number 1284, 1024 resolution,
-        // protocol 1). datasheet: 2.3 kg·cm and 0.1 s/60° at 6 V, 300° range.
+        // Checked against anchors §4c: model number 1284, resolution 1024, protocol 1 (no
+        // sync read): as below. Anchors has no SCS0009 torque, speed, voltage or angular
+        // range: 2.3 kg·cm and 0.1 s/60° at 6 V, 4.8–6 V and 1024 ticks over 300° are the
+        // Feetech datasheet's figures, unverified here.
         name: "SCS0009",
         model_number: 1284,
         bus: BusKind::FeetechScs,
@@ -214,6 +231,7 @@ pub static SERVO_TABLE: &[ServoModel] = &[
             stall_torque_nm: kgcm(2.3),
             no_load_speed_rad_s: per60(0.1),
         }],
+        // No source: engineering judgement, the same budget as the other small servos.
         max_accel_rad_s2: 40.0,
     },
 ];

@@ -97,6 +97,10 @@ pub fn open(
 pub trait ServoBus: Send {
     fn protocol(&self) -> Protocol;
     fn baud(&self) -> u32;
+    /// How long a status packet is waited for beyond its wire time.
+    fn response_timeout(&self) -> Duration;
+    /// Change that wait (a scan of absent ids uses a shorter one).
+    fn set_response_timeout(&mut self, timeout: Duration);
 
     /// Ping one id; `Ok(None)` when nothing answers.
     fn ping(&mut self, motor_id: u8) -> Result<Option<u16>, BusError>;

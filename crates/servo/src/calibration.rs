@@ -59,49 +59,17 @@ pub trait Operator {
     fn tell(&mut self, message: &str);
 }
 
-/// Compare the bus with the profile: every profile id answers (3 tries) with the right
-/// model number, and no other id answers a scan.
+/// Compare the bus with the profile ([`crate::preflight::check_bus`], scanning at the bus's
+/// own timeout): every profile id answers with the right model number, no other id answers.
 pub fn check_bus(bus: &mut dyn ServoBus, robot: &Robot) -> Result<(), CalibrationError> {
-    let mut problems = Vec::new();
-    for j in &robot.joints {
-        let mut answer = None;
-        for _ in 0..3 {
-            match bus.ping(j.motor_id) {
-                Ok(Some(m)) => {
-                    answer = Some(m);
-                    break;
-                }
-                Ok(None) | Err(BusError::NoResponse { .. } | BusError::Corrupt { .. }) => {}
-                Err(e) => return Err(e.into()),
-            }
-        }
-        match answer {
-            None => problems.push(format!("servo {} ({}) is missing", j.motor_id, j.name)),
-            Some(m) if m != j.servo.model_number => problems.push(format!(
-                "servo {} ({}) is model {m} ({}), the profile says {} ({})",
-                j.motor_id,
-                j.name,
-                crate::table::by_model(bus.protocol(), m).map_or("unknown", |t| t.name),
-                j.servo.model_number,
-                j.servo.name
-            )),
-            Some(_) => {}
-        }
-    }
-    for f in bus.scan(0..=252)? {
-        if !robot.joints.iter().any(|j| j.motor_id == f.motor_id) {
-            problems.push(format!(
-                "servo {} on the bus is not in the profile",
-                f.motor_id
-            ));
-        }
-    }
+    let timeout = bus.response_timeout();
+    let problems = crate::preflight::check_bus(bus, robot, timeout)?;
     if problems.is_empty() {
         Ok(())
     } else {
         Err(CalibrationError::Mismatch {
             robot: robot.name.clone(),
-            problems: problems.join("; "),
+            problems: crate::preflight::describe(&problems),
         })
     }
 }

@@ -96,6 +96,12 @@ impl ServoBus for DynamixelBus {
     fn baud(&self) -> u32 {
         self.opts.baud
     }
+    fn response_timeout(&self) -> std::time::Duration {
+        self.opts.response_timeout
+    }
+    fn set_response_timeout(&mut self, timeout: std::time::Duration) {
+        self.opts.response_timeout = timeout;
+    }
 
     fn ping(&mut self, motor_id: u8) -> Result<Option<u16>, BusError> {
         self.send(motor_id, instruction::PING, &[])?;

@@ -129,6 +129,12 @@ impl ServoBus for FeetechBus {
     fn baud(&self) -> u32 {
         self.opts.baud
     }
+    fn response_timeout(&self) -> std::time::Duration {
+        self.opts.response_timeout
+    }
+    fn set_response_timeout(&mut self, timeout: std::time::Duration) {
+        self.opts.response_timeout = timeout;
+    }
 
     /// Feetech's ping reply carries no model, so a found servo is asked for its model number.
     fn ping(&mut self, motor_id: u8) -> Result<Option<u16>, BusError> {

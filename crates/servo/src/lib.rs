@@ -4,7 +4,8 @@
 //! Layers: [`protocol`] is pure bytes; [`ServoBus`] is the seam the player sees, implemented
 //! by [`DynamixelBus`] (through `dynamixel2`) and [`FeetechBus`] (over `serialport`); the
 //! [`emulator`] serves virtual servos on a pty with the same codecs. The [`Player`] owns
-//! time and safety; [`calibration`] owns the per-robot zero offsets.
+//! time and safety; [`calibration`] owns the per-robot zero offsets; [`audio`] starts the
+//! song in time with the dance (the sound card itself behind the `audio` feature).
 //!
 //! ```
 //! use dancebot_servo::protocol::feetech;
@@ -14,6 +15,7 @@
 //! assert_eq!(feetech::decode_frame(&frame).unwrap().id, 1);
 //! ```
 
+pub mod audio;
 pub mod bus;
 pub mod calibration;
 pub mod clock;
@@ -22,6 +24,7 @@ mod dxl;
 pub mod emulator;
 mod feetech;
 pub mod player;
+pub mod preflight;
 pub mod protocol;
 pub mod realtime;
 pub mod table;

@@ -45,6 +45,9 @@ pub struct PlayOptions {
     pub budget_fraction: f64,
     /// How far outside its soft limits a joint may be at start (rad); more is refused.
     pub start_tolerance_rad: f64,
+    /// Wait per absent id while scanning for servos the profile lacks (Feetech pings ids
+    /// one by one: 253 ids × this at start-up).
+    pub scan_timeout: Duration,
 }
 
 impl Default for PlayOptions {
@@ -62,6 +65,7 @@ impl Default for PlayOptions {
             latency_s: 0.0,
             budget_fraction: 0.8,
             start_tolerance_rad: 0.05,
+            scan_timeout: Duration::from_millis(5),
         }
     }
 }
@@ -216,6 +220,12 @@ pub enum PlayError {
     },
     #[error("robot {robot}: {problem}")]
     Model { robot: String, problem: String },
+    /// The servos on the bus are not the profile's (ids or model numbers).
+    #[error("robot {robot}: refusing to play, the bus does not match the profile: {}", crate::preflight::describe(.problems))]
+    Mismatch {
+        robot: String,
+        problems: Vec<crate::preflight::Mismatch>,
+    },
     #[error(transparent)]
     Bus(#[from] BusError),
 }
@@ -441,45 +451,20 @@ impl<'a> Player<'a> {
         });
     }
 
-    /// Check every profile servo answers with the right model number.
+    /// Check the bus against the profile ([`crate::preflight::check_bus`]): every profile
+    /// servo answers with its model number and no other id answers. [`Player::run`] calls
+    /// it before anything moves.
     pub fn preflight(&mut self) -> Result<(), PlayError> {
-        for d in &self.drives {
-            let id = d.spec.motor_id;
-            let mut answer = None;
-            for _ in 0..=self.opts.retries.max(2) {
-                match self.bus.ping(id) {
-                    Ok(Some(m)) => {
-                        answer = Some(m);
-                        break;
-                    }
-                    Ok(None) | Err(BusError::Corrupt { .. }) => continue,
-                    Err(e) => return Err(e.into()),
-                }
-            }
-            match answer {
-                None => {
-                    return Err(PlayError::Servo {
-                        motor_id: id,
-                        joint: d.spec.name.clone(),
-                        problem: "does not answer a ping".into(),
-                    })
-                }
-                Some(m) if m != d.spec.servo.model_number => {
-                    let found = table::by_model(self.bus.protocol(), m)
-                        .map_or("unknown model".to_string(), |t| t.name.to_string());
-                    return Err(PlayError::Servo {
-                        motor_id: id,
-                        joint: d.spec.name.clone(),
-                        problem: format!(
-                            "model number {m} ({found}), the profile says {} ({})",
-                            d.spec.servo.model_number, d.spec.servo.name
-                        ),
-                    });
-                }
-                Some(_) => {}
-            }
+        let problems =
+            crate::preflight::check_bus(&mut *self.bus, self.robot, self.opts.scan_timeout)?;
+        if problems.is_empty() {
+            Ok(())
+        } else {
+            Err(PlayError::Mismatch {
+                robot: self.robot.name.clone(),
+                problems,
+            })
         }
-        Ok(())
     }
 
     /// Present positions (rad) of all joints, with retries.

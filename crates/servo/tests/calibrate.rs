@@ -1,8 +1,6 @@
 use crate::common::*;
 use dancebot_servo::calibration::{calibrate, check_bus, Calibration, CalibrationError, Operator};
 use dancebot_servo::emulator::Emulator;
-use dancebot_servo::RealClock;
-use std::sync::Arc;
 
 /// Plays the person at the robot by turning the emulated horns.
 struct Hands<'a> {
@@ -41,9 +39,12 @@ impl Operator for Hands<'_> {
 
 #[test]
 fn calibration_records_zero_and_direction_and_round_trips() {
-    let robot = robot("sts18");
-    let emu = emulator(&robot, &[], Arc::new(RealClock::new()));
-    let mut bus = open(&robot, &emu);
+    let Rig {
+        robot,
+        emu,
+        mut bus,
+        ..
+    } = Rig::real_time("sts18");
     // Each horn is mounted a few ticks off; joint 2 turns the wrong way.
     let zero: Vec<(u8, i32)> = robot
         .joints
@@ -102,9 +103,12 @@ fn calibration_records_zero_and_direction_and_round_trips() {
 
 #[test]
 fn calibration_is_refused_when_ids_or_models_differ() {
-    let robot = robot("op3");
-    let emu = emulator(&robot, &[], Arc::new(RealClock::new()));
-    let mut bus = open(&robot, &emu);
+    let Rig {
+        robot,
+        emu: _emu,
+        mut bus,
+        ..
+    } = Rig::real_time("op3");
     check_bus(bus.as_mut(), &robot).unwrap();
     let mut other = robot.clone();
     other.joints[4].motor_id = 42;

@@ -1,24 +1,18 @@
 use crate::common::*;
 use dancebot_servo::player::StopCause;
-use dancebot_servo::{Clock, HwFault, PlayOptions, PlayReport, Player, VirtualClock};
+use dancebot_servo::{Clock, HwFault, PlayOptions, PlayReport, VirtualClock};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
 /// Run a 10-s dance with one fault and return the report and the fault's onset time.
 fn run_with(name: &str, fault: &str) -> (PlayReport, f64, f64) {
-    let robot = robot(name);
-    let clock = virtual_clock();
-    let emu = emulator(&robot, &[fault], clock.clone());
-    let mut bus = open(&robot, &emu);
-    let traj = dance(&robot, 10.0);
+    let mut rig = Rig::virtual_time(name, &[fault]);
+    let traj = dance(&rig.robot, 10.0);
     let opts = PlayOptions::default();
     let period = 1.0 / opts.rate_hz;
-    let player = Player::new(bus.as_mut(), &robot, &traj, opts, clock.as_ref()).unwrap();
-    let report = player
-        .run(&traj, &AtomicBool::new(false), &mut |_| {})
-        .unwrap();
-    let onset = emu.state().onsets[0]
+    let report = rig.play(&traj, opts).report.unwrap();
+    let onset = rig.emu.state().onsets[0]
         .unwrap_or_else(|| panic!("{name} {fault}: fault never fired; {:?}", report.stop))
         .as_secs_f64();
     (report, onset, period)
@@ -150,32 +144,26 @@ impl Clock for InterruptAt {
 
 #[test]
 fn ctrl_c_ramps_to_rest_and_switches_torque_off() {
-    let robot = robot("op3");
     let flag = Arc::new(AtomicBool::new(false));
     let clock = Arc::new(InterruptAt {
         inner: VirtualClock::new(),
         at: Duration::from_secs(4),
         flag: flag.clone(),
     });
-    let emu = emulator(&robot, &[], clock.clone());
-    let mut bus = open(&robot, &emu);
+    let mut rig = Rig::with_clock(robot("op3"), &[], clock);
+    let robot = rig.robot.clone();
     let traj = dance(&robot, 10.0);
-    let player = Player::new(
-        bus.as_mut(),
-        &robot,
-        &traj,
-        PlayOptions::default(),
-        clock.as_ref(),
-    )
-    .unwrap();
-    let r = player.run(&traj, &flag, &mut |_| {}).unwrap();
+    let r = rig
+        .play_as(&robot, &traj, PlayOptions::default(), &flag, &mut |_| {})
+        .report
+        .unwrap();
     assert_eq!(r.stop, StopCause::Interrupted);
     assert!(
         r.stop_at_s - 4.0 <= 2.0 / 50.0 + 1e-9,
         "stopped at {}",
         r.stop_at_s
     );
-    let st = emu.state();
+    let st = rig.emu.state();
     assert!(st.servos.iter().all(|s| !s.torque_on()));
     // The last goals are the rest pose.
     for (i, j) in robot.joints.iter().enumerate() {

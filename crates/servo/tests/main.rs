@@ -4,5 +4,7 @@ mod calibrate;
 mod codec;
 mod common;
 mod faults;
+mod music;
 mod play;
+mod preflight;
 mod scan;

@@ -2,29 +2,23 @@ use crate::common::*;
 use dancebot_servo::player::{sample, StopCause};
 use dancebot_servo::{Clock, PlayOptions, Player};
 use std::collections::HashMap;
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
 
 /// A 60-s dance at 50 Hz on the virtual clock: every goal the emulator received during the
 /// dance is the interpolated trajectory to within 1 tick, and no goal, ramp and safe stop
 /// included, leaves the joint limits or moves faster than the servo.
 fn sixty_seconds(name: &str) {
-    let robot = robot(name);
-    let clock = virtual_clock();
-    let emu = emulator(&robot, &[], clock.clone());
-    let mut bus = open(&robot, &emu);
+    let mut rig = Rig::virtual_time(name, &[]);
+    let robot = rig.robot.clone();
     let traj = dance(&robot, 60.0);
     let opts = PlayOptions::default();
-    let player = Player::new(bus.as_mut(), &robot, &traj, opts.clone(), clock.as_ref()).unwrap();
-    let stop = AtomicBool::new(false);
-    let mut music = None;
-    let report = player.run(&traj, &stop, &mut |t| music = Some(t)).unwrap();
+    let run = rig.play(&traj, opts.clone());
+    let report = run.report.unwrap();
     assert_eq!(report.stop, StopCause::Finished, "{:?}", report.events);
-    let t0 = music.unwrap().as_secs_f64();
+    let t0 = run.music_t0.unwrap().as_secs_f64();
     assert!(t0 - report.events[0].t_s >= 2.0, "ramp shorter than 2 s");
     assert_eq!(report.clamped_goals, 0);
 
-    let st = emu.state();
+    let st = rig.emu.state();
     let by_id: HashMap<u8, usize> = robot
         .joints
         .iter()
@@ -95,10 +89,8 @@ fn sts18_sixty_second_dance_at_50_hz() {
 
 #[test]
 fn fast_trajectory_is_clamped_to_speed_and_limits() {
-    let robot = robot("sts18");
-    let clock = virtual_clock();
-    let emu = emulator(&robot, &[], clock.clone());
-    let mut bus = open(&robot, &emu);
+    let mut rig = Rig::virtual_time("sts18", &[]);
+    let robot = rig.robot.clone();
     // Square wave between far outside both limits: every frame is an illegal jump.
     let mut traj = dance(&robot, 4.0);
     for (k, row) in traj.angles.iter_mut().enumerate() {
@@ -106,19 +98,9 @@ fn fast_trajectory_is_clamped_to_speed_and_limits() {
             *v = if (k / 5) % 2 == 0 { 10.0 } else { -10.0 };
         }
     }
-    let player = Player::new(
-        bus.as_mut(),
-        &robot,
-        &traj,
-        PlayOptions::default(),
-        clock.as_ref(),
-    )
-    .unwrap();
-    let report = player
-        .run(&traj, &AtomicBool::new(false), &mut |_| {})
-        .unwrap();
+    let report = rig.play(&traj, PlayOptions::default()).report.unwrap();
     assert!(report.clamped_goals > 0);
-    let st = emu.state();
+    let st = rig.emu.state();
     for j in &robot.joints {
         let (a, b) = (
             j.rad_to_ticks(j.limits_rad.0),
@@ -150,9 +132,12 @@ fn rate_the_bus_cannot_carry_is_refused() {
     // 18 STS3215 at 1 Mbaud need about 2.9 ms a cycle; force a slow bus to break 125 Hz.
     let mut robot = robot("sts18");
     robot.baud = 115_200;
-    let clock = virtual_clock();
-    let emu = emulator(&robot, &[], clock.clone());
-    let mut bus = open(&robot, &emu);
+    let Rig {
+        robot,
+        clock,
+        emu: _emu,
+        mut bus,
+    } = Rig::with_clock(robot, &[], virtual_clock());
     let traj = dance(&robot, 1.0);
     let opts = PlayOptions {
         rate_hz: 125.0,
@@ -180,62 +165,21 @@ fn rate_the_bus_cannot_carry_is_refused() {
     assert!(clock.now().is_zero());
 }
 
-#[test]
-fn wrong_model_number_refuses_to_start() {
-    let robot = robot("op3");
-    let mut liar = robot.clone();
-    // The profile now expects an XL430 on joint 0, the bus has an XM430.
-    liar.joints[0].servo = dancebot_retarget::ServoModel::find("XL430-W250").unwrap();
-    let clock = virtual_clock();
-    let emu = emulator(&robot, &[], clock.clone());
-    let mut bus = open(&robot, &emu);
-    let traj = dance(&liar, 3.0);
-    let player = Player::new(
-        bus.as_mut(),
-        &liar,
-        &traj,
-        PlayOptions::default(),
-        clock.as_ref(),
-    )
-    .unwrap();
-    let err = player
-        .run(&traj, &AtomicBool::new(false), &mut |_| {})
-        .unwrap_err()
-        .to_string();
-    assert!(
-        err.contains("model number 1020") && err.contains("XL430"),
-        "{err}"
-    );
-    assert!(emu.state().goals.is_empty(), "nothing may move");
-}
-
 /// The same dance on the real clock (60+ s of wall time, so not run by default): every
 /// goal matches the trajectory at one of the cycle times in the 200 ms before its arrival
 /// (a VM stall can hold a written goal that long before the emulator reads it).
 #[test]
 #[ignore]
 fn op3_sixty_second_dance_in_real_time() {
-    let robot = robot("op3");
-    let clock = Arc::new(dancebot_servo::RealClock::new());
-    let emu = emulator(&robot, &[], clock.clone());
-    let mut bus = open(&robot, &emu);
+    let mut rig = Rig::real_time("op3");
+    let robot = rig.robot.clone();
     let traj = dance(&robot, 60.0);
-    let player = Player::new(
-        bus.as_mut(),
-        &robot,
-        &traj,
-        PlayOptions::default(),
-        clock.as_ref(),
-    )
-    .unwrap();
-    let mut music = None;
-    let report = player
-        .run(&traj, &AtomicBool::new(false), &mut |t| music = Some(t))
-        .unwrap();
+    let run = rig.play(&traj, PlayOptions::default());
+    let report = run.report.unwrap();
     assert_eq!(report.stop, StopCause::Finished);
-    let t0 = music.unwrap().as_secs_f64();
+    let t0 = run.music_t0.unwrap().as_secs_f64();
     let dt = 0.02;
-    let st = emu.state();
+    let st = rig.emu.state();
     for g in st
         .goals
         .iter()
@@ -266,32 +210,25 @@ fn op3_sixty_second_dance_in_real_time() {
 
 #[test]
 fn latency_offset_commands_the_pose_ahead_of_the_music() {
-    let robot = robot("sts18");
-    let clock = virtual_clock();
-    let emu = emulator(&robot, &[], clock.clone());
-    let mut bus = open(&robot, &emu);
+    let mut rig = Rig::virtual_time("sts18", &[]);
+    let robot = rig.robot.clone();
     let traj = dance(&robot, 6.0);
     let opts = PlayOptions {
         latency_s: 0.1,
         start_delay_s: 0.25,
         ..Default::default()
     };
-    let player = Player::new(bus.as_mut(), &robot, &traj, opts, clock.as_ref()).unwrap();
-    let mut music = None;
-    let report = player
-        .run(&traj, &AtomicBool::new(false), &mut |t| music = Some(t))
-        .unwrap();
+    let run = rig.play(&traj, opts);
+    let report = run.report.unwrap();
     assert_eq!(report.stop, StopCause::Finished);
-    let t0 = music.unwrap().as_secs_f64();
-    let st = emu.state();
+    let t0 = run.music_t0.unwrap().as_secs_f64();
     let j = &robot.joints[4];
     let col = traj.joint_index(&j.name).unwrap();
     let mut checked = 0;
-    for g in st.goals.iter().filter(|g| g.motor_id == j.motor_id) {
-        let t = g.t.as_secs_f64();
+    for (t, ticks) in rig.goals_of(j.motor_id) {
         if t >= t0 && t < report.stop_at_s - 1e-9 {
             assert!(
-                (g.ticks - j.rad_to_ticks(sample(&traj, col, t - t0 + 0.1))).abs() <= 1,
+                (ticks - j.rad_to_ticks(sample(&traj, col, t - t0 + 0.1))).abs() <= 1,
                 "at {t}"
             );
             checked += 1;
@@ -308,27 +245,15 @@ fn latency_offset_commands_the_pose_ahead_of_the_music() {
 fn hold_profile_keeps_torque_and_the_last_pose() {
     let mut robot = robot("op3");
     robot.safe_stop = dancebot_retarget::SafeStop::Hold;
-    let clock = virtual_clock();
-    let emu = emulator(&robot, &["drop:9@3"], clock.clone());
-    let mut bus = open(&robot, &emu);
-    let traj = dance(&robot, 6.0);
-    let player = Player::new(
-        bus.as_mut(),
-        &robot,
-        &traj,
-        PlayOptions::default(),
-        clock.as_ref(),
-    )
-    .unwrap();
-    let report = player
-        .run(&traj, &AtomicBool::new(false), &mut |_| {})
-        .unwrap();
+    let mut rig = Rig::with_clock(robot, &["drop:9@3"], virtual_clock());
+    let traj = dance(&rig.robot, 6.0);
+    let report = rig.play(&traj, PlayOptions::default()).report.unwrap();
     assert!(
         matches!(report.stop, StopCause::NoResponse { motor_id: 9, .. }),
         "{:?}",
         report.stop
     );
-    let st = emu.state();
+    let st = rig.emu.state();
     assert!(
         st.servos.iter().all(|s| s.torque_on()),
         "hold keeps torque on"

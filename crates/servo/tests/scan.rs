@@ -1,13 +1,10 @@
 use crate::common::*;
-use dancebot_servo::RealClock;
-use std::sync::Arc;
 
 fn scan_finds_every_servo(name: &str) {
-    let robot = robot(name);
-    let emu = emulator(&robot, &[], Arc::new(RealClock::new()));
-    let mut bus = open(&robot, &emu);
-    let found = bus.scan(0..=252).unwrap();
-    let mut want: Vec<(u8, u16)> = robot
+    let mut rig = Rig::real_time(name);
+    let found = rig.bus.scan(0..=252).unwrap();
+    let mut want: Vec<(u8, u16)> = rig
+        .robot
         .joints
         .iter()
         .map(|j| (j.motor_id, j.servo.model_number))
@@ -31,9 +28,12 @@ fn scan_finds_every_sts18_servo() {
 #[test]
 fn register_write_read_round_trip_both_protocols() {
     for name in ["op3", "sts18"] {
-        let robot = robot(name);
-        let emu = emulator(&robot, &[], Arc::new(RealClock::new()));
-        let mut bus = open(&robot, &emu);
+        let Rig {
+            robot,
+            emu: _emu,
+            mut bus,
+            ..
+        } = Rig::real_time(name);
         let j = &robot.joints[3];
         let table = dancebot_servo::player::table_of(&robot, j).unwrap();
         bus.set_torque(&table, &[j.motor_id], true).unwrap();
@@ -58,30 +58,6 @@ fn register_write_read_round_trip_both_protocols() {
         let v = states[1].as_ref().unwrap().voltage_v;
         assert!(v > 7.0, "{name}: voltage {v}");
     }
-}
-
-fn bus_of(
-    protocol: dancebot_servo::Protocol,
-    servos: Vec<dancebot_servo::emulator::VirtualServo>,
-) -> (
-    dancebot_servo::emulator::Emulator,
-    Box<dyn dancebot_servo::ServoBus>,
-) {
-    use dancebot_servo::emulator::{Emulator, EmulatorOptions};
-    let emu = Emulator::start(
-        servos,
-        vec![],
-        EmulatorOptions {
-            protocol,
-            wire_baud: None,
-        },
-        Arc::new(RealClock::new()),
-    )
-    .unwrap();
-    let mut opts = dancebot_servo::BusOptions::new(1_000_000);
-    opts.response_timeout = std::time::Duration::from_millis(60);
-    let bus = dancebot_servo::bus::open(protocol, std::path::Path::new(emu.path()), opts).unwrap();
-    (emu, bus)
 }
 
 #[test]

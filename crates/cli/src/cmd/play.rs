@@ -2,12 +2,13 @@
 use anyhow::Context;
 use clap::Args;
 use dancebot_retarget::{Robot, Trajectory};
-use dancebot_servo::calibration::check_bus;
+use dancebot_servo::audio::{self, MusicSink, MusicThread};
 use dancebot_servo::player::{budget, StopCause};
 use dancebot_servo::realtime::play_realtime;
-use dancebot_servo::{bus, player, BusOptions, Calibration, PlayOptions};
-use std::path::PathBuf;
+use dancebot_servo::{bus, player, BusOptions, Calibration, Clock, PlayOptions, RealClock};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
 
 #[derive(Args)]
 #[command(
@@ -23,19 +24,25 @@ pub struct PlayArgs {
     /// Serial device of the servo bus.
     #[arg(long)]
     port: PathBuf,
-    /// Music to start in time with the dance (played by --audio-cmd).
+    /// Music to start in time with the dance: played on the sound card when built with
+    /// `--features audio`, else by --audio-cmd.
     #[arg(long)]
     music: Option<PathBuf>,
-    /// Audio player command; `{}` is replaced by the music file.
-    #[arg(long, default_value = "aplay -q {}")]
-    audio_cmd: String,
+    /// Play the music with this command instead; `{}` is replaced by the music file
+    /// (default without the `audio` feature: "aplay -q {}").
+    #[arg(long)]
+    audio_cmd: Option<String>,
+    /// Sound card output device by name (needs the `audio` feature; default: the system's).
+    #[arg(long)]
+    audio_device: Option<String>,
     /// Control rate (Hz), up to 125.
     #[arg(long, default_value_t = 50.0)]
     rate: f64,
     /// Time between the end of the ramp-in and the music's start (ms), for the audio to start.
     #[arg(long, default_value_t = 0.0)]
     start_delay_ms: f64,
-    /// Command poses this far ahead of the music to cover servo and audio lag (ms).
+    /// Positive: servo lag, poses are commanded this far ahead of the music. Negative: audio
+    /// lag the device does not report, the song starts this much early (ms).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     latency_ms: f64,
     /// Calibration file (default: the per-robot file `calibrate` writes, if present).
@@ -65,6 +72,12 @@ pub fn run(a: PlayArgs, json: bool) -> anyhow::Result<ExitCode> {
         }
     }
     let traj = Trajectory::load_json(&a.traj)?;
+    // The song is decoded and its output opened before any servo moves.
+    let music_clock: Arc<dyn Clock> = Arc::new(RealClock::new());
+    let music = match &a.music {
+        Some(file) => Some(open_music(&a, file, music_clock.clone())?),
+        None => None,
+    };
     let opts = PlayOptions {
         rate_hz: a.rate,
         start_delay_s: a.start_delay_ms / 1e3,
@@ -80,23 +93,28 @@ pub fn run(a: PlayArgs, json: bool) -> anyhow::Result<ExitCode> {
     bus_opts.response_timeout = std::time::Duration::from_millis(a.timeout_ms);
     let mut bus = bus::open(player::protocol_of(robot.bus), &a.port, bus_opts)
         .with_context(|| format!("opening {}", a.port.display()))?;
-    check_bus(bus.as_mut(), &robot)?;
-    let music = a.music.clone();
-    let cmd = a.audio_cmd.clone();
+    let starter = music.as_ref().map(MusicThread::starter);
+    let latency_s = opts.latency_s;
     let mut start_music = move |delay: std::time::Duration| {
-        let Some(file) = music.clone() else { return };
-        let cmd = cmd.replace("{}", &file.to_string_lossy());
-        std::thread::spawn(move || {
-            std::thread::sleep(delay);
-            let mut parts = cmd.split_whitespace();
-            if let Some(prog) = parts.next() {
-                if let Err(e) = std::process::Command::new(prog).args(parts).spawn() {
-                    eprintln!("warning: could not start the audio player {prog:?}: {e}");
-                }
-            }
-        });
+        if let Some(s) = &starter {
+            s.start(music_clock.now() + delay, latency_s);
+        }
     };
-    let report = play_realtime(bus.as_mut(), &robot, &traj, opts, &mut start_music)?;
+    // The player checks the bus against the profile (ids, models) before anything moves.
+    let played = play_realtime(bus.as_mut(), &robot, &traj, opts, &mut start_music);
+    if let Some(m) = music {
+        match m.stop() {
+            Ok(Some(offset)) if offset > 0.0005 && !json => {
+                eprintln!(
+                    "music started {:.1} ms into the song to stay in step",
+                    offset * 1e3
+                )
+            }
+            Err(e) => eprintln!("warning: {e}"),
+            _ => {}
+        }
+    }
+    let report = played?;
     if json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -157,7 +175,8 @@ pub fn play_after_dance(
         robot: robot_arg.to_string(),
         port: port.to_path_buf(),
         music: music.map(|m| m.to_path_buf()),
-        audio_cmd: "aplay -q {}".into(),
+        audio_cmd: None,
+        audio_device: None,
         rate: 50.0,
         start_delay_ms: 0.0,
         latency_ms: 0.0,
@@ -166,4 +185,37 @@ pub fn play_after_dance(
         timeout_ms: 5,
     };
     run(args, json)
+}
+
+/// Decode the song and open its output on the music thread (sound card with the `audio`
+/// feature unless `--audio-cmd` is given; the command otherwise).
+fn open_music(a: &PlayArgs, file: &Path, clock: Arc<dyn Clock>) -> anyhow::Result<MusicThread> {
+    if !file.is_file() {
+        anyhow::bail!("{}: no such music file", file.display());
+    }
+    #[cfg(feature = "audio")]
+    if a.audio_cmd.is_none() {
+        let song = dancebot_music::decode_file(file)?;
+        let device = a.audio_device.clone();
+        return MusicThread::spawn(
+            move || {
+                let sink =
+                    audio::DeviceSink::open(device.as_deref(), song.samples, 1, song.sample_rate)?;
+                Ok(Box::new(sink) as Box<dyn MusicSink>)
+            },
+            clock,
+        )
+        .with_context(|| format!("playing {}", file.display()));
+    }
+    if a.audio_device.is_some() && a.audio_cmd.is_none() {
+        anyhow::bail!(
+            "--audio-device needs a dancebot built with `--features audio` (this one plays \
+             music with --audio-cmd)"
+        );
+    }
+    let sink = audio::CommandSink::new(a.audio_cmd.as_deref().unwrap_or("aplay -q {}"), file)?;
+    Ok(MusicThread::spawn(
+        move || Ok(Box::new(sink) as Box<dyn MusicSink>),
+        clock,
+    )?)
 }

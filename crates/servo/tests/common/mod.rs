@@ -1,9 +1,112 @@
+//! Setup shared by the servo tests: robots, emulators on a pty, buses, test dances, and a
+//! [`Rig`] that plays one on the other.
+#![allow(dead_code)]
+
 use dancebot_retarget::{Provenance, Robot, Trajectory};
 use dancebot_servo::bus::{self, BusOptions, ServoBus};
-use dancebot_servo::emulator::{Emulator, FaultSpec};
-use dancebot_servo::{player, Clock, VirtualClock};
+use dancebot_servo::emulator::{Emulator, EmulatorOptions, FaultSpec, VirtualServo};
+use dancebot_servo::{player, Clock, PlayError, PlayOptions, PlayReport, Player, Protocol};
+use dancebot_servo::{RealClock, VirtualClock};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Duration;
+
+/// A robot profile, its emulated servos and a bus to them, on one clock.
+pub struct Rig<C: Clock + 'static> {
+    pub robot: Robot,
+    pub clock: Arc<C>,
+    pub emu: Emulator,
+    pub bus: Box<dyn ServoBus>,
+}
+
+/// What a [`Rig::play`] run gave: the report (or the refusal) and the music's t = 0.
+pub struct Run {
+    pub report: Result<PlayReport, PlayError>,
+    pub music_t0: Option<Duration>,
+}
+
+impl Rig<VirtualClock> {
+    /// The shipped robot `name` on the virtual clock, with `faults` injected.
+    pub fn virtual_time(name: &str, faults: &[&str]) -> Self {
+        Self::with_clock(robot(name), faults, Arc::new(VirtualClock::new()))
+    }
+}
+
+impl Rig<RealClock> {
+    pub fn real_time(name: &str) -> Self {
+        Self::with_clock(robot(name), &[], Arc::new(RealClock::new()))
+    }
+}
+
+impl<C: Clock + 'static> Rig<C> {
+    /// Emulate exactly `robot`'s servos (a profile edited by the test stays as edited).
+    pub fn with_clock(robot: Robot, faults: &[&str], clock: Arc<C>) -> Self {
+        let emu = emulator(&robot, faults, clock.clone());
+        let bus = open(&robot, &emu);
+        Self {
+            robot,
+            clock,
+            emu,
+            bus,
+        }
+    }
+
+    /// Play `traj` as `robot` (the profile the player is told; the emulator keeps its own)
+    /// with `opts`, until it ends or `stop` is set; `on_music` sees the music's t = 0.
+    pub fn play_as(
+        &mut self,
+        robot: &Robot,
+        traj: &Trajectory,
+        opts: PlayOptions,
+        stop: &AtomicBool,
+        on_music: &mut dyn FnMut(Duration),
+    ) -> Run {
+        let mut music_t0 = None;
+        let report = Player::new(self.bus.as_mut(), robot, traj, opts, self.clock.as_ref())
+            .and_then(|p| {
+                p.run(traj, stop, &mut |t| {
+                    music_t0 = Some(t);
+                    on_music(t)
+                })
+            });
+        Run { report, music_t0 }
+    }
+
+    /// Play `traj` on the rig's own profile to its end.
+    pub fn play(&mut self, traj: &Trajectory, opts: PlayOptions) -> Run {
+        let robot = self.robot.clone();
+        self.play_as(&robot, traj, opts, &AtomicBool::new(false), &mut |_| {})
+    }
+
+    /// Every goal the emulator received for `motor_id`: (clock time s, ticks).
+    pub fn goals_of(&self, motor_id: u8) -> Vec<(f64, i32)> {
+        self.emu
+            .state()
+            .goals
+            .iter()
+            .filter(|g| g.motor_id == motor_id)
+            .map(|g| (g.t.as_secs_f64(), g.ticks))
+            .collect()
+    }
+}
+
+/// An emulator serving hand-made servos on `protocol`, and a 1 Mbaud bus to it.
+pub fn bus_of(protocol: Protocol, servos: Vec<VirtualServo>) -> (Emulator, Box<dyn ServoBus>) {
+    let emu = Emulator::start(
+        servos,
+        vec![],
+        EmulatorOptions {
+            protocol,
+            wire_baud: None,
+        },
+        Arc::new(RealClock::new()),
+    )
+    .unwrap();
+    let mut opts = BusOptions::new(1_000_000);
+    opts.response_timeout = Duration::from_millis(60);
+    let bus = bus::open(protocol, std::path::Path::new(emu.path()), opts).unwrap();
+    (emu, bus)
+}
 
 pub fn robot(name: &str) -> Robot {
     Robot::load(name).unwrap()
