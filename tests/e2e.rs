@@ -279,3 +279,98 @@ fn bad_inputs_fail_cleanly_with_a_named_problem() {
         assert_clean(&dir, "o");
     }
 }
+
+/// `validate` runs every song × genre × robot, and every failed run says why.
+#[test]
+fn validate_runs_the_grid_and_gives_reasons() {
+    let dir = scratch("validate");
+    let o = dancebot(
+        &[
+            "--json", "validate", "--demo", "--genre", "popping", "kun", "--robot", "sts18",
+            "--csv", "runs.csv",
+        ],
+        &dir,
+    );
+    // 0 all passed, 2 some failed; 1 (an error) is a bug here.
+    assert!(matches!(o.status.code(), Some(0) | Some(2)), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("validate --json");
+    assert_eq!(v["runs"], 2);
+    let rows = v["rows"].as_array().unwrap();
+    let genres: Vec<&str> = rows.iter().map(|r| r["genre"].as_str().unwrap()).collect();
+    assert_eq!(genres, ["Popping", "Kun"], "{v}");
+    let failed = rows.iter().filter(|r| r["passed"] == false).count();
+    assert_eq!(v["failed"], failed);
+    assert_eq!(o.status.code(), Some(if failed == 0 { 0 } else { 2 }));
+    for r in rows {
+        assert_eq!(r["generator"], "choreo");
+        let reasons = r["failures"].as_array().unwrap();
+        // A pass has no failure lines, a fail at least one (an error carries its message).
+        assert_eq!(
+            r["passed"] == true,
+            reasons.is_empty() && r["error"].is_null(),
+            "{r}"
+        );
+    }
+    let csv = std::fs::read_to_string(dir.join("runs.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    assert!(csv.lines().next().unwrap().contains("failures"));
+}
+
+#[test]
+fn demo_dance_with_a_port_plays_on_the_emulator_within_limits() {
+    let dir = scratch("dance-port");
+    let robot = Robot::load("sts18").unwrap();
+    let emu = Emulator::for_robot(&robot, vec![], None, Arc::new(RealClock::new())).unwrap();
+    let o = dancebot(
+        &[
+            "dance",
+            "--demo",
+            "--genre",
+            "hiphop",
+            "--robot",
+            "sts18",
+            "--out",
+            "d",
+            "--no-animation",
+            "--port",
+            emu.path(),
+            "--yes",
+        ],
+        &dir,
+    );
+    let out = text(&o);
+    let traj = dancebot_retarget::Trajectory::load_json(&dir.join("d/trajectory.json")).unwrap();
+    let st = emu.state();
+    for j in &robot.joints {
+        let goals: Vec<i32> = st
+            .goals
+            .iter()
+            .filter(|g| g.motor_id == j.motor_id)
+            .map(|g| g.ticks)
+            .collect();
+        assert!(!goals.is_empty(), "servo {} got no goal\n{out}", j.motor_id);
+        let (a, b) = (
+            j.rad_to_ticks(j.limits_rad.0),
+            j.rad_to_ticks(j.limits_rad.1),
+        );
+        let (lo, hi) = (a.min(b), a.max(b));
+        assert!(
+            goals.iter().all(|&g| g >= lo && g <= hi),
+            "servo {} left its limits {lo}..{hi}\n{out}",
+            j.motor_id
+        );
+        match o.status.code() {
+            // The whole dance at ~50 Hz, ramp-in included.
+            Some(0) => assert!(
+                goals.len() >= (traj.duration_s() * 50.0) as usize,
+                "servo {} got {} goals\n{out}",
+                j.motor_id,
+                goals.len()
+            ),
+            // play's default 5 ms status timeout can lose a reply on a loaded VM: that
+            // must end in a logged safe stop, never a crash.
+            Some(1) => assert!(out.contains("stopped: servo"), "{out}"),
+            _ => panic!("{out}"),
+        }
+    }
+}

@@ -87,6 +87,8 @@ pub struct DanceSummary {
     pub tempo_bpm: f64,
     pub beats: usize,
     pub passed: bool,
+    /// Why the gate failed, one line per criterion; empty when it passed.
+    pub failures: Vec<String>,
     pub retarget: dancebot_retarget::RetargetReport,
     pub check: dancebot_sim::Report,
     pub files: Vec<PathBuf>,
@@ -166,8 +168,22 @@ pub fn run_job(job: &Job, dir: &Path, progress: &ProgressBar) -> Result<DanceSum
             job.robot,
         )?);
     }
-    let passed =
-        report.passed && out.report.limit_violations == 0 && out.report.speed_violations == 0;
+    // The gate: the check's own criteria, plus the retargeter's hard constraints (a
+    // violation there means its safety net failed, which no check may wave through).
+    let mut failures = report.failures.clone();
+    if out.report.limit_violations > 0 {
+        failures.push(format!(
+            "{} joint-limit violations in the trajectory",
+            out.report.limit_violations
+        ));
+    }
+    if out.report.speed_violations > 0 {
+        failures.push(format!(
+            "{} servo-speed violations in the trajectory",
+            out.report.speed_violations
+        ));
+    }
+    let passed = report.passed && failures.is_empty();
     let mut summary = DanceSummary {
         music: job.source.label(),
         genre,
@@ -176,6 +192,7 @@ pub fn run_job(job: &Job, dir: &Path, progress: &ProgressBar) -> Result<DanceSum
         tempo_bpm: song.tempo_bpm,
         beats: song.beat_times_s.len(),
         passed,
+        failures,
         retarget: out.report,
         check: report,
         files,
@@ -378,7 +395,7 @@ fn print_summary(s: &DanceSummary, out: &Path) {
         c.foot_slip_mm_max,
         opt(c.torque_saturation_fraction)
     );
-    for f in &c.failures {
+    for f in &s.failures {
         println!("            - {f}");
     }
     println!(

@@ -56,6 +56,8 @@ pub struct Row {
     pub violations: usize,
     pub tracking_deg_max: f64,
     pub seconds: f64,
+    /// Why the check failed (the report's failure lines); empty when it passed.
+    pub failures: Vec<String>,
     pub error: Option<String>,
 }
 
@@ -158,6 +160,7 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                             + s.retarget.accel_violations,
                         tracking_deg_max: s.retarget.tracking_error_deg_max,
                         seconds: s.seconds,
+                        failures: s.failures.clone(),
                         error: None,
                     },
                     Err(e) => Row {
@@ -176,6 +179,7 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                         violations: 0,
                         tracking_deg_max: f64::NAN,
                         seconds: t0.elapsed().as_secs_f64(),
+                        failures: Vec::new(),
                         error: Some(format!("{e:#}")),
                     },
                 };
@@ -223,11 +227,11 @@ fn sanitize(s: &str) -> String {
 }
 
 fn to_csv(rows: &[Row]) -> String {
-    let mut s = String::from("music,genre,robot,generator,passed,fell,slip_mm_max,violations,tracking_deg_max,seconds,error\n");
+    let mut s = String::from("music,genre,robot,generator,passed,fell,slip_mm_max,violations,tracking_deg_max,seconds,failures,error\n");
     for r in rows {
         let q = |v: &str| format!("\"{}\"", v.replace('"', "\"\""));
         s += &format!(
-            "{},{},{},{},{},{},{:.3},{},{:.3},{:.2},{}\n",
+            "{},{},{},{},{},{},{:.3},{},{:.3},{:.2},{},{}\n",
             q(&r.music),
             q(&r.genre),
             q(&r.robot),
@@ -238,6 +242,7 @@ fn to_csv(rows: &[Row]) -> String {
             r.violations,
             r.tracking_deg_max,
             r.seconds,
+            q(&r.failures.join("; ")),
             q(r.error.as_deref().unwrap_or(""))
         );
     }
@@ -283,6 +288,9 @@ fn print_table(rows: &[Row]) {
         );
         if let Some(e) = &r.error {
             println!("    {e}");
+        }
+        for f in &r.failures {
+            println!("    {f}");
         }
     }
     let failed = rows.iter().filter(|r| !r.passed).count();
