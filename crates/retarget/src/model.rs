@@ -292,11 +292,14 @@ fn check_inertia(i: &Matrix3<f64>) -> Result<(), String> {
     Ok(())
 }
 
-/// Capsules per collision shape: cylinders and capsules map exactly, a sphere is a
-/// zero-length capsule; a box becomes one capsule along its longest side (radius: the
-/// larger remaining half-extent), or, for a flat plate like a sole (width more than twice
-/// its thickness), two thin capsules along its long edges. Meshes are skipped (this
-/// project ships simple shapes).
+/// Capsules per collision shape, never much smaller than the shape (MuJoCo collides the
+/// shapes themselves): a capsule maps exactly; a cylinder's capsule reaches half a radius
+/// past each flat end so its rim sticks out by at most 0.12 r; a sphere is a zero-length
+/// capsule; a box becomes one capsule along its longest side (radius: the larger
+/// remaining half-extent) plus four thin ones along its long edges, so its corners stick
+/// out by at most a fifth of its thickness; a flat plate like a sole (width more than
+/// twice its thickness) becomes two thin capsules along its long edges. Meshes are
+/// skipped (this project ships simple shapes).
 fn capsules_of(g: &urdf_rs::Geometry, link_from_shape: &Isometry3<f64>) -> Vec<Capsule> {
     let cap = |axis: Vector3<f64>, half: f64, center: Vector3<f64>, radius: f64| Capsule {
         a: link_from_shape * Point3::from(center - axis * half),
@@ -304,11 +307,18 @@ fn capsules_of(g: &urdf_rs::Geometry, link_from_shape: &Isometry3<f64>) -> Vec<C
         radius,
     };
     match g {
-        urdf_rs::Geometry::Cylinder { radius, length }
-        | urdf_rs::Geometry::Capsule { radius, length } => {
+        urdf_rs::Geometry::Capsule { radius, length } => {
             vec![cap(
                 Vector3::z(),
                 (length / 2.0 - radius).max(0.0),
+                Vector3::zeros(),
+                *radius,
+            )]
+        }
+        urdf_rs::Geometry::Cylinder { radius, length } => {
+            vec![cap(
+                Vector3::z(),
+                (length / 2.0 - radius / 2.0).max(0.0),
                 Vector3::zeros(),
                 *radius,
             )]
@@ -336,7 +346,14 @@ fn capsules_of(g: &urdf_rs::Geometry, link_from_shape: &Isometry3<f64>) -> Vec<C
                 ]
             } else {
                 let r = s[w] / 2.0;
-                vec![cap(unit(l), (s[l] / 2.0 - r).max(0.0), Vector3::zeros(), r)]
+                let mut out = vec![cap(unit(l), (s[l] / 2.0 - r).max(0.0), Vector3::zeros(), r)];
+                let rho = s[h] / 8.0;
+                let half = (s[l] / 2.0 - rho).max(0.0);
+                for (a, b) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                    let c = unit(w) * (a * (s[w] / 2.0 - rho)) + unit(h) * (b * (s[h] / 2.0 - rho));
+                    out.push(cap(unit(l), half, c, rho));
+                }
+                out
             }
         }
         urdf_rs::Geometry::Mesh { .. } => Vec::new(),

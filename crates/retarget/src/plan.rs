@@ -21,6 +21,10 @@ pub(crate) struct PlanKnobs {
     /// and after it to move it back.
     pub lead: usize,
     pub lag: usize,
+    /// Frames the COM rests over the stance foot before a lift and after a touch-down
+    /// (part of `lead` / `lag`): a servo-driven robot is compliant and lags the planned
+    /// weight shift, so it needs time to settle before its support shrinks to one foot.
+    pub dwell: usize,
 }
 
 /// Re-detects contacts for the robot: the robot never has both feet in the air, lifts a
@@ -84,13 +88,16 @@ pub(crate) fn detect_swings(h: &[HFrame], k: &PlanKnobs) -> Vec<Swing> {
         if let Some(prev) = out.last() {
             let gap = s.start as isize - prev.end as isize - 1;
             // Between lifts of opposite feet the weight goes straight from one stance foot
-            // to the other (one minimum-jerk ramp over the whole gap), so a gap of two
-            // thirds of lag + lead is enough; where even that moves the zero-moment point
-            // out of the feet, the solve's ZMP check attenuates or cancels the step.
+            // to the other: a dwell on each foot and one minimum-jerk ramp over twice the
+            // mid-to-foot distance, which needs √2 times the single shift for the same
+            // peak acceleration (the ZMP excursion is proportional to d/T²); where even
+            // that moves the zero-moment point out of the feet, the solve's ZMP check
+            // attenuates or cancels the step.
             let need = if prev.side == s.side {
                 k.min_stance
             } else {
-                (k.lead + k.lag) * 2 / 3
+                let shift = (k.lead + k.lag).saturating_sub(2 * k.dwell) as f64 / 2.0;
+                2 * k.dwell + (shift * std::f64::consts::SQRT_2).ceil() as usize
             };
             if gap < need as isize {
                 continue;
@@ -123,6 +130,10 @@ pub(crate) struct Plan {
     pub heading: Vec<f64>,
     /// Human support centre and heading, for the sway signal.
     pub human_support: Vec<Point2<f64>>,
+    /// How much of the human's sway the COM follows (1 away from steps, 0 while the COM
+    /// rests over a stance foot, minimum-jerk in between), so a weight shift is exactly
+    /// the planned ramp and not the ramp plus the human's own lean.
+    pub sway_weight: Vec<f64>,
 }
 
 pub(crate) struct StepKnobs<'a> {
@@ -137,6 +148,7 @@ pub(crate) struct StepKnobs<'a> {
     pub smooth_sigma_frames: f64,
     pub lead: usize,
     pub lag: usize,
+    pub dwell: usize,
 }
 
 fn min_jerk(s: f64) -> f64 {
@@ -230,10 +242,15 @@ pub(crate) fn build(h: &[HFrame], swings: &[Swing], k: &StepKnobs) -> Plan {
     let mut human_raw: Vec<Point2<f64>> = (0..n)
         .map(|t| Point2::from((h[t].ankle[0].xy().coords + h[t].ankle[1].xy().coords) / 2.0))
         .collect();
-    let mut held: Vec<Option<Point2<f64>>> = (0..n)
+    // Held values: the middle of both feet (full sway) away from steps, the stance foot
+    // (no sway) from `dwell` frames before a lift to `dwell` frames after touch-down, free
+    // (ramped) in the rest of the lead and lag windows. Windows first, then every held
+    // stance, so a later window never frees an earlier swing's frames.
+    let mut held: Vec<Option<(Point2<f64>, f64)>> = (0..n)
         .map(|t| {
-            Some(Point2::from(
-                (feet[t][0].xy.coords + feet[t][1].xy.coords) / 2.0,
+            Some((
+                Point2::from((feet[t][0].xy.coords + feet[t][1].xy.coords) / 2.0),
+                1.0,
             ))
         })
         .collect();
@@ -243,18 +260,24 @@ pub(crate) fn build(h: &[HFrame], swings: &[Swing], k: &StepKnobs) -> Plan {
         let hi = (sw.end + k.lag).min(n - 1);
         for t in lo..=hi {
             human_raw[t] = h[t].ankle[b].xy();
-            held[t] = if t >= sw.start && t <= sw.end {
-                Some(feet[t][b].xy)
-            } else {
-                None
-            };
+            held[t] = None;
+        }
+    }
+    for sw in swings {
+        let b = 1 - sw.side;
+        let lo = sw.start.saturating_sub(k.dwell.min(k.lead));
+        let hi = (sw.end + k.dwell.min(k.lag)).min(n - 1);
+        for t in lo..=hi {
+            held[t] = Some((feet[t][b].xy, 0.0));
         }
     }
     let mut support: Vec<Point2<f64>> = Vec::with_capacity(n);
+    let mut sway_weight: Vec<f64> = Vec::with_capacity(n);
     let mut t = 0;
     while t < n {
-        if let Some(p) = held[t] {
+        if let Some((p, w)) = held[t] {
             support.push(p);
+            sway_weight.push(w);
             t += 1;
             continue;
         }
@@ -269,12 +292,13 @@ pub(crate) fn build(h: &[HFrame], swings: &[Swing], k: &StepKnobs) -> Plan {
             (Some(f), Some(g)) => (f, g),
             (Some(f), None) => (f, f),
             (None, Some(g)) => (g, g),
-            (None, None) => (Point2::origin(), Point2::origin()),
+            (None, None) => ((Point2::origin(), 1.0), (Point2::origin(), 1.0)),
         };
         let len = (t - a + 1) as f64;
         for i in a..t {
             let m = min_jerk((i + 1 - a) as f64 / len);
-            support.push(from + (to - from) * m);
+            support.push(from.0 + (to.0 - from.0) * m);
+            sway_weight.push(from.1 + (to.1 - from.1) * m);
         }
     }
     let human_support = smooth_points(&human_raw, k.smooth_sigma_frames);
@@ -294,6 +318,7 @@ pub(crate) fn build(h: &[HFrame], swings: &[Swing], k: &StepKnobs) -> Plan {
         support,
         heading,
         human_support,
+        sway_weight,
     }
 }
 

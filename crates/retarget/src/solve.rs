@@ -54,12 +54,29 @@ pub struct RetargetOptions {
     pub smoothing_s: f64,
     /// Nominal knee bend: the base sits this fraction of the leg length below straight legs.
     pub crouch: f64,
+    /// Copy the human's steps (single-support phases). Off by default: replayed open loop
+    /// on position servos (MuJoCo with the servos' identified gains), the robot lags a
+    /// weight shift by ~0.1 s, overshoots it, and in single support tips over the stance
+    /// foot's edge or lets it creep (issue 7's clip runs: 11 of 12 fell, every fall in the
+    /// first single-support phase). With both feet planted the robot follows the human's
+    /// sway, squats and turns of the upper body. A player with balance feedback can turn
+    /// this on.
+    pub steps: bool,
     /// Shortest foot lift the robot copies (s); shorter ones keep the foot planted.
     pub min_swing_s: f64,
     /// Shortest touch between two lifts of the same foot (s).
     pub min_stance_s: f64,
     /// Time to shift the weight onto the stance foot before a lift and back after (s).
     pub weight_shift_s: f64,
+    /// Time the COM rests over the stance foot before a lift and after a touch-down (s).
+    pub dwell_s: f64,
+    /// The COM target following the human's sway keeps this far inside the support
+    /// polygon (m); the hard limit is `com_margin_m`.
+    pub sway_margin_m: f64,
+    /// Low-pass on the sway the COM follows (Gaussian σ, s).
+    pub sway_smoothing_s: f64,
+    /// Fraction of the human's (leg-scaled) sway the COM follows.
+    pub sway_gain: f64,
     /// Beat times (s) to mark in the trajectory.
     pub beats_s: Vec<f64>,
     /// Name of the motion, for the trajectory's provenance.
@@ -79,9 +96,14 @@ impl Default for RetargetOptions {
             min_link_distance_m: 0.01,
             smoothing_s: 0.04,
             crouch: 0.08,
+            steps: false,
             min_swing_s: 0.25,
             min_stance_s: 0.2,
-            weight_shift_s: 0.45,
+            weight_shift_s: 1.0,
+            dwell_s: 0.3,
+            sway_margin_m: 0.035,
+            sway_smoothing_s: 0.2,
+            sway_gain: 0.75,
             beats_s: Vec::new(),
             source: String::new(),
         }
@@ -112,6 +134,10 @@ impl RetargetOptions {
         check("min_swing_s", self.min_swing_s, 0.0, 5.0)?;
         check("min_stance_s", self.min_stance_s, 0.0, 5.0)?;
         check("weight_shift_s", self.weight_shift_s, 0.05, 2.0)?;
+        check("dwell_s", self.dwell_s, 0.0, 2.0)?;
+        check("sway_margin_m", self.sway_margin_m, 0.0, 0.1)?;
+        check("sway_smoothing_s", self.sway_smoothing_s, 0.0, 1.0)?;
+        check("sway_gain", self.sway_gain, 0.0, 1.0)?;
         if let Some(b) = self.beats_s.iter().find(|b| !b.is_finite() || **b < 0.0) {
             return Err(RetargetError::Option {
                 option: "beats_s".into(),
@@ -524,11 +550,15 @@ pub fn retarget(
     let knobs = PlanKnobs {
         min_swing: frames(o.min_swing_s).max(1),
         min_stance: frames(o.min_stance_s),
-        lead: frames(o.weight_shift_s).max(1),
-        lag: frames(o.weight_shift_s).max(1),
+        lead: frames(o.weight_shift_s + o.dwell_s).max(1),
+        lag: frames(o.weight_shift_s + o.dwell_s).max(1),
+        dwell: frames(o.dwell_s),
     };
     let mut swings: Vec<Swing> = plan::detect_swings(&h, &knobs);
     let detected_steps = swings.len();
+    if !o.steps {
+        swings.clear();
+    }
     let psi_h: Vec<f64> = {
         let c: Vec<f64> = h
             .iter()
@@ -573,6 +603,7 @@ pub fn retarget(
                 smooth_sigma_frames: (0.06 * fps).max(1.0),
                 lead: knobs.lead,
                 lag: knobs.lag,
+                dwell: knobs.dwell,
             },
         );
         // Targets for every frame first, so base height can be smoothed over the clip.
@@ -581,22 +612,61 @@ pub fn retarget(
         let mut targets = Vec::with_capacity(n);
         let mut xys = Vec::with_capacity(n);
         let mut zs = Vec::with_capacity(n);
+        // The human's sway, low-passed below the robot's own sway resonance: a servo-held
+        // robot is compliant (MuJoCo with the identified gains lags the plan by ~0.1 s
+        // and overshoots it), so faster sway only rocks it off its feet.
+        let mut sway_x = Vec::with_capacity(n);
+        let mut sway_y = Vec::with_capacity(n);
         for t in 0..n {
-            let a = alpha[t];
-            let rot = base_rotation(&h[t].torso, psi_h[t], p.heading[t], a, setup.has_yaw);
-            let drop = (hm.stand_pelvis_height - pelvis_h[t]).max(0.0) * leg_scale;
-            let mut z = (setup.z_nominal - a * drop)
-                .max(setup.z_straight - 0.35 * robot.proportions.leg_length_m);
-            let poly = support_polygon(&setup, &p.feet[t], p.stance[t]);
             let sway_h = Rotation2::new(-psi_h[t]) * (h[t].pelvis.xy() - p.human_support[t]);
             let mut sway = Rotation2::new(p.heading[t]) * sway_h * leg_scale;
             let cap = 0.5 * robot.proportions.leg_length_m;
             if sway.norm() > cap {
                 sway *= cap / sway.norm();
             }
-            let com_target =
-                project_inside(&poly, &(p.support[t] + sway * a), o.com_margin_m + 0.003);
-            let xy = com_target.coords + offsets[t];
+            let sway = sway * (o.sway_gain * alpha[t] * p.sway_weight[t]);
+            sway_x.push(sway.x);
+            sway_y.push(sway.y);
+        }
+        let sigma = (o.sway_smoothing_s * fps).max(0.5);
+        let (sway_x, sway_y) = (plan::smooth(&sway_x, sigma), plan::smooth(&sway_y, sigma));
+        for t in 0..n {
+            let a = alpha[t];
+            let rot = base_rotation(&h[t].torso, psi_h[t], p.heading[t], a, setup.has_yaw);
+            let poly = support_polygon(&setup, &p.feet[t], p.stance[t]);
+            let sway = Vector2::new(sway_x[t], sway_y[t]);
+            // The target keeps well inside the feet (`sway_margin_m`), the hard COM margin
+            // is what the check enforces.
+            let margin = o.sway_margin_m.max(o.com_margin_m + 0.003);
+            let com_target = project_inside(&poly, &(p.support[t] + sway), margin);
+            rots.push(rot);
+            polys.push(poly);
+            targets.push(com_target);
+        }
+        // Projection leaves kinks where the target slides along the margin: smooth them out
+        // (a short window), then put the target back inside the hard margin.
+        let tx = plan::smooth(
+            &targets.iter().map(|p| p.x).collect::<Vec<_>>(),
+            sigma / 2.0,
+        );
+        let ty = plan::smooth(
+            &targets.iter().map(|p| p.y).collect::<Vec<_>>(),
+            sigma / 2.0,
+        );
+        for t in 0..n {
+            targets[t] = project_inside(
+                &polys[t],
+                &Point2::new(tx[t], ty[t]),
+                o.com_margin_m + 0.003,
+            );
+        }
+        for t in 0..n {
+            let a = alpha[t];
+            let rot = rots[t];
+            let drop = (hm.stand_pelvis_height - pelvis_h[t]).max(0.0) * leg_scale;
+            let mut z = (setup.z_nominal - a * drop)
+                .max(setup.z_straight - 0.35 * robot.proportions.leg_length_m);
+            let xy = targets[t].coords + offsets[t];
             // Keep both legs within reach: cap the base height over each foot's ankle.
             for s in 0..2 {
                 let foot = setup.foot_link_pose(s, &p.feet[t][s]);
@@ -605,9 +675,6 @@ pub fn retarget(
                 let d = Vector2::new(xy.x + hip.x - ankle.x, xy.y + hip.y - ankle.y).norm();
                 z = z.min(ankle.z - hip.z + (setup.reach[s].powi(2) - d * d).max(0.0).sqrt());
             }
-            rots.push(rot);
-            polys.push(poly);
-            targets.push(com_target);
             xys.push(xy);
             zs.push(z);
         }
@@ -772,15 +839,46 @@ pub fn retarget(
             row
         })
         .collect();
-    // Pushing arms clear can make them too fast and the net can bring them back into
-    // contact: alternate a few times (the net only touches what breaks a bound).
+    // Pushing arms clear frame by frame makes them jerk, and the safety net then pulls them
+    // back into contact. So each round pushes every frame, spreads each arm joint's push
+    // over its neighbourhood (the largest push within ±0.12 s, then a Gaussian of half
+    // that, which keeps the peak), adds it, and lets the net bound the result; rounds
+    // repeat while any frame is still too close.
+    let arm_dofs: Vec<usize> = setup.arms[0]
+        .dofs
+        .iter()
+        .chain(&setup.arms[1].dofs)
+        .copied()
+        .collect();
+    let spread = frames(0.12).max(1);
     let mut net_frames = 0;
-    for _ in 0..5 {
-        for row in qs.iter_mut() {
+    for round in 0..8 {
+        let mut pushed = qs.clone();
+        for row in pushed.iter_mut() {
             push_arms_clear(&setup, &Isometry3::identity(), row);
         }
+        let mut moved = false;
+        for &d in &arm_dofs {
+            let delta: Vec<f64> = (0..n).map(|t| pushed[t][d] - qs[t][d]).collect();
+            if delta.iter().all(|v| v.abs() < 1e-6) {
+                continue;
+            }
+            moved = true;
+            let widest: Vec<f64> = (0..n)
+                .map(|t| {
+                    delta[t.saturating_sub(spread)..(t + spread + 1).min(n)]
+                        .iter()
+                        .cloned()
+                        .fold(0.0, |a: f64, v| if v.abs() > a.abs() { v } else { a })
+                })
+                .collect();
+            let smooth = plan::smooth(&widest, spread as f64 / 2.0);
+            for t in 0..n {
+                qs[t][d] = (qs[t][d] + smooth[t]).clamp(setup.lo[d], setup.hi[d]);
+            }
+        }
         net_frames = safety_net(&mut qs, &b);
-        if net_frames == 0 {
+        if !moved || (round >= 1 && net_frames == 0 && !too_close(&setup, &qs)) {
             break;
         }
     }
@@ -932,6 +1030,23 @@ fn push_arms_clear(setup: &Setup, base: &Isometry3<f64>, q: &mut [f64]) {
         };
         ik::solve(m, &setup.arms[s], &goal, q, &lim, 4);
     }
+}
+
+/// Whether any frame has an arm capsule closer to the body than the minimum distance.
+fn too_close(setup: &Setup, qs: &[Vec<f64>]) -> bool {
+    let Some(col) = &setup.collider else {
+        return false;
+    };
+    qs.iter().any(|q| {
+        let poses = setup.robot.model.fk(&Isometry3::identity(), q);
+        col.pairs.iter().any(|&(i, j)| {
+            let (li, lj) = (col.caps[i].link, col.caps[j].link);
+            let arm = |l: usize| setup.arm_links[0][l] || setup.arm_links[1][l];
+            (arm(li) || arm(lj))
+                && crate::collide::distance(&col.caps[i], &col.caps[j], &poses).0
+                    < setup.min_distance
+        })
+    })
 }
 
 fn smooth_vec2(v: &[Vector2<f64>], sigma: f64) -> Vec<Vector2<f64>> {

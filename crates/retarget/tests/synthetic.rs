@@ -63,8 +63,11 @@ fn fast_arms_are_attenuated_locally_not_sped_up() {
 
 #[test]
 fn steps_keep_planted_feet_fixed_and_balance_over_the_stance_foot() {
+    // Steps are opt-in, and a weight shift takes 1 s plus a 0.3 s rest either side, so
+    // the steps come every 3 s.
     let d = Dance {
-        step_every_s: 1.2,
+        seconds: 12.0,
+        step_every_s: 3.0,
         step_s: 0.45,
         step_m: 0.15,
         arm_amp: 0.3,
@@ -72,9 +75,13 @@ fn steps_keep_planted_feet_fixed_and_balance_over_the_stance_foot() {
         squat_m: 0.03,
         ..Default::default()
     };
+    let o = RetargetOptions {
+        steps: true,
+        ..RetargetOptions::default()
+    };
     for name in ["op3", "sts18"] {
         let r = Robot::load(name).unwrap();
-        let out = retarget(&clip(&d), &r, &RetargetOptions::default()).unwrap();
+        let out = retarget(&clip(&d), &r, &o).unwrap();
         let rep = &out.report;
         assert_safe(rep, name);
         assert!(rep.steps_detected >= 2, "{name}: {rep:?}");
@@ -87,6 +94,23 @@ fn steps_keep_planted_feet_fixed_and_balance_over_the_stance_foot() {
         assert!(rep.com_margin_min_m >= 0.0, "{name}: {rep:?}");
         assert!(rep.ground_penetration_mm_max <= 1.0, "{name}: {rep:?}");
     }
+}
+
+#[test]
+fn by_default_the_feet_stay_planted_through_the_humans_steps() {
+    let d = Dance {
+        seconds: 12.0,
+        step_every_s: 3.0,
+        step_s: 0.45,
+        step_m: 0.15,
+        ..Default::default()
+    };
+    let r = Robot::load("op3").unwrap();
+    let out = retarget(&clip(&d), &r, &RetargetOptions::default()).unwrap();
+    assert!(out.report.steps_detected >= 2, "{:?}", out.report);
+    assert_eq!(out.report.steps_kept, 0);
+    assert!(out.trajectory.stance.iter().all(|s| s[0] && s[1]));
+    assert!(out.report.foot_slip_mm_max <= 5.0);
 }
 
 #[test]

@@ -20,12 +20,11 @@ fn clips() -> Vec<PathBuf> {
     out
 }
 
-// Ignored while the retargeter's output tips the robots over: on 2026-12-12 11 of the 12
-// (clip, robot) runs fell in MuJoCo, and the built-in ZMP margin flagged 10 of those 11.
-// That is the retargeter's acceptance bar; run it with
-// `cargo test --release -p dancebot-sim --test main clips -- --ignored --nocapture`.
+// The retargeter's acceptance bar in physics: no fall, stance slip <= 5 mm, no self-contact
+// (the MuJoCo report fails on any), on every shared clip and both robots. Debug builds run
+// it too, slowly; `cargo test --release -p dancebot-sim --test main clips -- --nocapture`
+// prints one line per run.
 #[test]
-#[ignore = "fails until the retargeter keeps the ZMP inside the feet (see the sim report)"]
 fn every_real_clip_on_both_robots_passes_both_checks() {
     let mj = mujoco_or_skip("every_real_clip_passes_mujoco");
     let mut failures = Vec::new();
@@ -62,7 +61,11 @@ fn every_real_clip_on_both_robots_passes_both_checks() {
                     r.realtime_factor,
                     r.failures
                 );
-                if !r.passed || r.fell != Some(false) || r.foot_slip_mm_max > 5.0 {
+                if !r.passed
+                    || r.fell != Some(false)
+                    || r.foot_slip_mm_max > 5.0
+                    || r.self_collision_contacts > 0
+                {
                     failures.push(format!("{clip_name} on {name}: mujoco: {:?}", r.failures));
                 }
             }
