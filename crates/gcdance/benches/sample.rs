@@ -45,6 +45,13 @@ fn forward_flops(c: &ModelConfig) -> f64 {
         + mm(l, COND_HAND_WIDTH as f64, c.cond_feature_dim as f64)
 }
 
+/// `/proc/loadavg`'s 1/5/15-minute figures: timings on a shared VM depend on them.
+fn loadavg() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
+}
+
 fn best_of<F: FnMut()>(n: usize, mut f: F) -> f64 {
     let mut best = f64::INFINITY;
     for _ in 0..n {
@@ -57,10 +64,13 @@ fn best_of<F: FnMut()>(n: usize, mut f: F) -> f64 {
 
 fn main() {
     let dev = Device::Cpu;
-    let threads = std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| "default".into());
+    let threads = std::env::var("CANDLE_NUM_THREADS")
+        .or_else(|_| std::env::var("RAYON_NUM_THREADS"))
+        .unwrap_or_else(|_| "default".into());
     println!(
-        "candle CPU backend, threads: {threads} (available parallelism {:?})",
-        std::thread::available_parallelism()
+        "candle CPU backend, threads: {threads} (available parallelism {:?}); load average at start: {}",
+        std::thread::available_parallelism(),
+        loadavg()
     );
 
     // Matmul peak: the shapes the model runs (240×512 · 512×1536 = the batched q/k/v
@@ -109,9 +119,22 @@ fn main() {
         s1,
         fl / s1 / 1e9
     );
+    // The sampler's step: condition prepared once, per step only x and t change.
+    let prep = model.prepare_guided(&cond, &text).unwrap();
     let sb = best_of(3, || {
-        model.guided_forward(&x, &cond, &t, &text, 2.7).unwrap();
+        model.guided_prepared(&x, &t, &prep, 2.7).unwrap();
     });
+    let su = best_of(3, || {
+        model
+            .guided_forward_uncached(&x, &cond, &t, &text, 2.7)
+            .unwrap();
+    });
+    println!(
+        "guided step, batched: with the step-invariant memory cached {:.3} s vs recomputed every step {:.3} s -> x{:.2}",
+        sb,
+        su,
+        su / sb
+    );
     let ss = best_of(3, || {
         model
             .guided_forward_sequential(&x, &cond, &t, &text, 2.7)
@@ -129,8 +152,9 @@ fn main() {
         let b = 4usize;
         let (xb, cb, tb) = mk(b);
         let tt = vec![500i64; b];
+        let pb = model.prepare_guided(&cb, &tb).unwrap();
         let sw = best_of(2, || {
-            model.guided_forward(&xb, &cb, &tt, &tb, 2.7).unwrap();
+            model.guided_prepared(&xb, &tt, &pb, 2.7).unwrap();
         });
         println!(
             "long-form guided step, {b} windows in one batch: {:.3} s vs {b} x one window {:.3} s -> x{:.2} ({:.1} GFLOP/s)",
@@ -156,9 +180,10 @@ fn main() {
         assert_eq!(out.dims(), &[1, 120, NFEATS]);
         assert_eq!(out.dtype(), DType::F32);
         println!(
-            "one 4-s clip, 50 guided DDIM steps: {:.2} s ({:.1} GFLOP/s effective); official PyTorch on this machine: 15.4 s",
+            "one 4-s clip, 50 guided DDIM steps: {:.2} s ({:.1} GFLOP/s effective); official PyTorch on this machine: 15.4 s; load average now: {}",
             s,
-            100.0 * fl / s / 1e9
+            100.0 * fl / s / 1e9,
+            loadavg()
         );
     }
 }

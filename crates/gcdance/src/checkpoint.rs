@@ -47,29 +47,46 @@ impl Checkpoint {
 
     /// Load onto a device (CPU, or CUDA with the `cuda` feature).
     pub fn load_on(path: &Path, dev: &Device) -> Result<Self, CheckpointError> {
+        Self::load_with_heads(path, None, dev)
+    }
+
+    /// Like [`Checkpoint::load_on`]; `heads` = attention head count for files without
+    /// config metadata (official `.pt`), whose weights cannot tell it (default: the
+    /// official 8). Ignored when the file carries a config.
+    pub fn load_with_heads(
+        path: &Path,
+        heads: Option<usize>,
+        dev: &Device,
+    ) -> Result<Self, CheckpointError> {
         let (tensors, meta) = read_tensors(path)?;
-        Self::from_tensors(path, tensors, meta.get("config").map(String::as_str), dev)
+        let config = config_of(path, &tensors, &meta, heads)?;
+        Self::from_config(path, tensors, config, dev)
     }
 
     /// Build from named tensors. `config_json` = metadata config; when absent (official
-    /// `.pt` files carry none) the official configuration is assumed, after checking the
-    /// layer count and widths against the tensors.
+    /// `.pt` files carry none) the widths and layer count are read from the tensor shapes
+    /// and the official 8 heads are assumed.
     pub fn from_tensors(
         path: &Path,
-        mut tensors: HashMap<String, Tensor>,
+        tensors: HashMap<String, Tensor>,
         config_json: Option<&str>,
         dev: &Device,
     ) -> Result<Self, CheckpointError> {
-        let config = match config_json {
-            Some(j) => ModelConfig::from_json(j).map_err(|source| CheckpointError::Config {
-                path: path.to_path_buf(),
-                source,
-            })?,
-            None => infer_official(&tensors).map_err(|msg| CheckpointError::Weights {
-                path: path.to_path_buf(),
-                msg,
-            })?,
-        };
+        let mut meta = Metadata::new();
+        if let Some(j) = config_json {
+            meta.insert("config".into(), j.to_string());
+        }
+        let config = config_of(path, &tensors, &meta, None)?;
+        Self::from_config(path, tensors, config, dev)
+    }
+
+    /// Build from named tensors and a known config.
+    pub fn from_config(
+        path: &Path,
+        mut tensors: HashMap<String, Tensor>,
+        config: ModelConfig,
+        dev: &Device,
+    ) -> Result<Self, CheckpointError> {
         let genres = match tensors.remove(GenreTable::KEY) {
             Some(t) => {
                 let width = t.dim(1).unwrap_or(0);
@@ -182,16 +199,39 @@ fn read_pt(path: &Path) -> Result<HashMap<String, Tensor>, CheckpointError> {
     ))
 }
 
-/// Official checkpoints carry no config: check the tensors are the official shapes.
-fn infer_official(t: &HashMap<String, Tensor>) -> Result<ModelConfig, String> {
-    let cfg = ModelConfig::official();
-    let w = t.get("network.body_net.input_projection.weight").ok_or(
-        "no tensor network.body_net.input_projection.weight: not a GCDance SeqModel state_dict",
-    )?;
-    if w.dims() != [cfg.latent_dim, crate::config::BODY_FEATS] {
+/// The config of a checkpoint: its metadata when it has one, else inferred from the shapes.
+fn config_of(
+    path: &Path,
+    tensors: &TensorMap,
+    meta: &Metadata,
+    heads: Option<usize>,
+) -> Result<ModelConfig, CheckpointError> {
+    match meta.get("config") {
+        Some(j) => ModelConfig::from_json(j).map_err(|source| CheckpointError::Config {
+            path: path.to_path_buf(),
+            source,
+        }),
+        None => infer_config(tensors, heads).map_err(|msg| CheckpointError::Weights {
+            path: path.to_path_buf(),
+            msg,
+        }),
+    }
+}
+
+/// Official checkpoints carry no config: read latent width, feed-forward width, layer
+/// count, sequence length and condition width from the tensor shapes. The head count only
+/// changes how attention splits the width, so no shape records it: `heads`, else the
+/// official 8.
+pub fn infer_config(t: &TensorMap, heads: Option<usize>) -> Result<ModelConfig, String> {
+    let shape = |k: &str| -> Result<Vec<usize>, String> {
+        t.get(k)
+            .map(|x| x.dims().to_vec())
+            .ok_or_else(|| format!("no tensor {k}: not a GCDance SeqModel state_dict"))
+    };
+    let ip = shape("network.body_net.input_projection.weight")?;
+    if ip.len() != 2 || ip[1] != crate::config::BODY_FEATS {
         return Err(format!(
-            "no config metadata and input_projection is {:?}, not the official [512, 139]",
-            w.dims()
+            "network.body_net.input_projection.weight is {ip:?}, expected [latent_dim, 139]"
         ));
     }
     let layers = (0..)
@@ -201,11 +241,26 @@ fn infer_official(t: &HashMap<String, Tensor>) -> Result<ModelConfig, String> {
             ))
         })
         .count();
-    if layers != cfg.num_layers {
-        return Err(format!(
-            "no config metadata and {layers} decoder layers, not the official 8"
-        ));
+    if layers == 0 {
+        return Err("no decoder layers (network.body_net.seqTransDecoder.stack.0.*)".into());
     }
+    let ff = shape("network.body_net.seqTransDecoder.stack.0.linear1.weight")?[0];
+    let seq = shape("network.body_net.null_cond_embed")?;
+    let cond = shape("cond_hand.weight")?;
+    let official = ModelConfig::official();
+    let cfg = ModelConfig {
+        seq_len: *seq.get(1).ok_or("null_cond_embed is not (1, L, d)")?,
+        latent_dim: ip[0],
+        ff_size: ff,
+        num_layers: layers,
+        num_heads: heads.unwrap_or(official.num_heads),
+        dropout: official.dropout,
+        cond_feature_dim: *cond.get(1).ok_or("cond_hand.weight is not 2-D")?,
+        features: official.features,
+    };
+    cfg.validate().map_err(|e| {
+        format!("no config metadata; config inferred from the shapes is invalid: {e} (give the head count if it is not 8)")
+    })?;
     Ok(cfg)
 }
 
@@ -262,13 +317,20 @@ pub fn convert(
     output: &Path,
     genre_table: Option<&Path>,
 ) -> Result<ConvertSummary, CheckpointError> {
+    convert_with_heads(input, output, genre_table, None)
+}
+
+/// [`convert`] with the head count for inputs without config metadata (see
+/// [`infer_config`]); the written config records it.
+pub fn convert_with_heads(
+    input: &Path,
+    output: &Path,
+    genre_table: Option<&Path>,
+    heads: Option<usize>,
+) -> Result<ConvertSummary, CheckpointError> {
     let (mut tensors, meta) = read_tensors(input)?;
-    let ck = Checkpoint::from_tensors(
-        input,
-        tensors.clone(),
-        meta.get("config").map(String::as_str),
-        &Device::Cpu,
-    )?;
+    let config = config_of(input, &tensors, &meta, heads)?;
+    let ck = Checkpoint::from_config(input, tensors.clone(), config, &Device::Cpu)?;
     let table = match genre_table {
         Some(p) => Some(
             GenreTable::load(p).map_err(|source| CheckpointError::Genre {

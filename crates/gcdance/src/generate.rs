@@ -59,6 +59,19 @@ impl MusicFeatures {
         }
     }
 
+    /// The STFT feature plus Wav2CLIP embeddings of the song's 15 360 Hz samples, computed
+    /// with `encoder` (one embedding per 512 samples; the shortest feature decides the
+    /// frame count, as in the official dataset).
+    pub fn from_song_with_wav2clip(
+        song: &dancebot_music::Song,
+        encoder: &crate::wav2clip::Wav2Clip,
+    ) -> Result<Self, crate::wav2clip::Wav2ClipError> {
+        Ok(MusicFeatures {
+            stft: song.stft_real.clone(),
+            wav2clip: Some(encoder.embed(&song.samples)?),
+        })
+    }
+
     /// Number of frames for a Wav2CLIP width (the shortest feature decides, as the
     /// official dataset does).
     pub fn frames(&self, wav2clip_width: usize) -> usize {
@@ -104,6 +117,12 @@ impl GcDance {
 
     pub fn config(&self) -> &ModelConfig {
         self.model.config()
+    }
+
+    /// Whether the checkpoint's condition includes Wav2CLIP embeddings (the official one
+    /// does: 705 = 512 Wav2CLIP + 193 STFT).
+    pub fn needs_wav2clip(&self) -> bool {
+        self.config().features.contains(&MusicFeature::Wav2clip)
     }
 
     /// Replace the genre table (e.g. a user-supplied CLIP table file).
@@ -164,7 +183,9 @@ impl GcDance {
             None => {
                 return Err(GcDanceError::MissingFeature {
                     feature: MusicFeature::Wav2clip,
-                    hint: " (compute it with Wav2CLIP weights, or allow zeros explicitly)".into(),
+                    hint: " (compute it with the Wav2CLIP encoder from the official Wav2CLIP.pt weights, \
+                           CLI: --wav2clip WAV2CLIP.pt; or explicitly accept zeros, degraded: --zero-wav2clip)"
+                        .into(),
                 })
             }
         };

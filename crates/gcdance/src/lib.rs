@@ -2,7 +2,8 @@
 //!
 //! Owns the SeqModel denoiser (body and hand FiLM transformer decoders), checkpoint
 //! loading, the cosine diffusion schedule with DDIM/DDPM sampling, inpainting and
-//! long-form generation, genre embeddings and the free-text genre classifier.
+//! long-form generation, genre embeddings, the free-text genre classifier and the
+//! Wav2CLIP audio encoder (music features).
 
 pub mod checkpoint;
 pub mod config;
@@ -14,3 +15,4 @@ pub mod model;
 pub mod prng;
 pub mod sample;
 pub mod train;
+pub mod wav2clip;

@@ -5,7 +5,7 @@
 use crate::config::NFEATS;
 use crate::diffusion::{Noise, Schedule};
 use crate::edit::EditMask;
-use crate::model::{SeqModel, GUIDANCE_WEIGHT};
+use crate::model::{Prepared, SeqModel, GUIDANCE_WEIGHT};
 use candle_core::{Result, Tensor};
 use dancebot_motion::rotation::{matrix_to_6d, rotation_6d_to_matrix, slerp};
 use nalgebra::{Rotation3, UnitQuaternion};
@@ -59,20 +59,43 @@ pub struct Constraint<'a> {
     pub mask: &'a EditMask,
 }
 
-fn denoise(
-    model: &SeqModel,
-    x: &Tensor,
-    cond: &Tensor,
-    t: i64,
-    text: &Tensor,
-    w: f64,
-) -> Result<Tensor> {
-    let ts = vec![t; x.dim(0)?];
-    if w == 1.0 {
-        // u + (c − u)·1 = c: skip the unconditional half.
-        model.forward(x, cond, &ts, text, true)
-    } else {
-        model.guided_forward(x, cond, &ts, text, w)
+/// The model with the condition prepared once per sampling run (music/text memory and
+/// its keys/values are the same at every step; see [`SeqModel::prepare`]).
+struct Denoiser<'a> {
+    model: &'a SeqModel,
+    cond: &'a Tensor,
+    text: &'a Tensor,
+    guided: Option<Prepared>,
+    cond_only: Option<Prepared>,
+}
+
+impl<'a> Denoiser<'a> {
+    fn new(model: &'a SeqModel, cond: &'a Tensor, text: &'a Tensor) -> Self {
+        Denoiser {
+            model,
+            cond,
+            text,
+            guided: None,
+            cond_only: None,
+        }
+    }
+
+    fn denoise(&mut self, x: &Tensor, t: i64, w: f64) -> Result<Tensor> {
+        let ts = vec![t; x.dim(0)?];
+        if w == 1.0 {
+            // u + (c − u)·1 = c: skip the unconditional half.
+            if self.cond_only.is_none() {
+                self.cond_only = Some(self.model.prepare(self.cond, self.text, true)?);
+            }
+            let p = self.cond_only.as_ref().expect("prepared above");
+            self.model.forward_prepared(x, &ts, p)
+        } else {
+            if self.guided.is_none() {
+                self.guided = Some(self.model.prepare_guided(self.cond, self.text)?);
+            }
+            let p = self.guided.as_ref().expect("prepared above");
+            self.model.guided_prepared(x, &ts, p, w)
+        }
     }
 }
 
@@ -131,6 +154,7 @@ pub fn sample(
         }
         Ok(x)
     };
+    let mut net = Denoiser::new(model, cond, text);
     match opts.method {
         Method::Ddim { steps, eta } => {
             let pairs = schedule.ddim_pairs(steps);
@@ -142,7 +166,7 @@ pub fn sample(
                 } else {
                     opts.guidance
                 };
-                let out = denoise(model, &x, cond, t, text, w)?;
+                let out = net.denoise(&x, t, w)?;
                 let z = noise.normal(&shape, &dev)?;
                 let (xn, _, _) = schedule.ddim_step(&x, &out, t, t_next, eta, opts.clamp_x0, &z)?;
                 x = constrain(xn, t_next, &mut noise)?;
@@ -155,7 +179,7 @@ pub fn sample(
                 } else {
                     opts.guidance.min(1.0)
                 };
-                let out = denoise(model, &x, cond, t, text, w)?;
+                let out = net.denoise(&x, t, w)?;
                 let z = noise.normal(&shape, &dev)?;
                 let (xn, _) = schedule.ddpm_step(&x, &out, t, opts.clamp_x0, &z)?;
                 x = constrain(xn, t - 1, &mut noise)?;

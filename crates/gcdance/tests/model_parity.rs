@@ -130,8 +130,25 @@ fn full_prng_model_matches_official_outputs() {
             .unwrap(),
         &npy_f32("model/full_prng_out_guided.npy"),
     );
-    println!("full outputs max abs diff: cond {d_cond:.2e} uncond {d_unc:.2e} guided {d_g:.2e}");
-    for d in [d_cond, d_unc, d_g] {
+    // The sampler's path: step-invariant memory prepared once (guided_forward above uses
+    // it too); and the plain uncached batch for comparison.
+    let pc = m.prepare(&cond, &text, true).unwrap();
+    let d_pc = max_abs_diff(
+        &m.forward_prepared(&x, &t, &pc).unwrap(),
+        &npy_f32("model/full_prng_out_cond.npy"),
+    );
+    let pu = m.prepare(&cond, &text, false).unwrap();
+    let d_pu = max_abs_diff(
+        &m.forward_prepared(&x, &t, &pu).unwrap(),
+        &npy_f32("model/full_prng_out_uncond.npy"),
+    );
+    let d_gu = max_abs_diff(
+        &m.guided_forward_uncached(&x, &cond, &t, &text, GUIDANCE_WEIGHT)
+            .unwrap(),
+        &npy_f32("model/full_prng_out_guided.npy"),
+    );
+    println!("full outputs max abs diff: cond {d_cond:.2e} uncond {d_unc:.2e} guided {d_g:.2e}; prepared cond {d_pc:.2e} uncond {d_pu:.2e}; guided uncached {d_gu:.2e}");
+    for d in [d_cond, d_unc, d_g, d_pc, d_pu, d_gu] {
         assert!(d <= 2e-4, "{d}");
     }
 }

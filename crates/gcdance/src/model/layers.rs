@@ -84,9 +84,15 @@ impl Rotary {
 
     /// Rotate x (B, L, d) at positions 0..L.
     pub fn apply(&self, x: &Tensor, ops: Ops) -> Result<Tensor> {
+        self.apply_from(x, 0, ops)
+    }
+
+    /// Rotate x (B, L, d) at positions start..start + L (the time tokens of a cached
+    /// memory sit after the music and text rows).
+    pub fn apply_from(&self, x: &Tensor, start: usize, ops: Ops) -> Result<Tensor> {
         let (b, l, d) = x.dims3()?;
-        let cos = self.cos.narrow(0, 0, l)?;
-        let sin = self.sin.narrow(0, 0, l)?;
+        let cos = self.cos.narrow(0, start, l)?;
+        let sin = self.sin.narrow(0, start, l)?;
         let x4 = x.contiguous()?.reshape((b, 1, l, d))?;
         let y = if ops.differentiable {
             candle_nn::rotary_emb::rope_i_slow(&x4, &cos, &sin)?
@@ -177,6 +183,27 @@ impl Attention {
         self.attend(&q, &k, &self.v.forward(v_in)?, ops)
     }
 
+    /// Key projection (of RoPE(memory)) for cross-attention.
+    pub fn project_k(&self, k_in: &Tensor) -> Result<Tensor> {
+        self.k.forward(k_in)
+    }
+
+    /// Value projection (of memory) for cross-attention.
+    pub fn project_v(&self, v_in: &Tensor) -> Result<Tensor> {
+        self.v.forward(v_in)
+    }
+
+    /// Cross-attention from `q_in` to already projected keys `k` and values `v`.
+    pub fn cross_attn_projected(
+        &self,
+        q_in: &Tensor,
+        k: &Tensor,
+        v: &Tensor,
+        ops: Ops,
+    ) -> Result<Tensor> {
+        self.attend(&self.q.forward(q_in)?, k, v, ops)
+    }
+
     /// Cross-attention from `q_in` to keys `k_in` and values `v_in`.
     pub fn cross_attn(
         &self,
@@ -216,6 +243,18 @@ fn affine(y: &Tensor, ss: &(Tensor, Tensor)) -> Result<Tensor> {
     y.broadcast_mul(&(&ss.0 + 1.0)?)?.broadcast_add(&ss.1)
 }
 
+/// What the cross-attention of a layer reads.
+#[derive(Debug, Clone, Copy)]
+pub enum CrossMemory<'a> {
+    /// memory and RoPE(memory), projected inside the layer.
+    Raw {
+        memory: &'a Tensor,
+        mem_rot: &'a Tensor,
+    },
+    /// Keys and values already projected (the sampler's step-invariant cache).
+    Projected { k: &'a Tensor, v: &'a Tensor },
+}
+
 /// `FiLMTransformerDecoderLayer`, norm first.
 #[derive(Debug, Clone)]
 pub struct DecoderLayer {
@@ -248,6 +287,10 @@ impl DecoderLayer {
         })
     }
 
+    pub fn cross_attention(&self) -> &Attention {
+        &self.cross_attn
+    }
+
     /// One layer. `mem_rot` is RoPE(memory), computed once per decoder.
     #[allow(clippy::too_many_arguments)]
     pub fn forward(
@@ -255,6 +298,29 @@ impl DecoderLayer {
         h: &Tensor,
         memory: &Tensor,
         mem_rot: &Tensor,
+        tvec: &Tensor,
+        gated: &Tensor,
+        rotary: &Rotary,
+        ops: Ops,
+        trace: Option<&mut Trace>,
+    ) -> Result<Tensor> {
+        self.forward_with(
+            h,
+            CrossMemory::Raw { memory, mem_rot },
+            tvec,
+            gated,
+            rotary,
+            ops,
+            trace,
+        )
+    }
+
+    /// One layer, with the cross-attention memory given either way.
+    #[allow(clippy::too_many_arguments)]
+    pub fn forward_with(
+        &self,
+        h: &Tensor,
+        mem: CrossMemory<'_>,
         tvec: &Tensor,
         gated: &Tensor,
         rotary: &Rotary,
@@ -281,12 +347,19 @@ impl DecoderLayer {
 
         let n2 = apply_ln(&self.norm2, &h, ops)?;
         let q2 = rotary.apply(&n2, ops)?;
-        let ca = self.cross_attn.cross_attn(&q2, mem_rot, memory, ops)?;
+        let ca = match mem {
+            CrossMemory::Raw { memory, mem_rot } => {
+                rec("ca_k_rot", mem_rot);
+                rec("ca_v", memory);
+                self.cross_attn.cross_attn(&q2, mem_rot, memory, ops)?
+            }
+            CrossMemory::Projected { k, v } => {
+                self.cross_attn.cross_attn_projected(&q2, k, v, ops)?
+            }
+        };
         let f2 = self.film2.scale_shift(tvec)?;
         rec("norm2", &n2);
         rec("ca_q_rot", &q2);
-        rec("ca_k_rot", mem_rot);
-        rec("ca_v", memory);
         rec("ca_out", &ca);
         rec("film2_scale", &f2.0);
         rec("film2_shift", &f2.1);
