@@ -4,8 +4,9 @@
 //! Layers: [`protocol`] is pure bytes; [`ServoBus`] is the seam the player sees, implemented
 //! by [`DynamixelBus`] (through `dynamixel2`) and [`FeetechBus`] (over `serialport`); the
 //! [`emulator`] serves virtual servos on a pty with the same codecs. The [`Player`] owns
-//! time and safety; [`calibration`] owns the per-robot zero offsets; [`audio`] starts the
-//! song in time with the dance (the sound card itself behind the `audio` feature).
+//! time and safety, after [`preflight`] has checked the bus against the profile (ids, model
+//! numbers); [`calibration`] owns the per-robot zero offsets; [`audio`] starts the song in
+//! time with the dance (the sound card itself behind the `audio` feature).
 //!
 //! ```
 //! use dancebot_servo::protocol::feetech;
