@@ -311,6 +311,29 @@ mod tests {
         assert!((c.offset_s - 0.15).abs() < 1e-9, "{}", c.offset_s);
     }
 
+    proptest::proptest! {
+        /// Whenever the cue is decided, the song leaves the device at position max(-L, 0)
+        /// at the dance's t0 (the dance lags the song by the audio latency, never leads
+        /// it), the start is never in the past, and the song is never started before 0.
+        #[test]
+        fn cue_puts_the_song_in_step_at_t0(
+            t0_ms in 0u64..100_000,
+            before_ms in -500i64..5_000,
+            latency in -0.5f64..0.5,
+            out in 0.0f64..0.2,
+        ) {
+            let t0 = ms(t0_ms);
+            let now_s = (t0.as_secs_f64() - before_ms as f64 / 1e3).max(0.0);
+            let now = Duration::from_secs_f64(now_s);
+            let c = cue(t0, now, latency, out);
+            proptest::prop_assert!(c.at >= now);
+            proptest::prop_assert!(c.offset_s >= 0.0);
+            let heard_at_t0 = t0.as_secs_f64() - c.at.as_secs_f64() - out + c.offset_s;
+            proptest::prop_assert!((heard_at_t0 - (-latency).max(0.0)).abs() < 1e-6,
+                "heard {} at t0, want {}", heard_at_t0, (-latency).max(0.0));
+        }
+    }
+
     #[test]
     fn start_at_waits_for_the_cue_and_adds_wakeup_lateness() {
         let clock = Arc::new(VirtualClock::new());
