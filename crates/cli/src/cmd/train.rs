@@ -46,7 +46,7 @@ pub struct TrainArgs {
     /// Learning rate (default 2e-4).
     #[arg(long)]
     lr: Option<f64>,
-    /// Model size: "official" (87.6 M parameters), "small" (0.57 M), "tiny" (0.19 M)
+    /// Model size: "official" (87.6 M parameters), "small" (0.57 M), "tiny" (0.13 M)
     /// or a config JSON file.
     #[arg(long, default_value = "official")]
     model: String,
@@ -156,7 +156,7 @@ pub fn run(args: TrainArgs, json: bool) -> anyhow::Result<ExitCode> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let log_path = args.out.join("train-log.jsonl");
-    let mut log = std::io::BufWriter::new(
+    let mut log = std::io::LineWriter::new(
         std::fs::OpenOptions::new()
             .create(true)
             .append(true)

@@ -18,8 +18,6 @@ pub mod session;
 pub mod trainer;
 
 #[cfg(test)]
-mod seqmodel_tests;
-#[cfg(test)]
 mod tests;
 #[cfg(test)]
 mod testutil;

@@ -10,8 +10,12 @@ use super::TrainError;
 use crate::config::ModelConfig;
 use crate::genre::GenreTable;
 use crate::model::{Ops, SeqModel};
-use candle_core::{DType, Device, Var};
-use candle_nn::{VarBuilder, VarMap};
+use candle_core::{DType, Device, Shape, Tensor, Var};
+use candle_nn::init::NormalOrUniform;
+use candle_nn::var_builder::SimpleBackend;
+use candle_nn::{Init, VarBuilder, VarMap};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use std::path::{Path, PathBuf};
 
 /// The small configuration of the golden model tests (latent 64, 2 layers, 4 heads,
@@ -70,13 +74,20 @@ pub struct Session {
     pub model: ModelConfig,
 }
 
-/// A randomly initialised SeqModel in training mode with its named parameters.
+/// A SeqModel in training mode with its named parameters, initialised from `seed` (each
+/// tensor's initialiser, e.g. Kaiming or uniform, draws from a ChaCha8 stream keyed by the
+/// seed and the tensor's name, so the same seed gives the same weights bit for bit).
 pub fn new_model(
     cfg: &ModelConfig,
+    seed: u64,
     device: &Device,
 ) -> candle_core::Result<(SeqModel, Vec<(String, Var)>)> {
     let vm = VarMap::new();
-    let vb = VarBuilder::from_varmap(&vm, DType::F32, device);
+    let backend: Box<dyn SimpleBackend> = Box::new(SeededInit {
+        map: vm.clone(),
+        seed,
+    });
+    let vb = VarBuilder::from_backend(backend, DType::F32, device.clone());
     let mut model = SeqModel::new(cfg, vb)?;
     model.set_ops(Ops {
         differentiable: true,
@@ -90,6 +101,93 @@ pub fn new_model(
         .map(|(k, v)| (k.clone(), v.clone()))
         .collect();
     Ok((model, params))
+}
+
+/// A VarMap whose new variables are initialised from a seed instead of candle's OS-seeded
+/// generator.
+struct SeededInit {
+    map: VarMap,
+    seed: u64,
+}
+
+impl SimpleBackend for SeededInit {
+    fn get(
+        &self,
+        s: Shape,
+        name: &str,
+        h: Init,
+        dtype: DType,
+        dev: &Device,
+    ) -> candle_core::Result<Tensor> {
+        let mut data = self
+            .map
+            .data()
+            .lock()
+            .map_err(|_| candle_core::Error::Msg("VarMap lock poisoned".into()))?;
+        if let Some(v) = data.get(name) {
+            if v.shape() != &s {
+                candle_core::bail!("shape mismatch on {name}: {s:?} <> {:?}", v.shape())
+            }
+            return Ok(v.as_tensor().clone());
+        }
+        let values = seeded_values(&s, h, self.seed, name);
+        let var = Var::from_tensor(&Tensor::from_vec(values, s, dev)?.to_dtype(dtype)?)?;
+        let t = var.as_tensor().clone();
+        data.insert(name.to_string(), var);
+        Ok(t)
+    }
+
+    fn get_unchecked(&self, name: &str, _: DType, _: &Device) -> candle_core::Result<Tensor> {
+        candle_core::bail!("{name}: a fresh model has no stored tensors")
+    }
+
+    fn contains_tensor(&self, name: &str) -> bool {
+        self.map.data().lock().is_ok_and(|d| d.contains_key(name))
+    }
+}
+
+/// Values of candle's `Init::var` (same distributions), drawn from ChaCha8 keyed by
+/// (seed, FNV-1a of the name).
+fn seeded_values(s: &Shape, h: Init, seed: u64, name: &str) -> Vec<f32> {
+    let key = name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    });
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ key);
+    let n = s.elem_count();
+    let uniform = |rng: &mut ChaCha8Rng, lo: f64, up: f64| -> Vec<f32> {
+        (0..n)
+            .map(|_| (lo + (up - lo) * rng.random::<f64>()) as f32)
+            .collect()
+    };
+    let normal = |rng: &mut ChaCha8Rng, mean: f64, std: f64| -> Vec<f32> {
+        (0..n)
+            .map(|_| {
+                let u1 = 1.0 - rng.random::<f64>();
+                let u2: f64 = rng.random();
+                let z = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos();
+                (mean + std * z) as f32
+            })
+            .collect()
+    };
+    match h {
+        Init::Const(c) => vec![c as f32; n],
+        Init::Uniform { lo, up } => uniform(&mut rng, lo, up),
+        Init::Randn { mean, stdev } => normal(&mut rng, mean, stdev),
+        Init::Kaiming {
+            dist,
+            fan,
+            non_linearity,
+        } => {
+            let std = non_linearity.gain() / (fan.for_shape(s) as f64).sqrt();
+            match dist {
+                NormalOrUniform::Uniform => {
+                    let bound = 3f64.sqrt() * std;
+                    uniform(&mut rng, -bound, bound)
+                }
+                NormalOrUniform::Normal => normal(&mut rng, 0.0, std),
+            }
+        }
+    }
 }
 
 /// Builds the session; on resume the checkpoint's model and training configs are used.
@@ -116,7 +214,7 @@ pub fn prepare(opts: &SessionOptions, device: &Device) -> Result<Session, TrainE
             (opts.model.clone(), opts.train.clone())
         }
     };
-    let (model, params) = new_model(&model_cfg, device)?;
+    let (model, params) = new_model(&model_cfg, train_cfg.seed, device)?;
     let mut trainer = Trainer::new(model, params, train_cfg.clone(), device)?;
     if let Some(c) = &ckpt {
         trainer.restore(c)?;
