@@ -182,7 +182,9 @@ fn train_checkpoints_resumes_bit_identically_and_generate_samples_from_it() {
     // the checkpoint folder is a generator checkpoint
     let pkl = dir.join("dance.pkl");
     let o = Command::new(env!("CARGO_BIN_EXE_dancebot"))
-        .args(["--json", "generate", "--demo", "--genre", "jazz", "--steps", "2"])
+        .args([
+            "--json", "generate", "--demo", "--genre", "jazz", "--steps", "2",
+        ])
         .arg("--checkpoint")
         .arg(out.join("step-00000006"))
         .arg("--out")
@@ -208,7 +210,15 @@ fn train_writes_a_checkpoint_on_ctrl_c() {
     let data = dataset(&dir);
     let out = dir.join("run");
     let mut child = Command::new(env!("CARGO_BIN_EXE_dancebot"))
-        .args(["train", "--model", "tiny", "--mtl", "fixed", "--batch-size", "2"])
+        .args([
+            "train",
+            "--model",
+            "tiny",
+            "--mtl",
+            "fixed",
+            "--batch-size",
+            "2",
+        ])
         .args(["--steps", "1000000", "--checkpoint-every", "0", "--data"])
         .arg(&data)
         .arg("--out")

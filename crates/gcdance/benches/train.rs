@@ -74,7 +74,10 @@ fn full_model() {
             .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
             .unwrap_or_default()
     };
-    println!("train_step/official_b4: load average {} at the start", load());
+    println!(
+        "train_step/official_b4: load average {} at the start",
+        load()
+    );
     let dev = Device::Cpu;
     let cfg = ModelConfig::official();
     let data = batch(&cfg, 4, &dev);

@@ -118,12 +118,19 @@ fn overfit(mtl: MtlMethod, steps: usize, lr: f64) -> (f64, f64) {
     let totals: Vec<f64> = (0..steps)
         .map(|_| {
             let rep = r.step();
-            rep.losses.iter().zip(EDGE_WEIGHTS).map(|(l, w)| l * w).sum()
+            rep.losses
+                .iter()
+                .zip(EDGE_WEIGHTS)
+                .map(|(l, w)| l * w)
+                .sum()
         })
         .collect();
     let head = totals[..8].iter().sum::<f64>() / 8.0;
     let tail = totals[steps - 8..].iter().sum::<f64>() / 8.0;
-    eprintln!("{mtl}: {head:.4} -> {tail:.4} ({:.1}x) in {steps} steps", head / tail);
+    eprintln!(
+        "{mtl}: {head:.4} -> {tail:.4} ({:.1}x) in {steps} steps",
+        head / tail
+    );
     (head, tail)
 }
 

@@ -68,6 +68,10 @@ pub struct TrainArgs {
     /// Device: cpu, or cuda / cuda:N (needs a CUDA build).
     #[arg(long, default_value = "cpu")]
     device: String,
+    /// CPU threads for candle (default: all cores). On a loaded or small machine, 1 is
+    /// often faster for the small configs: candle's pool spin-waits for busy workers.
+    #[arg(long)]
+    threads: Option<usize>,
     /// Also print a plain progress line every N steps (0: only the progress bar). Every
     /// step is logged to <out>/train-log.jsonl either way.
     #[arg(long, default_value_t = 0)]
@@ -75,6 +79,12 @@ pub struct TrainArgs {
 }
 
 pub fn run(args: TrainArgs, json: bool) -> anyhow::Result<ExitCode> {
+    if let Some(n) = args.threads {
+        anyhow::ensure!(n > 0, "--threads must be at least 1");
+        // read once, when candle starts its thread pool (no candle work has run yet)
+        std::env::set_var("CANDLE_NUM_THREADS", n.to_string());
+        std::env::set_var("RAYON_NUM_THREADS", n.to_string());
+    }
     let model = match args.model.as_str() {
         "official" => dancebot_gcdance::config::ModelConfig::official(),
         "small" => small_model_config(),
@@ -209,7 +219,6 @@ pub fn run(args: TrainArgs, json: bool) -> anyhow::Result<ExitCode> {
     )
     .with_context(|| format!("training into {}", args.out.display()))?;
     bar.finish();
-    drop(on_step);
     log.flush()
         .map_err(|e| log_err.take().unwrap_or(e))
         .with_context(|| format!("writing {}", log_path.display()))?;
