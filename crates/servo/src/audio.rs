@@ -102,6 +102,16 @@ pub fn start_at(
     Ok(Some(offset))
 }
 
+/// Whether `program` names an executable file, directly (a path) or on `PATH`.
+fn program_exists(program: &str) -> bool {
+    let p = std::path::Path::new(program);
+    if p.components().count() > 1 {
+        return p.is_file();
+    }
+    std::env::var_os("PATH")
+        .is_some_and(|path| std::env::split_paths(&path).any(|d| d.join(program).is_file()))
+}
+
 /// An external player command (`aplay -q {}`): `{}` becomes the song's path. It cannot
 /// start mid-song, so a late cue starts the song late (and says so on stderr).
 pub struct CommandSink {
@@ -112,8 +122,16 @@ pub struct CommandSink {
 
 impl CommandSink {
     pub fn new(template: &str, file: &std::path::Path) -> Result<Self, AudioError> {
-        if template.split_whitespace().next().is_none() {
+        let Some(program) = template.split_whitespace().next() else {
             return Err(AudioError::Device("the audio command is empty".into()));
+        };
+        // Found now, before any servo moves, rather than at the cue mid-dance.
+        if !program_exists(program) {
+            return Err(AudioError::Device(format!(
+                "the audio command {program:?} is not installed (not on PATH): install it \
+                 (aplay is in Debian's alsa-utils), pass --audio-cmd \"PLAYER {{}}\", or build \
+                 with `--features audio` to play through the sound card"
+            )));
         }
         Ok(Self {
             template: template.to_string(),
@@ -420,11 +438,18 @@ mod tests {
     #[test]
     fn command_sink_fills_in_the_song_and_reports_a_missing_program() {
         let song = std::path::Path::new("/tmp/a song.ogg");
-        let sink = CommandSink::new("aplay -q {}", song).unwrap();
-        assert_eq!(sink.argv(), ["aplay", "-q", "/tmp/a song.ogg"]);
-        let mut missing = CommandSink::new("no-such-player-xyz {}", song).unwrap();
-        let err = missing.play_from(0.0).unwrap_err().to_string();
-        assert!(err.contains("no-such-player-xyz"), "{err}");
+        let sink = CommandSink::new("sh -c {}", song).unwrap();
+        assert_eq!(sink.argv(), ["sh", "-c", "/tmp/a song.ogg"]);
+        // A missing program is refused when the sink is made, before the dance starts.
+        let err = CommandSink::new("no-such-player-xyz {}", song)
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(
+            err.contains("no-such-player-xyz") && err.contains("PATH"),
+            "{err}"
+        );
+        assert!(CommandSink::new("/no/such/dir/player {}", song).is_err());
         assert!(CommandSink::new("  ", song).is_err());
     }
 
