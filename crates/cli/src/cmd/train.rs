@@ -22,7 +22,10 @@ use std::sync::Arc;
 )]
 pub struct TrainArgs {
     /// Training data: a FineDance folder, an AIST++ folder, or a folder of motion files
-    /// (BVH/npy/pkl) with a genre per file (genres.json or genre-named subfolders).
+    /// (BVH/npy/pkl) with a genre per file (genres.json or genre-named subfolders) and,
+    /// optionally, an audio file of the same name beside each (its STFT is the music
+    /// condition; without audio the condition is zero). Without Wav2CLIP features that part
+    /// is zero, and the checkpoint says so, so that `generate` feeds zeros there too.
     #[arg(long)]
     data: PathBuf,
     /// Multi-task balancing of the four losses.
