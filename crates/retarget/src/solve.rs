@@ -730,8 +730,12 @@ pub fn retarget(
             if let Some(c) = &setup.collider {
                 for &(i, j) in &c.pairs {
                     let (li, lj) = (c.caps[i].link, c.caps[j].link);
-                    if setup.leg_links[li]
-                        && setup.leg_links[lj]
+                    // A leg against the other leg or the torso/head (arms move out of the
+                    // way later, so arm pairs are theirs to fix).
+                    let arm = |l: usize| setup.arm_links[0][l] || setup.arm_links[1][l];
+                    if (setup.leg_links[li] || setup.leg_links[lj])
+                        && !arm(li)
+                        && !arm(lj)
                         && crate::collide::distance(&c.caps[i], &c.caps[j], &poses).0
                             < o.min_link_distance_m
                     {
@@ -852,7 +856,7 @@ pub fn retarget(
         .collect();
     let spread = frames(0.12).max(1);
     let mut net_frames = 0;
-    for round in 0..8 {
+    for round in 0..16 {
         let mut pushed = qs.clone();
         for row in pushed.iter_mut() {
             push_arms_clear(&setup, &Isometry3::identity(), row);
