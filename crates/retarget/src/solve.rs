@@ -507,7 +507,7 @@ pub fn retarget(
                 if t == 0 { 60 } else { 10 },
             );
         }
-        push_arms_clear(&setup, &Isometry3::identity(), &mut q);
+        push_arms_clear(&setup, &Isometry3::identity(), &mut q, 0.006);
         raw[t].copy_from_slice(&q);
     }
     let mut out = raw.clone();
@@ -847,7 +847,8 @@ pub fn retarget(
     // back into contact. So each round pushes every frame, spreads each arm joint's push
     // over its neighbourhood (the largest push within ±0.12 s, then a Gaussian of half
     // that, which keeps the peak), adds it, and lets the net bound the result; rounds
-    // repeat while any frame is still too close.
+    // repeat while any frame is still too close, each asking 1 mm more clearance (the net
+    // takes back part of a push where the arm is already at its speed limit).
     let arm_dofs: Vec<usize> = setup.arms[0]
         .dofs
         .iter()
@@ -859,7 +860,12 @@ pub fn retarget(
     for round in 0..16 {
         let mut pushed = qs.clone();
         for row in pushed.iter_mut() {
-            push_arms_clear(&setup, &Isometry3::identity(), row);
+            push_arms_clear(
+                &setup,
+                &Isometry3::identity(),
+                row,
+                0.006 + 0.001 * round as f64,
+            );
         }
         let mut moved = false;
         for &d in &arm_dofs {
@@ -882,7 +888,7 @@ pub fn retarget(
             }
         }
         net_frames = safety_net(&mut qs, &b);
-        if !moved || (round >= 1 && net_frames == 0 && !too_close(&setup, &qs)) {
+        if !moved || !too_close(&setup, &qs) {
             break;
         }
     }
@@ -985,14 +991,14 @@ pub fn retarget(
 
 /// Moves arm joints so every arm capsule keeps the minimum distance from the rest of the
 /// body (a few small IK steps on the closest point).
-fn push_arms_clear(setup: &Setup, base: &Isometry3<f64>, q: &mut [f64]) {
+fn push_arms_clear(setup: &Setup, base: &Isometry3<f64>, q: &mut [f64], extra_m: f64) {
     let Some(col) = &setup.collider else { return };
     let m = &setup.robot.model;
     let lim = Limits {
         lo: &setup.lo,
         hi: &setup.hi,
     };
-    let want = setup.min_distance + 0.006;
+    let want = setup.min_distance + extra_m;
     for _ in 0..12 {
         let poses = m.fk(base, q);
         let mut worst: Option<(f64, usize, usize, usize)> = None;

@@ -67,15 +67,11 @@ fn every_real_clip_on_both_robots_is_safe() {
                     out.trajectory.com_margin_m.iter().all(|&m| m >= 0.0),
                     "COM margin < 0 on a frame",
                 ),
-                // Self-collision is avoided, not yet guaranteed: the arms' final push and the
-                // safety net can leave a few OP3 frames a few mm inside the 1 cm minimum.
+                // Every link pair keeps the 1 cm minimum distance on every frame.
+                (rep.self_collision_frames == 0, "self-collision frames"),
                 (
-                    rep.self_collision_frames * 50 <= rep.frames,
-                    "self-collision on more than 2 % of frames",
-                ),
-                (
-                    rep.min_link_distance_m > -0.005,
-                    "links interpenetrate by more than 5 mm",
+                    rep.min_link_distance_m >= 0.0099,
+                    "links closer than the 1 cm minimum",
                 ),
                 (
                     rep.tracking_error_deg_mean.is_finite() && rep.tracking_error_deg_mean > 0.0,
