@@ -856,8 +856,14 @@ pub fn retarget(
         .copied()
         .collect();
     let spread = frames(0.12).max(1);
-    let mut net_frames = 0;
+    let mut net_frames = safety_net(&mut qs, &b);
+    // The best result so far (fewest frames too close), kept in case a later round only
+    // makes it worse.
+    let mut best = (close_frames(&setup, &qs), qs.clone(), net_frames);
     for round in 0..16 {
+        if best.0 == 0 {
+            break;
+        }
         let mut pushed = qs.clone();
         for row in pushed.iter_mut() {
             push_arms_clear(
@@ -888,10 +894,17 @@ pub fn retarget(
             }
         }
         net_frames = safety_net(&mut qs, &b);
-        if !moved || !too_close(&setup, &qs) {
+        let close = close_frames(&setup, &qs);
+        if close < best.0 {
+            best = (close, qs.clone(), net_frames);
+        }
+        if !moved {
             break;
         }
     }
+    let (_, best_qs, best_net) = best;
+    qs = best_qs;
+    net_frames = best_net;
 
     let beats: Vec<usize> = {
         let mut v: Vec<usize> = o
@@ -1042,21 +1055,23 @@ fn push_arms_clear(setup: &Setup, base: &Isometry3<f64>, q: &mut [f64], extra_m:
     }
 }
 
-/// Whether any frame has an arm capsule closer to the body than the minimum distance.
-fn too_close(setup: &Setup, qs: &[Vec<f64>]) -> bool {
+/// How many frames have an arm capsule closer to the body than the minimum distance.
+fn close_frames(setup: &Setup, qs: &[Vec<f64>]) -> usize {
     let Some(col) = &setup.collider else {
-        return false;
+        return 0;
     };
-    qs.iter().any(|q| {
-        let poses = setup.robot.model.fk(&Isometry3::identity(), q);
-        col.pairs.iter().any(|&(i, j)| {
-            let (li, lj) = (col.caps[i].link, col.caps[j].link);
-            let arm = |l: usize| setup.arm_links[0][l] || setup.arm_links[1][l];
-            (arm(li) || arm(lj))
-                && crate::collide::distance(&col.caps[i], &col.caps[j], &poses).0
-                    < setup.min_distance
+    qs.iter()
+        .filter(|q| {
+            let poses = setup.robot.model.fk(&Isometry3::identity(), q);
+            col.pairs.iter().any(|&(i, j)| {
+                let (li, lj) = (col.caps[i].link, col.caps[j].link);
+                let arm = |l: usize| setup.arm_links[0][l] || setup.arm_links[1][l];
+                (arm(li) || arm(lj))
+                    && crate::collide::distance(&col.caps[i], &col.caps[j], &poses).0
+                        < setup.min_distance
+            })
         })
-    })
+        .count()
 }
 
 fn smooth_vec2(v: &[Vector2<f64>], sigma: f64) -> Vec<Vector2<f64>> {
