@@ -3,7 +3,11 @@
 //! Stages (each over the whole clip, so nothing is decided frame by frame in isolation):
 //! 1. human features, resampled to the robot's rate through a Gaussian low-pass;
 //! 2. the robot's contact plan (human contacts re-detected with hysteresis), step
-//!    placements scaled by the leg-length ratio, swing paths, weight-shift targets;
+//!    placements scaled by the leg-length ratio, swing paths, weight-shift targets with a
+//!    rest over the stance foot either side of a lift (steps are opt-in,
+//!    [`RetargetOptions::steps`]; by default both feet stay planted and the COM follows the
+//!    human's sway, low-passed, scaled and kept well inside the feet, which is what an
+//!    open-loop servo robot survives in MuJoCo);
 //! 3. upper body: per-frame IK of the arm directions and head orientation, then local
 //!    amplitude reduction wherever servo speed or acceleration would be exceeded;
 //! 4. lower body: base pose from the human pelvis (scaled), the centre of mass moved over
