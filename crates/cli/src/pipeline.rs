@@ -115,14 +115,33 @@ pub struct GenerateOptions {
     pub steps: usize,
 }
 
+/// Where GCDance's Wav2CLIP music feature comes from.
+#[derive(Debug, Clone, Default)]
+pub struct Wav2ClipSource {
+    /// Wav2CLIP encoder weights (the official Wav2CLIP.pt, or safetensors with its names).
+    pub weights: Option<PathBuf>,
+    /// Feed zeros instead when no weights are given (degraded; explicit opt-in).
+    pub zeros: bool,
+}
+
 /// Runs GCDance when a checkpoint is given, else the built-in choreographer.
 pub fn generate(
     song: &Song,
     genre: Genre,
     opts: &GenerateOptions,
 ) -> Result<(Motion, GeneratorInfo)> {
+    generate_with(song, genre, opts, &Wav2ClipSource::default())
+}
+
+/// [`generate`] with a Wav2CLIP source for checkpoints whose condition includes it.
+pub fn generate_with(
+    song: &Song,
+    genre: Genre,
+    opts: &GenerateOptions,
+    w2c: &Wav2ClipSource,
+) -> Result<(Motion, GeneratorInfo)> {
     match &opts.checkpoint {
-        Some(ckpt) => generate_gcdance(song, genre, ckpt, opts),
+        Some(ckpt) => generate_gcdance(song, genre, ckpt, opts, w2c),
         None => {
             let motion = dancebot_choreo::choreograph(song, genre, opts.seed)
                 .with_context(|| format!("choreographing {}", song.name))?;
@@ -143,6 +162,7 @@ fn generate_gcdance(
     genre: Genre,
     ckpt: &Path,
     opts: &GenerateOptions,
+    w2c: &Wav2ClipSource,
 ) -> Result<(Motion, GeneratorInfo)> {
     use dancebot_gcdance::generate::{GcDance, GenerateOptions as GcOptions, MusicFeatures};
     use dancebot_gcdance::sample::{Method, SampleOptions};
@@ -155,6 +175,32 @@ fn generate_gcdance(
     let zero_w2c = dancebot_gcdance::train::checkpoint::trained_without_wav2clip(ckpt);
     let model =
         GcDance::load(ckpt).with_context(|| format!("loading checkpoint {}", ckpt.display()))?;
+    let music = match &w2c.weights {
+        Some(w) => {
+            let width = dancebot_gcdance::wav2clip::WIDTH;
+            if model.config().latent_dim != width {
+                bail!(
+                    "{}: this model's Wav2CLIP width is {} (latent_dim), but Wav2CLIP gives {width}; drop --wav2clip",
+                    ckpt.display(),
+                    model.config().latent_dim
+                );
+            }
+            let enc = dancebot_gcdance::wav2clip::Wav2Clip::load(w)
+                .with_context(|| format!("loading Wav2CLIP weights {}", w.display()))?;
+            MusicFeatures::from_song_with_wav2clip(song, &enc)
+                .with_context(|| format!("Wav2CLIP features of {}", song.name))?
+        }
+        None if model.needs_wav2clip() && !zero_w2c && !w2c.zeros => bail!(
+            "{} expects Wav2CLIP music features (condition width {} = {} Wav2CLIP + 193 STFT): \
+             pass --wav2clip WAV2CLIP.pt (the official lyrebird-wav2clip weights, or safetensors \
+             with the same names), or --zero-wav2clip to feed zeros (degraded output)",
+            ckpt.display(),
+            model.config().cond_feature_dim,
+            model.config().latent_dim
+        ),
+        None => MusicFeatures::from_song(song),
+    };
+    let zero_w2c = zero_w2c || (w2c.weights.is_none() && w2c.zeros);
     let gen = GcOptions {
         sample: SampleOptions {
             method: Method::Ddim {
@@ -168,7 +214,7 @@ fn generate_gcdance(
         zero_missing_wav2clip: zero_w2c,
     };
     let motion = model
-        .generate(&MusicFeatures::from_song(song), genre, &gen)
+        .generate(&music, genre, &gen)
         .with_context(|| format!("generating with {}", ckpt.display()))?;
     Ok((
         motion,
@@ -178,8 +224,10 @@ fn generate_gcdance(
                 "GCDance diffusion model, checkpoint {}, {} DDIM steps{}",
                 ckpt.display(),
                 opts.steps,
-                if zero_w2c {
-                    " (trained without Wav2CLIP: zeros fed, as in training)"
+                if w2c.weights.is_some() {
+                    " with Wav2CLIP features"
+                } else if zero_w2c {
+                    " (Wav2CLIP features: zeros)"
                 } else {
                     ""
                 }

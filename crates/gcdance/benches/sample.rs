@@ -52,6 +52,20 @@ fn loadavg() -> String {
         .unwrap_or_else(|_| "unknown".into())
 }
 
+/// CPU time of this process so far (all threads, /proc/self/task/*/schedstat), seconds:
+/// the work done, which depends far less on other jobs than wall time does (spin-waiting
+/// counts as work, though).
+fn cpu_s() -> f64 {
+    let Ok(dir) = std::fs::read_dir("/proc/self/task") else {
+        return f64::NAN;
+    };
+    dir.filter_map(|e| e.ok())
+        .filter_map(|e| std::fs::read_to_string(e.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .sum::<f64>()
+        * 1e-9
+}
+
 fn best_of<F: FnMut()>(n: usize, mut f: F) -> f64 {
     let mut best = f64::INFINITY;
     for _ in 0..n {
@@ -175,14 +189,17 @@ fn main() {
             ..Default::default()
         };
         let tclip = Instant::now();
+        let c0 = cpu_s();
         let out = sample(&model, &schedule, &cond, &text, &opts, None, false).unwrap();
         let s = tclip.elapsed().as_secs_f64();
+        let cpu = cpu_s() - c0;
         assert_eq!(out.dims(), &[1, 120, NFEATS]);
         assert_eq!(out.dtype(), DType::F32);
         println!(
-            "one 4-s clip, 50 guided DDIM steps: {:.2} s ({:.1} GFLOP/s effective); official PyTorch on this machine: 15.4 s; load average now: {}",
+            "one 4-s clip, 50 guided DDIM steps: {:.2} s ({:.1} GFLOP/s effective), {:.2} CPU-seconds; official PyTorch on this machine: 15.4 s; load average now: {}",
             s,
             100.0 * fl / s / 1e9,
+            cpu,
             loadavg()
         );
     }

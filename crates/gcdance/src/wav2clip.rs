@@ -59,6 +59,7 @@ pub fn n_frames(n: usize) -> usize {
 /// Power spectrogram of one 512-sample frame, (257, 2) row-major: torchaudio
 /// `Spectrogram(n_fft=512, hop_length=353)` = |torch.stft(center=True, reflect pad,
 /// periodic Hann)|², computed in f64.
+#[derive(Clone)]
 pub struct Spectrogram {
     window: Vec<f64>,
     fft: std::sync::Arc<dyn realfft::RealToComplex<f64>>,
@@ -67,15 +68,6 @@ pub struct Spectrogram {
 impl std::fmt::Debug for Spectrogram {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Spectrogram").finish_non_exhaustive()
-    }
-}
-
-impl Clone for Spectrogram {
-    fn clone(&self) -> Self {
-        Spectrogram {
-            window: self.window.clone(),
-            fft: self.fft.clone(),
-        }
     }
 }
 

@@ -98,7 +98,7 @@ fn missing_features_and_tables_are_clear_errors() {
         .generate_frames(&m, Genre::Jazz, &fast(2))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("Wav2clip"), "{e}");
+    assert!(e.contains("Wav2clip") && e.contains("--wav2clip"), "{e}");
     let mut o = fast(2);
     o.zero_missing_wav2clip = true;
     assert_eq!(g.generate_frames(&m, Genre::Jazz, &o).unwrap().len(), 120);

@@ -16,13 +16,18 @@ pub struct ConvertArgs {
     /// Genre-embedding table to embed (16 × 512 CLIP text features; .safetensors/.npy/.json).
     #[arg(long, value_name = "FILE")]
     genre_table: Option<PathBuf>,
+    /// Attention heads, for inputs without config metadata (official .pt files do not
+    /// record it; default: the official 8). Widths and layer count come from the shapes.
+    #[arg(long, value_name = "N")]
+    heads: Option<usize>,
 }
 
 pub fn run(args: ConvertArgs, json: bool) -> anyhow::Result<ExitCode> {
-    let s = dancebot_gcdance::checkpoint::convert(
+    let s = dancebot_gcdance::checkpoint::convert_with_heads(
         &args.input,
         &args.output,
         args.genre_table.as_deref(),
+        args.heads,
     )?;
     if json {
         println!(
@@ -32,12 +37,13 @@ pub fn run(args: ConvertArgs, json: bool) -> anyhow::Result<ExitCode> {
         );
     } else {
         println!(
-            "{} -> {}: {} parameters, {} layers, width {}, genre table {}",
+            "{} -> {}: {} parameters, {} layers, width {}, {} heads, genre table {}",
             args.input.display(),
             args.output.display(),
             s.parameters,
             s.config.num_layers,
             s.config.latent_dim,
+            s.config.num_heads,
             if s.genre_table {
                 "included"
             } else {
