@@ -24,6 +24,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+/// Chunk length of the flattened task gradients: the Gram matrix sums f32 dot products of
+/// this many elements, then the chunks in f64.
+const GRAM_CHUNK: usize = 1 << 16;
+
 /// Number of diffusion steps (spec §5).
 pub const N_TIMESTEPS: usize = 1000;
 
@@ -268,14 +272,31 @@ impl<M: Denoiser> Trainer<M> {
                 (w, self.collect(&store))
             }
             method => {
-                let per_task: Vec<Vec<Option<Tensor>>> = losses
+                // one backward pass per task; each task's gradient flattened into one row
+                // right away (its GradStore is freed before the next pass)
+                let mut present = vec![false; self.params.len()];
+                let rows = losses
                     .tasks
                     .iter()
-                    .map(|l| Ok(self.collect(&l.backward()?)))
-                    .collect::<Result<_>>()?;
-                let gram = gram_matrix(&per_task)?;
+                    .map(|l| self.flat_grad(&l.backward()?, &mut present))
+                    .collect::<Result<Vec<_>>>()?;
+                // G as (chunks, k, GRAM_CHUNK): the Gram matrix is one batched matmul,
+                // accumulated over chunks in f64
+                let g = Tensor::stack(&rows, 1)?;
+                drop(rows);
+                let gram: Gram = g
+                    .matmul(&g.transpose(1, 2)?)?
+                    .to_dtype(DType::F64)?
+                    .sum(0)?
+                    .to_vec2()?;
                 let w = task_weights(method, Some(&gram), losses.len(), &mut self.mtl_state);
-                (w.clone(), combine(&per_task, &w)?)
+                let wt = Tensor::from_vec(
+                    w.iter().map(|&x| x as f32).collect::<Vec<_>>(),
+                    (1, 1, w.len()),
+                    &self.device,
+                )?;
+                let combined = wt.broadcast_matmul(&g)?.flatten_all()?; // Σ wᵢ gᵢ
+                (w, self.unflatten(&combined, &present)?)
             }
         };
         self.optim.step(&self.params, &grads)?;
@@ -288,6 +309,52 @@ impl<M: Denoiser> Trainer<M> {
             weights,
             total,
         })
+    }
+
+    /// All parameters' gradients in `store`, flattened and concatenated in parameter order
+    /// (zeros where a parameter has none; `present` records which have one), zero-padded to
+    /// whole chunks: one row of G as (chunks, GRAM_CHUNK). One such row per task turns the
+    /// Gram matrix and the combination into one matmul each, instead of a few small ops
+    /// per parameter and task.
+    fn flat_grad(&self, store: &GradStore, present: &mut [bool]) -> Result<Tensor> {
+        let mut parts = Vec::with_capacity(self.params.len() + 1);
+        let mut n = 0;
+        for ((_, v), seen) in self.params.iter().zip(present.iter_mut()) {
+            let t = v.as_tensor();
+            n += t.elem_count();
+            parts.push(match store.get(t) {
+                Some(g) => {
+                    *seen = true;
+                    g.flatten_all()?
+                }
+                None => t.zeros_like()?.flatten_all()?,
+            });
+        }
+        let chunks = n.div_ceil(GRAM_CHUNK).max(1);
+        if chunks * GRAM_CHUNK > n {
+            parts.push(Tensor::zeros(
+                chunks * GRAM_CHUNK - n,
+                DType::F32,
+                &self.device,
+            )?);
+        }
+        Tensor::cat(&parts, 0)?.reshape((chunks, GRAM_CHUNK))
+    }
+
+    /// Splits a flat (padded) vector back into per-parameter tensors (parameter order and
+    /// shapes); None for parameters no task reached, which the optimizer then skips.
+    fn unflatten(&self, flat: &Tensor, present: &[bool]) -> Result<Vec<Option<Tensor>>> {
+        let mut off = 0;
+        self.params
+            .iter()
+            .zip(present)
+            .map(|((_, v), &seen)| {
+                let n = v.as_tensor().elem_count();
+                let t = flat.narrow(0, off, n)?.reshape(v.as_tensor().shape())?;
+                off += n;
+                Ok(seen.then_some(t))
+            })
+            .collect()
     }
 
     fn collect(&self, store: &GradStore) -> Vec<Option<Tensor>> {
