@@ -3,7 +3,11 @@
 //! batching buys (guided/unguided passes in one batch; long-form windows in one batch).
 //!
 //! `cargo bench -p dancebot-gcdance --bench sample` (set GCDANCE_BENCH_QUICK=1 to skip the
-//! full 50-step clip). Timings on a shared VM are noisy: each figure is the best of a few.
+//! full 50-step clip). Timings on a shared VM are noisy: each figure is the best of a few,
+//! and the load average is printed with them. On a busy machine run it with
+//! `CANDLE_NUM_THREADS=1` (what `dancebot generate` sets): candle's element-wise thread
+//! pool spin-waits for its workers, which costs far more than it saves when the cores are
+//! shared; matrix products still use every core (rayon).
 
 use candle_core::{DType, Device, Tensor};
 use dancebot_gcdance::config::{
