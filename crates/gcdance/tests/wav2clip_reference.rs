@@ -147,3 +147,55 @@ fn loads_official_names_from_safetensors_and_normalises_per_file() {
     assert!(rel_err(&part, &full[..10 * 512]) > 1e-3);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn song_features_feed_wav2clip_into_generation() {
+    use dancebot_gcdance::config::{ModelConfig, STFT_WIDTH};
+    use dancebot_gcdance::generate::{GcDance, GenerateOptions, MusicFeatures};
+    use dancebot_gcdance::genre::{Genre, GenreTable};
+    use dancebot_gcdance::sample::{Method, SampleOptions};
+    let y = audio();
+    let song = dancebot_music::Song::from_model_rate_samples(y.clone(), "fixture").unwrap();
+    let enc = model();
+    let m = MusicFeatures::from_song_with_wav2clip(&song, &enc).unwrap();
+    let w = m.wav2clip.as_ref().unwrap();
+    assert_eq!(w.len(), wav2clip::n_frames(y.len()) * 512);
+    assert!(
+        w == &enc.embed(&y).unwrap(),
+        "the song's own 15 360 Hz samples are embedded"
+    );
+    assert!(rel_err(w, &vec_f32(&npy("embedding.npy"))) < 1e-4);
+    // STFT has one frame more (centred framing); the shortest feature decides.
+    assert_eq!(song.stft_real.len() / STFT_WIDTH, 61);
+    assert_eq!(m.frames(512), 60);
+
+    // A latent-512 model (Wav2CLIP width = latent width), one layer to stay cheap.
+    let cfg = ModelConfig {
+        num_layers: 1,
+        ff_size: 64,
+        ..ModelConfig::official()
+    };
+    let vb = dancebot_gcdance::prng::random_varbuilder(&cfg, 3, &Device::Cpu).unwrap();
+    let g = GcDance {
+        model: dancebot_gcdance::model::SeqModel::new(&cfg, vb).unwrap(),
+        schedule: dancebot_gcdance::diffusion::Schedule::cosine(1000),
+        genres: Some(GenreTable::placeholder(512, 2)),
+    };
+    assert!(g.needs_wav2clip());
+    let mut opts = GenerateOptions {
+        sample: SampleOptions {
+            method: Method::Ddim { steps: 1, eta: 1.0 },
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let with = g.generate_frames(&m, Genre::Jazz, &opts).unwrap();
+    assert_eq!(with.len(), 120);
+    let zeros = MusicFeatures::from_song(&song);
+    opts.zero_missing_wav2clip = true;
+    let without = g.generate_frames(&zeros, Genre::Jazz, &opts).unwrap();
+    assert!(
+        with != without,
+        "the Wav2CLIP embeddings must reach the model"
+    );
+}
