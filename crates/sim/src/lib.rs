@@ -28,7 +28,8 @@ pub use mjcf::{
 };
 pub use physics::{check_mujoco, run_mujoco, CheckOptions, Recording};
 pub use preview::{
-    trajectory_poses, write_mujoco_gif, write_stick_gif, write_timeline, Pose, RENDER_PY,
+    trajectory_poses, write_mujoco_gif, write_side_by_side_gif, write_stick_gif, write_timeline,
+    Pose, RENDER_PY,
 };
 pub use report::{Backend, Report, Thresholds};
 

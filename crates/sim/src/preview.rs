@@ -269,6 +269,72 @@ pub fn write_stick_gif(
     poses: &[Pose],
     fps: f64,
 ) -> Result<(), SimError> {
+    write_gif(path, robot, poses, fps, None)
+}
+
+/// The robot's stick figure (right) beside the human motion it was retargeted from (left,
+/// the key segments as bones, at the same time), as a GIF at about 20 frames/s.
+pub fn write_side_by_side_gif(
+    path: &Path,
+    robot: &Robot,
+    poses: &[Pose],
+    fps: f64,
+    human: &dancebot_motion::SegmentView,
+) -> Result<(), SimError> {
+    if human.frames.is_empty() || human.fps.is_nan() || human.fps <= 0.0 {
+        return Err(perr(path, "the human motion has no frames"));
+    }
+    write_gif(path, robot, poses, fps, Some(human))
+}
+
+/// Side view (35° yaw, 12° pitch) onto a panel `w` × `h` pixels, `scale` pixels per metre,
+/// centred on `centre` (x, y).
+fn projector(w: u32, h: u32, scale: f64) -> impl Fn(&Point3<f64>, (f64, f64)) -> (i32, i32) {
+    let (yaw, pitch) = (35f64.to_radians(), 12f64.to_radians());
+    move |p: &Point3<f64>, centre: (f64, f64)| {
+        let (x, y) = (p.x - centre.0, p.y - centre.1);
+        let u = -x * yaw.sin() + y * yaw.cos();
+        let depth = x * yaw.cos() + y * yaw.sin();
+        let v = p.z * pitch.cos() - depth * pitch.sin();
+        (
+            (w as f64 / 2.0 - u * scale) as i32,
+            (h as f64 * 0.9 - v * scale) as i32,
+        )
+    }
+}
+
+/// World point and view centre (x, y) to pixel coordinates.
+type Project = dyn Fn(&Point3<f64>, (f64, f64)) -> (i32, i32);
+
+fn draw_floor<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    project: &Project,
+    centre: (f64, f64),
+    half: f64,
+    path: &Path,
+) -> Result<(), SimError> {
+    for k in -4..=4 {
+        let s = k as f64 * half / 4.0;
+        let g = RGBColor(215, 215, 215);
+        let a = project(&Point3::new(centre.0 + s, centre.1 - half, 0.0), centre);
+        let b = project(&Point3::new(centre.0 + s, centre.1 + half, 0.0), centre);
+        let c = project(&Point3::new(centre.0 - half, centre.1 + s, 0.0), centre);
+        let d = project(&Point3::new(centre.0 + half, centre.1 + s, 0.0), centre);
+        area.draw(&PathElement::new([a, b], g))
+            .map_err(|e| perr(path, e))?;
+        area.draw(&PathElement::new([c, d], g))
+            .map_err(|e| perr(path, e))?;
+    }
+    Ok(())
+}
+
+fn write_gif(
+    path: &Path,
+    robot: &Robot,
+    poses: &[Pose],
+    fps: f64,
+    human: Option<&dancebot_motion::SegmentView>,
+) -> Result<(), SimError> {
     if let Some(d) = path.parent() {
         std::fs::create_dir_all(d).map_err(|e| perr(d, e))?;
     }
@@ -278,39 +344,44 @@ pub fn write_stick_gif(
     let names = robot.link_names();
     let tree = robot_tree(robot);
     let height = robot.proportions.height_m.max(0.2);
-    let scale = 0.8 * h as f64 / height;
-    let (yaw, pitch) = (35f64.to_radians(), 12f64.to_radians());
-    let project = |p: &Point3<f64>, centre: (f64, f64)| -> (i32, i32) {
-        let (x, y) = (p.x - centre.0, p.y - centre.1);
-        let u = -x * yaw.sin() + y * yaw.cos();
-        let depth = x * yaw.cos() + y * yaw.sin();
-        let v = p.z * pitch.cos() - depth * pitch.sin();
-        (
-            (w as f64 / 2.0 - u * scale) as i32,
-            (h as f64 * 0.9 - v * scale) as i32,
-        )
-    };
-    let root = BitMapBackend::gif(path, (w, h), delay_ms)
+    let project = projector(w, h, 0.8 * h as f64 / height);
+    // The human is drawn at its own scale (the tallest pose over the clip fills the panel).
+    let human_project = human.map(|v| {
+        let tall = v
+            .frames
+            .iter()
+            .flat_map(|f| f.segments.iter().flat_map(|s| [s.start.z, s.end.z]))
+            .fold(0.5f64, f64::max);
+        projector(w, h, 0.8 * h as f64 / tall)
+    });
+    let width = if human.is_some() { 2 * w } else { w };
+    let canvas = BitMapBackend::gif(path, (width, h), delay_ms)
         .map_err(|e| perr(path, e))?
         .into_drawing_area();
-    for (base, q) in poses.iter().step_by(stride) {
-        root.fill(&WHITE).map_err(|e| perr(path, e))?;
+    for (k, (base, q)) in poses.iter().enumerate().step_by(stride) {
+        canvas.fill(&WHITE).map_err(|e| perr(path, e))?;
+        let (left, right) = canvas.split_horizontally(w);
+        let root = if human.is_some() { &right } else { &left };
+        if let (Some(v), Some(hp)) = (human, &human_project) {
+            let i = ((k as f64 / fps * v.fps).round() as usize).min(v.frames.len() - 1);
+            let f = &v.frames[i];
+            let pelvis = f.segments[0].start;
+            let centre = (pelvis.x, pelvis.y);
+            draw_floor(&left, hp, centre, 1.2, path)?;
+            for seg in &f.segments {
+                let a = hp(&seg.start, centre);
+                let b = hp(&seg.end, centre);
+                left.draw(&PathElement::new(
+                    [a, b],
+                    RGBColor(170, 70, 40).stroke_width(4),
+                ))
+                .map_err(|e| perr(path, e))?;
+            }
+        }
         let centre = (base.translation.x, base.translation.y);
         let world: Vec<Option<Isometry3<f64>>> =
             names.iter().map(|n| robot.link_pose(base, q, n)).collect();
-        // Floor grid.
-        for k in -4..=4 {
-            let s = k as f64 * 0.1;
-            let g = RGBColor(215, 215, 215);
-            let a = project(&Point3::new(centre.0 + s, centre.1 - 0.4, 0.0), centre);
-            let b = project(&Point3::new(centre.0 + s, centre.1 + 0.4, 0.0), centre);
-            let c = project(&Point3::new(centre.0 - 0.4, centre.1 + s, 0.0), centre);
-            let d = project(&Point3::new(centre.0 + 0.4, centre.1 + s, 0.0), centre);
-            root.draw(&PathElement::new([a, b], g))
-                .map_err(|e| perr(path, e))?;
-            root.draw(&PathElement::new([c, d], g))
-                .map_err(|e| perr(path, e))?;
-        }
+        draw_floor(root, &project, centre, 0.4, path)?;
         for (child, parent) in &tree {
             if let (Some(a), Some(b)) = (world[*child], world[*parent]) {
                 let pa = project(&(a * Point3::origin()), centre);
@@ -338,7 +409,7 @@ pub fn write_stick_gif(
                 .map_err(|e| perr(path, e))?;
             }
         }
-        root.present().map_err(|e| perr(path, e))?;
+        canvas.present().map_err(|e| perr(path, e))?;
     }
     Ok(())
 }
