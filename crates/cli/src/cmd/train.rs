@@ -71,8 +71,9 @@ pub struct TrainArgs {
     /// Device: cpu, or cuda / cuda:N (needs a CUDA build).
     #[arg(long, default_value = "cpu")]
     device: String,
-    /// CPU threads for candle (default: all cores). On a loaded or small machine, 1 is
-    /// often faster for the small configs: candle's pool spin-waits for busy workers.
+    /// Threads of candle's element-wise pool (sets CANDLE_NUM_THREADS; matrix products
+    /// use rayon's pool, RAYON_NUM_THREADS). Its caller spin-waits for busy workers, so on a
+    /// loaded machine 1 is much faster for the small configs.
     #[arg(long)]
     threads: Option<usize>,
     /// Also print a plain progress line every N steps (0: only the progress bar). Every
@@ -86,7 +87,6 @@ pub fn run(args: TrainArgs, json: bool) -> anyhow::Result<ExitCode> {
         anyhow::ensure!(n > 0, "--threads must be at least 1");
         // read once, when candle starts its thread pool (no candle work has run yet)
         std::env::set_var("CANDLE_NUM_THREADS", n.to_string());
-        std::env::set_var("RAYON_NUM_THREADS", n.to_string());
     }
     let model = match args.model.as_str() {
         "official" => dancebot_gcdance::config::ModelConfig::official(),
