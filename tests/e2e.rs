@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::Arc;
 
-const OUTPUTS: [&str; 7] = [
+const OUTPUTS: [&str; 8] = [
     "motion.pkl",
     "trajectory.json",
     "trajectory.csv",
@@ -16,6 +16,7 @@ const OUTPUTS: [&str; 7] = [
     "timeline.png",
     "timeline.svg",
     "dance.gif",
+    "side_by_side.gif",
 ];
 
 fn shared() -> PathBuf {
@@ -373,4 +374,89 @@ fn demo_dance_with_a_port_plays_on_the_emulator_within_limits() {
             _ => panic!("{out}"),
         }
     }
+}
+
+/// `dance --checkpoint` runs GCDance end to end on a torch-written official-layout `.pt`
+/// (small config, PRNG weights; crates/gcdance/tests/fixtures/official_pt). Like the official
+/// checkpoint, its condition includes Wav2CLIP and it carries no genre table: each missing
+/// piece is refused up front, naming the flag that supplies it.
+#[test]
+fn dance_with_an_official_checkpoint_runs_gcdance() {
+    let dir = scratch("gcdance");
+    let ckpt = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../gcdance/tests/fixtures/official_pt/gcdance_small_official.pt");
+    let ckpt = ckpt.to_str().unwrap();
+    let base = [
+        "dance",
+        "--demo",
+        "--genre",
+        "kun",
+        "--robot",
+        "sts18",
+        "--checkpoint",
+        ckpt,
+        "--steps",
+        "2",
+        "--no-animation",
+    ];
+    let refused = |extra: &[&str], flags: &[&str]| {
+        let o = dancebot(&[&base[..], extra, &["--out", "refused"]].concat(), &dir);
+        assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(flags.iter().all(|f| err.contains(f)), "{err}");
+        assert_clean(&dir, "refused");
+    };
+    refused(&[], &["--genre-table"]);
+    // A 16 × 64 table (the model's text width), as a user would export CLIP features.
+    let rows: Vec<Vec<f64>> = (0..16)
+        .map(|g| {
+            (0..64)
+                .map(|i| ((g * 64 + i) as f64 * 0.37).sin())
+                .collect()
+        })
+        .collect();
+    std::fs::write(
+        dir.join("genres.json"),
+        serde_json::to_string(&rows).unwrap(),
+    )
+    .unwrap();
+    refused(
+        &["--genre-table", "genres.json"],
+        &["--wav2clip", "--zero-wav2clip"],
+    );
+    let o = dancebot(
+        &[
+            &["--json"],
+            &base[..],
+            &[
+                "--zero-wav2clip",
+                "--genre-table",
+                "genres.json",
+                "--out",
+                "d",
+            ],
+        ]
+        .concat(),
+        &dir,
+    );
+    // A 2-step PRNG model dances nonsense that may fail the check (2), never an error (1).
+    assert!(matches!(o.status.code(), Some(0) | Some(2)), "{}", text(&o));
+    let r = report(&dir.join("d"));
+    assert_eq!(r["generator"]["name"], "gcdance", "{r}");
+    assert!(r["generator"]["detail"]
+        .as_str()
+        .unwrap()
+        .contains("gcdance_small_official.pt"));
+    assert_eq!(r["retarget"]["limit_violations"], 0);
+    assert_eq!(r["retarget"]["speed_violations"], 0);
+    // Long-form generation: 4-s windows overlapping by 2 s (120 + 60(b-1) frames at 30 fps)
+    // covering the whole song, every beat inside the dance.
+    let o = dancebot(&["--json", "motion", "info", "d/motion.pkl"], &dir);
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).expect("motion info --json");
+    let frames = info["frames"].as_u64().unwrap();
+    assert_eq!(info["fps"], 30.0);
+    assert!(frames > 120 && (frames - 120) % 60 == 0, "{frames} frames");
+    let beats = r["beats"].as_u64().unwrap();
+    assert!(beats >= 30, "{beats} beats in the 16-s demo song");
+    assert!(frames as f64 / 30.0 >= 16.0, "{frames} frames");
 }

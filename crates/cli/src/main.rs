@@ -63,6 +63,13 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // candle runs large element-wise ops on its own pool, whose caller spin-waits for the
+    // workers; on a busy machine that made a guided GCDance step several times slower
+    // (crates/gcdance/benches/sample.rs). Matrix products keep every core (rayon's pool,
+    // RAYON_NUM_THREADS). Set before any thread starts; an explicit setting wins.
+    if std::env::var_os("CANDLE_NUM_THREADS").is_none() {
+        std::env::set_var("CANDLE_NUM_THREADS", "1");
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Motion(c) => cmd::motion::run(c, cli.json),

@@ -107,12 +107,53 @@ pub struct GeneratorInfo {
     pub seed: u64,
 }
 
-/// Generation options shared by `generate` and `dance`.
+/// Generation options shared by `generate`, `dance` and `validate`.
 #[derive(Debug, Clone)]
 pub struct GenerateOptions {
     pub checkpoint: Option<PathBuf>,
     pub seed: u64,
     pub steps: usize,
+    pub wav2clip: Wav2ClipSource,
+    /// A genre-embedding table that replaces (or supplies) the checkpoint's own.
+    pub genre_table: Option<PathBuf>,
+}
+
+/// The generator flags of `generate`, `dance` and `validate` (flattened into each).
+#[derive(clap::Args, Debug, Clone)]
+pub struct ModelArgs {
+    /// GCDance checkpoint (.safetensors, official .pt, or a `dancebot train` folder);
+    /// without it the built-in choreographer dances.
+    #[arg(long)]
+    pub checkpoint: Option<PathBuf>,
+    /// DDIM steps for GCDance.
+    #[arg(long, default_value_t = 50)]
+    pub steps: usize,
+    /// Wav2CLIP encoder weights (official Wav2CLIP.pt or safetensors with its names), for
+    /// checkpoints whose music condition includes Wav2CLIP (the official one does).
+    #[arg(long, value_name = "WEIGHTS")]
+    pub wav2clip: Option<PathBuf>,
+    /// Without --wav2clip, feed zeros where the checkpoint expects Wav2CLIP (degraded).
+    #[arg(long, conflicts_with = "wav2clip")]
+    pub zero_wav2clip: bool,
+    /// Genre-embedding table (16 × text width: .npy, .safetensors or .json) for checkpoints
+    /// without one, such as the official .pt (CLIP ViT-B/32 text features of the prompts).
+    #[arg(long, value_name = "FILE")]
+    pub genre_table: Option<PathBuf>,
+}
+
+impl ModelArgs {
+    pub fn options(&self, seed: u64) -> GenerateOptions {
+        GenerateOptions {
+            checkpoint: self.checkpoint.clone(),
+            seed,
+            steps: self.steps,
+            wav2clip: Wav2ClipSource {
+                weights: self.wav2clip.clone(),
+                zeros: self.zero_wav2clip,
+            },
+            genre_table: self.genre_table.clone(),
+        }
+    }
 }
 
 /// Where GCDance's Wav2CLIP music feature comes from.
@@ -130,18 +171,8 @@ pub fn generate(
     genre: Genre,
     opts: &GenerateOptions,
 ) -> Result<(Motion, GeneratorInfo)> {
-    generate_with(song, genre, opts, &Wav2ClipSource::default())
-}
-
-/// [`generate`] with a Wav2CLIP source for checkpoints whose condition includes it.
-pub fn generate_with(
-    song: &Song,
-    genre: Genre,
-    opts: &GenerateOptions,
-    w2c: &Wav2ClipSource,
-) -> Result<(Motion, GeneratorInfo)> {
     match &opts.checkpoint {
-        Some(ckpt) => generate_gcdance(song, genre, ckpt, opts, w2c),
+        Some(ckpt) => generate_gcdance(song, genre, ckpt, opts),
         None => {
             let motion = dancebot_choreo::choreograph(song, genre, opts.seed)
                 .with_context(|| format!("choreographing {}", song.name))?;
@@ -162,8 +193,8 @@ fn generate_gcdance(
     genre: Genre,
     ckpt: &Path,
     opts: &GenerateOptions,
-    w2c: &Wav2ClipSource,
 ) -> Result<(Motion, GeneratorInfo)> {
+    let w2c = &opts.wav2clip;
     use dancebot_gcdance::generate::{GcDance, GenerateOptions as GcOptions, MusicFeatures};
     use dancebot_gcdance::sample::{Method, SampleOptions};
     if opts.steps == 0 {
@@ -173,8 +204,25 @@ fn generate_gcdance(
     // without Wav2CLIP features gets zeros there, as in training.
     let ckpt = &dancebot_gcdance::train::checkpoint::inference_weights(ckpt);
     let zero_w2c = dancebot_gcdance::train::checkpoint::trained_without_wav2clip(ckpt);
-    let model =
+    let mut model =
         GcDance::load(ckpt).with_context(|| format!("loading checkpoint {}", ckpt.display()))?;
+    match &opts.genre_table {
+        Some(t) => {
+            let table = dancebot_gcdance::genre::GenreTable::load(t)?;
+            model
+                .set_genre_table(table)
+                .with_context(|| format!("{}: genre table for {}", t.display(), ckpt.display()))?;
+        }
+        None if model.genres.is_none() => bail!(
+            "{} carries no genre-embedding table (official .pt checkpoints don't): pass \
+             --genre-table FILE (16 × {} CLIP text features of \"This is a {{genre}} type of \
+             music.\", as .npy, .safetensors or .json), or bake one in with \
+             `dancebot convert {0} model.safetensors --genre-table FILE`",
+            ckpt.display(),
+            model.config().latent_dim
+        ),
+        None => {}
+    }
     let music = match &w2c.weights {
         Some(w) => {
             let width = dancebot_gcdance::wav2clip::WIDTH;

@@ -33,7 +33,7 @@ impl CheckKind {
 dancebot dance --music song.ogg --genre \"graceful Chinese classical dance\" --robot sts18 --check mujoco\n  \
 dancebot dance --music song.ogg --genre hiphop --robot op3 --port /dev/ttyUSB0\n\n\
 Writes into --out: motion.pkl (GCDance pickle), trajectory.json, trajectory.csv, report.json,\n\
-timeline.png, timeline.svg, dance.gif. Exit 0 passed, 2 the check failed, 1 error."
+timeline.png, timeline.svg, dance.gif, side_by_side.gif. Exit 0 passed, 2 the check failed, 1 error."
 )]
 pub struct DanceArgs {
     /// Audio file (wav, flac, mp3, ogg).
@@ -48,12 +48,8 @@ pub struct DanceArgs {
     /// Robot: a shipped name (op3, sts18) or a profile TOML.
     #[arg(long)]
     pub robot: String,
-    /// GCDance checkpoint; without it the built-in choreographer dances.
-    #[arg(long)]
-    pub checkpoint: Option<PathBuf>,
-    /// DDIM steps for GCDance.
-    #[arg(long, default_value_t = 50)]
-    pub steps: usize,
+    #[command(flatten)]
+    pub model: pipeline::ModelArgs,
     /// Which simulation check gates the dance.
     #[arg(long = "check", value_enum, default_value = "builtin")]
     pub check: CheckKind,
@@ -72,9 +68,14 @@ pub struct DanceArgs {
     /// Play even though the check failed.
     #[arg(long)]
     pub force: bool,
-    /// Skip the animation (dance.gif); the plots are still written.
+    /// Skip the animations (dance.gif, side_by_side.gif); the plots are still written.
     #[arg(long)]
     pub no_animation: bool,
+    /// Let the robot lift its feet where the dance steps. Off by default: the feet stay
+    /// planted, because on position-controlled servos without balance feedback single-support
+    /// phases tip over in the MuJoCo check (sim/README.md).
+    #[arg(long)]
+    pub stepping: bool,
 }
 
 /// Everything one run produced, for report.json and the summary.
@@ -103,6 +104,8 @@ pub struct Job<'a> {
     pub gen: &'a GenerateOptions,
     pub check: CheckKind,
     pub animation: bool,
+    /// Let the retargeted robot step (lift feet); see `DanceArgs::stepping`.
+    pub stepping: bool,
 }
 
 pub fn run_job(job: &Job, dir: &Path, progress: &ProgressBar) -> Result<DanceSummary> {
@@ -129,6 +132,7 @@ pub fn run_job(job: &Job, dir: &Path, progress: &ProgressBar) -> Result<DanceSum
             genre.genre,
             generator.name
         ),
+        steps: job.stepping,
         ..RetargetOptions::default()
     };
     let out = retarget(&motion.segment_view(), job.robot, &opts)?;
@@ -161,6 +165,24 @@ pub fn run_job(job: &Job, dir: &Path, progress: &ProgressBar) -> Result<DanceSum
         let (f, _fallback) =
             dancebot_sim::write_preview(dir, &out.trajectory, job.robot, rec.as_ref())?;
         files.extend(f);
+        // The robot (as simulated when MuJoCo ran, else as planned) beside the human dance
+        // it was retargeted from, so a user can judge what the retargeting kept.
+        let side = dir.join("side_by_side.gif");
+        let (poses, fps) = match rec.as_ref().filter(|r| !r.poses.is_empty()) {
+            Some(r) => (r.poses.clone(), r.fps),
+            None => (
+                dancebot_sim::trajectory_poses(&out.trajectory),
+                out.trajectory.fps,
+            ),
+        };
+        dancebot_sim::write_side_by_side_gif(
+            &side,
+            job.robot,
+            &poses,
+            fps,
+            &motion.segment_view(),
+        )?;
+        files.push(side);
     } else {
         files.extend(dancebot_sim::write_timeline(
             dir,
@@ -311,11 +333,7 @@ pub fn run(a: DanceArgs, json: bool) -> Result<ExitCode> {
     }
     pipeline::resolve_genre(&a.genre)?; // fail fast, before any work
     let robot = Robot::load(&a.robot).with_context(|| format!("loading robot {}", a.robot))?;
-    let gen = GenerateOptions {
-        checkpoint: a.checkpoint.clone(),
-        seed: a.seed,
-        steps: a.steps,
-    };
+    let gen = a.model.options(a.seed);
     let job = Job {
         source: &source,
         genre_text: &a.genre,
@@ -323,6 +341,7 @@ pub fn run(a: DanceArgs, json: bool) -> Result<ExitCode> {
         gen: &gen,
         check: a.check,
         animation: !a.no_animation,
+        stepping: a.stepping,
     };
     let pb = spinner(json);
     let result = with_output_dir(&a.out, |dir| run_job(&job, dir, &pb));

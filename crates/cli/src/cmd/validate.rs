@@ -1,7 +1,7 @@
 //! `dancebot validate`: every song × genre × robot through generate → retarget → check, in
 //! simulation only. How a user qualifies a robot before it ever dances on hardware.
 use crate::cmd::dance::{run_job, CheckKind, Job};
-use crate::pipeline::{self, GenerateOptions, SongSource};
+use crate::pipeline::{self, SongSource};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use dancebot_retarget::Robot;
@@ -29,9 +29,8 @@ pub struct ValidateArgs {
     /// Robots (shipped names or profile files).
     #[arg(long, num_args = 1.., required = true)]
     pub robot: Vec<String>,
-    /// GCDance checkpoint; without it the built-in choreographer dances.
-    #[arg(long)]
-    pub checkpoint: Option<PathBuf>,
+    #[command(flatten)]
+    pub model: pipeline::ModelArgs,
     #[arg(long = "check", value_enum, default_value = "builtin")]
     pub check: CheckKind,
     #[arg(long, default_value_t = 0)]
@@ -109,11 +108,7 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
         .iter()
         .map(|r| Robot::load(r).with_context(|| format!("loading robot {r}")))
         .collect::<Result<_>>()?;
-    let gen = GenerateOptions {
-        checkpoint: a.checkpoint.clone(),
-        seed: a.seed,
-        steps: 50,
-    };
+    let gen = a.model.options(a.seed);
     let total = songs.len() * a.genre.len() * robots.len();
     let pb = if json {
         ProgressBar::hidden()
@@ -144,6 +139,7 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                     gen: &gen,
                     check: a.check,
                     animation: false,
+                    stepping: false,
                 };
                 let t0 = std::time::Instant::now();
                 let row = match run_job(&job, &dir, &ProgressBar::hidden()) {
