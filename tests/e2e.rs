@@ -63,6 +63,35 @@ fn assert_clean(dir: &Path, out: &str) {
     assert!(leftovers.is_empty(), "left behind: {leftovers:?}");
 }
 
+/// The goal positions the emulator received for each of the robot's servos, in order,
+/// after asserting that every one is inside that joint's limits.
+fn goals_within_limits(robot: &Robot, emu: &Emulator, context: &str) -> Vec<Vec<i32>> {
+    let st = emu.state();
+    robot
+        .joints
+        .iter()
+        .map(|j| {
+            let goals: Vec<i32> = st
+                .goals
+                .iter()
+                .filter(|g| g.motor_id == j.motor_id)
+                .map(|g| g.ticks)
+                .collect();
+            let (a, b) = (
+                j.rad_to_ticks(j.limits_rad.0),
+                j.rad_to_ticks(j.limits_rad.1),
+            );
+            let (lo, hi) = (a.min(b), a.max(b));
+            assert!(
+                goals.iter().all(|&g| g >= lo && g <= hi),
+                "servo {} left its limits {lo}..{hi}\n{context}",
+                j.motor_id
+            );
+            goals
+        })
+        .collect()
+}
+
 #[test]
 fn demo_dance_passes_builtin_check_on_both_robots() {
     let dir = scratch("demo");
@@ -136,31 +165,15 @@ fn real_song_dances_and_plays_over_the_emulator() {
         &dir,
     );
     assert!(o.status.success(), "{}", text(&o));
-    let st = emu.state();
     // Every servo received goals for the whole dance (ramp-in included) at ~50 Hz.
     let expect = (traj.duration_s() * 50.0) as usize;
-    for j in &robot.joints {
-        let goals: Vec<i32> = st
-            .goals
-            .iter()
-            .filter(|g| g.motor_id == j.motor_id)
-            .map(|g| g.ticks)
-            .collect();
+    let goals = goals_within_limits(&robot, &emu, "play");
+    for (j, goals) in robot.joints.iter().zip(&goals) {
         assert!(
             goals.len() >= expect,
             "servo {} got {} goals, dance needs {expect}",
             j.motor_id,
             goals.len()
-        );
-        let (a, b) = (
-            j.rad_to_ticks(j.limits_rad.0),
-            j.rad_to_ticks(j.limits_rad.1),
-        );
-        let (lo, hi) = (a.min(b), a.max(b));
-        assert!(
-            goals.iter().all(|&g| g >= lo && g <= hi),
-            "servo {} left its limits {lo}..{hi}",
-            j.motor_id
         );
     }
 }
@@ -341,25 +354,9 @@ fn demo_dance_with_a_port_plays_on_the_emulator_within_limits() {
     );
     let out = text(&o);
     let traj = dancebot_retarget::Trajectory::load_json(&dir.join("d/trajectory.json")).unwrap();
-    let st = emu.state();
-    for j in &robot.joints {
-        let goals: Vec<i32> = st
-            .goals
-            .iter()
-            .filter(|g| g.motor_id == j.motor_id)
-            .map(|g| g.ticks)
-            .collect();
+    let goals = goals_within_limits(&robot, &emu, &out);
+    for (j, goals) in robot.joints.iter().zip(&goals) {
         assert!(!goals.is_empty(), "servo {} got no goal\n{out}", j.motor_id);
-        let (a, b) = (
-            j.rad_to_ticks(j.limits_rad.0),
-            j.rad_to_ticks(j.limits_rad.1),
-        );
-        let (lo, hi) = (a.min(b), a.max(b));
-        assert!(
-            goals.iter().all(|&g| g >= lo && g <= hi),
-            "servo {} left its limits {lo}..{hi}\n{out}",
-            j.motor_id
-        );
         match o.status.code() {
             // The whole dance at ~50 Hz, ramp-in included.
             Some(0) => assert!(
