@@ -355,63 +355,117 @@ fn write_gif(
         projector(w, h, 0.8 * h as f64 / tall)
     });
     let width = if human.is_some() { 2 * w } else { w };
-    let canvas = BitMapBackend::gif(path, (width, h), delay_ms)
-        .map_err(|e| perr(path, e))?
-        .into_drawing_area();
+    // Frames are drawn into an RGB buffer and mapped onto a fixed colour cube: a stick
+    // figure needs no per-frame palette search (plotters' own GIF backend spent ~30 ms a
+    // frame quantizing, most of the main command's run time).
+    let file = std::fs::File::create(path).map_err(|e| perr(path, e))?;
+    let mut enc = gif::Encoder::new(
+        std::io::BufWriter::new(file),
+        width as u16,
+        h as u16,
+        &CUBE_PALETTE,
+    )
+    .map_err(|e| perr(path, e))?;
+    enc.set_repeat(gif::Repeat::Infinite)
+        .map_err(|e| perr(path, e))?;
+    let mut rgb = vec![0u8; (width * h * 3) as usize];
+    let mut indices = vec![0u8; (width * h) as usize];
     for (k, (base, q)) in poses.iter().enumerate().step_by(stride) {
-        canvas.fill(&WHITE).map_err(|e| perr(path, e))?;
-        let (left, right) = canvas.split_horizontally(w);
-        let root = if human.is_some() { &right } else { &left };
-        if let (Some(v), Some(hp)) = (human, &human_project) {
-            let i = ((k as f64 / fps * v.fps).round() as usize).min(v.frames.len() - 1);
-            let f = &v.frames[i];
-            let pelvis = f.segments[0].start;
-            let centre = (pelvis.x, pelvis.y);
-            draw_floor(&left, hp, centre, 1.2, path)?;
-            for seg in &f.segments {
-                let a = hp(&seg.start, centre);
-                let b = hp(&seg.end, centre);
-                left.draw(&PathElement::new(
-                    [a, b],
-                    RGBColor(170, 70, 40).stroke_width(4),
-                ))
-                .map_err(|e| perr(path, e))?;
+        // The drawing areas borrow the buffer until the end of this block.
+        {
+            let canvas = BitMapBackend::with_buffer(&mut rgb, (width, h)).into_drawing_area();
+            canvas.fill(&WHITE).map_err(|e| perr(path, e))?;
+            let (left, right) = canvas.split_horizontally(w);
+            let root = if human.is_some() { &right } else { &left };
+            if let (Some(v), Some(hp)) = (human, &human_project) {
+                let i = ((k as f64 / fps * v.fps).round() as usize).min(v.frames.len() - 1);
+                let f = &v.frames[i];
+                let pelvis = f.segments[0].start;
+                let centre = (pelvis.x, pelvis.y);
+                draw_floor(&left, hp, centre, 1.2, path)?;
+                for seg in &f.segments {
+                    let a = hp(&seg.start, centre);
+                    let b = hp(&seg.end, centre);
+                    left.draw(&PathElement::new(
+                        [a, b],
+                        RGBColor(170, 70, 40).stroke_width(4),
+                    ))
+                    .map_err(|e| perr(path, e))?;
+                }
             }
-        }
-        let centre = (base.translation.x, base.translation.y);
-        let world: Vec<Option<Isometry3<f64>>> =
-            names.iter().map(|n| robot.link_pose(base, q, n)).collect();
-        draw_floor(root, &project, centre, 0.4, path)?;
-        for (child, parent) in &tree {
-            if let (Some(a), Some(b)) = (world[*child], world[*parent]) {
-                let pa = project(&(a * Point3::origin()), centre);
-                let pb = project(&(b * Point3::origin()), centre);
-                root.draw(&PathElement::new(
-                    [pa, pb],
-                    RGBColor(40, 60, 140).stroke_width(4),
-                ))
-                .map_err(|e| perr(path, e))?;
+            let centre = (base.translation.x, base.translation.y);
+            let world: Vec<Option<Isometry3<f64>>> =
+                names.iter().map(|n| robot.link_pose(base, q, n)).collect();
+            draw_floor(root, &project, centre, 0.4, path)?;
+            for (child, parent) in &tree {
+                if let (Some(a), Some(b)) = (world[*child], world[*parent]) {
+                    let pa = project(&(a * Point3::origin()), centre);
+                    let pb = project(&(b * Point3::origin()), centre);
+                    root.draw(&PathElement::new(
+                        [pa, pb],
+                        RGBColor(40, 60, 140).stroke_width(4),
+                    ))
+                    .map_err(|e| perr(path, e))?;
+                }
             }
-        }
-        for s in 0..2 {
-            if let Some(Some(fp)) = names
-                .iter()
-                .position(|n| *n == robot.feet[s].link)
-                .map(|i| world[i])
-            {
-                let c = robot.sole_corners(&fp, s);
-                let mut pts: Vec<(i32, i32)> = c.iter().map(|p| project(p, centre)).collect();
-                pts.push(pts[0]);
-                root.draw(&PathElement::new(
-                    pts,
-                    RGBColor(200, 80, 40).stroke_width(2),
-                ))
-                .map_err(|e| perr(path, e))?;
+            for s in 0..2 {
+                if let Some(Some(fp)) = names
+                    .iter()
+                    .position(|n| *n == robot.feet[s].link)
+                    .map(|i| world[i])
+                {
+                    let c = robot.sole_corners(&fp, s);
+                    let mut pts: Vec<(i32, i32)> = c.iter().map(|p| project(p, centre)).collect();
+                    pts.push(pts[0]);
+                    root.draw(&PathElement::new(
+                        pts,
+                        RGBColor(200, 80, 40).stroke_width(2),
+                    ))
+                    .map_err(|e| perr(path, e))?;
+                }
             }
+            canvas.present().map_err(|e| perr(path, e))?;
         }
-        canvas.present().map_err(|e| perr(path, e))?;
+        for (i, px) in rgb.chunks_exact(3).enumerate() {
+            indices[i] = cube_index(px);
+        }
+        let frame = gif::Frame {
+            width: width as u16,
+            height: h as u16,
+            delay: (delay_ms / 10).max(1) as u16,
+            buffer: std::borrow::Cow::Borrowed(&indices),
+            ..gif::Frame::default()
+        };
+        enc.write_frame(&frame).map_err(|e| perr(path, e))?;
     }
     Ok(())
+}
+
+/// Levels per channel of the fixed GIF palette (a 6 × 6 × 6 colour cube, the "web-safe"
+/// colours, padded to the 256 entries a GIF colour table holds).
+const CUBE_LEVELS: usize = 6;
+
+const CUBE_PALETTE: [u8; 768] = {
+    let mut p = [0u8; 768];
+    let mut i = 0;
+    while i < CUBE_LEVELS * CUBE_LEVELS * CUBE_LEVELS {
+        let (r, g, b) = (
+            i / (CUBE_LEVELS * CUBE_LEVELS),
+            (i / CUBE_LEVELS) % CUBE_LEVELS,
+            i % CUBE_LEVELS,
+        );
+        p[3 * i] = (r * 255 / (CUBE_LEVELS - 1)) as u8;
+        p[3 * i + 1] = (g * 255 / (CUBE_LEVELS - 1)) as u8;
+        p[3 * i + 2] = (b * 255 / (CUBE_LEVELS - 1)) as u8;
+        i += 1;
+    }
+    p
+};
+
+/// The palette index of the cube colour nearest to an RGB pixel (per channel).
+fn cube_index(px: &[u8]) -> u8 {
+    let level = |c: u8| (c as usize * (CUBE_LEVELS - 1) + 127) / 255;
+    (level(px[0]) * CUBE_LEVELS * CUBE_LEVELS + level(px[1]) * CUBE_LEVELS + level(px[2])) as u8
 }
 
 /// (child link, parent link) index pairs from the URDF, for drawing bones.
@@ -477,4 +531,31 @@ pub fn write_mujoco_gif(out: &Path, rec: &crate::Recording) -> Result<(), SimErr
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_colour_maps_to_a_palette_entry_within_half_a_level() {
+        for r in (0..=255u8).step_by(5) {
+            for g in (0..=255u8).step_by(17) {
+                for b in [0u8, 1, 50, 51, 128, 200, 254, 255] {
+                    let i = cube_index(&[r, g, b]) as usize;
+                    assert!(i < CUBE_LEVELS.pow(3));
+                    let p = &CUBE_PALETTE[3 * i..3 * i + 3];
+                    for (c, q) in [r, g, b].iter().zip(p) {
+                        assert!((*c as i32 - *q as i32).abs() <= 26, "{r} {g} {b} -> {p:?}");
+                    }
+                }
+            }
+        }
+        // White and black are exact: the background must not shift colour.
+        assert_eq!(
+            &CUBE_PALETTE[3 * cube_index(&[255; 3]) as usize..][..3],
+            &[255; 3]
+        );
+        assert_eq!(cube_index(&[0; 3]), 0);
+    }
 }
