@@ -50,6 +50,9 @@ pub struct Recording {
     pub xml: String,
 }
 
+/// Self-contact events listed by name in the report (the count covers them all).
+const MAX_CONTACT_EVENTS: usize = 5;
+
 /// The trajectory's columns must be the robot's joints, in profile order.
 pub(crate) fn check_columns(traj: &Trajectory, robot: &Robot) -> Result<(), SimError> {
     traj.validate("trajectory")
@@ -270,7 +273,16 @@ pub fn run_mujoco(
                 }
             }
         }
-        report.self_collision_contacts += now_touching.difference(&touching).count();
+        for &(a, b) in now_touching.difference(&touching) {
+            report.self_collision_contacts += 1;
+            // Which links touched and when: what a user needs to fix the dance or the limits.
+            if report.self_collision_events.len() < MAX_CONTACT_EVENTS {
+                report.self_collision_events.push(format!(
+                    "{} / {} at {:.2} s",
+                    body_names[a], body_names[b], t_after
+                ));
+            }
+        }
         std::mem::swap(&mut touching, &mut now_touching);
 
         // Slip of each stance foot's sole centre since its stance began.

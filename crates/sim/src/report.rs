@@ -90,6 +90,9 @@ pub struct Report {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub torque_saturation_fraction: Option<f64>,
     pub self_collision_contacts: usize,
+    /// The first self-contacts by link pair and time ("l_el / body_link at 12.34 s").
+    #[serde(skip_serializing_if = "Vec::is_empty", default)]
+    pub self_collision_events: Vec<String>,
     /// Simulated (or checked) seconds per wall-clock second.
     pub realtime_factor: f64,
 
@@ -143,6 +146,7 @@ impl Report {
             tracking_error_deg_max: None,
             torque_saturation_fraction: None,
             self_collision_contacts: 0,
+            self_collision_events: Vec::new(),
             realtime_factor: 0.0,
             joint_limit_violations: None,
             joint_limit_excess_deg_max: None,
@@ -198,8 +202,12 @@ impl Report {
             ));
         }
         if self.self_collision_contacts > t.self_collision_contacts {
+            let first = match self.self_collision_events.first() {
+                Some(e) => format!(" (first: {e})"),
+                None => String::new(),
+            };
             f.push(format!(
-                "{} self-collision contacts > {}",
+                "{} self-collision contacts > {}{first}",
                 self.self_collision_contacts, t.self_collision_contacts
             ));
         }

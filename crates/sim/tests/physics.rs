@@ -1,4 +1,4 @@
-use crate::common::{lean, mujoco_or_skip, rest};
+use crate::common::{self, lean, mujoco_or_skip, rest};
 use dancebot_retarget::external::nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use dancebot_retarget::Robot;
 use dancebot_sim::mujoco::Simulation;
@@ -106,4 +106,66 @@ fn a_fall_reports_the_same_figures_whether_or_not_the_run_goes_on() {
     assert_eq!(a.foot_slip_mm_max, b.foot_slip_mm_max);
     assert_eq!(a.tracking_error_deg_max, b.tracking_error_deg_max);
     assert_eq!(a.failures, b.failures);
+}
+
+#[test]
+fn an_arm_driven_into_the_torso_is_a_named_self_contact() {
+    let Some(mj) = mujoco_or_skip("arm_into_torso_self_contact") else {
+        return;
+    };
+    let robot = Robot::load("op3").unwrap();
+    let j = robot
+        .joints
+        .iter()
+        .position(|j| j.name == "l_sho_roll")
+        .unwrap();
+    let (lo, hi) = robot.joints[j].limits_rad;
+    // One end of the shoulder's roll range swings the left arm across the chest; which end
+    // depends on the axis convention, so try both: one must touch, and be named.
+    let mut found = None;
+    for end in [lo, hi] {
+        let n = 90;
+        let angles: Vec<Vec<f64>> = (0..n)
+            .map(|i| {
+                let mut q = robot.rest_pose.clone();
+                let s = (i as f64 / 45.0).min(1.0);
+                q[j] += (end - q[j]) * s * s * (3.0 - 2.0 * s);
+                q
+            })
+            .collect();
+        let r = check_mujoco(
+            &mj,
+            &common::planted(&robot, angles, 30.0),
+            &robot,
+            &CheckOptions::default(),
+        )
+        .unwrap();
+        if r.self_collision_contacts > 0 {
+            found = Some(r);
+        }
+    }
+    let r = found.expect("the left arm at either roll limit touches nothing");
+    assert!(!r.passed);
+    assert!(!r.self_collision_events.is_empty(), "{r:#?}");
+    assert!(
+        r.self_collision_events.len() <= r.self_collision_contacts,
+        "{r:#?}"
+    );
+    let first = &r.self_collision_events[0];
+    // "A / B at T s": a left-arm link against another link, after the arm started moving.
+    assert!(first.contains(" / ") && first.contains("l_"), "{first}");
+    let t: f64 = first
+        .rsplit(" at ")
+        .next()
+        .unwrap()
+        .trim_end_matches(" s")
+        .parse()
+        .unwrap();
+    assert!(t > 0.0 && t <= 3.0, "{first}");
+    let line = r
+        .failures
+        .iter()
+        .find(|f| f.contains("self-collision"))
+        .unwrap();
+    assert!(line.contains(first.as_str()), "{line}");
 }
