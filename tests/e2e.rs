@@ -4,9 +4,12 @@
 use dancebot_retarget::Robot;
 use dancebot_servo::emulator::Emulator;
 use dancebot_servo::RealClock;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 use std::sync::Arc;
+
+mod support;
+use support::{scratch, shared, text};
 
 const OUTPUTS: [&str; 8] = [
     "motion.pkl",
@@ -19,32 +22,12 @@ const OUTPUTS: [&str; 8] = [
     "side_by_side.gif",
 ];
 
-fn shared() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared")
-}
-
 fn dancebot(args: &[&str], cwd: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_dancebot"))
         .args(args)
         .current_dir(cwd)
         .output()
         .expect("run dancebot")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dancebot-e2e-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
 }
 
 fn report(dir: &Path) -> serde_json::Value {

@@ -10,25 +10,9 @@ use dancebot_gcdance::train::session::parse_device;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
-fn shared() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dancebot-train-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+#[path = "../../../tests/support/mod.rs"]
+mod support;
+use support::{scratch, shared, text};
 
 /// `<dir>/Hiphop/jesse_dance.{bvh,ogg}`, `<dir>/Choreography/cmu_1006_dance_ballet.{bvh,ogg}`
 /// as symlinks into shared/ (nothing is copied).

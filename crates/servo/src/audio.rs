@@ -284,10 +284,31 @@ mod tests {
     use std::sync::Mutex;
 
     /// Records the clock time and song offset of every start.
+    type Starts = Arc<Mutex<Vec<(Duration, f64)>>>;
+
     struct Recorder {
         clock: Arc<VirtualClock>,
         latency: f64,
-        starts: Arc<Mutex<Vec<(Duration, f64)>>>,
+        starts: Starts,
+    }
+
+    /// A music thread on a fresh virtual clock whose sink records every start.
+    fn recording_music_thread(latency: f64) -> (MusicThread, Starts) {
+        let clock = Arc::new(VirtualClock::new());
+        let starts: Starts = Arc::new(Mutex::new(Vec::new()));
+        let (c2, s2) = (clock.clone(), starts.clone());
+        let music = MusicThread::spawn(
+            move || {
+                Ok(Box::new(Recorder {
+                    clock: c2,
+                    latency,
+                    starts: s2,
+                }) as Box<dyn MusicSink>)
+            },
+            clock,
+        )
+        .unwrap();
+        (music, starts)
     }
 
     impl MusicSink for Recorder {
@@ -400,20 +421,7 @@ mod tests {
 
     #[test]
     fn music_thread_uses_the_sink_latency_and_stops_cleanly() {
-        let clock = Arc::new(VirtualClock::new());
-        let starts = Arc::new(Mutex::new(Vec::new()));
-        let (c2, s2) = (clock.clone(), starts.clone());
-        let music = MusicThread::spawn(
-            move || {
-                Ok(Box::new(Recorder {
-                    clock: c2,
-                    latency: 0.05,
-                    starts: s2,
-                }) as Box<dyn MusicSink>)
-            },
-            clock.clone(),
-        )
-        .unwrap();
+        let (music, starts) = recording_music_thread(0.05);
         music.starter().start(ms(2000), 0.0);
         // The thread jumps the virtual clock to the cue; wait for it to get there.
         while starts.lock().unwrap().is_empty() {
@@ -455,20 +463,7 @@ mod tests {
 
     #[test]
     fn stopping_before_the_cue_plays_nothing() {
-        let clock = Arc::new(VirtualClock::new());
-        let starts = Arc::new(Mutex::new(Vec::new()));
-        let (c2, s2) = (clock.clone(), starts.clone());
-        let music = MusicThread::spawn(
-            move || {
-                Ok(Box::new(Recorder {
-                    clock: c2,
-                    latency: 0.0,
-                    starts: s2,
-                }) as Box<dyn MusicSink>)
-            },
-            clock,
-        )
-        .unwrap();
+        let (music, starts) = recording_music_thread(0.0);
         assert_eq!(music.stop().unwrap(), None);
         assert!(starts.lock().unwrap().is_empty());
     }
