@@ -5,7 +5,7 @@
 use super::Trace;
 use crate::config::ModelConfig;
 use candle_core::{Module, Result, Tensor, D};
-use candle_nn::{Init, LayerNorm, Linear, VarBuilder};
+use candle_nn::{Init, LayerNorm, VarBuilder};
 
 /// Which kernels to use: fused inference kernels (no backward) or plain differentiable ops.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -16,8 +16,64 @@ pub struct Ops {
     pub dropout: Option<f32>,
 }
 
-pub(crate) fn linear(i: usize, o: usize, vb: VarBuilder) -> Result<Linear> {
-    candle_nn::linear(i, o, vb)
+/// A dense layer y = x·Wᵀ + b (PyTorch's `nn.Linear`, weight stored (out, in)).
+///
+/// For inference the weight is kept transposed and contiguous, (in, out): candle's CPU
+/// gemm then reads the (out, in) operand column-major and skips packing it, which is
+/// 1.4–1.9× faster for the model's (240 × 512 · 512 × 1024) products and 6× for the FiLMs'
+/// two-row ones (`cargo bench -p dancebot-gcdance --bench sample`). A trainable weight (a
+/// variable, or a view of one) keeps candle's own differentiable path: a transposed copy
+/// would not follow the optimizer's in-place updates.
+#[derive(Debug, Clone)]
+pub struct Dense {
+    /// (out, in) when trainable, (in, out) contiguous when `transposed`.
+    w: Tensor,
+    b: Option<Tensor>,
+    transposed: bool,
+}
+
+impl Dense {
+    pub fn new(w: Tensor, b: Option<Tensor>) -> Result<Self> {
+        if w.track_op() {
+            return Ok(Dense {
+                w,
+                b,
+                transposed: false,
+            });
+        }
+        Ok(Dense {
+            w: w.t()?.contiguous()?,
+            b,
+            transposed: true,
+        })
+    }
+}
+
+impl Module for Dense {
+    fn forward(&self, x: &Tensor) -> Result<Tensor> {
+        let y = if self.transposed {
+            match *x.dims() {
+                [m, k] => x.contiguous()?.reshape((m, k))?.matmul(&self.w)?,
+                [b, m, k] => x
+                    .contiguous()?
+                    .reshape((b * m, k))?
+                    .matmul(&self.w)?
+                    .reshape((b, m, ()))?,
+                _ => x.broadcast_matmul(&self.w)?,
+            }
+        } else {
+            return candle_nn::Linear::new(self.w.clone(), self.b.clone()).forward(x);
+        };
+        match &self.b {
+            Some(b) => y.broadcast_add(b),
+            None => Ok(y),
+        }
+    }
+}
+
+pub(crate) fn linear(i: usize, o: usize, vb: VarBuilder) -> Result<Dense> {
+    let l = candle_nn::linear(i, o, vb)?;
+    Dense::new(l.weight().clone(), l.bias().cloned())
 }
 
 pub(crate) fn layer_norm(d: usize, vb: VarBuilder) -> Result<LayerNorm> {
@@ -113,12 +169,12 @@ pub fn rotary_freqs(d: usize) -> Vec<f32> {
 /// `nn.MultiheadAttention` with packed in-projection, batch first, no masks.
 #[derive(Debug, Clone)]
 pub struct Attention {
-    q: Linear,
-    k: Linear,
+    q: Dense,
+    k: Dense,
     /// q and k stacked, for self-attention where both read the same input.
-    qk: Linear,
-    v: Linear,
-    out: Linear,
+    qk: Dense,
+    v: Dense,
+    out: Dense,
     heads: usize,
 }
 
@@ -134,11 +190,8 @@ impl Attention {
             },
         )?;
         let b = vb.get_with_hints(3 * d, "in_proj_bias", Init::Const(0.0))?;
-        let part = |i: usize, n: usize| -> Result<Linear> {
-            Ok(Linear::new(
-                w.narrow(0, i * d, n * d)?,
-                Some(b.narrow(0, i * d, n * d)?),
-            ))
+        let part = |i: usize, n: usize| -> Result<Dense> {
+            Dense::new(w.narrow(0, i * d, n * d)?, Some(b.narrow(0, i * d, n * d)?))
         };
         Ok(Attention {
             q: part(0, 1)?,
@@ -221,7 +274,7 @@ impl Attention {
 /// FiLM: `[scale | shift] = Linear(Mish(c))`, y ↦ (1 + scale)·y + shift over time.
 #[derive(Debug, Clone)]
 pub struct Film {
-    lin: Linear,
+    lin: Dense,
 }
 
 impl Film {
@@ -263,8 +316,8 @@ pub struct DecoderLayer {
     norm3: LayerNorm,
     self_attn: Attention,
     cross_attn: Attention,
-    linear1: Linear,
-    linear2: Linear,
+    linear1: Dense,
+    linear2: Dense,
     film1: Film,
     film2: Film,
     film3: Film,

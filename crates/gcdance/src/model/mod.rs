@@ -9,8 +9,8 @@ pub use layers::Ops;
 
 use crate::config::{ModelConfig, BODY_FEATS, COND_HAND_WIDTH, HAND_FEATS, NFEATS, STFT_WIDTH};
 use candle_core::{DType, Device, Module, Result, Tensor};
-use candle_nn::{Init, LayerNorm, Linear, VarBuilder};
-use layers::{apply_ln, layer_norm, linear, mish, CrossMemory, DecoderLayer, Rotary};
+use candle_nn::{Init, LayerNorm, VarBuilder};
+use layers::{apply_ln, layer_norm, linear, mish, CrossMemory, DecoderLayer, Dense, Rotary};
 use std::collections::BTreeMap;
 
 /// Named intermediate tensors of one forward pass ("body.l0_sa_out", ...), for parity tests.
@@ -57,19 +57,19 @@ pub struct Prepared {
 struct Decoder {
     branch: Branch,
     latent: usize,
-    input_projection: Linear,
-    cond_basic: Option<Linear>,
-    cond_mlp: (Linear, Linear),
-    text_mlp: (Linear, Linear),
-    time_mlp: Linear,
-    to_time_cond: Linear,
-    to_time_tokens: Linear,
+    input_projection: Dense,
+    cond_basic: Option<Dense>,
+    cond_mlp: (Dense, Dense),
+    text_mlp: (Dense, Dense),
+    time_mlp: Dense,
+    to_time_cond: Dense,
+    to_time_tokens: Dense,
     null_cond_embed: Tensor,
     null_cond_hidden: Tensor,
     norm_cond: LayerNorm,
-    nacp: (LayerNorm, Linear, Linear),
+    nacp: (LayerNorm, Dense, Dense),
     layers: Vec<DecoderLayer>,
-    final_layer: Linear,
+    final_layer: Dense,
     rotary: Rotary,
 }
 
@@ -92,7 +92,7 @@ impl Decoder {
             Branch::Body => Some(linear(STFT_WIDTH, d, vb.pp("cond_basic"))?),
             Branch::Hand => None,
         };
-        let mlp = |name: &str, i: usize| -> Result<(Linear, Linear)> {
+        let mlp = |name: &str, i: usize| -> Result<(Dense, Dense)> {
             Ok((
                 linear(i, d, vb.pp(name).pp("0"))?,
                 linear(d, d, vb.pp(name).pp("2"))?,
@@ -318,7 +318,7 @@ pub struct SeqModel {
     cfg: ModelConfig,
     body: Decoder,
     hand: Decoder,
-    cond_hand: Linear,
+    cond_hand: Dense,
     device: Device,
     ops: Ops,
 }
