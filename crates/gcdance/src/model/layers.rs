@@ -211,6 +211,14 @@ impl Attention {
     }
 
     fn attend(&self, q: &Tensor, k: &Tensor, v: &Tensor, ops: Ops) -> Result<Tensor> {
+        if !ops.differentiable
+            && ops.dropout.is_none()
+            && q.device().is_cpu()
+            && q.dtype() == candle_core::DType::F32
+        {
+            let o = super::attention_cpu::attention(q, k, v, self.heads)?;
+            return self.out.forward(&o);
+        }
         let (b, lq, d) = q.dims3()?;
         let hd = d / self.heads;
         let q = (self.split_heads(q)? * (1.0 / (hd as f64).sqrt()))?;

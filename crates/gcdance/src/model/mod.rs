@@ -3,6 +3,7 @@
 //! tokens; the hand decoder is conditioned on the body decoder's output. The network
 //! predicts x0. Tensor names follow the official `state_dict`.
 
+mod attention_cpu;
 pub mod layers;
 
 pub use layers::Ops;
