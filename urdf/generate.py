@@ -29,7 +29,8 @@ def fmt(v):
 
 
 def link(name, mass=None, com=(0, 0, 0), shape=None, collide=True):
-    """shape: ('box', (sx, sy, sz), center) or ('cyl', (r, length), center) or ('sphere', r, center)."""
+    """shape: ('box', (sx, sy, sz), center) or ('cyl', (r, length), center) or ('sphere', r, center);
+    'ycyl' is a cylinder along y (rpy = pi/2 about x)."""
     out = [f'  <link name="{name}">']
     if mass is not None:
         kind, dims, center = shape
@@ -37,6 +38,8 @@ def link(name, mass=None, com=(0, 0, 0), shape=None, collide=True):
             ixx, iyy, izz = box_inertia(mass, *dims)
         elif kind == "cyl":
             ixx, iyy, izz = cyl_inertia(mass, *dims)
+        elif kind == "ycyl":
+            ixx, izz, iyy = cyl_inertia(mass, *dims)
         else:
             ixx = iyy = izz = 0.4 * mass * dims * dims
         out.append("    <inertial>")
@@ -46,14 +49,15 @@ def link(name, mass=None, com=(0, 0, 0), shape=None, collide=True):
         out.append("    </inertial>")
         if kind == "box":
             geom = f'<box size="{fmt(dims)}"/>'
-        elif kind == "cyl":
+        elif kind in ("cyl", "ycyl"):
             geom = f'<cylinder radius="{dims[0]:.6g}" length="{dims[1]:.6g}"/>'
         else:
             geom = f'<sphere radius="{dims:.6g}"/>'
+        rpy = "1.5708 0 0" if kind == "ycyl" else "0 0 0"
         tags = ["visual"] + (["collision"] if collide else [])
         for tag in tags:
             out.append(f"    <{tag}>")
-            out.append(f'      <origin xyz="{fmt(center)}" rpy="0 0 0"/>')
+            out.append(f'      <origin xyz="{fmt(center)}" rpy="{rpy}"/>')
             out.append(f"      <geometry>{geom}</geometry>")
             out.append(f"    </{tag}>")
     out.append("  </link>")
@@ -96,15 +100,19 @@ def op3():
     for side, s in (("l", 1), ("r", -1)):
         # Arms: shoulder pitch at (-0.001, +-0.06, 0.111); pitch -> roll (0.019, +-0.0285, -0.010);
         # upper arm 0.0904, forearm 0.15 (anchors). Axes: l_sho_pitch +y, r_sho_pitch -y,
-        # sho_roll -x, el +x.
+        # sho_roll -x, el +x. At the zero pose the arms point straight out sideways (T-pose),
+        # as in the ROBOTIS URDF and the Menagerie MJCF (elbow at y +-0.0904 from the
+        # shoulder roll): the kinematics library's soft limits are measured from there
+        # (l_sho_roll +0.5 pi = arm straight down, -0.3 pi = 54 deg above horizontal, and the
+        # base module's init pose l_sho_roll +45 deg is arms half down).
         roll_lim = (-0.3 * PI, 0.5 * PI) if s > 0 else (-0.5 * PI, 0.3 * PI)
         p.append(joint(f"{side}_sho_pitch", "body_link", f"{side}_sho_pitch_link", (-0.001, s * 0.06, 0.111), (0, s, 0), (-0.5 * PI, 0.5 * PI)))
         p.append(link(f"{side}_sho_pitch_link", 0.01176, (0, s * 0.01, 0), ("box", (0.02, 0.02, 0.02), (0, s * 0.01, 0)), collide=False))
         p.append(joint(f"{side}_sho_roll", f"{side}_sho_pitch_link", f"{side}_sho_roll_link", (0.019, s * 0.0285, -0.010), (-1, 0, 0), roll_lim))
-        p.append(link(f"{side}_sho_roll_link", 0.17758, (0, 0, -0.045), ("cyl", (0.018, 0.0904), (0, 0, -0.0452))))
-        p.append(joint(f"{side}_el", f"{side}_sho_roll_link", f"{side}_el_link", (0, 0, -0.0904), (1, 0, 0), (-0.5 * PI, 0.5 * PI)))
-        p.append(link(f"{side}_el_link", 0.04127, (0, 0, -0.06), ("cyl", (0.015, 0.15), (0, 0, -0.075))))
-        p.append(joint(f"{side}_hand_fixed", f"{side}_el_link", f"{side}_hand", (0, 0, -0.15)))
+        p.append(link(f"{side}_sho_roll_link", 0.17758, (0, s * 0.045, 0), ("ycyl", (0.018, 0.0904), (0, s * 0.0452, 0))))
+        p.append(joint(f"{side}_el", f"{side}_sho_roll_link", f"{side}_el_link", (0, s * 0.0904, 0), (1, 0, 0), (-0.5 * PI, 0.5 * PI)))
+        p.append(link(f"{side}_el_link", 0.04127, (0, s * 0.06, 0), ("ycyl", (0.015, 0.15), (0, s * 0.075, 0))))
+        p.append(joint(f"{side}_hand_fixed", f"{side}_el_link", f"{side}_hand", (0, s * 0.15, 0)))
         p.append(link(f"{side}_hand"))
     for side, s in (("l", 1), ("r", -1)):
         # Legs: hip yaw at y +-0.035 in the torso-origin plane, yaw -> roll/pitch drop 0.0285,

@@ -83,45 +83,45 @@
   </joint>
   <link name="l_sho_roll_link">
     <inertial>
-      <origin xyz="0 0 -0.045" rpy="0 0 0"/>
+      <origin xyz="0 0.045 0" rpy="0 0 0"/>
       <mass value="0.17758"/>
-      <inertia ixx="0.000135318" ixy="0" ixz="0" iyy="0.000135318" iyz="0" izz="2.8768e-05"/>
+      <inertia ixx="0.000135318" ixy="0" ixz="0" iyy="2.8768e-05" iyz="0" izz="0.000135318"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 -0.0452" rpy="0 0 0"/>
+      <origin xyz="0 0.0452 0" rpy="1.5708 0 0"/>
       <geometry><cylinder radius="0.018" length="0.0904"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.0452" rpy="0 0 0"/>
+      <origin xyz="0 0.0452 0" rpy="1.5708 0 0"/>
       <geometry><cylinder radius="0.018" length="0.0904"/></geometry>
     </collision>
   </link>
   <joint name="l_el" type="revolute">
     <parent link="l_sho_roll_link"/>
     <child link="l_el_link"/>
-    <origin xyz="0 0 -0.0904" rpy="0 0 0"/>
+    <origin xyz="0 0.0904 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-1.5708" upper="1.5708" effort="4.1" velocity="4.8"/>
   </joint>
   <link name="l_el_link">
     <inertial>
-      <origin xyz="0 0 -0.06" rpy="0 0 0"/>
+      <origin xyz="0 0.06 0" rpy="0 0 0"/>
       <mass value="0.04127"/>
-      <inertia ixx="7.97027e-05" ixy="0" ixz="0" iyy="7.97027e-05" iyz="0" izz="4.64287e-06"/>
+      <inertia ixx="7.97027e-05" ixy="0" ixz="0" iyy="4.64287e-06" iyz="0" izz="7.97027e-05"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 -0.075" rpy="0 0 0"/>
+      <origin xyz="0 0.075 0" rpy="1.5708 0 0"/>
       <geometry><cylinder radius="0.015" length="0.15"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.075" rpy="0 0 0"/>
+      <origin xyz="0 0.075 0" rpy="1.5708 0 0"/>
       <geometry><cylinder radius="0.015" length="0.15"/></geometry>
     </collision>
   </link>
   <joint name="l_hand_fixed" type="fixed">
     <parent link="l_el_link"/>
     <child link="l_hand"/>
-    <origin xyz="0 0 -0.15" rpy="0 0 0"/>
+    <origin xyz="0 0.15 0" rpy="0 0 0"/>
   </joint>
   <link name="l_hand">
   </link>
@@ -152,45 +152,45 @@
   </joint>
   <link name="r_sho_roll_link">
     <inertial>
-      <origin xyz="0 0 -0.045" rpy="0 0 0"/>
+      <origin xyz="0 -0.045 0" rpy="0 0 0"/>
       <mass value="0.17758"/>
-      <inertia ixx="0.000135318" ixy="0" ixz="0" iyy="0.000135318" iyz="0" izz="2.8768e-05"/>
+      <inertia ixx="0.000135318" ixy="0" ixz="0" iyy="2.8768e-05" iyz="0" izz="0.000135318"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 -0.0452" rpy="0 0 0"/>
+      <origin xyz="0 -0.0452 0" rpy="1.5708 0 0"/>
       <geometry><cylinder radius="0.018" length="0.0904"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.0452" rpy="0 0 0"/>
+      <origin xyz="0 -0.0452 0" rpy="1.5708 0 0"/>
       <geometry><cylinder radius="0.018" length="0.0904"/></geometry>
     </collision>
   </link>
   <joint name="r_el" type="revolute">
     <parent link="r_sho_roll_link"/>
     <child link="r_el_link"/>
-    <origin xyz="0 0 -0.0904" rpy="0 0 0"/>
+    <origin xyz="0 -0.0904 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-1.5708" upper="1.5708" effort="4.1" velocity="4.8"/>
   </joint>
   <link name="r_el_link">
     <inertial>
-      <origin xyz="0 0 -0.06" rpy="0 0 0"/>
+      <origin xyz="0 -0.06 0" rpy="0 0 0"/>
       <mass value="0.04127"/>
-      <inertia ixx="7.97027e-05" ixy="0" ixz="0" iyy="7.97027e-05" iyz="0" izz="4.64287e-06"/>
+      <inertia ixx="7.97027e-05" ixy="0" ixz="0" iyy="4.64287e-06" iyz="0" izz="7.97027e-05"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 -0.075" rpy="0 0 0"/>
+      <origin xyz="0 -0.075 0" rpy="1.5708 0 0"/>
       <geometry><cylinder radius="0.015" length="0.15"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.075" rpy="0 0 0"/>
+      <origin xyz="0 -0.075 0" rpy="1.5708 0 0"/>
       <geometry><cylinder radius="0.015" length="0.15"/></geometry>
     </collision>
   </link>
   <joint name="r_hand_fixed" type="fixed">
     <parent link="r_el_link"/>
     <child link="r_hand"/>
-    <origin xyz="0 0 -0.15" rpy="0 0 0"/>
+    <origin xyz="0 -0.15 0" rpy="0 0 0"/>
   </joint>
   <link name="r_hand">
   </link>

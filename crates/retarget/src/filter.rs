@@ -32,23 +32,44 @@ pub(crate) fn dip(alpha: &mut [f64], t: usize, to: f64, w: usize) {
 /// Worst ratio of speed and acceleration to their bounds at frame `t` over `dofs`
 /// (speed from t-1→t, acceleration centred on t).
 pub(crate) fn ratio_at(x: &[Vec<f64>], dofs: &[usize], b: &Bounds, t: usize) -> f64 {
-    let mut r: f64 = 0.0;
+    worst_at(x, dofs, b, t).ratio
+}
+
+/// The worst bound at a frame: its ratio, the joint, and whether it is the acceleration.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Worst {
+    pub ratio: f64,
+    pub dof: usize,
+    pub accel: bool,
+}
+
+pub(crate) fn worst_at(x: &[Vec<f64>], dofs: &[usize], b: &Bounds, t: usize) -> Worst {
+    let mut w = Worst::default();
+    let mut see = |r: f64, dof: usize, accel: bool| {
+        if r > w.ratio {
+            w = Worst {
+                ratio: r,
+                dof,
+                accel,
+            };
+        }
+    };
     for &d in dofs {
         // The clip starts from rest (as the player and the safety net assume).
         if t == 0 && x.len() > 1 {
             let a = (x[1][d] - x[0][d]).abs() / (b.dt * b.dt);
-            r = r.max(a / b.amax[d]);
+            see(a / b.amax[d], d, true);
         }
         if t >= 1 {
             let v = (x[t][d] - x[t - 1][d]).abs() / b.dt;
-            r = r.max(v / b.vmax[d]);
+            see(v / b.vmax[d], d, false);
         }
         if t >= 1 && t + 1 < x.len() {
             let a = (x[t + 1][d] - 2.0 * x[t][d] + x[t - 1][d]).abs() / (b.dt * b.dt);
-            r = r.max(a / b.amax[d]);
+            see(a / b.amax[d], d, true);
         }
     }
-    r
+    w
 }
 
 /// Amplitude reduction of one chain around a slow baseline: `x = m + α (raw − m)` with
@@ -66,6 +87,7 @@ pub(crate) fn attenuate_chain(
     window: usize,
     headroom: f64,
     init: &[f64],
+    log: &mut DipLog,
 ) -> Vec<f64> {
     let n = raw.len();
     let base: Vec<Vec<f64>> = dofs
@@ -101,9 +123,10 @@ pub(crate) fn attenuate_chain(
         }
         let mut worst = Vec::new();
         for t in 0..n {
-            let r = ratio_at(out, dofs, b, t);
-            if r > headroom && !hopeless[t] {
-                worst.push((t, r));
+            let w = worst_at(out, dofs, b, t);
+            if w.ratio > headroom && !hopeless[t] {
+                worst.push((t, w.ratio));
+                log.note(t, &w, window);
             }
         }
         if worst.is_empty() {
@@ -117,6 +140,43 @@ pub(crate) fn attenuate_chain(
         alpha = smooth_alpha(&req, window);
     }
     alpha
+}
+
+/// Why amplitude came down: per frame, whether a dip covering it was asked for by a speed
+/// or an acceleration bound, and per joint how often it was the worst offender.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct DipLog {
+    pub speed: Vec<bool>,
+    pub accel: Vec<bool>,
+    pub offender: Vec<usize>,
+}
+
+impl DipLog {
+    pub fn new(frames: usize, joints: usize) -> DipLog {
+        DipLog {
+            speed: vec![false; frames],
+            accel: vec![false; frames],
+            offender: vec![0; joints],
+        }
+    }
+
+    fn note(&mut self, t: usize, w: &Worst, window: usize) {
+        let n = self.speed.len();
+        if n == 0 {
+            return;
+        }
+        let marks = if w.accel {
+            &mut self.accel
+        } else {
+            &mut self.speed
+        };
+        for m in &mut marks[t.saturating_sub(window)..(t + window + 1).min(n)] {
+            *m = true;
+        }
+        if let Some(c) = self.offender.get_mut(w.dof) {
+            *c += 1;
+        }
+    }
 }
 
 /// Erosion over `window / 2` then a Gaussian of `window / 6`: ≤ the input, smooth.
@@ -238,7 +298,18 @@ mod tests {
             amax: &[30.0],
             dt,
         };
-        let alpha = attenuate_chain(&raw, &mut out, &[0], &b, 12.5, 12, 0.97, &vec![1.0; n]);
+        let mut log = DipLog::new(n, 1);
+        let alpha = attenuate_chain(
+            &raw,
+            &mut out,
+            &[0],
+            &b,
+            12.5,
+            12,
+            0.97,
+            &vec![1.0; n],
+            &mut log,
+        );
         assert!(alpha.iter().all(|a| (0.0..=1.0).contains(a)));
         for t in 1..n - 1 {
             assert!(

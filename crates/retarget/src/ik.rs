@@ -68,6 +68,9 @@ pub(crate) struct Residual {
 pub(crate) struct Limits<'a> {
     pub lo: &'a [f64],
     pub hi: &'a [f64],
+    /// Drop a joint that sits on a limit from a step that pushes it further out (and
+    /// recompute the step), instead of clamping it afterwards (see [`solve`]).
+    pub active_set: bool,
 }
 
 /// Frames of every path element for the chain's joint values in `q` (torso frame).
@@ -183,10 +186,35 @@ pub(crate) fn solve(
         if it == iters || (res.pos_m < 1e-6 && res.rot_rad < 1e-5) {
             break;
         }
-        let jjt: Matrix6<f64> = jac * jac.transpose() + Matrix6::identity() * lambda2;
-        let Some(ch) = jjt.cholesky() else { break };
-        let y = ch.solve(&r);
-        let dq = jac.transpose() * y;
+        let step = |jac: &SMatrix<f64, 6, MAX_DOF>| {
+            let jjt: Matrix6<f64> = jac * jac.transpose() + Matrix6::identity() * lambda2;
+            jjt.cholesky().map(|ch| jac.transpose() * ch.solve(&r))
+        };
+        let Some(mut dq) = step(&jac) else { break };
+        // A joint on a limit that the step pushes further out takes no part in the step
+        // (its column is dropped and the step recomputed): clamping it afterwards instead
+        // wastes the step and leaves the chain stuck against the limit.
+        let mut blocked = false;
+        for (c, &d) in path
+            .dofs
+            .iter()
+            .enumerate()
+            .take(n)
+            .filter(|_| lim.active_set)
+        {
+            if (q[d] <= lim.lo[d] + 1e-9 && dq[c] < 0.0)
+                || (q[d] >= lim.hi[d] - 1e-9 && dq[c] > 0.0)
+            {
+                jac.column_mut(c).fill(0.0);
+                blocked = true;
+            }
+        }
+        if blocked {
+            match step(&jac) {
+                Some(d) => dq = d,
+                None => break,
+            }
+        }
         let big = dq.amax();
         let scale = if big > 0.4 { 0.4 / big } else { 1.0 };
         for (c, &d) in path.dofs.iter().enumerate().take(n) {

@@ -37,7 +37,8 @@ mod trajectory;
 pub use error::RetargetError;
 pub use proportions::Proportions;
 pub use report::{
-    check, zmp_margins, AttenuatedSpan, CheckFigures, LowerBodyLimits, RetargetReport,
+    check, zmp_margins, AttenuatedSpan, AttenuationCauses, Breakdown, CheckFigures, JointBreakdown,
+    LowerBodyLimits, RetargetReport, StageError,
 };
 pub use robot::{shipped_robots, Foot, JointSpec, Robot, SafeStop};
 pub use servo::{BusKind, Rating, ServoModel, SERVO_TABLE};

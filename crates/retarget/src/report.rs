@@ -7,7 +7,7 @@ use crate::human::HFrame;
 use crate::robot::Robot;
 use crate::solve::{RetargetOptions, Setup};
 use crate::trajectory::Trajectory;
-use nalgebra::{Isometry3, Point2, Point3, Quaternion, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Point2, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use serde::Serialize;
 
 /// A stretch where amplitude was reduced to keep the robot inside its limits.
@@ -76,6 +76,8 @@ pub struct RetargetReport {
     pub lower_body_limits: LowerBodyLimits,
     /// Lower-body passes run (each re-solves the clip with the reduced amplitude).
     pub lower_body_passes: usize,
+    /// Where the tracking error and the attenuation come from.
+    pub breakdown: Breakdown,
 }
 
 /// Why lower-body frames were infeasible before attenuation.
@@ -296,52 +298,140 @@ pub fn zmp_margins(com: &[Point3<f64>], support: &[Vec<Point2<f64>>], fps: f64) 
         .collect()
 }
 
-/// Mean and max angle (deg) between human and robot limb directions in their torso frames
-/// (upper arm, forearm, thigh, shank on both sides).
-pub(crate) fn tracking_error(
-    t: &Trajectory,
-    robot: &Robot,
-    h: &[HFrame],
-    setup: &Setup,
-) -> (f64, f64) {
+/// The robot's limb directions in its torso frame: upper arm, forearm (left, right), then
+/// thigh, shank (left, right); `None` for a zero-length limb.
+pub(crate) fn limb_dirs(robot: &Robot, q: &[f64]) -> [Option<Vector3<f64>>; 8] {
     let m = &robot.model;
     let c = &robot.chains;
+    let poses = m.fk(&Isometry3::identity(), q);
+    let jpos = |j: usize| poses[m.joints[j].child_link] * Point3::origin();
+    let mut out = [None; 8];
+    for s in 0..2 {
+        let arm = &c.arms[s];
+        let leg = &c.legs[s];
+        let (sh, el, hand) = (
+            jpos(arm.root_joint),
+            jpos(arm.mid_joint),
+            poses[arm.end_link] * Point3::origin(),
+        );
+        let (hip, knee, ankle) = (
+            jpos(leg.hip_joint),
+            jpos(leg.mid_joint),
+            jpos(leg.end_joint),
+        );
+        for (k, (a, b)) in [(sh, el), (el, hand), (hip, knee), (knee, ankle)]
+            .into_iter()
+            .enumerate()
+        {
+            let d = b - a;
+            if d.norm() > 1e-9 {
+                out[(k / 2) * 4 + s * 2 + k % 2] = Some(d.normalize());
+            }
+        }
+    }
+    out
+}
+
+/// The human's limb directions in the same order as [`limb_dirs`].
+pub(crate) fn human_dirs(h: &HFrame) -> [Option<Vector3<f64>>; 8] {
+    [
+        Some(h.arm[0][0]),
+        Some(h.arm[0][1]),
+        Some(h.arm[1][0]),
+        Some(h.arm[1][1]),
+        Some(h.leg[0][0]),
+        Some(h.leg[0][1]),
+        Some(h.leg[1][0]),
+        Some(h.leg[1][1]),
+    ]
+}
+
+fn angle_deg(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    a.dot(b).clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+/// Mean and max angle (deg) between two sets of limb directions per frame, for the limbs
+/// in `limbs` (indices into the [`limb_dirs`] order).
+pub(crate) fn dir_error(
+    a: &[[Option<Vector3<f64>>; 8]],
+    b: &[[Option<Vector3<f64>>; 8]],
+    limbs: std::ops::Range<usize>,
+) -> (f64, f64) {
     let (mut sum, mut max, mut cnt) = (0.0, 0.0f64, 0usize);
-    let jpos =
-        |poses: &[Isometry3<f64>], j: usize| poses[m.joints[j].child_link] * Point3::origin();
-    for i in 0..t.frames().min(h.len()) {
-        let poses = m.fk(&Isometry3::identity(), &t.angles[i]);
-        for s in 0..2 {
-            let arm = &c.arms[s];
-            let sh = jpos(&poses, arm.root_joint);
-            let el = jpos(&poses, arm.mid_joint);
-            let hand = poses[arm.end_link] * Point3::origin();
-            let leg = &c.legs[s];
-            let hip = jpos(&poses, leg.hip_joint);
-            let knee = jpos(&poses, leg.mid_joint);
-            let ankle = jpos(&poses, leg.end_joint);
-            for (a, b, hd) in [
-                (sh, el, h[i].arm[s][0]),
-                (el, hand, h[i].arm[s][1]),
-                (hip, knee, h[i].leg[s][0]),
-                (knee, ankle, h[i].leg[s][1]),
-            ] {
-                let d = b - a;
-                if d.norm() < 1e-9 {
-                    continue;
-                }
-                let ang = (d.normalize().dot(&hd))
-                    .clamp(-1.0, 1.0)
-                    .acos()
-                    .to_degrees();
+    for (x, y) in a.iter().zip(b) {
+        for k in limbs.clone() {
+            if let (Some(u), Some(v)) = (x[k], y[k]) {
+                let ang = angle_deg(&u, &v);
                 sum += ang;
                 max = max.max(ang);
                 cnt += 1;
             }
         }
     }
-    let _ = setup;
     (if cnt > 0 { sum / cnt as f64 } else { 0.0 }, max)
+}
+
+/// Mean and max angle (deg) between human and robot limb directions in their torso frames
+/// (upper arm, forearm, thigh, shank on both sides).
+pub(crate) fn tracking_error(t: &Trajectory, robot: &Robot, h: &[HFrame]) -> (f64, f64) {
+    let n = t.frames().min(h.len());
+    let r: Vec<_> = (0..n).map(|i| limb_dirs(robot, &t.angles[i])).collect();
+    let hd: Vec<_> = (0..n).map(|i| human_dirs(&h[i])).collect();
+    dir_error(&r, &hd, 0..8)
+}
+
+/// Limb-direction error against the human after one stage of the solve.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StageError {
+    /// `reachable` (per-frame IK inside the joint limits; legs: feet planted, COM over the
+    /// feet, no amplitude reduction), `collision push` (arms pushed clear in the IK),
+    /// `amplitude reduction` (upper-body speed/accel and lower-body reduction), `safety net`,
+    /// `final` (arm push rounds and their safety net).
+    pub stage: String,
+    pub arms_deg_mean: f64,
+    pub arms_deg_max: f64,
+    pub legs_deg_mean: f64,
+    pub legs_deg_max: f64,
+}
+
+/// What one joint's angle lost at each stage: RMS change over the clip (deg).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct JointBreakdown {
+    pub joint: String,
+    pub collision_push_deg: f64,
+    pub amplitude_reduction_deg: f64,
+    pub safety_net_deg: f64,
+    pub arm_push_deg: f64,
+    /// Frames where this joint was its chain's worst speed/accel offender in a reduction round.
+    pub offending: usize,
+}
+
+/// Attenuated frames by what asked for the reduction (a frame can count under several).
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize)]
+pub struct AttenuationCauses {
+    /// Upper-body frames whose reduction a servo-speed bound asked for.
+    pub speed: usize,
+    /// Upper-body frames whose reduction an acceleration bound asked for.
+    pub accel: usize,
+    /// Frames with lower-body reduction (reach, balance, ZMP, leg speed/accel, leg collision;
+    /// see `lower_body_limits`).
+    pub lower_body: usize,
+    /// Frames with some reduction, all of it under 2 % (not counted as attenuated).
+    pub negligible: usize,
+}
+
+/// Where tracking error and amplitude reduction come from.
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct Breakdown {
+    /// Error against the human after each stage.
+    pub stages: Vec<StageError>,
+    /// The final trajectory against the reachable target (limit-clamped IK; legs: the
+    /// planted-feet solve without reduction), all limbs: what the speed, acceleration,
+    /// balance and collision handling cost, without what the joint limits make impossible.
+    pub vs_reachable_deg_mean: f64,
+    pub vs_reachable_deg_max: f64,
+    pub attenuated_by: AttenuationCauses,
+    pub joints: Vec<JointBreakdown>,
 }
 
 /// Whether a collider exists for a robot (used by tests).

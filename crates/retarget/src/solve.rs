@@ -373,6 +373,7 @@ impl<'r> Setup<'r> {
             &Limits {
                 lo: &self.lo,
                 hi: &self.hi,
+                active_set: false,
             },
             iters,
         )
@@ -475,10 +476,13 @@ pub fn retarget(
 
     // ---- upper body: raw IK, then amplitude reduction per chain -------------------------
     let mut raw = vec![setup.q_nominal.clone(); n];
+    // The same IK before the collision push: the reachable target the report compares with.
+    let mut reach_q = vec![setup.q_nominal.clone(); n];
     let mut q = setup.q_nominal.clone();
     let lim = Limits {
         lo: &setup.lo,
         hi: &setup.hi,
+        active_set: true,
     };
     for t in 0..n {
         for s in 0..2 {
@@ -488,13 +492,14 @@ pub fn retarget(
                 a: (setup.elbow_at[s], e),
                 b: (setup.hand_at[s], w),
             };
-            ik::solve(
-                &robot.model,
-                &setup.arms[s],
+            solve_arm(
+                &setup,
+                s,
                 &goal,
                 &mut q,
                 &lim,
                 if t == 0 { 60 } else { 12 },
+                t == 0,
             );
         }
         if let Some((p, at)) = &setup.head {
@@ -511,6 +516,7 @@ pub fn retarget(
                 if t == 0 { 60 } else { 10 },
             );
         }
+        reach_q[t].copy_from_slice(&q);
         push_arms_clear(&setup, &Isometry3::identity(), &mut q, 0.006);
         raw[t].copy_from_slice(&q);
     }
@@ -536,6 +542,7 @@ pub fn retarget(
             }
         })
         .collect();
+    let mut dip_log = crate::filter::DipLog::new(n, nj);
     for (name, dofs) in &chains_upper {
         let a = attenuate_chain(
             &raw,
@@ -546,6 +553,7 @@ pub fn retarget(
             frames(0.25).max(2),
             headroom,
             &ramp,
+            &mut dip_log,
         );
         upper_alpha.push((name.clone(), a));
     }
@@ -590,6 +598,7 @@ pub fn retarget(
     let mut leg_res = vec![ik::Residual::default(); n];
     let mut offsets = vec![Vector2::zeros(); n];
     let mut first_reasons = LowerBodyLimits::default();
+    let mut legs_reach = legs_q.clone();
     let mut passes = 0;
     for iter in 0..24 {
         let p = plan::build(
@@ -778,6 +787,7 @@ pub fn retarget(
         plan_out = Some(p);
         if iter == 1 {
             first_reasons = reasons;
+            legs_reach = legs_q.clone();
         }
         passes = iter + 1;
         if !bad.iter().any(|&x| x) && iter >= 1 {
@@ -860,7 +870,9 @@ pub fn retarget(
         .copied()
         .collect();
     let spread = frames(0.12).max(1);
+    let assembled = qs.clone();
     let mut net_frames = safety_net(&mut qs, &b);
+    let netted = qs.clone();
     // The best result so far (fewest frames too close), kept in case a later round only
     // makes it worse.
     let mut best = (close_frames(&setup, &qs), qs.clone(), net_frames);
@@ -928,11 +940,27 @@ pub fn retarget(
     {
         spans.extend(spans_of(name, a, &ramp, fps));
     }
-    let attenuated_frames = (0..n)
-        .filter(|&t| {
-            alpha[t] < ramp[t] - 0.01 || upper_alpha.iter().any(|(_, a)| a[t] < ramp[t] - 0.01)
-        })
-        .count();
+    // Reduction of the fast component by at least 2 % counts; less is noise.
+    let reduced_by = |t: usize| {
+        upper_alpha
+            .iter()
+            .map(|(_, a)| ramp[t] - a[t])
+            .fold(ramp[t] - alpha[t], f64::max)
+    };
+    let attenuated_frames = (0..n).filter(|&t| reduced_by(t) >= NOTABLE).count();
+    let upper_reduced = |t: usize| upper_alpha.iter().any(|(_, a)| ramp[t] - a[t] >= NOTABLE);
+    let attenuated_by = report::AttenuationCauses {
+        speed: (0..n)
+            .filter(|&t| upper_reduced(t) && dip_log.speed[t])
+            .count(),
+        accel: (0..n)
+            .filter(|&t| upper_reduced(t) && dip_log.accel[t])
+            .count(),
+        lower_body: (0..n).filter(|&t| ramp[t] - alpha[t] >= NOTABLE).count(),
+        negligible: (0..n)
+            .filter(|&t| (1e-3..NOTABLE).contains(&reduced_by(t)))
+            .count(),
+    };
     let mut notes = vec![format!(
         "fps {fps}, limit margin {} rad, speed {}x no-load at {} V, accel {}x table, COM margin {} m, ZMP margin {} m, self-collision {} ({} m), leg scale {leg_scale:.3}",
         o.limit_margin_rad, o.speed_fraction, robot.supply_voltage_v, o.accel_fraction, o.com_margin_m, o.zmp_margin_m, o.self_collision, o.min_link_distance_m
@@ -968,7 +996,16 @@ pub fn retarget(
     let mut trajectory = trajectory;
     let figures = report::check(&trajectory, robot, o);
     trajectory.com_margin_m = figures.com_margin_per_frame.clone();
-    let tracking = report::tracking_error(&trajectory, robot, &h, &setup);
+    let tracking = report::tracking_error(&trajectory, robot, &h);
+    let breakdown = breakdown(
+        robot,
+        &setup,
+        &h,
+        [&reach_q, &raw, &out, &legs_reach, &legs_q],
+        [&assembled, &netted, &trajectory.angles],
+        attenuated_by,
+        &dip_log,
+    );
     let pfc_human = crate::pfc::pfc_human(&h, fps);
     let pfc_robot = crate::pfc::pfc_robot(&trajectory, robot, leg_scale);
     let report = RetargetReport {
@@ -1002,8 +1039,57 @@ pub fn retarget(
         pfc_robot,
         lower_body_limits: first_reasons,
         lower_body_passes: passes,
+        breakdown,
     };
     Ok(Retargeted { trajectory, report })
+}
+
+/// Arm IK warm-started from the previous frame. On the first frame (no previous frame to
+/// follow) a few seeds spread over the joint box are tried as well where the warm start ends
+/// more than 1 cm off, and a clearly better one is kept: a start against the joint limits
+/// otherwise stays stuck in that local minimum for the whole clip. Later frames never
+/// switch branch (measured: switches mid-clip are jumps the servo cannot follow, and the
+/// tracking lost while the safety net catches up outweighs what the better branch gains).
+fn solve_arm(
+    setup: &Setup,
+    s: usize,
+    goal: &Goal,
+    q: &mut [f64],
+    lim: &Limits,
+    iters: usize,
+    first: bool,
+) -> ik::Residual {
+    let m = &setup.robot.model;
+    let chain = &setup.arms[s];
+    let mut best = ik::solve(m, chain, goal, q, lim, iters);
+    if !first || best.pos_m <= 0.01 {
+        return best;
+    }
+    let dofs = &chain.dofs;
+    let k = dofs.len().min(4);
+    let mut trial = q.to_vec();
+    let mut found: Option<Vec<f64>> = None;
+    for code in 0..(1usize << k) {
+        for (i, &d) in dofs.iter().enumerate() {
+            let f = if i < k && code & (1 << i) != 0 {
+                0.75
+            } else {
+                0.25
+            };
+            trial[d] = setup.lo[d] + f * (setup.hi[d] - setup.lo[d]);
+        }
+        let r = ik::solve(m, chain, goal, &mut trial, lim, 24);
+        if r.pos_m < 0.7 * best.pos_m && best.pos_m - r.pos_m > 0.003 {
+            best = r;
+            found = Some(dofs.iter().map(|&d| trial[d]).collect());
+        }
+    }
+    if let Some(v) = found {
+        for (i, &d) in dofs.iter().enumerate() {
+            q[d] = v[i];
+        }
+    }
+    best
 }
 
 /// Moves arm joints so every arm capsule keeps the minimum distance from the rest of the
@@ -1014,6 +1100,7 @@ fn push_arms_clear(setup: &Setup, base: &Isometry3<f64>, q: &mut [f64], extra_m:
     let lim = Limits {
         lo: &setup.lo,
         hi: &setup.hi,
+        active_set: true,
     };
     let want = setup.min_distance + extra_m;
     for _ in 0..12 {
@@ -1092,10 +1179,10 @@ fn spans_of(part: &str, a: &[f64], ramp: &[f64], fps: f64) -> Vec<AttenuatedSpan
     let mut out = Vec::new();
     let mut t = 0;
     while t < a.len() {
-        if a[t] < ramp[t] - 0.01 {
+        if ramp[t] - a[t] >= NOTABLE {
             let s = t;
             let mut lowest: f64 = 1.0;
-            while t < a.len() && a[t] < ramp[t] - 0.01 {
+            while t < a.len() && ramp[t] - a[t] >= NOTABLE {
                 lowest = lowest.min(a[t]);
                 t += 1;
             }
@@ -1112,4 +1199,86 @@ fn spans_of(part: &str, a: &[f64], ramp: &[f64], fps: f64) -> Vec<AttenuatedSpan
         }
     }
     out
+}
+
+/// Amplitude reduction (of the fast component, below the start/end fade) that counts as
+/// attenuation in the report.
+const NOTABLE: f64 = 0.02;
+
+/// The stage-by-stage account of the tracking error (see [`report::Breakdown`]).
+/// `upper` = [reachable IK, pushed IK, reduced] (arm/head columns), with [legs reachable,
+/// legs final] (leg columns); `whole` = [assembled, after the safety net, final].
+fn breakdown(
+    robot: &Robot,
+    setup: &Setup,
+    h: &[human::HFrame],
+    upper: [&Vec<Vec<f64>>; 5],
+    whole: [&Vec<Vec<f64>>; 3],
+    attenuated_by: report::AttenuationCauses,
+    log: &crate::filter::DipLog,
+) -> report::Breakdown {
+    let n = h.len().min(whole[2].len());
+    let is_leg = |d: usize| setup.legs[0].dofs.contains(&d) || setup.legs[1].dofs.contains(&d);
+    let combine = |up: &Vec<Vec<f64>>, legs: &Vec<Vec<f64>>| -> Vec<Vec<f64>> {
+        (0..n)
+            .map(|t| {
+                (0..up[t].len())
+                    .map(|d| if is_leg(d) { legs[t][d] } else { up[t][d] })
+                    .collect()
+            })
+            .collect()
+    };
+    let stages_q: Vec<(&str, Vec<Vec<f64>>)> = vec![
+        ("reachable", combine(upper[0], upper[3])),
+        ("collision push", combine(upper[1], upper[3])),
+        ("amplitude reduction", combine(upper[2], upper[4])),
+        ("safety net", whole[1].clone()),
+        ("final", whole[2].clone()),
+    ];
+    let hd: Vec<_> = (0..n).map(|t| report::human_dirs(&h[t])).collect();
+    let dirs: Vec<Vec<_>> = stages_q
+        .iter()
+        .map(|(_, q)| (0..n).map(|t| report::limb_dirs(robot, &q[t])).collect())
+        .collect();
+    let stages = stages_q
+        .iter()
+        .zip(&dirs)
+        .map(|((name, _), d)| {
+            let a = report::dir_error(d, &hd, 0..4);
+            let l = report::dir_error(d, &hd, 4..8);
+            report::StageError {
+                stage: name.to_string(),
+                arms_deg_mean: a.0,
+                arms_deg_max: a.1,
+                legs_deg_mean: l.0,
+                legs_deg_max: l.1,
+            }
+        })
+        .collect();
+    let vs = report::dir_error(&dirs[4], &dirs[0], 0..8);
+    let rms = |a: &Vec<Vec<f64>>, b: &Vec<Vec<f64>>, d: usize| {
+        ((0..n).map(|t| (a[t][d] - b[t][d]).powi(2)).sum::<f64>() / n.max(1) as f64)
+            .sqrt()
+            .to_degrees()
+    };
+    let joints = robot
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(d, j)| report::JointBreakdown {
+            joint: j.name.clone(),
+            collision_push_deg: rms(&stages_q[1].1, &stages_q[0].1, d),
+            amplitude_reduction_deg: rms(&stages_q[2].1, &stages_q[1].1, d),
+            safety_net_deg: rms(&stages_q[3].1, whole[0], d),
+            arm_push_deg: rms(&stages_q[4].1, &stages_q[3].1, d),
+            offending: log.offender.get(d).copied().unwrap_or(0),
+        })
+        .collect();
+    report::Breakdown {
+        stages,
+        vs_reachable_deg_mean: vs.0,
+        vs_reachable_deg_max: vs.1,
+        attenuated_by,
+        joints,
+    }
 }

@@ -158,8 +158,10 @@ fn bad_profiles_name_the_file_and_field() {
             "unknown servo model",
         ),
         (
-            Box::new(|t: String| t.replacen("name = \"r_sho_pitch\"", "name = \"r_sho_pich\"", 1)),
-            "r_sho_pich",
+            // A joint the rest pose does not name (renaming one it names is caught there
+            // first, as `rest_pose.<name>: unknown joint`).
+            Box::new(|t: String| t.replacen("name = \"head_pan\"", "name = \"head_pn\"", 1)),
+            "head_pn",
         ),
         (
             Box::new(|t: String| {
