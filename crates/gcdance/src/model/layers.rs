@@ -52,6 +52,9 @@ impl Dense {
 impl Module for Dense {
     fn forward(&self, x: &Tensor) -> Result<Tensor> {
         let y = if self.transposed {
+            if let (Some(b), true) = (&self.b, super::cpu_ops::fusable(x)) {
+                return super::cpu_ops::dense(x, &self.w, b);
+            }
             match *x.dims() {
                 [m, k] => x.contiguous()?.reshape((m, k))?.matmul(&self.w)?,
                 [b, m, k] => x
@@ -292,16 +295,36 @@ impl Film {
         })
     }
 
-    /// (scale, shift), each (B, 1, d).
-    pub fn scale_shift(&self, c: &Tensor) -> Result<(Tensor, Tensor)> {
-        let ss = self.lin.forward(&mish(c)?)?.unsqueeze(1)?;
-        let d = ss.dim(2)? / 2;
-        Ok((ss.narrow(2, 0, d)?, ss.narrow(2, d, d)?))
+    /// [scale | shift], (B, 1, 2d).
+    pub fn params(&self, c: &Tensor) -> Result<FilmParams> {
+        Ok(FilmParams(self.lin.forward(&mish(c)?)?.unsqueeze(1)?))
     }
 }
 
-fn affine(y: &Tensor, ss: &(Tensor, Tensor)) -> Result<Tensor> {
-    y.broadcast_mul(&(&ss.0 + 1.0)?)?.broadcast_add(&ss.1)
+/// A FiLM's [scale | shift] for every batch row, (B, 1, 2d).
+pub struct FilmParams(Tensor);
+
+impl FilmParams {
+    pub fn scale(&self) -> Result<Tensor> {
+        let d = self.0.dim(2)? / 2;
+        self.0.narrow(2, 0, d)
+    }
+
+    pub fn shift(&self) -> Result<Tensor> {
+        let d = self.0.dim(2)? / 2;
+        self.0.narrow(2, d, d)
+    }
+
+    /// h + (1 + scale)·dropout(y) + shift: the residual of a FiLM-modulated sub-layer.
+    fn residual(&self, h: &Tensor, y: &Tensor, ops: Ops) -> Result<Tensor> {
+        if !ops.differentiable && ops.dropout.is_none() && super::cpu_ops::fusable(h) {
+            return super::cpu_ops::film_residual(h, y, &self.0);
+        }
+        let y = dropout(y, ops)?;
+        h + y
+            .broadcast_mul(&(self.scale()? + 1.0)?)?
+            .broadcast_add(&self.shift()?)?
+    }
 }
 
 /// What the cross-attention of a layer reads.
@@ -397,14 +420,14 @@ impl DecoderLayer {
         let n1 = apply_ln(&self.norm1, h, ops)?;
         let q1 = rotary.apply(&n1, ops)?;
         let sa = self.self_attn.self_attn(&q1, &n1, ops)?;
-        let f1 = self.film1.scale_shift(tvec)?;
+        let f1 = self.film1.params(tvec)?;
         rec("norm1", &n1);
         rec("sa_q_rot", &q1);
         rec("sa_v", &n1);
         rec("sa_out", &sa);
-        rec("film1_scale", &f1.0);
-        rec("film1_shift", &f1.1);
-        let h = (h + affine(&dropout(&sa, ops)?, &f1)?)?;
+        rec("film1_scale", &f1.scale()?);
+        rec("film1_shift", &f1.shift()?);
+        let h = f1.residual(h, &sa, ops)?;
 
         let n2 = apply_ln(&self.norm2, &h, ops)?;
         let q2 = rotary.apply(&n2, ops)?;
@@ -418,24 +441,29 @@ impl DecoderLayer {
                 self.cross_attn.cross_attn_projected(&q2, k, v, ops)?
             }
         };
-        let f2 = self.film2.scale_shift(tvec)?;
+        let f2 = self.film2.params(tvec)?;
         rec("norm2", &n2);
         rec("ca_q_rot", &q2);
         rec("ca_out", &ca);
-        rec("film2_scale", &f2.0);
-        rec("film2_shift", &f2.1);
-        let h = (h + affine(&dropout(&ca, ops)?, &f2)?)?;
+        rec("film2_scale", &f2.scale()?);
+        rec("film2_shift", &f2.shift()?);
+        let h = f2.residual(&h, &ca, ops)?;
 
         let n3 = apply_ln(&self.norm3, &h, ops)?;
         let l1 = self.linear1.forward(&n3)?;
-        let ff = self.linear2.forward(&dropout(&l1.gelu_erf()?, ops)?)?;
-        let f3 = self.film3.scale_shift(gated)?;
+        let act = if !ops.differentiable && super::cpu_ops::fusable(&l1) {
+            super::cpu_ops::gelu_erf(&l1)?
+        } else {
+            l1.gelu_erf()?
+        };
+        let ff = self.linear2.forward(&dropout(&act, ops)?)?;
+        let f3 = self.film3.params(gated)?;
         rec("norm3", &n3);
         rec("linear1", &l1);
         rec("ff_out", &ff);
-        rec("film3_scale", &f3.0);
-        rec("film3_shift", &f3.1);
-        let h = (h + affine(&dropout(&ff, ops)?, &f3)?)?;
+        rec("film3_scale", &f3.scale()?);
+        rec("film3_shift", &f3.shift()?);
+        let h = f3.residual(&h, &ff, ops)?;
         rec("out", &h);
         Ok(h)
     }

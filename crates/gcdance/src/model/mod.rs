@@ -4,6 +4,7 @@
 //! predicts x0. Tensor names follow the official `state_dict`.
 
 mod attention_cpu;
+mod cpu_ops;
 pub mod layers;
 
 pub use layers::Ops;
