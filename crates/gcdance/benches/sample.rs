@@ -1,6 +1,7 @@
 //! Full-size GCDance (87.6 M parameters, random weights) on the CPU: seconds per 4-s clip
 //! with 50 guided DDIM steps, achieved GFLOP/s against a measured matmul peak, and what
-//! batching buys (guided/unguided passes in one batch; long-form windows in one batch).
+//! batching buys (guided/unguided passes in one batch; long-form windows in one batch) and
+//! what the fused CPU kernels buy over candle's plain ops.
 //!
 //! `cargo bench -p dancebot-gcdance --bench sample` (set GCDANCE_BENCH_QUICK=1 to skip the
 //! full 50-step clip). Timings on a shared VM are noisy: each figure is the best of a few,
@@ -152,6 +153,23 @@ fn main() {
         sb,
         su,
         su / sb
+    );
+    // The same step through candle's plain (differentiable) ops instead of the fused CPU
+    // kernels (attention, GELU, FiLM residual, dense with bias): what the fusion buys.
+    let mut plain = model.clone();
+    plain.set_ops(dancebot_gcdance::model::Ops {
+        differentiable: true,
+        dropout: None,
+    });
+    let sp = best_of(2, || {
+        plain.guided_prepared(&x, &t, &prep, 2.7).unwrap();
+    });
+    drop(plain);
+    println!(
+        "guided step: fused CPU kernels {:.3} s vs candle's plain ops {:.3} s -> x{:.2}",
+        sb,
+        sp,
+        sp / sb
     );
     let ss = best_of(3, || {
         model

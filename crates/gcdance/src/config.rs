@@ -106,13 +106,13 @@ impl ModelConfig {
                 return Err(ConfigError::Zero(name));
             }
         }
-        if self.latent_dim % self.num_heads != 0 {
+        if !self.latent_dim.is_multiple_of(self.num_heads) {
             return Err(ConfigError::Heads {
                 latent: self.latent_dim,
                 heads: self.num_heads,
             });
         }
-        if self.latent_dim % 2 != 0 {
+        if !self.latent_dim.is_multiple_of(2) {
             return Err(ConfigError::OddLatent(self.latent_dim));
         }
         if self.cond_feature_dim != self.latent_dim + STFT_WIDTH {

@@ -520,7 +520,7 @@ impl<'a> Machine<'a> {
 }
 
 fn pairs_to_dict(items: Vec<Value>) -> Result<Value, String> {
-    if items.len() % 2 != 0 {
+    if !items.len().is_multiple_of(2) {
         return Err("odd number of dict items".into());
     }
     let mut d = Vec::with_capacity(items.len() / 2);

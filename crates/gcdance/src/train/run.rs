@@ -80,7 +80,7 @@ pub fn run<M: Denoiser>(
             });
         }
         on_step(&report);
-        if opts.checkpoint_every > 0 && trainer.step % opts.checkpoint_every == 0 {
+        if opts.checkpoint_every > 0 && trainer.step.is_multiple_of(opts.checkpoint_every) {
             last_ckpt = Some(save(trainer, opts)?);
         }
         last = Some(report);
