@@ -435,7 +435,10 @@ fn dance_with_an_official_checkpoint_runs_gcdance() {
     let info: serde_json::Value = serde_json::from_slice(&o.stdout).expect("motion info --json");
     let frames = info["frames"].as_u64().unwrap();
     assert_eq!(info["fps"], 30.0);
-    assert!(frames > 120 && (frames - 120).is_multiple_of(60), "{frames} frames");
+    assert!(
+        frames > 120 && (frames - 120).is_multiple_of(60),
+        "{frames} frames"
+    );
     let beats = r["beats"].as_u64().unwrap();
     assert!(beats >= 30, "{beats} beats in the 16-s demo song");
     assert!(frames as f64 / 30.0 >= 16.0, "{frames} frames");

@@ -191,7 +191,9 @@ pub fn run(args: TrainArgs, json: bool) -> anyhow::Result<ExitCode> {
             .collect();
         let w: Vec<String> = r.weights.iter().map(|w| format!("{w:.3}")).collect();
         let line = format!("{} | w {}", losses.join(" "), w.join("/"));
-        if args.log_every > 0 && (r.step.is_multiple_of(args.log_every) || r.step == opts.total_steps) {
+        if args.log_every > 0
+            && (r.step.is_multiple_of(args.log_every) || r.step == opts.total_steps)
+        {
             bar.suspend(|| {
                 eprintln!(
                     "step {:>7}  total {:.4}  {line}  {rate:.2} steps/s",
