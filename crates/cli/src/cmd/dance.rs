@@ -205,6 +205,18 @@ pub fn run_job(job: &Job, dir: &Path, progress: &ProgressBar) -> Result<DanceSum
             out.report.speed_violations
         ));
     }
+    if out.report.accel_violations > 0 {
+        failures.push(format!(
+            "{} servo-acceleration violations in the trajectory",
+            out.report.accel_violations
+        ));
+    }
+    if out.report.self_collision_frames > 0 {
+        failures.push(format!(
+            "{} frames with links closer than the self-collision margin in the trajectory",
+            out.report.self_collision_frames
+        ));
+    }
     let passed = report.passed && failures.is_empty();
     let mut summary = DanceSummary {
         music: job.source.label(),
