@@ -36,7 +36,7 @@ fn main() {
         let rep = &out.report;
         let b = &rep.breakdown;
         println!(
-            "== {} {}: {} frames, tracking {:.1}/{:.1} deg (vs reachable {:.1}/{:.1}), attenuated {} (speed {} accel {} lower {} negligible {}), net {} frames, coll {} frames, viol {}/{}/{}",
+            "== {} {}: {} frames, tracking {:.1}/{:.1} deg (vs reachable {:.1}/{:.1}), attenuated {} (speed {} accel {} torque {} lower {} negligible {}), torque max {:.2} over {}, net {} frames, coll {} frames, viol {}/{}/{}",
             r.name,
             std::path::Path::new(clip).file_name().unwrap().to_string_lossy(),
             rep.frames,
@@ -47,8 +47,11 @@ fn main() {
             rep.attenuated_frames,
             b.attenuated_by.speed,
             b.attenuated_by.accel,
+            b.attenuated_by.torque,
             b.attenuated_by.lower_body,
             b.attenuated_by.negligible,
+            rep.max_torque_fraction,
+            rep.torque_frames,
             rep.safety_net_frames,
             rep.self_collision_frames,
             rep.limit_violations,

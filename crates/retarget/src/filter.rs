@@ -9,6 +9,21 @@ pub(crate) struct Bounds<'a> {
     pub vmax: &'a [f64],
     pub amax: &'a [f64],
     pub dt: f64,
+    /// The motor's torque budget, per joint: no-load speed and the acceleration that would
+    /// take the whole stall torque (empty: not judged). See [`torque_fraction`].
+    pub v_noload: &'a [f64],
+    pub a_stall: &'a [f64],
+    /// Largest torque fraction the amplitude reduction aims for.
+    pub torque_budget: f64,
+}
+
+/// Fraction of the stall torque a joint needs to move at speed `v` with acceleration `a`,
+/// on a DC motor's torque-speed line (what it can give falls linearly from stall at rest to
+/// zero at the no-load speed) with the rotor's inertia as the load: |v|/v₀ + |a|/a_stall.
+/// Above 1 the servo saturates (MuJoCo's servo model reads the same: its damping is about
+/// stall torque over no-load speed and its armature is the rotor inertia).
+pub(crate) fn torque_fraction(v: f64, a: f64, v_noload: f64, a_stall: f64) -> f64 {
+    v.abs() / v_noload + a.abs() / a_stall
 }
 
 /// Lowers `alpha` to at most `to` at frame `t`, rising back to its old value with a
@@ -35,22 +50,31 @@ pub(crate) fn ratio_at(x: &[Vec<f64>], dofs: &[usize], b: &Bounds, t: usize) -> 
     worst_at(x, dofs, b, t).ratio
 }
 
-/// The worst bound at a frame: its ratio, the joint, and whether it is the acceleration.
+/// Which bound a ratio is against.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) enum Bound {
+    #[default]
+    Speed,
+    Accel,
+    Torque,
+}
+
+/// The worst bound at a frame: its ratio, the joint, and which bound.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct Worst {
     pub ratio: f64,
     pub dof: usize,
-    pub accel: bool,
+    pub bound: Bound,
 }
 
 pub(crate) fn worst_at(x: &[Vec<f64>], dofs: &[usize], b: &Bounds, t: usize) -> Worst {
     let mut w = Worst::default();
-    let mut see = |r: f64, dof: usize, accel: bool| {
+    let mut see = |r: f64, dof: usize, bound: Bound| {
         if r > w.ratio {
             w = Worst {
                 ratio: r,
                 dof,
-                accel,
+                bound,
             };
         }
     };
@@ -58,15 +82,21 @@ pub(crate) fn worst_at(x: &[Vec<f64>], dofs: &[usize], b: &Bounds, t: usize) -> 
         // The clip starts from rest (as the player and the safety net assume).
         if t == 0 && x.len() > 1 {
             let a = (x[1][d] - x[0][d]).abs() / (b.dt * b.dt);
-            see(a / b.amax[d], d, true);
+            see(a / b.amax[d], d, Bound::Accel);
         }
         if t >= 1 {
             let v = (x[t][d] - x[t - 1][d]).abs() / b.dt;
-            see(v / b.vmax[d], d, false);
+            see(v / b.vmax[d], d, Bound::Speed);
         }
         if t >= 1 && t + 1 < x.len() {
             let a = (x[t + 1][d] - 2.0 * x[t][d] + x[t - 1][d]).abs() / (b.dt * b.dt);
-            see(a / b.amax[d], d, true);
+            see(a / b.amax[d], d, Bound::Accel);
+            if b.torque_budget > 0.0 && d < b.v_noload.len() && d < b.a_stall.len() {
+                // Centred speed, as the acceleration.
+                let v = (x[t + 1][d] - x[t - 1][d]) / (2.0 * b.dt);
+                let f = torque_fraction(v, a, b.v_noload[d], b.a_stall[d]);
+                see(f / b.torque_budget, d, Bound::Torque);
+            }
         }
     }
     w
@@ -148,6 +178,7 @@ pub(crate) fn attenuate_chain(
 pub(crate) struct DipLog {
     pub speed: Vec<bool>,
     pub accel: Vec<bool>,
+    pub torque: Vec<bool>,
     pub offender: Vec<usize>,
 }
 
@@ -156,6 +187,7 @@ impl DipLog {
         DipLog {
             speed: vec![false; frames],
             accel: vec![false; frames],
+            torque: vec![false; frames],
             offender: vec![0; joints],
         }
     }
@@ -165,10 +197,10 @@ impl DipLog {
         if n == 0 {
             return;
         }
-        let marks = if w.accel {
-            &mut self.accel
-        } else {
-            &mut self.speed
+        let marks = match w.bound {
+            Bound::Speed => &mut self.speed,
+            Bound::Accel => &mut self.accel,
+            Bound::Torque => &mut self.torque,
         };
         for m in &mut marks[t.saturating_sub(window)..(t + window + 1).min(n)] {
             *m = true;
@@ -261,6 +293,9 @@ mod tests {
             vmax: &[3.0, 3.0],
             amax: &[30.0, 30.0],
             dt: 0.02,
+            v_noload: &[],
+            a_stall: &[],
+            torque_budget: 0.0,
         };
         safety_net(&mut x, &b);
         for t in 1..n {
@@ -297,6 +332,9 @@ mod tests {
             vmax: &[3.0],
             amax: &[30.0],
             dt,
+            v_noload: &[],
+            a_stall: &[],
+            torque_budget: 0.0,
         };
         let mut log = DipLog::new(n, 1);
         let alpha = attenuate_chain(
@@ -328,6 +366,136 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn reduction_keeps_the_slow_posture_and_shrinks_only_the_fast_part() {
+        // A slow 0.2 Hz, 0.8 rad sweep (well inside the bounds) with a 3 Hz, 0.4 rad wiggle
+        // on top (needs 142 rad/s², 5x the bound): the wiggle must shrink, the sweep stay.
+        let (n, dt) = (500, 0.02);
+        let slow = |t: usize| 0.8 * (t as f64 * dt * 0.2 * std::f64::consts::TAU).sin();
+        let fast = |t: usize| 0.4 * (t as f64 * dt * 3.0 * std::f64::consts::TAU).sin();
+        let raw: Vec<Vec<f64>> = (0..n).map(|t| vec![slow(t) + fast(t)]).collect();
+        let mut out = raw.clone();
+        let b = Bounds {
+            lo: &[-2.0],
+            hi: &[2.0],
+            vmax: &[3.0],
+            amax: &[30.0],
+            dt,
+            v_noload: &[],
+            a_stall: &[],
+            torque_budget: 0.0,
+        };
+        let mut log = DipLog::new(n, 1);
+        attenuate_chain(
+            &raw,
+            &mut out,
+            &[0],
+            &b,
+            15.0,
+            12,
+            0.97,
+            &vec![1.0; n],
+            &mut log,
+        );
+        // The low-passed (σ 0.5 s) output follows the low-passed input: the posture.
+        let lp = |x: &[f64]| crate::plan::smooth(x, 25.0);
+        let (lr, lo) = (
+            lp(&raw.iter().map(|r| r[0]).collect::<Vec<_>>()),
+            lp(&out.iter().map(|r| r[0]).collect::<Vec<_>>()),
+        );
+        for t in 50..n - 50 {
+            assert!(
+                (lr[t] - lo[t]).abs() < 0.08,
+                "t={t}: {} vs {}",
+                lr[t],
+                lo[t]
+            );
+        }
+        // The fast part (high-passed at σ 0.1 s, which keeps 83 % of a 3 Hz wave and none
+        // of the sweep) is reduced to about what the acceleration allows (0.085 rad), not
+        // erased.
+        let high = |x: &[Vec<f64>]| {
+            let v: Vec<f64> = x.iter().map(|r| r[0]).collect();
+            let s = crate::plan::smooth(&v, 5.0);
+            (50..n - 50).fold(0.0f64, |a, t| a.max((v[t] - s[t]).abs()))
+        };
+        assert!(high(&raw) > 0.3, "{}", high(&raw));
+        let amp = high(&out);
+        assert!(amp < 0.12 && amp > 0.02, "fast amplitude {amp}");
+        assert!(
+            log.accel.iter().any(|&a| a),
+            "the acceleration bound asked for it"
+        );
+        for t in 1..n - 1 {
+            assert!(ratio_at(&out, &[0], &b, t) <= 0.97 + 1e-9, "t={t}");
+        }
+    }
+
+    #[test]
+    fn torque_budget_limits_speed_and_acceleration_together() {
+        // 1 Hz, 0.55 rad: speed 3.46 and acceleration 21.7 rad/s² are each allowed (3.6 and
+        // 40), but with a 3.8 rad/s no-load speed and a 40 rad/s² stall acceleration the
+        // sine needs up to √(0.91² + 0.54²) = 1.06 of the stall torque.
+        let (n, dt) = (300, 0.02);
+        let raw: Vec<Vec<f64>> = (0..n)
+            .map(|t| vec![0.55 * (t as f64 * dt * std::f64::consts::TAU).sin()])
+            .collect();
+        let (v0, a0) = (3.8, 40.0);
+        let mut b = Bounds {
+            lo: &[-2.0],
+            hi: &[2.0],
+            vmax: &[3.6],
+            amax: &[40.0],
+            dt,
+            v_noload: &[v0],
+            a_stall: &[a0],
+            torque_budget: 0.0,
+        };
+        let worst = |x: &[Vec<f64>]| {
+            (1..n - 1)
+                .map(|t| {
+                    let v = (x[t + 1][0] - x[t - 1][0]) / (2.0 * dt);
+                    let a = (x[t + 1][0] - 2.0 * x[t][0] + x[t - 1][0]) / (dt * dt);
+                    torque_fraction(v, a, v0, a0)
+                })
+                .fold(0.0, f64::max)
+        };
+        let mut out = raw.clone();
+        let mut log = DipLog::new(n, 1);
+        attenuate_chain(
+            &raw,
+            &mut out,
+            &[0],
+            &b,
+            15.0,
+            12,
+            0.97,
+            &vec![1.0; n],
+            &mut log,
+        );
+        assert!(
+            worst(&out) > 1.0,
+            "without a budget nothing holds it: {}",
+            worst(&out)
+        );
+        b.torque_budget = 0.9;
+        let mut out = raw.clone();
+        let mut log = DipLog::new(n, 1);
+        attenuate_chain(
+            &raw,
+            &mut out,
+            &[0],
+            &b,
+            15.0,
+            12,
+            0.97,
+            &vec![1.0; n],
+            &mut log,
+        );
+        assert!(worst(&out) <= 0.9 * 0.97 + 1e-6, "{}", worst(&out));
+        assert!(log.torque.iter().any(|&x| x));
     }
 }
 
@@ -367,7 +535,7 @@ mod props {
         ) {
             let hi = lo + span;
             let mut x = raw.clone();
-            let b = Bounds { lo: &[lo, lo], hi: &[hi, hi], vmax: &[vmax, vmax], amax: &[amax, amax], dt: 1.0 / fps };
+            let b = Bounds { lo: &[lo, lo], hi: &[hi, hi], vmax: &[vmax, vmax], amax: &[amax, amax], dt: 1.0 / fps, v_noload: &[], a_stall: &[], torque_budget: 0.0 };
             safety_net(&mut x, &b);
             prop_assert!(bounds_ok(&x, &b).is_ok(), "{:?}", bounds_ok(&x, &b));
         }

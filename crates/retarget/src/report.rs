@@ -41,6 +41,11 @@ pub struct RetargetReport {
     pub accel_violations: usize,
     pub max_speed_ratio: f64,
     pub max_accel_ratio: f64,
+    /// Largest torque fraction |v|/v₀ + |a|/a_stall of any joint (see
+    /// [`RetargetOptions::torque_budget`]); above 1 the servo saturates.
+    pub max_torque_fraction: f64,
+    /// Frames where some joint's torque fraction is above the budget.
+    pub torque_frames: usize,
     /// Largest horizontal drift of a planted sole corner within one stance phase.
     pub foot_slip_mm_max: f64,
     /// Deepest point of any sole corner or link capsule below the ground.
@@ -103,6 +108,8 @@ pub struct CheckFigures {
     pub accel_violations: usize,
     pub max_speed_ratio: f64,
     pub max_accel_ratio: f64,
+    pub max_torque_fraction: f64,
+    pub torque_frames: usize,
     pub foot_slip_mm_max: f64,
     pub ground_penetration_mm_max: f64,
     pub stance_height_mm_max: f64,
@@ -146,7 +153,10 @@ pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures
         .collect();
     let (mut lv, mut sv, mut av) = (0, 0, 0);
     let (mut sr, mut ar): (f64, f64) = (0.0, 0.0);
+    let (v0, a0) = crate::solve::torque_model(robot);
+    let (mut tmax, mut tframes): (f64, usize) = (0.0, 0);
     for i in 0..n {
+        let mut over = false;
         for j in 0..nj.min(t.angles[i].len()) {
             let (l, u) = robot.joints[j].limits_rad;
             let x = t.angles[i][j];
@@ -167,8 +177,13 @@ pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures
                 if r > 1.0 + 1e-6 {
                     av += 1;
                 }
+                let v = (t.angles[i + 1][j] - t.angles[i - 1][j]) / (2.0 * dt);
+                let f = crate::filter::torque_fraction(v, a, v0[j], a0[j]);
+                tmax = tmax.max(f);
+                over |= o.torque_budget > 0.0 && f > o.torque_budget + 1e-6;
             }
         }
+        tframes += over as usize;
     }
     let collider = {
         let mut o2 = o.clone();
@@ -257,6 +272,8 @@ pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures
         accel_violations: av,
         max_speed_ratio: sr,
         max_accel_ratio: ar,
+        max_torque_fraction: tmax,
+        torque_frames: tframes,
         foot_slip_mm_max: slip,
         ground_penetration_mm_max: pen.max(0.0),
         stance_height_mm_max: flat,
@@ -413,6 +430,9 @@ pub struct AttenuationCauses {
     pub speed: usize,
     /// Upper-body frames whose reduction an acceleration bound asked for.
     pub accel: usize,
+    /// Upper-body frames whose reduction the torque budget (speed and acceleration
+    /// together) asked for.
+    pub torque: usize,
     /// Frames with lower-body reduction (reach, balance, ZMP, leg speed/accel, leg collision;
     /// see `lower_body_limits`).
     pub lower_body: usize,

@@ -45,6 +45,14 @@ pub struct RetargetOptions {
     pub speed_fraction: f64,
     /// Fraction of the servo table's maximum acceleration that is allowed.
     pub accel_fraction: f64,
+    /// Speed and acceleration together: the amplitude reduction keeps every joint's
+    /// torque fraction |v|/v₀ + |a|/a_stall (v₀ the no-load speed at the supply voltage,
+    /// a_stall twice the servo table's acceleration, the table's derivation for the XM430)
+    /// at most this. Each bound alone allows 0.8 + 0.5: at full speed a position servo has
+    /// little torque left to accelerate, and MuJoCo's servo model saturates there. 0 turns
+    /// it off. A target of the reduction, not a guarantee of the safety net (which bounds
+    /// speed and acceleration separately); the report gives the largest fraction reached.
+    pub torque_budget: f64,
     /// The COM's ground projection stays this far inside the support polygon (m).
     pub com_margin_m: f64,
     /// The cart-table zero-moment point (COM acceleration included) stays this far
@@ -94,6 +102,7 @@ impl Default for RetargetOptions {
             limit_margin_rad: 0.05,
             speed_fraction: 0.8,
             accel_fraction: 1.0,
+            torque_budget: 0.9,
             com_margin_m: 0.01,
             zmp_margin_m: 0.003,
             self_collision: true,
@@ -130,6 +139,7 @@ impl RetargetOptions {
         check("limit_margin_rad", self.limit_margin_rad, 0.0, 0.5)?;
         check("speed_fraction", self.speed_fraction, 0.05, 1.0)?;
         check("accel_fraction", self.accel_fraction, 0.05, 1.0)?;
+        check("torque_budget", self.torque_budget, 0.0, 2.0)?;
         check("com_margin_m", self.com_margin_m, 0.0, 0.05)?;
         check("zmp_margin_m", self.zmp_margin_m, 0.0, 0.05)?;
         check("min_link_distance_m", self.min_link_distance_m, 0.0, 0.05)?;
@@ -165,6 +175,9 @@ pub(crate) struct Setup<'r> {
     pub hi: Vec<f64>,
     pub vmax: Vec<f64>,
     pub amax: Vec<f64>,
+    pub v_noload: Vec<f64>,
+    pub a_stall: Vec<f64>,
+    pub torque_budget: f64,
     pub dt: f64,
     pub sole_to_link: [Isometry3<f64>; 2],
     pub nominal_feet: [FootPose; 2],
@@ -238,6 +251,7 @@ impl<'r> Setup<'r> {
         let mut hi = vec![0.0; n];
         let mut vmax = vec![0.0; n];
         let mut amax = vec![0.0; n];
+        let (v_noload, a_stall) = torque_model(robot);
         for (i, j) in robot.joints.iter().enumerate() {
             let (l, u) = j.limits_rad;
             let mg = o.limit_margin_rad.min((u - l) / 4.0);
@@ -301,6 +315,9 @@ impl<'r> Setup<'r> {
             hi,
             vmax,
             amax,
+            v_noload,
+            a_stall,
+            torque_budget: o.torque_budget,
             dt: 1.0 / o.fps,
             sole_to_link,
             nominal_feet,
@@ -386,8 +403,27 @@ impl<'r> Setup<'r> {
             vmax: &self.vmax,
             amax: &self.amax,
             dt: self.dt,
+            v_noload: &self.v_noload,
+            a_stall: &self.a_stall,
+            torque_budget: self.torque_budget,
         }
     }
+}
+
+/// Per joint: the no-load speed at the supply voltage and the acceleration that takes the
+/// whole stall torque (twice the servo table's acceleration: the table derives the XM430's
+/// from stall torque over rotor inertia, halved), for [`crate::filter::torque_fraction`].
+pub(crate) fn torque_model(robot: &Robot) -> (Vec<f64>, Vec<f64>) {
+    robot
+        .joints
+        .iter()
+        .map(|j| {
+            (
+                j.servo.speed_at(robot.supply_voltage_v),
+                2.0 * j.servo.max_accel_rad_s2,
+            )
+        })
+        .unzip()
 }
 
 /// Support polygon of the planned stance feet.
@@ -543,19 +579,32 @@ pub fn retarget(
         })
         .collect();
     let mut dip_log = crate::filter::DipLog::new(n, nj);
+    // Each joint gets its own amplitude factor: only the joints that would break a bound
+    // lose amplitude, and only their fast part (around a baseline low-passed at 0.3 s, so
+    // the posture stays). A chain's reported amplitude is its lowest joint's. (Measured on
+    // the real clips: 0.1-0.4 deg less mean tracking error than one factor per chain.)
     for (name, dofs) in &chains_upper {
-        let a = attenuate_chain(
-            &raw,
-            &mut out,
-            dofs,
-            &b,
-            0.3 * fps,
-            frames(0.25).max(2),
-            headroom,
-            &ramp,
-            &mut dip_log,
-        );
-        upper_alpha.push((name.clone(), a));
+        let mut chain_alpha = vec![f64::INFINITY; n];
+        for &d in dofs {
+            let a = attenuate_chain(
+                &raw,
+                &mut out,
+                &[d],
+                &b,
+                0.3 * fps,
+                frames(0.25).max(2),
+                headroom,
+                &ramp,
+                &mut dip_log,
+            );
+            for t in 0..n {
+                chain_alpha[t] = chain_alpha[t].min(a[t]);
+            }
+        }
+        if dofs.is_empty() {
+            chain_alpha = ramp.clone();
+        }
+        upper_alpha.push((name.clone(), chain_alpha));
     }
 
     // ---- lower body ------------------------------------------------------------------------
@@ -956,6 +1005,9 @@ pub fn retarget(
         accel: (0..n)
             .filter(|&t| upper_reduced(t) && dip_log.accel[t])
             .count(),
+        torque: (0..n)
+            .filter(|&t| upper_reduced(t) && dip_log.torque[t])
+            .count(),
         lower_body: (0..n).filter(|&t| ramp[t] - alpha[t] >= NOTABLE).count(),
         negligible: (0..n)
             .filter(|&t| (1e-3..NOTABLE).contains(&reduced_by(t)))
@@ -1019,6 +1071,8 @@ pub fn retarget(
         accel_violations: figures.accel_violations,
         max_speed_ratio: figures.max_speed_ratio,
         max_accel_ratio: figures.max_accel_ratio,
+        max_torque_fraction: figures.max_torque_fraction,
+        torque_frames: figures.torque_frames,
         foot_slip_mm_max: figures.foot_slip_mm_max,
         ground_penetration_mm_max: figures.ground_penetration_mm_max,
         stance_height_mm_max: figures.stance_height_mm_max,

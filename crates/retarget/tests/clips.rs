@@ -37,6 +37,7 @@ fn every_real_clip_on_both_robots_is_safe() {
     let mut failures: Vec<String> = Vec::new();
     for robot in ["op3", "sts18"] {
         let r = Robot::load(robot).unwrap();
+        let mut tracking = Vec::new();
         for clip in &clips {
             let view = dancebot_motion::load_segments(clip).unwrap();
             let o = RetargetOptions {
@@ -82,13 +83,71 @@ fn every_real_clip_on_both_robots_is_safe() {
                     "robot PFC worse than human",
                 ),
             ];
-            for (ok, msg) in checks {
+            let b = &rep.breakdown;
+            let tracking_checks = [
+                // What speed, acceleration, balance and collision handling cost against the
+                // limit-clamped target (measured ≤ 12.7° mean per clip).
+                (
+                    b.vs_reachable_deg_mean <= 16.0,
+                    "tracking vs the reachable target > 16 deg mean",
+                ),
+                (
+                    rep.attenuated_frames + b.attenuated_by.negligible <= rep.frames,
+                    "attenuated + negligible frames > frames",
+                ),
+                // The torque budget holds except where the safety net has to act (measured
+                // ≤ 46 of 1875 frames).
+                (
+                    rep.torque_frames * 20 <= rep.frames,
+                    "torque budget broken on > 5 % of frames",
+                ),
+                (b.stages.len() == 5, "breakdown stages missing"),
+            ];
+            for (ok, msg) in checks.into_iter().chain(tracking_checks) {
                 if !ok {
                     failures.push(format!("{what}: {msg}"));
                 }
             }
+            tracking.push(rep.tracking_error_deg_mean);
             out.trajectory.validate(&what).unwrap();
+        }
+        // Mean tracking error over the clips (measured: op3 23.5°, sts18 19.5°; op3 was
+        // 27.6° with its arms hanging at the zero pose and a plain projected IK).
+        let mean = tracking.iter().sum::<f64>() / tracking.len() as f64;
+        let bound = if robot == "op3" { 25.0 } else { 21.0 };
+        if mean > bound {
+            failures.push(format!(
+                "{robot}: mean tracking {mean:.1} deg > {bound} over the clips"
+            ));
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");
+}
+
+#[test]
+fn op3_holds_its_arms_out_sideways_like_the_dancer() {
+    // The AMP clip holds both arms out sideways and barely moves them: with the arms
+    // pointing sideways at zero (ROBOTIS's convention) the robot follows (15.1° mean,
+    // arms and legs), with the old hanging-arm zero its roll limit stopped the arm at 54°
+    // (26.0°).
+    let clip = shared().join("data/motion/isaacgymenvs/amp_humanoid_dance.npy");
+    let view = dancebot_motion::load_segments(&clip).unwrap();
+    let r = Robot::load("op3").unwrap();
+    let out = retarget(&view, &r, &RetargetOptions::default()).unwrap();
+    let rep = &out.report;
+    assert!(
+        rep.tracking_error_deg_mean < 19.0,
+        "{}",
+        rep.tracking_error_deg_mean
+    );
+    let reach = &rep.breakdown.stages[0];
+    assert_eq!(reach.stage, "reachable");
+    assert!(reach.arms_deg_mean < 15.0, "{reach:?}");
+    // Slow arms: the servo limits take nothing from them.
+    assert_eq!(rep.breakdown.attenuated_by.speed, 0);
+    assert!(
+        rep.breakdown.vs_reachable_deg_mean < 2.0,
+        "{:?}",
+        rep.breakdown
+    );
 }

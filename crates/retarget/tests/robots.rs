@@ -44,6 +44,56 @@ fn op3_matches_the_anchor_facts() {
 }
 
 #[test]
+fn op3_arms_point_sideways_at_zero_so_the_soft_limits_mean_what_robotis_means() {
+    // ROBOTIS's URDF and the Menagerie MJCF put the elbow 0.0904 m out along ±y: the arms
+    // point sideways at zero. The kinematics library's shoulder-roll soft limits (−0.3π …
+    // +0.5π on the left) only make sense from there: one end hangs the arm straight down,
+    // the other raises it 54° above horizontal. With hanging arms at zero the same numbers
+    // would let the arm abduct only 54° and swing 90° into the body.
+    let r = Robot::load("op3").unwrap();
+    let base = Isometry3::identity();
+    for (side, s) in [("l", 1.0), ("r", -1.0)] {
+        let pos = |q: &[f64], link: &str| {
+            r.link_pose(&base, q, &format!("{side}_{link}"))
+                .unwrap()
+                .translation
+                .vector
+        };
+        let arm = |q: &[f64]| (pos(q, "el_link") - pos(q, "sho_roll_link")).normalize();
+        let mut q = vec![0.0; r.joints.len()];
+        assert!(
+            (arm(&q) - Vector3::y() * s).norm() < 1e-9,
+            "{side}: {:?}",
+            arm(&q)
+        );
+        let forearm = (pos(&q, "hand") - pos(&q, "el_link")).normalize();
+        assert!((forearm - Vector3::y() * s).norm() < 1e-9, "{side}");
+        let roll = r.joint_index(&format!("{side}_sho_roll")).unwrap();
+        let (lo, hi) = r.joints[roll].limits_rad;
+        let ends: Vec<Vector3<f64>> = [lo, hi]
+            .iter()
+            .map(|&v| {
+                q[roll] = v;
+                arm(&q)
+            })
+            .collect();
+        assert!(ends.iter().any(|d| d.z < -0.999), "{side}: {ends:?}");
+        assert!(
+            ends.iter().any(|d| d.z > 0.8 && d.y * s > 0.5),
+            "{side}: {ends:?}"
+        );
+        // The rest pose (ROBOTIS's init pose) has the hands down by the sides, clear of
+        // the torso.
+        let rest = &r.rest_pose;
+        let (hand, shoulder) = (pos(rest, "hand"), pos(rest, "sho_roll_link"));
+        assert!(
+            hand.z < shoulder.z - 0.15 && hand.y * s > 0.1,
+            "{side}: {hand:?}"
+        );
+    }
+}
+
+#[test]
 fn sts18_is_the_stated_design() {
     let r = Robot::load("sts18").unwrap();
     assert_eq!(r.joints.len(), 18);
