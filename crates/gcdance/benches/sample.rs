@@ -71,6 +71,19 @@ fn cpu_s() -> f64 {
         * 1e-9
 }
 
+/// A memory figure of this process from /proc/self/status ("VmHWM:" peak resident,
+/// "VmRSS:" resident now), MiB.
+fn mem_mib(key: &str) -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with(key))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
+        })
+        .map_or(f64::NAN, |kib| kib / 1024.0)
+}
+
 fn best_of<F: FnMut()>(n: usize, mut f: F) -> f64 {
     let mut best = f64::INFINITY;
     for _ in 0..n {
@@ -116,9 +129,11 @@ fn main() {
     let model = SeqModel::new(&cfg, vb).unwrap();
     let fl = forward_flops(&cfg);
     println!(
-        "full model: {} parameters, {:.2} GFLOP per forward (batch 1, matmuls)",
+        "full model: {} parameters, {:.2} GFLOP per forward (batch 1, matmuls); resident after loading {:.0} MiB (peak {:.0} MiB: the random weights and their transposed copies)",
         cfg.parameter_count(),
-        fl / 1e9
+        fl / 1e9,
+        mem_mib("VmRSS:"),
+        mem_mib("VmHWM:")
     );
 
     let mk = |b: usize| {
@@ -225,4 +240,5 @@ fn main() {
             loadavg()
         );
     }
+    println!("peak resident memory: {:.0} MiB", mem_mib("VmHWM:"));
 }
