@@ -36,7 +36,7 @@ fn main() {
         let rep = &out.report;
         let b = &rep.breakdown;
         println!(
-            "== {} {}: {} frames, tracking {:.1}/{:.1} deg (vs reachable {:.1}/{:.1}), attenuated {} (speed {} accel {} torque {} lower {} negligible {}), torque max {:.2} over {}, net {} frames, coll {} frames, viol {}/{}/{}",
+            "== {} {}: {} frames, tracking {:.1}/{:.1} deg (vs reachable {:.1}/{:.1}), attenuated {} (speed {} accel {} torque {} lower {} negligible {}), upper amplitude {:.2}, torque max {:.2} over {}, net {} frames, coll {} frames, viol {}/{}/{}",
             r.name,
             std::path::Path::new(clip).file_name().unwrap().to_string_lossy(),
             rep.frames,
@@ -50,6 +50,7 @@ fn main() {
             b.attenuated_by.torque,
             b.attenuated_by.lower_body,
             b.attenuated_by.negligible,
+            b.upper_amplitude_mean,
             rep.max_torque_fraction,
             rep.torque_frames,
             rep.safety_net_frames,

@@ -451,6 +451,10 @@ pub struct Breakdown {
     pub vs_reachable_deg_mean: f64,
     pub vs_reachable_deg_max: f64,
     pub attenuated_by: AttenuationCauses,
+    /// Mean amplitude factor of the upper-body chains past the start/end fade (1 = the
+    /// fast part as the human moved it, 0 = only the slow posture); a chain's factor is
+    /// its most reduced joint's.
+    pub upper_amplitude_mean: f64,
     pub joints: Vec<JointBreakdown>,
 }
 

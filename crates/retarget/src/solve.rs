@@ -1049,7 +1049,7 @@ pub fn retarget(
     let figures = report::check(&trajectory, robot, o);
     trajectory.com_margin_m = figures.com_margin_per_frame.clone();
     let tracking = report::tracking_error(&trajectory, robot, &h);
-    let breakdown = breakdown(
+    let mut breakdown = breakdown(
         robot,
         &setup,
         &h,
@@ -1058,6 +1058,11 @@ pub fn retarget(
         attenuated_by,
         &dip_log,
     );
+    let (sum, cnt) = (0..n)
+        .filter(|&t| ramp[t] >= 1.0)
+        .flat_map(|t| upper_alpha.iter().map(move |(_, a)| a[t]))
+        .fold((0.0, 0usize), |(s, c), a| (s + a, c + 1));
+    breakdown.upper_amplitude_mean = if cnt > 0 { sum / cnt as f64 } else { 1.0 };
     let pfc_human = crate::pfc::pfc_human(&h, fps);
     let pfc_robot = crate::pfc::pfc_robot(&trajectory, robot, leg_scale);
     let report = RetargetReport {
@@ -1333,6 +1338,7 @@ fn breakdown(
         vs_reachable_deg_mean: vs.0,
         vs_reachable_deg_max: vs.1,
         attenuated_by,
+        upper_amplitude_mean: 1.0,
         joints,
     }
 }
