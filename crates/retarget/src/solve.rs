@@ -514,29 +514,56 @@ pub fn retarget(
     let mut raw = vec![setup.q_nominal.clone(); n];
     // The same IK before the collision push: the reachable target the report compares with.
     let mut reach_q = vec![setup.q_nominal.clone(); n];
-    let mut q = setup.q_nominal.clone();
     let lim = Limits {
         lo: &setup.lo,
         hi: &setup.hi,
         active_set: true,
     };
+    // Arms: warm-started IK forwards through the clip and again backwards, then per arm
+    // the cheaper of the two at every frame, switching only where both agree (a greedy
+    // warm start stays on whatever branch the past left it on; the backward pass comes
+    // from the other side).
+    let arm_goal = |t: usize, s: usize| {
+        let e = setup.shoulder0[s] + h[t].arm[s][0] * setup.upper_len[s];
+        let w = e + h[t].arm[s][1] * setup.fore_len[s];
+        Goal::Points {
+            a: (setup.elbow_at[s], e),
+            b: (setup.hand_at[s], w),
+        }
+    };
+    let mut passes: [Vec<(Vec<f64>, [f64; 2])>; 2] = [Vec::new(), Vec::new()];
+    for (k, pass) in passes.iter_mut().enumerate() {
+        let mut q = setup.q_nominal.clone();
+        let order: Vec<usize> = if k == 0 {
+            (0..n).collect()
+        } else {
+            (0..n).rev().collect()
+        };
+        let mut rows = vec![(Vec::new(), [0.0; 2]); n];
+        for (i, &t) in order.iter().enumerate() {
+            let mut r = [0.0; 2];
+            for s in 0..2 {
+                let iters = if i == 0 { 60 } else { 12 };
+                r[s] = solve_arm(&setup, s, &arm_goal(t, s), &mut q, &lim, iters, i == 0).pos_m;
+            }
+            rows[t] = (q.clone(), r);
+        }
+        *pass = rows;
+    }
+    let mut q = setup.q_nominal.clone();
+    for s in 0..2 {
+        let pick = pick_passes(&passes, s, &setup.arms[s].dofs);
+        for t in 0..n {
+            for &d in &setup.arms[s].dofs {
+                reach_q[t][d] = passes[pick[t]][t].0[d];
+            }
+        }
+    }
     for t in 0..n {
         for s in 0..2 {
-            let e = setup.shoulder0[s] + h[t].arm[s][0] * setup.upper_len[s];
-            let w = e + h[t].arm[s][1] * setup.fore_len[s];
-            let goal = Goal::Points {
-                a: (setup.elbow_at[s], e),
-                b: (setup.hand_at[s], w),
-            };
-            solve_arm(
-                &setup,
-                s,
-                &goal,
-                &mut q,
-                &lim,
-                if t == 0 { 60 } else { 12 },
-                t == 0,
-            );
+            for &d in &setup.arms[s].dofs {
+                q[d] = reach_q[t][d];
+            }
         }
         if let Some((p, at)) = &setup.head {
             let goal = Goal::Orientation {
@@ -1101,6 +1128,45 @@ pub fn retarget(
         breakdown,
     };
     Ok(Retargeted { trajectory, report })
+}
+
+/// For arm `s`, which of the two IK passes (0 forwards, 1 backwards) each frame takes:
+/// the least total residual, changing pass only at frames where the two agree within
+/// 0.05 rad on every joint of the arm (so the choice never makes a jump).
+fn pick_passes(passes: &[Vec<(Vec<f64>, [f64; 2])>; 2], s: usize, dofs: &[usize]) -> Vec<usize> {
+    let n = passes[0].len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let close = |t: usize| {
+        dofs.iter()
+            .all(|&d| (passes[0][t].0[d] - passes[1][t].0[d]).abs() < 0.05)
+    };
+    // cost[k]: least residual sum of frames 0..=t ending in pass k; from[t][k]: pass at t-1.
+    let mut cost = [passes[0][0].1[s], passes[1][0].1[s]];
+    let mut from = vec![[0usize, 1usize]; n];
+    for t in 1..n {
+        let mut next = [0.0; 2];
+        for k in 0..2 {
+            let (stay, other) = (cost[k], cost[1 - k]);
+            // Switching at t-1 → t needs the passes to agree at t-1.
+            if close(t - 1) && other < stay {
+                next[k] = other;
+                from[t][k] = 1 - k;
+            } else {
+                next[k] = stay;
+                from[t][k] = k;
+            }
+            next[k] += passes[k][t].1[s];
+        }
+        cost = next;
+    }
+    let mut pick = vec![0; n];
+    pick[n - 1] = if cost[1] < cost[0] { 1 } else { 0 };
+    for t in (1..n).rev() {
+        pick[t - 1] = from[t][pick[t]];
+    }
+    pick
 }
 
 /// Arm IK warm-started from the previous frame. On the first frame (no previous frame to
