@@ -8,8 +8,11 @@
 //!    [`RetargetOptions::steps`]; by default both feet stay planted and the COM follows the
 //!    human's sway, low-passed, scaled and kept well inside the feet, which is what an
 //!    open-loop servo robot survives in MuJoCo);
-//! 3. upper body: per-frame IK of the arm directions and head orientation, then local
-//!    amplitude reduction wherever servo speed or acceleration would be exceeded;
+//! 3. upper body: IK of the arm directions (warm-started forwards and backwards through
+//!    the clip, per frame the better pass where switching makes no jump) and the head
+//!    orientation, then local amplitude reduction per joint around a 0.3 s low-passed
+//!    baseline (the posture stays, only the fast part shrinks) wherever servo speed,
+//!    acceleration or the two together (the torque budget) would be exceeded;
 //! 4. lower body: base pose from the human pelvis (scaled), the centre of mass moved over
 //!    the support polygon by shifting the base, legs solved so planted soles stay flat and
 //!    fixed; where a frame is infeasible (reach, balance, speed, acceleration, leg
@@ -17,6 +20,9 @@
 //!    step that still cannot be made is cancelled (the foot stays planted);
 //! 5. arms pushed out of self-collision, then the safety net that bounds every joint's
 //!    position, speed and acceleration by construction.
+//!
+//! The report's `breakdown` says what each stage cost against the human (see
+//! [`crate::Breakdown`]).
 
 use crate::collide::Collider;
 use crate::error::RetargetError;
@@ -1406,5 +1412,37 @@ fn breakdown(
         attenuated_by,
         upper_amplitude_mean: 1.0,
         joints,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pick_passes;
+
+    type Pass = Vec<(Vec<f64>, [f64; 2])>;
+
+    fn pass(q: &[f64], res: &[f64]) -> Pass {
+        q.iter()
+            .zip(res)
+            .map(|(&q, &r)| (vec![q], [r, 0.0]))
+            .collect()
+    }
+
+    #[test]
+    fn passes_switch_only_where_they_agree() {
+        // Forwards is stuck (residual 1) until frame 6; backwards is good (0) but far from
+        // forwards except at frame 3. The pick may only change pass at frame 3 → 4.
+        let fw = pass(&[0.0; 8], &[0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0]);
+        let bw = pass(
+            &[1.0, 1.0, 1.0, 0.01, 1.0, 1.0, 1.0, 1.0],
+            &[1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+        );
+        let pick = pick_passes(&[fw.clone(), bw.clone()], 0, &[0]);
+        assert_eq!(pick, vec![0, 0, 0, 0, 1, 1, 1, 1]);
+        // Nowhere close: no switch at all, the cheaper whole pass wins.
+        let bw_far = pass(&[1.0; 8], &[0.6; 8]);
+        let pick = pick_passes(&[fw, bw_far], 0, &[0]);
+        assert!(pick.iter().all(|&k| k == pick[0]), "{pick:?}");
+        assert_eq!(pick[0], 0, "forwards costs 4, backwards 4.8");
     }
 }
