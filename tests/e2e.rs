@@ -429,15 +429,16 @@ fn dance_with_an_official_checkpoint_runs_gcdance() {
         .contains("gcdance_small_official.pt"));
     assert_eq!(r["retarget"]["limit_violations"], 0);
     assert_eq!(r["retarget"]["speed_violations"], 0);
-    // Long-form generation: 4-s windows overlapping by 2 s (120 + 60(b-1) frames at 30 fps)
-    // covering the whole song, every beat inside the dance.
+    // Long-form generation: 4-s windows overlapping by 2 s cover the whole song, and the
+    // dance ends with it (16 bars at 120 BPM and a 1-s tail: 17 s at 30 fps; the windows
+    // alone would run to 18 s), every beat inside the dance.
     let o = dancebot(&["--json", "motion", "info", "d/motion.pkl"], &dir);
     let info: serde_json::Value = serde_json::from_slice(&o.stdout).expect("motion info --json");
     let frames = info["frames"].as_u64().unwrap();
     assert_eq!(info["fps"], 30.0);
     assert!(
-        frames > 120 && (frames - 120).is_multiple_of(60),
-        "{frames} frames"
+        frames.abs_diff(510) <= 1,
+        "{frames} frames for the 17-s demo song"
     );
     let beats = r["beats"].as_u64().unwrap();
     assert!(beats >= 30, "{beats} beats in the 16-s demo song");

@@ -247,14 +247,19 @@ impl GcDance {
         stitch_windows(&x).map_err(Into::into)
     }
 
-    /// Generate a dance as a [`Motion`] (30 fps, contacts from the 4 contact dims).
+    /// Generate a dance as a [`Motion`] (30 fps, contacts from the 4 contact dims), as long
+    /// as the music: the windows cover whole 2-s strides, and a robot that goes on dancing
+    /// after the song has ended is not what anyone asked for, so the frames past the last
+    /// music frame are dropped ([`Self::generate_frames`] keeps the official length).
     pub fn generate(
         &self,
         music: &MusicFeatures,
         genre: Genre,
         opts: &GenerateOptions,
     ) -> Result<Motion, GcDanceError> {
-        frames_to_motion(&self.generate_frames(music, genre, opts)?)
+        let mut frames = self.generate_frames(music, genre, opts)?;
+        frames.truncate(music.frames(self.config().latent_dim).max(1));
+        frames_to_motion(&frames)
     }
 
     /// Edit one window: keep `known` (L × 319 frames) where `mask` says so, generate the rest.

@@ -178,6 +178,11 @@ fn long_form_length_and_seams() {
             .unwrap();
         assert_eq!(out.len(), 120 + 60 * (b - 1), "{frames} frames");
         assert!(out.len() >= frames && out.len() < frames + 60);
+        // The Motion ends with the music (the official frames run up to 2 s past it).
+        if frames == 390 {
+            let m = g.generate(&music(frames), Genre::Hiphop, &o).unwrap();
+            assert_eq!(m.len(), frames);
+        }
         // Largest frame-to-frame change inside windows vs at seams (window boundaries
         // every 60 frames).
         let step = |t: usize| -> f32 {
