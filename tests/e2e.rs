@@ -209,7 +209,29 @@ fn bad_inputs_fail_cleanly_with_a_named_problem() {
         b"RIFF\x10\x00\x00\x00WAVEfmt garbage that is not audio",
     )
     .unwrap();
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 6] = [
+        // Usage errors are errors (1), never "the check failed" (2).
+        (
+            &[
+                "dance", "--demo", "--genre", "popping", "--robot", "op3", "--bogus", "--out", "o",
+            ],
+            "--bogus",
+        ),
+        // Model flags without a model would be silently ignored: refused, naming the flag.
+        (
+            &[
+                "dance",
+                "--demo",
+                "--genre",
+                "popping",
+                "--robot",
+                "op3",
+                "--no-clamp",
+                "--out",
+                "o",
+            ],
+            "--checkpoint",
+        ),
         (
             &[
                 "dance",
@@ -443,4 +465,34 @@ fn dance_with_an_official_checkpoint_runs_gcdance() {
     let beats = r["beats"].as_u64().unwrap();
     assert!(beats >= 30, "{beats} beats in the 16-s demo song");
     assert!(frames as f64 / 30.0 >= 16.0, "{frames} frames");
+    // --no-clamp reaches the sampler: same seed, another dance, and the output says so.
+    let gen = |clamp: &[&str], out: &str| {
+        let args = [
+            &[
+                "generate",
+                "--demo",
+                "--genre",
+                "kun",
+                "--checkpoint",
+                ckpt,
+                "--steps",
+                "2",
+                "--zero-wav2clip",
+                "--genre-table",
+                "genres.json",
+                "--out",
+                out,
+            ],
+            clamp,
+        ]
+        .concat();
+        let o = dancebot(&args, &dir);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        (text(&o), std::fs::read(dir.join(out)).unwrap())
+    };
+    let (said, clamped) = gen(&[], "clamped.pkl");
+    assert!(!said.contains("unclamped"), "{said}");
+    let (said, unclamped) = gen(&["--no-clamp"], "unclamped.pkl");
+    assert!(said.contains("x0 unclamped"), "{said}");
+    assert_ne!(clamped, unclamped);
 }

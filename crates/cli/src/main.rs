@@ -1,5 +1,5 @@
 //! `dancebot`: the one binary. Thin: argument parsing and printing; the work is in the
-//! crates. Exit codes: 0 ok, 1 error, 2 a check failed.
+//! crates. Exit codes: 0 ok, 1 error (bad arguments included), 2 a check failed.
 
 mod cmd;
 mod pipeline;
@@ -70,7 +70,15 @@ fn main() -> ExitCode {
     if std::env::var_os("CANDLE_NUM_THREADS").is_none() {
         std::env::set_var("CANDLE_NUM_THREADS", "1");
     }
-    let cli = Cli::parse();
+    // clap exits with 2 on a usage error, which here means "the check failed": a script
+    // must be able to tell a typo from a dance that fell over, so usage errors are 1.
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 1 } else { 0 });
+        }
+    };
     let result = match cli.command {
         Command::Motion(c) => cmd::motion::run(c, cli.json),
         Command::Music(a) => cmd::music::run(a, cli.json),

@@ -116,6 +116,8 @@ pub struct GenerateOptions {
     pub wav2clip: Wav2ClipSource,
     /// A genre-embedding table that replaces (or supplies) the checkpoint's own.
     pub genre_table: Option<PathBuf>,
+    /// Clamp the predicted clean sample to [−1, 1] at every step (the official sampler).
+    pub clamp_x0: bool,
 }
 
 /// The generator flags of `generate`, `dance` and `validate` (flattened into each).
@@ -130,15 +132,21 @@ pub struct ModelArgs {
     pub steps: usize,
     /// Wav2CLIP encoder weights (official Wav2CLIP.pt or safetensors with its names), for
     /// checkpoints whose music condition includes Wav2CLIP (the official one does).
-    #[arg(long, value_name = "WEIGHTS")]
+    #[arg(long, value_name = "WEIGHTS", requires = "checkpoint")]
     pub wav2clip: Option<PathBuf>,
     /// Without --wav2clip, feed zeros where the checkpoint expects Wav2CLIP (degraded).
-    #[arg(long, conflicts_with = "wav2clip")]
+    #[arg(long, conflicts_with = "wav2clip", requires = "checkpoint")]
     pub zero_wav2clip: bool,
     /// Genre-embedding table (16 × text width: .npy, .safetensors or .json) for checkpoints
     /// without one, such as the official .pt (CLIP ViT-B/32 text features of the prompts).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", requires = "checkpoint")]
     pub genre_table: Option<PathBuf>,
+    /// Do not clamp the predicted clean motion to [-1, 1] at each diffusion step. The official
+    /// sampler clamps (and its checkpoints were trained to live with it, although their data
+    /// are not normalised: root translation saturates at ±1 m); use this for checkpoints
+    /// trained on unnormalised data without the clamp.
+    #[arg(long, requires = "checkpoint")]
+    pub no_clamp: bool,
 }
 
 impl ModelArgs {
@@ -152,6 +160,7 @@ impl ModelArgs {
                 zeros: self.zero_wav2clip,
             },
             genre_table: self.genre_table.clone(),
+            clamp_x0: !self.no_clamp,
         }
     }
 }
@@ -256,6 +265,7 @@ fn generate_gcdance(
                 eta: 1.0,
             },
             seed: opts.seed,
+            clamp_x0: opts.clamp_x0,
             ..SampleOptions::default()
         },
         long_form: true,
@@ -269,9 +279,10 @@ fn generate_gcdance(
         GeneratorInfo {
             name: "gcdance",
             detail: format!(
-                "GCDance diffusion model, checkpoint {}, {} DDIM steps{}",
+                "GCDance diffusion model, checkpoint {}, {} DDIM steps{}{}",
                 ckpt.display(),
                 opts.steps,
+                if opts.clamp_x0 { "" } else { ", x0 unclamped" },
                 if w2c.weights.is_some() {
                     " with Wav2CLIP features"
                 } else if zero_w2c {

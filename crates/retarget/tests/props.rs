@@ -34,7 +34,7 @@ fn dance() -> impl Strategy<Value = Dance> {
             |(
                 (arm_amp, arm_hz, squat_m, squat_hz, sway_m),
                 (twist, step_every_s, step_m, flip, jitter),
-                (tx, ty, seed, robot),
+                (tx, ty, seed, odd),
             )| Dance {
                 fps: [24.0, 30.0, 60.0][seed as usize % 3],
                 seconds: 1.2,
@@ -55,14 +55,14 @@ fn dance() -> impl Strategy<Value = Dance> {
                 teleport: Vector3::new(tx, ty, 0.0),
                 flip_quaternions: flip,
                 jitter_m: jitter,
-                seed: seed * 2 + robot as u64,
+                seed: seed * 2 + odd as u64,
                 nan_at: None,
             },
         )
 }
 
-fn run(d: &Dance) -> Result<(), TestCaseError> {
-    let r = &robots()[(d.seed % 2) as usize];
+fn run(d: &Dance, robot: usize) -> Result<(), TestCaseError> {
+    let r = &robots()[robot];
     let o = RetargetOptions {
         fps: 25.0,
         ..Default::default()
@@ -81,13 +81,23 @@ fn run(d: &Dance) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+// 10^4 whole-pipeline cases in CI (about 6 ms each), split across the two robots so the
+// test harness runs them on both cores; 10^5 more under `--ignored`.
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 5000, ..ProptestConfig::default() })]
     #[test]
-    fn hostile_motions_stay_inside_limits_speeds_and_accelerations(d in dance()) {
-        run(&d)?;
+    fn hostile_motions_stay_inside_limits_speeds_and_accelerations_op3(d in dance()) {
+        run(&d, 0)?;
     }
 
+    #[test]
+    fn hostile_motions_stay_inside_limits_speeds_and_accelerations_sts18(d in dance()) {
+        run(&d, 1)?;
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
     #[test]
     fn nan_anywhere_is_an_error(d in dance(), at in 0usize..20) {
         let d = Dance { nan_at: Some(at), ..d };
@@ -108,10 +118,10 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 100_000, ..ProptestConfig::default() })]
     #[test]
     #[ignore]
-    fn hostile_motions_many(d in dance()) {
-        run(&d)?;
+    fn hostile_motions_many(d in dance(), robot in 0usize..2) {
+        run(&d, robot)?;
     }
 }
