@@ -322,6 +322,11 @@ fn validate_runs_the_grid_and_gives_reasons() {
     assert_eq!(o.status.code(), Some(if failed == 0 { 0 } else { 2 }));
     for r in rows {
         assert_eq!(r["generator"], "choreo");
+        let (mean, max) = (
+            r["tracking_deg_mean"].as_f64().unwrap(),
+            r["tracking_deg_max"].as_f64().unwrap(),
+        );
+        assert!(mean > 0.0 && mean <= max, "{r}");
         let reasons = r["failures"].as_array().unwrap();
         // A pass has no failure lines, a fail at least one (an error carries its message).
         assert_eq!(

@@ -53,6 +53,7 @@ pub struct Row {
     pub fell: Option<bool>,
     pub slip_mm_max: f64,
     pub violations: usize,
+    pub tracking_deg_mean: f64,
     pub tracking_deg_max: f64,
     pub seconds: f64,
     /// Why the check failed (the report's failure lines); empty when it passed.
@@ -154,6 +155,7 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                         violations: s.retarget.limit_violations
                             + s.retarget.speed_violations
                             + s.retarget.accel_violations,
+                        tracking_deg_mean: s.retarget.tracking_error_deg_mean,
                         tracking_deg_max: s.retarget.tracking_error_deg_max,
                         seconds: s.seconds,
                         failures: s.failures.clone(),
@@ -173,6 +175,7 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                         fell: None,
                         slip_mm_max: f64::NAN,
                         violations: 0,
+                        tracking_deg_mean: f64::NAN,
                         tracking_deg_max: f64::NAN,
                         seconds: t0.elapsed().as_secs_f64(),
                         failures: Vec::new(),
@@ -223,11 +226,11 @@ fn sanitize(s: &str) -> String {
 }
 
 fn to_csv(rows: &[Row]) -> String {
-    let mut s = String::from("music,genre,robot,generator,passed,fell,slip_mm_max,violations,tracking_deg_max,seconds,failures,error\n");
+    let mut s = String::from("music,genre,robot,generator,passed,fell,slip_mm_max,violations,tracking_deg_mean,tracking_deg_max,seconds,failures,error\n");
     for r in rows {
         let q = |v: &str| format!("\"{}\"", v.replace('"', "\"\""));
         s += &format!(
-            "{},{},{},{},{},{},{:.3},{},{:.3},{:.2},{},{}\n",
+            "{},{},{},{},{},{},{:.3},{},{:.3},{:.3},{:.2},{},{}\n",
             q(&r.music),
             q(&r.genre),
             q(&r.robot),
@@ -236,6 +239,7 @@ fn to_csv(rows: &[Row]) -> String {
             r.fell.map_or(String::new(), |f| f.to_string()),
             r.slip_mm_max,
             r.violations,
+            r.tracking_deg_mean,
             r.tracking_deg_max,
             r.seconds,
             q(&r.failures.join("; ")),
@@ -247,22 +251,13 @@ fn to_csv(rows: &[Row]) -> String {
 
 fn print_table(rows: &[Row]) {
     println!(
-        "{:<40} {:<12} {:<6} {:<6} {:>5} {:>9} {:>5} {:>9} {:>7}",
-        "music", "genre", "robot", "result", "fell", "slip mm", "viol", "track °", "time s"
+        "{:<32} {:<12} {:<6} {:<6} {:>5} {:>8} {:>5} {:>15} {:>7}",
+        "music", "genre", "robot", "result", "fell", "slip mm", "viol", "track mean/max°", "time s"
     );
     for r in rows {
-        let music: String = r
-            .music
-            .chars()
-            .rev()
-            .take(40)
-            .collect::<Vec<_>>()
-            .into_iter()
-            .rev()
-            .collect();
         println!(
-            "{:<40} {:<12} {:<6} {:<6} {:>5} {:>9.2} {:>5} {:>9.1} {:>7.1}",
-            music,
+            "{:<32} {:<12} {:<6} {:<6} {:>5} {:>8.2} {:>5} {:>15} {:>7.1}",
+            short_name(&r.music, 32),
             r.genre,
             r.robot,
             if r.passed {
@@ -279,7 +274,7 @@ fn print_table(rows: &[Row]) {
             }),
             r.slip_mm_max,
             r.violations,
-            r.tracking_deg_max,
+            format!("{:.1}/{:.1}", r.tracking_deg_mean, r.tracking_deg_max),
             r.seconds
         );
         if let Some(e) = &r.error {
@@ -302,10 +297,32 @@ fn print_table(rows: &[Row]) {
         .map(|r| r.tracking_deg_max)
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max);
+    let means: Vec<f64> = rows
+        .iter()
+        .map(|r| r.tracking_deg_mean)
+        .filter(|v| v.is_finite())
+        .collect();
+    let mean = means.iter().sum::<f64>() / means.len().max(1) as f64;
     let time: f64 = rows.iter().map(|r| r.seconds).sum();
     println!(
-        "{} runs, {} failed, {falls} falls, max slip {slip:.2} mm, {viol} violations, worst tracking {worst:.1}°, {time:.1} s",
+        "{} runs, {} failed, {falls} falls, max slip {slip:.2} mm, {viol} violations, tracking {mean:.1}° mean (worst frame {worst:.1}°), {time:.1} s",
         rows.len(),
         failed
     );
+}
+
+/// The song's file name without folder and extension, cut to `width` characters (the start
+/// of a name tells songs apart better than its end).
+fn short_name(music: &str, width: usize) -> String {
+    let p = std::path::Path::new(music);
+    let stem = p
+        .file_stem()
+        .map_or(music.into(), |s| s.to_string_lossy().into_owned());
+    if stem.chars().count() <= width {
+        stem
+    } else {
+        let mut s: String = stem.chars().take(width - 1).collect();
+        s.push('…');
+        s
+    }
 }
