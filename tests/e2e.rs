@@ -457,7 +457,7 @@ fn dance_with_an_official_checkpoint_runs_gcdance() {
     assert_eq!(r["retarget"]["limit_violations"], 0);
     assert_eq!(r["retarget"]["speed_violations"], 0);
     // Long-form generation: 4-s windows overlapping by 2 s cover the whole song, and the
-    // dance ends with it (16 bars at 120 BPM and a 1-s tail: 17 s at 30 fps; the windows
+    // dance ends with it (8 bars at 120 BPM and a 1-s tail: 17 s at 30 fps; the windows
     // alone would run to 18 s), every beat inside the dance.
     let o = dancebot(&["--json", "motion", "info", "d/motion.pkl"], &dir);
     let info: serde_json::Value = serde_json::from_slice(&o.stdout).expect("motion info --json");
