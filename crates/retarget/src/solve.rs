@@ -837,6 +837,7 @@ pub fn retarget(
                 reasons.balance += 1;
             }
             if let Some(c) = &setup.collider {
+                let at = c.at(&poses);
                 for &(i, j) in &c.pairs {
                     let (li, lj) = (c.caps[i].link, c.caps[j].link);
                     // A leg against the other leg or the torso/head (arms move out of the
@@ -845,8 +846,7 @@ pub fn retarget(
                     if (setup.leg_links[li] || setup.leg_links[lj])
                         && !arm(li)
                         && !arm(lj)
-                        && crate::collide::distance(&c.caps[i], &c.caps[j], &poses).0
-                            < o.min_link_distance_m
+                        && at.distance_below(i, j, o.min_link_distance_m).is_some()
                     {
                         bad[t] = true;
                         reasons.leg_collision += 1;
@@ -1250,6 +1250,7 @@ fn push_arms_clear(setup: &Setup, base: &Isometry3<f64>, q: &mut [f64], extra_m:
     let want = setup.min_distance + extra_m;
     for _ in 0..12 {
         let poses = m.fk(base, q);
+        let at = col.at(&poses);
         let mut worst: Option<(f64, usize, usize, usize)> = None;
         for &(i, j) in &col.pairs {
             let (li, lj) = (col.caps[i].link, col.caps[j].link);
@@ -1261,8 +1262,8 @@ fn push_arms_clear(setup: &Setup, base: &Isometry3<f64>, q: &mut [f64], extra_m:
                 } else {
                     continue;
                 };
-                let d = crate::collide::distance(&col.caps[arm_cap], &col.caps[other], &poses).0;
-                if d < want && worst.map(|w| d < w.0).unwrap_or(true) {
+                let below = worst.map_or(want, |w| w.0);
+                if let Some(d) = at.distance_below(arm_cap, other, below) {
                     worst = Some((d, s, arm_cap, other));
                 }
             }
@@ -1299,12 +1300,11 @@ fn close_frames(setup: &Setup, qs: &[Vec<f64>]) -> usize {
     qs.iter()
         .filter(|q| {
             let poses = setup.robot.model.fk(&Isometry3::identity(), q);
+            let at = col.at(&poses);
             col.pairs.iter().any(|&(i, j)| {
                 let (li, lj) = (col.caps[i].link, col.caps[j].link);
                 let arm = |l: usize| setup.arm_links[0][l] || setup.arm_links[1][l];
-                (arm(li) || arm(lj))
-                    && crate::collide::distance(&col.caps[i], &col.caps[j], &poses).0
-                        < setup.min_distance
+                (arm(li) || arm(lj)) && at.distance_below(i, j, setup.min_distance).is_some()
             })
         })
         .count()
