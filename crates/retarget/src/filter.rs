@@ -275,6 +275,43 @@ pub(crate) fn safety_net(x: &mut [Vec<f64>], b: &Bounds) -> usize {
 mod tests {
     use super::*;
 
+    /// One joint in ±2 rad, 3 rad/s, 30 rad/s², no torque budget.
+    fn one_joint(dt: f64) -> Bounds<'static> {
+        Bounds {
+            lo: &[-2.0],
+            hi: &[2.0],
+            vmax: &[3.0],
+            amax: &[30.0],
+            dt,
+            v_noload: &[],
+            a_stall: &[],
+            torque_budget: 0.0,
+        }
+    }
+
+    /// [`attenuate_chain`] on joint 0 alone around a baseline smoothed at `baseline_sigma`
+    /// frames: 12-frame windows, aiming at 0.97 of the bounds, no lower-body limit.
+    fn attenuate_one(
+        raw: &[Vec<f64>],
+        out: &mut [Vec<f64>],
+        b: &Bounds,
+        baseline_sigma: f64,
+        log: &mut DipLog,
+    ) -> Vec<f64> {
+        let n = raw.len();
+        attenuate_chain(
+            raw,
+            out,
+            &[0],
+            b,
+            baseline_sigma,
+            12,
+            0.97,
+            &vec![1.0; n],
+            log,
+        )
+    }
+
     #[test]
     fn safety_net_bounds_a_step_and_passes_slow_motion_through() {
         let n = 200;
@@ -326,28 +363,9 @@ mod tests {
             .map(|t| vec![(t as f64 * dt * 3.0 * std::f64::consts::TAU).sin()])
             .collect();
         let mut out = raw.clone();
-        let b = Bounds {
-            lo: &[-2.0],
-            hi: &[2.0],
-            vmax: &[3.0],
-            amax: &[30.0],
-            dt,
-            v_noload: &[],
-            a_stall: &[],
-            torque_budget: 0.0,
-        };
+        let b = one_joint(dt);
         let mut log = DipLog::new(n, 1);
-        let alpha = attenuate_chain(
-            &raw,
-            &mut out,
-            &[0],
-            &b,
-            12.5,
-            12,
-            0.97,
-            &vec![1.0; n],
-            &mut log,
-        );
+        let alpha = attenuate_one(&raw, &mut out, &b, 12.5, &mut log);
         assert!(alpha.iter().all(|a| (0.0..=1.0).contains(a)));
         for t in 1..n - 1 {
             assert!(
@@ -377,28 +395,9 @@ mod tests {
         let fast = |t: usize| 0.4 * (t as f64 * dt * 3.0 * std::f64::consts::TAU).sin();
         let raw: Vec<Vec<f64>> = (0..n).map(|t| vec![slow(t) + fast(t)]).collect();
         let mut out = raw.clone();
-        let b = Bounds {
-            lo: &[-2.0],
-            hi: &[2.0],
-            vmax: &[3.0],
-            amax: &[30.0],
-            dt,
-            v_noload: &[],
-            a_stall: &[],
-            torque_budget: 0.0,
-        };
+        let b = one_joint(dt);
         let mut log = DipLog::new(n, 1);
-        attenuate_chain(
-            &raw,
-            &mut out,
-            &[0],
-            &b,
-            15.0,
-            12,
-            0.97,
-            &vec![1.0; n],
-            &mut log,
-        );
+        attenuate_one(&raw, &mut out, &b, 15.0, &mut log);
         // The low-passed (σ 0.5 s) output follows the low-passed input: the posture.
         let lp = |x: &[f64]| crate::plan::smooth(x, 25.0);
         let (lr, lo) = (
@@ -464,17 +463,7 @@ mod tests {
         };
         let mut out = raw.clone();
         let mut log = DipLog::new(n, 1);
-        attenuate_chain(
-            &raw,
-            &mut out,
-            &[0],
-            &b,
-            15.0,
-            12,
-            0.97,
-            &vec![1.0; n],
-            &mut log,
-        );
+        attenuate_one(&raw, &mut out, &b, 15.0, &mut log);
         assert!(
             worst(&out) > 1.0,
             "without a budget nothing holds it: {}",
@@ -483,17 +472,7 @@ mod tests {
         b.torque_budget = 0.9;
         let mut out = raw.clone();
         let mut log = DipLog::new(n, 1);
-        attenuate_chain(
-            &raw,
-            &mut out,
-            &[0],
-            &b,
-            15.0,
-            12,
-            0.97,
-            &vec![1.0; n],
-            &mut log,
-        );
+        attenuate_one(&raw, &mut out, &b, 15.0, &mut log);
         assert!(worst(&out) <= 0.9 * 0.97 + 1e-6, "{}", worst(&out));
         assert!(log.torque.iter().any(|&x| x));
     }

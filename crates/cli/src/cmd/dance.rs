@@ -193,29 +193,19 @@ pub fn run_job(job: &Job, dir: &Path, progress: &ProgressBar) -> Result<DanceSum
     // The gate: the check's own criteria, plus the retargeter's hard constraints (a
     // violation there means its safety net failed, which no check may wave through).
     let mut failures = report.failures.clone();
-    if out.report.limit_violations > 0 {
-        failures.push(format!(
-            "{} joint-limit violations in the trajectory",
-            out.report.limit_violations
-        ));
-    }
-    if out.report.speed_violations > 0 {
-        failures.push(format!(
-            "{} servo-speed violations in the trajectory",
-            out.report.speed_violations
-        ));
-    }
-    if out.report.accel_violations > 0 {
-        failures.push(format!(
-            "{} servo-acceleration violations in the trajectory",
-            out.report.accel_violations
-        ));
-    }
-    if out.report.self_collision_frames > 0 {
-        failures.push(format!(
-            "{} frames with links closer than the self-collision margin in the trajectory",
-            out.report.self_collision_frames
-        ));
+    let r = &out.report;
+    for (count, what) in [
+        (r.limit_violations, "joint-limit violations"),
+        (r.speed_violations, "servo-speed violations"),
+        (r.accel_violations, "servo-acceleration violations"),
+        (
+            r.self_collision_frames,
+            "frames with links closer than the self-collision margin",
+        ),
+    ] {
+        if count > 0 {
+            failures.push(format!("{count} {what} in the trajectory"));
+        }
     }
     let passed = report.passed && failures.is_empty();
     let mut summary = DanceSummary {

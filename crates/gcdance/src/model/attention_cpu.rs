@@ -224,16 +224,7 @@ mod tests {
         let got = attention(&q, &k, &v, heads).unwrap();
         let want = reference(&q, &k, &v, heads);
         assert_eq!(got.dims(), &[b, lq, d]);
-        let err = (got - want)
-            .unwrap()
-            .abs()
-            .unwrap()
-            .flatten_all()
-            .unwrap()
-            .max(0)
-            .unwrap()
-            .to_scalar::<f32>()
-            .unwrap();
+        let err = crate::model::cpu_ops::tests::max_abs(&got, &want);
         assert!(err < 1e-5, "max abs difference {err}");
     }
 

@@ -213,11 +213,12 @@ impl CustomOp3 for FilmResidual {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use candle_core::{Device, Module};
 
-    fn max_abs(a: &Tensor, b: &Tensor) -> f32 {
+    /// Largest absolute difference of two f32 tensors (the fused kernels' tests share it).
+    pub(crate) fn max_abs(a: &Tensor, b: &Tensor) -> f32 {
         (a - b)
             .unwrap()
             .abs()
