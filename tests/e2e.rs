@@ -60,11 +60,7 @@ fn goals_within_limits(robot: &Robot, emu: &Emulator, context: &str) -> Vec<Vec<
                 .filter(|g| g.motor_id == j.motor_id)
                 .map(|g| g.ticks)
                 .collect();
-            let (a, b) = (
-                j.rad_to_ticks(j.limits_rad.0),
-                j.rad_to_ticks(j.limits_rad.1),
-            );
-            let (lo, hi) = (a.min(b), a.max(b));
+            let (lo, hi) = j.limit_ticks();
             assert!(
                 goals.iter().all(|&g| g >= lo && g <= hi),
                 "servo {} left its limits {lo}..{hi}\n{context}",

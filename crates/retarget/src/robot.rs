@@ -63,6 +63,16 @@ impl JointSpec {
             * self.direction as f64
     }
 
+    /// The soft limits as servo ticks, low to high (a reversed joint maps the upper limit to
+    /// the lower tick).
+    pub fn limit_ticks(&self) -> (i32, i32) {
+        let (a, b) = (
+            self.rad_to_ticks(self.limits_rad.0),
+            self.rad_to_ticks(self.limits_rad.1),
+        );
+        (a.min(b), a.max(b))
+    }
+
     /// Ticks/(rad/s) for converting speed limits (always positive).
     pub fn ticks_per_rad(&self) -> f64 {
         self.servo.ticks_per_turn / (2.0 * PI)

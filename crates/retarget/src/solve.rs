@@ -550,7 +550,8 @@ pub fn retarget(
             let mut r = [0.0; 2];
             for s in 0..2 {
                 let iters = if i == 0 { 60 } else { 12 };
-                r[s] = solve_arm(&setup, s, &arm_goal(t, s), &mut q, &lim, iters, i == 0).pos_m;
+                let goal = arm_goal(t, s);
+                r[s] = solve_arm(&setup, s, &goal, &mut q, &lim, iters, i == 0).pos_m;
                 // Once more with the hand target taken from where the elbow actually got to
                 // (its direction from there as the human's forearm): an upper arm the
                 // robot cannot point exactly then does not also bend the forearm off its
@@ -558,7 +559,7 @@ pub fn retarget(
                 // reachable error on the op3 demo 23.4 -> 20.9 deg.)
                 let el = ik::frame_at(&robot.model, &setup.arms[s], &q, setup.elbow_at[s])
                     * Point3::origin();
-                if let Goal::Points { a, .. } = arm_goal(t, s) {
+                if let Goal::Points { a, .. } = goal {
                     let goal = Goal::Points {
                         a,
                         b: (setup.hand_at[s], el + h[t].arm[s][1] * setup.fore_len[s]),
@@ -1096,20 +1097,22 @@ pub fn retarget(
     let figures = report::check(&trajectory, robot, o);
     trajectory.com_margin_m = figures.com_margin_per_frame.clone();
     let tracking = report::tracking_error(&trajectory, robot, &h);
-    let mut breakdown = breakdown(
-        robot,
-        &setup,
-        &h,
-        [&reach_q, &raw, &out, &legs_reach, &legs_q],
-        [&assembled, &netted, &trajectory.angles],
-        attenuated_by,
-        &dip_log,
-    );
     let (sum, cnt) = (0..n)
         .filter(|&t| ramp[t] >= 1.0)
         .flat_map(|t| upper_alpha.iter().map(move |(_, a)| a[t]))
         .fold((0.0, 0usize), |(s, c), a| (s + a, c + 1));
-    breakdown.upper_amplitude_mean = if cnt > 0 { sum / cnt as f64 } else { 1.0 };
+    let breakdown = report::Breakdown {
+        upper_amplitude_mean: if cnt > 0 { sum / cnt as f64 } else { 1.0 },
+        ..breakdown(
+            robot,
+            &setup,
+            &h,
+            [&reach_q, &raw, &out, &legs_reach, &legs_q],
+            [&assembled, &netted, &trajectory.angles],
+            attenuated_by,
+            &dip_log,
+        )
+    };
     let pfc_human = crate::pfc::pfc_human(&h, fps);
     let pfc_robot = crate::pfc::pfc_robot(&trajectory, robot, leg_scale);
     let report = RetargetReport {
@@ -1424,6 +1427,7 @@ fn breakdown(
         vs_reachable_deg_mean: vs.0,
         vs_reachable_deg_max: vs.1,
         attenuated_by,
+        // Filled in by the caller, which has the amplitude factors.
         upper_amplitude_mean: 1.0,
         joints,
     }

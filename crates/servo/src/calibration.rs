@@ -265,18 +265,12 @@ impl Calibration {
             }
             spec.zero_offset_ticks = cal.zero_offset_ticks;
             spec.direction = cal.direction;
-            let (a, b) = (
-                spec.rad_to_ticks(spec.limits_rad.0),
-                spec.rad_to_ticks(spec.limits_rad.1),
-            );
+            let (a, b) = spec.limit_ticks();
             let (lo, hi) = spec.servo.position_range;
-            if a.min(b) < lo || a.max(b) > hi {
+            if a < lo || b > hi {
                 return Err(mismatch(format!(
                     "{}: with offset {} its limits map to ticks {}..{}, outside {lo}..{hi}",
-                    spec.name,
-                    cal.zero_offset_ticks,
-                    a.min(b),
-                    a.max(b)
+                    spec.name, cal.zero_offset_ticks, a, b
                 )));
             }
         }

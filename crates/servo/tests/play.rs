@@ -31,12 +31,9 @@ fn sixty_seconds(name: &str) {
     for g in &st.goals {
         let i = by_id[&g.motor_id];
         let j = &robot.joints[i];
-        let (a, b) = (
-            j.rad_to_ticks(j.limits_rad.0),
-            j.rad_to_ticks(j.limits_rad.1),
-        );
+        let (a, b) = j.limit_ticks();
         assert!(
-            g.ticks >= a.min(b) && g.ticks <= a.max(b),
+            g.ticks >= a && g.ticks <= b,
             "{name} servo {}: {} outside {a}..{b}",
             g.motor_id,
             g.ticks
@@ -102,17 +99,14 @@ fn fast_trajectory_is_clamped_to_speed_and_limits() {
     assert!(report.clamped_goals > 0);
     let st = rig.emu.state();
     for j in &robot.joints {
-        let (a, b) = (
-            j.rad_to_ticks(j.limits_rad.0),
-            j.rad_to_ticks(j.limits_rad.1),
-        );
+        let (a, b) = j.limit_ticks();
         let goals: Vec<i32> = st
             .goals
             .iter()
             .filter(|g| g.motor_id == j.motor_id)
             .map(|g| g.ticks)
             .collect();
-        assert!(goals.iter().all(|&g| g >= a.min(b) && g <= a.max(b)));
+        assert!(goals.iter().all(|&g| g >= a && g <= b));
         let max_step = (0.1f64)
             .min(robot.no_load_speed_rad_s(robot.joint_index(&j.name).unwrap()) / 50.0)
             * j.ticks_per_rad()

@@ -16,6 +16,14 @@ pub struct Ops {
     pub dropout: Option<f32>,
 }
 
+impl Ops {
+    /// Whether an op on `t` takes the fused CPU inference kernels: no backward pass and no
+    /// dropout needed, and an f32 tensor on the CPU.
+    pub(crate) fn fused(self, t: &Tensor) -> bool {
+        !self.differentiable && self.dropout.is_none() && super::cpu_ops::fusable(t)
+    }
+}
+
 /// A dense layer y = x·Wᵀ + b (PyTorch's `nn.Linear`, weight stored (out, in)).
 ///
 /// For inference the weight is kept transposed and contiguous, (in, out): candle's CPU
@@ -214,11 +222,7 @@ impl Attention {
     }
 
     fn attend(&self, q: &Tensor, k: &Tensor, v: &Tensor, ops: Ops) -> Result<Tensor> {
-        if !ops.differentiable
-            && ops.dropout.is_none()
-            && q.device().is_cpu()
-            && q.dtype() == candle_core::DType::F32
-        {
+        if ops.fused(q) {
             let o = super::attention_cpu::attention(q, k, v, self.heads)?;
             return self.out.forward(&o);
         }
@@ -317,7 +321,7 @@ impl FilmParams {
 
     /// h + (1 + scale)·dropout(y) + shift: the residual of a FiLM-modulated sub-layer.
     fn residual(&self, h: &Tensor, y: &Tensor, ops: Ops) -> Result<Tensor> {
-        if !ops.differentiable && ops.dropout.is_none() && super::cpu_ops::fusable(h) {
+        if ops.fused(h) {
             return super::cpu_ops::film_residual(h, y, &self.0);
         }
         let y = dropout(y, ops)?;
@@ -451,7 +455,7 @@ impl DecoderLayer {
 
         let n3 = apply_ln(&self.norm3, &h, ops)?;
         let l1 = self.linear1.forward(&n3)?;
-        let act = if !ops.differentiable && super::cpu_ops::fusable(&l1) {
+        let act = if ops.fused(&l1) {
             super::cpu_ops::gelu_erf(&l1)?
         } else {
             l1.gelu_erf()?
