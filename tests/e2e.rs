@@ -54,12 +54,7 @@ fn goals_within_limits(robot: &Robot, emu: &Emulator, context: &str) -> Vec<Vec<
         .joints
         .iter()
         .map(|j| {
-            let goals: Vec<i32> = st
-                .goals
-                .iter()
-                .filter(|g| g.motor_id == j.motor_id)
-                .map(|g| g.ticks)
-                .collect();
+            let goals: Vec<i32> = st.goals_of(j.motor_id).map(|(_, ticks)| ticks).collect();
             let (lo, hi) = j.limit_ticks();
             assert!(
                 goals.iter().all(|&g| g >= lo && g <= hi),

@@ -100,12 +100,7 @@ fn fast_trajectory_is_clamped_to_speed_and_limits() {
     let st = rig.emu.state();
     for j in &robot.joints {
         let (a, b) = j.limit_ticks();
-        let goals: Vec<i32> = st
-            .goals
-            .iter()
-            .filter(|g| g.motor_id == j.motor_id)
-            .map(|g| g.ticks)
-            .collect();
+        let goals: Vec<i32> = st.goals_of(j.motor_id).map(|(_, ticks)| ticks).collect();
         assert!(goals.iter().all(|&g| g >= a && g <= b));
         let max_step = (0.1f64)
             .min(robot.no_load_speed_rad_s(robot.joint_index(&j.name).unwrap()) / 50.0)

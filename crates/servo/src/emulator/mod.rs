@@ -50,6 +50,16 @@ pub struct EmulatorState {
     pub corrupt_in: u64,
 }
 
+impl EmulatorState {
+    /// Every goal `motor_id` received, in order: (its [`GoalRecord::t`], ticks).
+    pub fn goals_of(&self, motor_id: u8) -> impl Iterator<Item = (Duration, i32)> + '_ {
+        self.goals
+            .iter()
+            .filter(move |g| g.motor_id == motor_id)
+            .map(|g| (g.t, g.ticks))
+    }
+}
+
 pub struct Emulator {
     path: String,
     state: Arc<Mutex<EmulatorState>>,

@@ -82,10 +82,8 @@ impl<C: Clock + 'static> Rig<C> {
     pub fn goals_of(&self, motor_id: u8) -> Vec<(f64, i32)> {
         self.emu
             .state()
-            .goals
-            .iter()
-            .filter(|g| g.motor_id == motor_id)
-            .map(|g| (g.t.as_secs_f64(), g.ticks))
+            .goals_of(motor_id)
+            .map(|(t, ticks)| (t.as_secs_f64(), ticks))
             .collect()
     }
 }
