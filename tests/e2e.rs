@@ -4,6 +4,7 @@
 use dancebot_retarget::Robot;
 use dancebot_servo::emulator::Emulator;
 use dancebot_servo::RealClock;
+use dancebot_sim::fingerprint_json;
 use std::path::Path;
 use std::process::{Command, Output};
 use std::sync::Arc;
@@ -31,7 +32,11 @@ fn dancebot(args: &[&str], cwd: &Path) -> Output {
 }
 
 fn report(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap()
+    json(dir, "report.json")
+}
+
+fn json(dir: &Path, file: &str) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join(file)).unwrap()).unwrap()
 }
 
 /// No `.partial-*` folder or output folder is left behind by a failed run.
@@ -69,6 +74,7 @@ fn goals_within_limits(robot: &Robot, emu: &Emulator, context: &str) -> Vec<Vec<
 #[test]
 fn demo_dance_passes_builtin_check_on_both_robots() {
     let dir = scratch("demo");
+    let mut fingerprints = Vec::new();
     for robot in ["op3", "sts18"] {
         let o = dancebot(
             &[
@@ -96,8 +102,20 @@ fn demo_dance_passes_builtin_check_on_both_robots() {
             stdout.contains("choreo"),
             "output must say which generator ran"
         );
+        fingerprints.push((robot, [json(&out, "trajectory.json"), r]));
     }
+    // Bit-identical to the demo's outputs before the restructuring of issue #15 (see
+    // `dancebot_sim::fingerprint`; old report names mapped to the new ones). A change that
+    // moves numbers on purpose updates these from the failure message and says why.
+    let now: Vec<(&str, [u64; 2])> = fingerprints
+        .iter()
+        .map(|(robot, [t, r])| (*robot, [fingerprint_json(t), fingerprint_json(r)]))
+        .collect();
+    assert_eq!(now, DEMO_FINGERPRINTS, "trajectory.json, report.json of the popping demo");
 }
+
+/// (robot, [trajectory.json, report.json]) fingerprints of the popping demo.
+const DEMO_FINGERPRINTS: [(&str, [u64; 2]); 2] = [("op3", [0, 0]), ("sts18", [0, 0])];
 
 #[test]
 fn real_song_dances_and_plays_over_the_emulator() {
@@ -152,20 +170,27 @@ fn real_song_dances_and_plays_over_the_emulator() {
     }
 }
 
+/// The binary copied out of the source tree (as `cargo install` or a download would leave
+/// it) and run from an unrelated folder: a real song through the MuJoCo check on both shipped
+/// robots needs nothing from the checkout. The library comes from `DANCEBOT_MUJOCO_LIB`, as
+/// a user with MuJoCo installed elsewhere would set it.
 #[test]
-fn real_song_dance_passes_the_mujoco_check_on_both_robots() {
-    if let Err(e) = dancebot_sim::mujoco::Mujoco::load() {
-        eprintln!(
-            "SKIPPED: MuJoCo not found ({e}); run `dancebot setup mujoco` to enable this test"
-        );
-        return;
-    }
-    let dir = scratch("mujoco");
+fn an_installed_binary_dances_a_real_song_through_mujoco_from_any_folder() {
+    let mj = dancebot_sim::mujoco::load_or_setup()
+        .unwrap_or_else(|e| panic!("this test runs the MuJoCo check: {e}"));
+    let home = scratch("installed");
+    let bin = home.join("bin/dancebot");
+    std::fs::create_dir_all(bin.parent().unwrap()).unwrap();
+    std::fs::copy(env!("CARGO_BIN_EXE_dancebot"), &bin).unwrap();
+    let dir = home.join("elsewhere");
+    std::fs::create_dir_all(&dir).unwrap();
     let song = shared().join("data/music/librosa_data/sorohanro_-_solo-trumpet-06.ogg");
     let song = song.to_str().unwrap();
     for robot in ["op3", "sts18"] {
-        let o = dancebot(
-            &[
+        let o = Command::new(&bin)
+            .env(dancebot_sim::mujoco::LIB_ENV, mj.path())
+            .current_dir(&dir)
+            .args([
                 "dance",
                 "--music",
                 song,
@@ -178,9 +203,9 @@ fn real_song_dance_passes_the_mujoco_check_on_both_robots() {
                 "--out",
                 robot,
                 "--no-animation",
-            ],
-            &dir,
-        );
+            ])
+            .output()
+            .expect("run the copied dancebot");
         assert!(o.status.success(), "{robot}: {}", text(&o));
         let r = report(&dir.join(robot));
         assert_eq!(r["check"]["backend"], "mujoco");

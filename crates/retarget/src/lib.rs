@@ -24,7 +24,8 @@ mod filter;
 pub mod geometry;
 mod human;
 mod ik;
-mod model;
+pub mod model;
+mod parts;
 mod pfc;
 mod plan;
 mod proportions;
@@ -40,7 +41,8 @@ pub use report::{
     check, zmp_margins, AttenuatedSpan, AttenuationCauses, Breakdown, CheckFigures, JointBreakdown,
     LowerBodyLimits, RetargetReport, StageError,
 };
-pub use robot::{shipped_robots, Foot, JointSpec, Robot, SafeStop};
+pub use parts::{Foot, JointSpec, SafeStop};
+pub use robot::{shipped_robots, Robot};
 pub use servo::{BusKind, Rating, ServoModel, SERVO_TABLE};
 pub use solve::{retarget, RetargetOptions, Retargeted};
 pub use trajectory::{Provenance, Trajectory};

@@ -11,36 +11,134 @@ use std::path::Path;
 
 /// A capsule in a link's frame: segment `a`–`b` swept by `radius`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Capsule {
+pub struct Capsule {
     pub a: Point3<f64>,
     pub b: Point3<f64>,
     pub radius: f64,
 }
 
+/// A URDF `<origin>`: translation (m) and roll-pitch-yaw (rad), kept as written so that
+/// what is generated from it (the MJCF) carries the URDF's own numbers.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Origin {
+    pub xyz: [f64; 3],
+    pub rpy: [f64; 3],
+}
+
+impl Origin {
+    fn of(p: &urdf_rs::Pose) -> Origin {
+        Origin {
+            xyz: p.xyz.0,
+            rpy: p.rpy.0,
+        }
+    }
+
+    /// The rotation (URDF fixed-axis roll, pitch, yaw).
+    pub fn rotation(&self) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_euler_angles(self.rpy[0], self.rpy[1], self.rpy[2])
+    }
+
+    /// As a rigid transform.
+    pub fn iso(&self) -> Isometry3<f64> {
+        let [x, y, z] = self.xyz;
+        Isometry3::from_parts(Translation3::new(x, y, z), self.rotation())
+    }
+}
+
+/// A visual or collision shape of a link, in the link frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shape {
+    pub origin: Origin,
+    pub geometry: Geometry,
+}
+
+/// URDF geometry (sizes in m, as in the URDF: full box sizes, full cylinder lengths).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Geometry {
+    Box { size: [f64; 3] },
+    Cylinder { radius: f64, length: f64 },
+    Capsule { radius: f64, length: f64 },
+    Sphere { radius: f64 },
+    Mesh { filename: String, scale: [f64; 3] },
+}
+
+impl Geometry {
+    fn of(g: &urdf_rs::Geometry) -> Geometry {
+        match g {
+            urdf_rs::Geometry::Box { size } => Geometry::Box { size: size.0 },
+            urdf_rs::Geometry::Cylinder { radius, length } => Geometry::Cylinder {
+                radius: *radius,
+                length: *length,
+            },
+            urdf_rs::Geometry::Capsule { radius, length } => Geometry::Capsule {
+                radius: *radius,
+                length: *length,
+            },
+            urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere { radius: *radius },
+            urdf_rs::Geometry::Mesh { filename, scale } => Geometry::Mesh {
+                filename: filename.clone(),
+                scale: scale.map(|s| s.0).unwrap_or([1.0; 3]),
+            },
+        }
+    }
+}
+
+/// A link's mass properties as the URDF gives them.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Inertial {
+    /// Frame of the centre of mass (and of the inertia tensor's axes) in the link frame.
+    pub origin: Origin,
+    pub mass_kg: f64,
+    /// Symmetric inertia tensor about the centre of mass in `origin`'s axes (kg·m²).
+    pub inertia: Matrix3<f64>,
+}
+
+/// One URDF link.
 #[derive(Debug, Clone)]
-pub(crate) struct Link {
+pub struct Link {
     pub name: String,
     /// Index of the joint whose child this link is (`None` for the root).
     pub parent_joint: Option<usize>,
     pub mass_kg: f64,
+    /// Centre of mass in the link frame.
     pub com_in_link: Point3<f64>,
+    pub inertial: Inertial,
+    pub visuals: Vec<Shape>,
+    pub collisions: Vec<Shape>,
+    /// The collision shapes as capsules (see [`Model::from_urdf`]): what self-collision
+    /// checks use.
     pub capsules: Vec<Capsule>,
 }
 
+/// What a URDF joint does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    Revolute,
+    Continuous,
+    Fixed,
+}
+
+/// One URDF joint.
 #[derive(Debug, Clone)]
-pub(crate) struct Joint {
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
     pub parent_link: usize,
     pub child_link: usize,
+    /// The `<origin>` as written; `parent_from_joint` is its transform.
+    pub origin: Origin,
     pub parent_from_joint: Isometry3<f64>,
     /// Rotation axis in the joint frame; `None` for a fixed joint.
     pub axis: Option<Unit<Vector3<f64>>>,
     /// Index into the robot's actuated-joint order (the profile's order).
     pub dof: Option<usize>,
+    /// Position of this joint among the URDF's `<joint>` elements (document order).
+    pub urdf_index: usize,
 }
 
-/// The URDF as a tree, joints sorted parent before child.
+/// The URDF as a tree, joints sorted parent before child, links in URDF order.
 #[derive(Debug, Clone)]
-pub(crate) struct Model {
+pub struct Model {
     pub links: Vec<Link>,
     pub joints: Vec<Joint>,
     pub root: usize,
@@ -51,12 +149,7 @@ pub(crate) struct Model {
 }
 
 fn pose_iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
-    let [x, y, z] = p.xyz.0;
-    let [r, pi, ya] = p.rpy.0;
-    Isometry3::from_parts(
-        Translation3::new(x, y, z),
-        UnitQuaternion::from_euler_angles(r, pi, ya),
-    )
+    Origin::of(p).iso()
 }
 
 impl Model {
@@ -99,10 +192,10 @@ impl Model {
                 ));
             }
             let it = &l.inertial.inertia;
+            let inertia = Matrix3::new(
+                it.ixx, it.ixy, it.ixz, it.ixy, it.iyy, it.iyz, it.ixz, it.iyz, it.izz,
+            );
             if mass > 0.0 {
-                let inertia = Matrix3::new(
-                    it.ixx, it.ixy, it.ixz, it.ixy, it.iyy, it.iyz, it.ixz, it.iyz, it.izz,
-                );
                 check_inertia(&inertia)
                     .map_err(|p| RetargetError::field(path, format!("{field}: inertia"), p))?;
             }
@@ -111,17 +204,31 @@ impl Model {
             for c in &l.collision {
                 capsules.extend(capsules_of(&c.geometry, &pose_iso(&c.origin)));
             }
+            let shapes = |v: &mut dyn Iterator<Item = (&urdf_rs::Pose, &urdf_rs::Geometry)>| {
+                v.map(|(o, g)| Shape {
+                    origin: Origin::of(o),
+                    geometry: Geometry::of(g),
+                })
+                .collect::<Vec<_>>()
+            };
             links.push(Link {
                 name: l.name.clone(),
                 parent_joint: None,
                 mass_kg: mass,
                 com_in_link: com,
+                inertial: Inertial {
+                    origin: Origin::of(&l.inertial.origin),
+                    mass_kg: mass,
+                    inertia,
+                },
+                visuals: shapes(&mut l.visual.iter().map(|v| (&v.origin, &v.geometry))),
+                collisions: shapes(&mut l.collision.iter().map(|c| (&c.origin, &c.geometry))),
                 capsules,
             });
         }
         let mut joints = Vec::with_capacity(urdf.joints.len());
         let mut unmapped = Vec::new();
-        for j in &urdf.joints {
+        for (urdf_index, j) in urdf.joints.iter().enumerate() {
             let field = format!("joint {}", j.name);
             let parent = link_index(&j.parent.link, &format!("{field}: parent"))?;
             let child = link_index(&j.child.link, &format!("{field}: child"))?;
@@ -133,8 +240,8 @@ impl Model {
                 ));
             }
             links[child].parent_joint = Some(joints.len());
-            let (axis, dof) = match j.joint_type {
-                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+            let (kind, axis, dof) = match j.joint_type {
+                ref t @ (urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous) => {
                     let a = Vector3::from(j.axis.xyz.0);
                     if a.norm() <= 1e-9 || a.iter().any(|v| !v.is_finite()) {
                         return Err(RetargetError::field(
@@ -147,9 +254,14 @@ impl Model {
                     if d.is_none() {
                         unmapped.push(j.name.clone());
                     }
-                    (Some(Unit::new_normalize(a)), d)
+                    let kind = if matches!(t, urdf_rs::JointType::Revolute) {
+                        JointKind::Revolute
+                    } else {
+                        JointKind::Continuous
+                    };
+                    (kind, Some(Unit::new_normalize(a)), d)
                 }
-                urdf_rs::JointType::Fixed => (None, None),
+                urdf_rs::JointType::Fixed => (JointKind::Fixed, None, None),
                 ref other => {
                     return Err(RetargetError::field(
                         path,
@@ -161,11 +273,15 @@ impl Model {
                 }
             };
             joints.push(Joint {
+                name: j.name.clone(),
+                kind,
                 parent_link: parent,
                 child_link: child,
+                origin: Origin::of(&j.origin),
                 parent_from_joint: pose_iso(&j.origin),
                 axis,
                 dof,
+                urdf_index,
             });
         }
         let roots: Vec<usize> = (0..links.len())
@@ -247,6 +363,33 @@ impl Model {
             acc += (p * l.com_in_link).coords * l.mass_kg;
         }
         Point3::from(acc / self.total_mass_kg)
+    }
+
+    /// `out[l]`: link `l` is `link` or hangs below it.
+    pub fn subtree(&self, link: usize) -> Vec<bool> {
+        (0..self.links.len())
+            .map(|l| {
+                let mut cur = l;
+                loop {
+                    if cur == link {
+                        return true;
+                    }
+                    match self.links[cur].parent_joint {
+                        Some(j) => cur = self.joints[j].parent_link,
+                        None => return false,
+                    }
+                }
+            })
+            .collect()
+    }
+
+    /// Joints (indices into `joints`) in URDF document order whose parent is `link`.
+    pub fn child_joints(&self, link: usize) -> Vec<usize> {
+        let mut out: Vec<usize> = (0..self.joints.len())
+            .filter(|&j| self.joints[j].parent_link == link)
+            .collect();
+        out.sort_by_key(|&j| self.joints[j].urdf_index);
+        out
     }
 
     /// Joints (indices into `joints`) on the path from the root to `link`, root first.

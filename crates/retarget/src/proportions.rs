@@ -2,7 +2,7 @@
 //! measured from the URDF at the zero pose.
 
 use crate::model::Model;
-use crate::robot::Foot;
+use crate::parts::Foot;
 use nalgebra::{Isometry3, Point3};
 use serde::Serialize;
 

@@ -3,12 +3,13 @@
 
 use crate::error::RetargetError;
 use crate::model::Model;
+use crate::parts::{Foot, JointSpec, SafeStop};
 use crate::proportions::{measure, Chains, Proportions};
 use crate::servo::{BusKind, ServoModel};
-use nalgebra::{Isometry3, Point3};
+use nalgebra::{Isometry3, Point3, Vector3};
 use serde::Deserialize;
-use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Profiles and URDFs shipped in the repo, embedded so the binary works from any cwd.
 const SHIPPED: &[(&str, &str, &str)] = &[
@@ -27,78 +28,6 @@ const SHIPPED: &[(&str, &str, &str)] = &[
 /// Names of the shipped robot profiles.
 pub fn shipped_robots() -> Vec<&'static str> {
     SHIPPED.iter().map(|s| s.0).collect()
-}
-
-/// One actuated joint: its servo and how servo ticks map to the URDF joint angle.
-#[derive(Debug, Clone, PartialEq)]
-pub struct JointSpec {
-    /// URDF joint name.
-    pub name: String,
-    /// Bus id of the servo.
-    pub motor_id: u8,
-    /// Servo model, from the servo table.
-    pub servo: &'static ServoModel,
-    /// +1 when a positive URDF angle is a positive tick change, −1 when mounted mirrored.
-    pub direction: i8,
-    /// Ticks added to the servo's centre tick to reach URDF angle 0 (calibration).
-    pub zero_offset_ticks: i32,
-    /// Soft limits (rad, URDF convention), lower < upper. The retargeter keeps a margin
-    /// inside these.
-    pub limits_rad: (f64, f64),
-}
-
-impl JointSpec {
-    /// URDF angle (rad) → servo goal position (ticks). The one place this mapping lives.
-    pub fn rad_to_ticks(&self, rad: f64) -> i32 {
-        let t = self.servo.center_tick as f64
-            + self.zero_offset_ticks as f64
-            + self.direction as f64 * rad * self.servo.ticks_per_turn / (2.0 * PI);
-        t.round() as i32
-    }
-
-    /// Servo position (ticks) → URDF angle (rad); inverse of [`JointSpec::rad_to_ticks`].
-    pub fn ticks_to_rad(&self, ticks: i32) -> f64 {
-        (ticks - self.servo.center_tick - self.zero_offset_ticks) as f64 * 2.0 * PI
-            / self.servo.ticks_per_turn
-            * self.direction as f64
-    }
-
-    /// The soft limits as servo ticks, low to high (a reversed joint maps the upper limit to
-    /// the lower tick).
-    pub fn limit_ticks(&self) -> (i32, i32) {
-        let (a, b) = (
-            self.rad_to_ticks(self.limits_rad.0),
-            self.rad_to_ticks(self.limits_rad.1),
-        );
-        (a.min(b), a.max(b))
-    }
-
-    /// Ticks/(rad/s) for converting speed limits (always positive).
-    pub fn ticks_per_rad(&self) -> f64 {
-        self.servo.ticks_per_turn / (2.0 * PI)
-    }
-}
-
-/// What the player does when it stops (end of dance, fault, Ctrl-C).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum SafeStop {
-    /// Keep torque on and hold the last commanded pose.
-    Hold,
-    /// Move to the rest pose within the speed limits over at least `ramp_s` seconds, then
-    /// switch torque off.
-    RampToRest { ramp_s: f64 },
-}
-
-/// A foot: its link and sole rectangle.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Foot {
-    /// URDF link of the foot.
-    pub link: String,
-    /// Sole centre in the foot link's frame (m).
-    pub sole_center_in_link: Point3<f64>,
-    /// Sole length (along the robot's forward axis at the zero pose) and width (m).
-    pub sole_size_m: (f64, f64),
 }
 
 /// A robot, loaded and validated. Immutable; kinematics are pure.
@@ -134,7 +63,11 @@ pub struct Robot {
     pub torso: String,
     /// Measured at the zero pose.
     pub proportions: Proportions,
-    pub(crate) model: Model,
+    /// The URDF's text (embedded for shipped robots), for whatever needs the file itself.
+    pub urdf_text: Arc<str>,
+    /// The whole parsed URDF: links (masses, inertias, visual and collision shapes,
+    /// capsules), joints and the tree. Every stage reads the robot from here.
+    pub model: Model,
     pub(crate) chains: Chains,
 }
 
@@ -460,8 +393,17 @@ impl Robot {
             head: p.links.head,
             torso: p.links.torso,
             proportions,
+            urdf_text: xml.into(),
             model,
             chains,
+        })
+    }
+
+    /// Builds a robot from a profile's text and its URDF's text alone (no file is read;
+    /// the profile's `urdf` field only names the URDF in messages).
+    pub fn from_texts(profile: &str, urdf: &str) -> Result<Robot, RetargetError> {
+        Robot::from_strs(profile, Path::new("<text>/profile.toml"), |rel| {
+            Ok((urdf.to_string(), Path::new("<text>").join(rel)))
         })
     }
 
@@ -483,6 +425,48 @@ impl Robot {
     /// Speed limit of joint `i` at the supply voltage: the servo's no-load speed (rad/s).
     pub fn no_load_speed_rad_s(&self, i: usize) -> f64 {
         self.joints[i].servo.speed_at(self.supply_voltage_v)
+    }
+
+    /// World poses of every link (indexed like `model.links`) for a base pose and joint
+    /// angles (profile order).
+    pub fn fk(&self, world_from_base: &Isometry3<f64>, q: &[f64]) -> Vec<Isometry3<f64>> {
+        self.model.fk(world_from_base, q)
+    }
+
+    /// Static gravity torque (N·m, signed about each joint's axis, profile order) for link
+    /// poses `poses` (from [`Robot::fk`]) with the feet in `stance` on the floor: a joint
+    /// carries what hangs below it or, on a stance leg, the rest of the robot (shared
+    /// between both legs in double support).
+    pub fn gravity_torques(&self, poses: &[Isometry3<f64>], stance: [bool; 2]) -> Vec<f64> {
+        let g = Vector3::new(0.0, 0.0, -9.81);
+        let m = &self.model;
+        let feet = [0, 1].map(|s| self.chains.feet[s].link);
+        let n_stance = stance.iter().filter(|&&s| s).count();
+        let mut out = vec![0.0; self.joints.len()];
+        for j in m.joints.iter() {
+            let (Some(d), Some(axis_local)) = (j.dof, j.axis) else {
+                continue;
+            };
+            let below = m.subtree(j.child_link);
+            let carries_foot = (0..2).any(|s| stance[s] && below[feet[s]]);
+            let pose = &poses[j.child_link];
+            let origin = pose.translation.vector;
+            let axis = pose.rotation * axis_local.into_inner();
+            let mut tau = Vector3::zeros();
+            for (l, link) in m.links.iter().enumerate() {
+                if below[l] != carries_foot {
+                    let p = poses[l] * Point3::from(link.inertial.origin.xyz);
+                    tau += (p.coords - origin).cross(&(g * link.mass_kg));
+                }
+            }
+            let share = if carries_foot && n_stance == 2 {
+                0.5
+            } else {
+                1.0
+            };
+            out[d] = axis.dot(&tau) * share;
+        }
+        out
     }
 
     /// World poses of links for a base pose and joint angles, by link name.

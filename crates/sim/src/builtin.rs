@@ -14,7 +14,6 @@ use dancebot_retarget::external::nalgebra::{
 };
 use dancebot_retarget::{RetargetOptions, Robot, Trajectory};
 
-use crate::mjcf::urdf_text;
 use crate::physics::check_columns;
 use crate::report::{Backend, Report, Thresholds};
 use crate::SimError;
@@ -22,87 +21,15 @@ use crate::SimError;
 /// Feet closer than this to the floor count as support when no stance flag is set (m).
 const SUPPORT_HEIGHT_M: f64 = 0.005;
 
-/// Mass properties and joint axes read from the URDF, indexed for the torque sums.
-struct MassModel {
-    /// Link names with mass (kg) and centre of mass in the link frame.
-    links: Vec<(String, f64, Point3<f64>)>,
-    /// Per profile joint: child link index and axis in the child (joint) frame.
-    joints: Vec<(usize, Vector3<f64>)>,
-    /// `below[j][l]`: link l is in the subtree moved by profile joint j.
-    below: Vec<Vec<bool>>,
-    /// Index of each foot link.
-    feet: [usize; 2],
-}
-
-impl MassModel {
-    fn new(robot: &Robot) -> Result<MassModel, SimError> {
-        let text = urdf_text(robot)?;
-        let what = robot.urdf_path.display().to_string();
-        let urdf = urdf_rs::read_from_string(&text).map_err(|e| SimError::Model {
-            what: what.clone(),
-            problem: e.to_string(),
-        })?;
-        let links: Vec<(String, f64, Point3<f64>)> = urdf
-            .links
-            .iter()
-            .map(|l| {
-                (
-                    l.name.clone(),
-                    l.inertial.mass.value,
-                    Point3::from(l.inertial.origin.xyz.0),
-                )
-            })
-            .collect();
-        let idx = |n: &str| links.iter().position(|l| l.0 == n);
-        let parent = |l: usize| -> Option<usize> {
-            urdf.joints
-                .iter()
-                .find(|j| j.child.link == links[l].0)
-                .and_then(|j| idx(&j.parent.link))
-        };
-        let mut joints = Vec::new();
-        let mut below = Vec::new();
-        for spec in &robot.joints {
-            let j = urdf
-                .joints
-                .iter()
-                .find(|j| j.name == spec.name)
-                .ok_or_else(|| SimError::Model {
-                    what: what.clone(),
-                    problem: format!("joint {:?} is not in the URDF", spec.name),
-                })?;
-            let child = idx(&j.child.link).ok_or_else(|| SimError::Model {
-                what: what.clone(),
-                problem: format!("no link {:?}", j.child.link),
-            })?;
-            joints.push((child, Vector3::from(j.axis.xyz.0).normalize()));
-            let under: Vec<bool> = (0..links.len())
-                .map(|l| {
-                    let mut cur = Some(l);
-                    while let Some(c) = cur {
-                        if c == child {
-                            return true;
-                        }
-                        cur = parent(c);
-                    }
-                    false
-                })
-                .collect();
-            below.push(under);
-        }
-        let foot = |s: usize| {
-            idx(&robot.feet[s].link).ok_or_else(|| SimError::Model {
-                what: what.clone(),
-                problem: format!("foot link {:?} is not in the URDF", robot.feet[s].link),
-            })
-        };
-        Ok(MassModel {
-            feet: [foot(0)?, foot(1)?],
-            links,
-            joints,
-            below,
+/// Model link index of each foot.
+fn foot_links(robot: &Robot) -> Result<[usize; 2], SimError> {
+    let foot = |s: usize| {
+        robot.model.link(&robot.feet[s].link).ok_or_else(|| SimError::Model {
+            what: robot.urdf_path.display().to_string(),
+            problem: format!("foot link {:?} is not in the URDF", robot.feet[s].link),
         })
-    }
+    };
+    Ok([foot(0)?, foot(1)?])
 }
 
 fn base_pose(traj: &Trajectory, i: usize) -> Isometry3<f64> {
@@ -122,7 +49,7 @@ pub fn check_builtin(
 ) -> Result<Report, SimError> {
     let wall = Instant::now();
     check_columns(traj, robot)?;
-    let mm = MassModel::new(robot)?;
+    let feet = foot_links(robot)?;
     let t = thresholds;
     let n = traj.frames();
     let mut r = Report::new(Backend::Builtin, &robot.name, n, traj.duration_s(), t);
@@ -167,7 +94,6 @@ pub fn check_builtin(
     let fig = dancebot_retarget::check(traj, robot, &ro);
 
     // Per frame: tilt and static gravity torque.
-    let g = Vector3::new(0.0, 0.0, -9.81);
     let stall: Vec<f64> = robot
         .joints
         .iter()
@@ -181,13 +107,9 @@ pub fn check_builtin(
         .collect();
     let k = ((0.04 * traj.fps).round() as usize).max(1);
     let h = k as f64 / traj.fps;
-    let mut poses: Vec<Isometry3<f64>> = vec![Isometry3::identity(); mm.links.len()];
     for i in 0..n {
         let base = base_pose(traj, i);
-        let q = &traj.angles[i];
-        for (l, (name, _, _)) in mm.links.iter().enumerate() {
-            poses[l] = robot.link_pose(&base, q, name).unwrap_or(base);
-        }
+        let poses = robot.fk(&base, &traj.angles[i]);
         let up = base.rotation * Vector3::z();
         tilt_max = tilt_max.max(up.z.clamp(-1.0, 1.0).acos().to_degrees());
         let mut stance = traj.stance[i];
@@ -195,7 +117,7 @@ pub fn check_builtin(
             // No planted foot flagged: whatever sole is on the floor carries the robot.
             for s in 0..2 {
                 stance[s] = robot
-                    .sole_corners(&poses[mm.feet[s]], s)
+                    .sole_corners(&poses[feet[s]], s)
                     .iter()
                     .any(|c| c.z < SUPPORT_HEIGHT_M);
             }
@@ -205,7 +127,7 @@ pub fn check_builtin(
             .filter(|&s| stance[s])
             .flat_map(|s| {
                 robot
-                    .sole_corners(&poses[mm.feet[s]], s)
+                    .sole_corners(&poses[feet[s]], s)
                     .map(|c| Point2::new(c.x, c.y))
             })
             .collect();
@@ -217,27 +139,10 @@ pub fn check_builtin(
         let zmp = Point2::new(com[i].x, com[i].y) - acc.xy() * (com[i].z / (9.81 + acc.z).max(0.1));
         zmp_min = zmp_min.min(signed_distance(&convex_hull(&support), &zmp));
 
-        // Static torque: a joint carries what hangs below it, or, on a stance leg, the
-        // rest of the robot (shared between both legs in double support).
-        let n_stance = stance.iter().filter(|&&s| s).count();
-        for (j, (child, axis_local)) in mm.joints.iter().enumerate() {
-            let below = &mm.below[j];
-            let carries_foot = (0..2).any(|s| stance[s] && below[mm.feet[s]]);
-            let origin = poses[*child].translation.vector;
-            let axis = poses[*child].rotation * axis_local;
-            let mut tau = Vector3::zeros();
-            for (l, (_, m, com_l)) in mm.links.iter().enumerate() {
-                if below[l] != carries_foot {
-                    let p = poses[l] * com_l;
-                    tau += (p.coords - origin).cross(&(g * *m));
-                }
-            }
-            let share = if carries_foot && n_stance == 2 {
-                0.5
-            } else {
-                1.0
-            };
-            let frac = (axis.dot(&tau) * share).abs() / stall[j];
+        // Static torque against the servo's stall torque.
+        let tau = robot.gravity_torques(&poses, stance);
+        for (j, t) in tau.iter().enumerate() {
+            let frac = t.abs() / stall[j];
             torque_max = torque_max.max(frac);
             note(&mut worst[2], frac, j);
         }

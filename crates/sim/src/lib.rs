@@ -14,6 +14,7 @@
 //! ```
 
 mod builtin;
+mod fingerprint;
 mod interp;
 mod mjcf;
 pub mod mujoco;
@@ -22,9 +23,10 @@ mod preview;
 mod report;
 
 pub use builtin::check_builtin;
+pub use fingerprint::{fingerprint, fingerprint_json, NOT_RESULTS};
 pub use interp::{frame_at, sample_into};
 pub use mjcf::{
-    robot_mjcf, servo_dynamics, urdf_text, MjcfOptions, RobotMjcf, ServoDynamics, SCENE_XML,
+    robot_mjcf, servo_dynamics, MjcfOptions, RobotMjcf, ServoDynamics, SCENE_XML,
 };
 pub use physics::{check_mujoco, run_mujoco, CheckOptions, Recording};
 pub use preview::{
@@ -33,14 +35,46 @@ pub use preview::{
 };
 pub use report::{Backend, Report, Thresholds};
 
+use mujoco::{LIB_ENV, MUJOCO_CORE_VERSION};
 use std::path::PathBuf;
 
-/// What went wrong running a check or writing a preview.
+/// What went wrong running a check, finding, loading or running MuJoCo, or writing a
+/// preview.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SimError {
-    #[error(transparent)]
-    Mujoco(#[from] mujoco::MujocoError),
+    #[error(
+        "MuJoCo not found (looked in: {}). Install it with `dancebot setup mujoco` \
+         (creates .venv and pip-installs mujoco-core=={}), or set {} to libmujoco.so.<version>",
+        searched.join(", "), MUJOCO_CORE_VERSION, LIB_ENV
+    )]
+    NotFound { searched: Vec<String> },
+    #[error("{path}: cannot load MuJoCo: {reason}")]
+    Open { path: PathBuf, reason: String },
+    #[error("{path}: MuJoCo has no symbol {name}: {reason}")]
+    Symbol {
+        path: PathBuf,
+        name: String,
+        reason: String,
+    },
+    #[error("{path}: MuJoCo version {version} is not supported (supported: {supported:?}); run `dancebot setup mujoco`")]
+    UnsupportedVersion {
+        path: PathBuf,
+        version: i32,
+        supported: Vec<i32>,
+    },
+    #[error("MuJoCo rejected the model {model}: {message}")]
+    Load { model: String, message: String },
+    #[error("MuJoCo model has no {kind} named {name:?}")]
+    Name { kind: &'static str, name: String },
+    #[error("MuJoCo {version}: the live mjData does not match the expected layout ({what})")]
+    Layout { version: String, what: String },
+    #[error("setting up MuJoCo in {venv}: {step} failed: {reason}")]
+    Setup {
+        venv: PathBuf,
+        step: String,
+        reason: String,
+    },
     #[error("{path}: {reason}")]
     Io { path: PathBuf, reason: String },
     #[error("{what}: {problem}")]

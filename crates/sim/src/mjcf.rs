@@ -6,10 +6,10 @@
 //! and corners so slip can be measured.
 
 use std::fmt::Write as _;
-use std::path::{Component, Path, PathBuf};
 
+use dancebot_retarget::model::{Geometry, JointKind, Model, Origin};
 use dancebot_retarget::{Robot, ServoModel};
-use nalgebra::{Isometry3, Matrix3, Point3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, UnitQuaternion};
 
 use crate::SimError;
 
@@ -102,27 +102,6 @@ pub struct RobotMjcf {
     pub timestep_s: f64,
 }
 
-/// The URDF text of a robot. Shipped profiles report `<shipped>/...` paths; those resolve
-/// inside this repository.
-pub fn urdf_text(robot: &Robot) -> Result<String, SimError> {
-    let p = &robot.urdf_path;
-    if let Ok(t) = std::fs::read_to_string(p) {
-        return Ok(t);
-    }
-    let rel: PathBuf = p
-        .components()
-        .skip_while(|c| !matches!(c, Component::Normal(n) if n.to_str() == Some("<shipped>")))
-        .skip(1)
-        .collect();
-    let in_repo = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(rel);
-    std::fs::read_to_string(&in_repo).map_err(|e| SimError::Io {
-        path: p.clone(),
-        reason: e.to_string(),
-    })
-}
-
 /// Shortest text that reads back as the same f64 (small inertias need every digit).
 fn f(v: f64) -> String {
     if v == 0.0 {
@@ -140,9 +119,8 @@ fn quat(q: &UnitQuaternion<f64>) -> String {
     format!("{} {} {} {}", f(q.w), f(q.i), f(q.j), f(q.k))
 }
 
-fn pose_attrs(p: &urdf_rs::Pose) -> String {
-    let q = UnitQuaternion::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]);
-    format!(r#"pos="{}" quat="{}""#, v3(p.xyz.0), quat(&q))
+fn pose_attrs(p: &Origin) -> String {
+    format!(r#"pos="{}" quat="{}""#, v3(p.xyz), quat(&p.rotation()))
 }
 
 fn esc(s: &str) -> String {
@@ -154,11 +132,7 @@ fn esc(s: &str) -> String {
 
 /// Build the MJCF for `robot`.
 pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimError> {
-    let text = urdf_text(robot)?;
-    let urdf = urdf_rs::read_from_string(&text).map_err(|e| SimError::Model {
-        what: robot.urdf_path.display().to_string(),
-        problem: e.to_string(),
-    })?;
+    let model = &robot.model;
     let root = robot.base_link().to_string();
     let foot_side = |link: &str| robot.feet.iter().position(|ft| ft.link == link);
     let dynamics: Vec<ServoDynamics> = robot
@@ -169,10 +143,9 @@ pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimErr
 
     // Parent link of every link, for the adjacency rule.
     let parent_of = |link: &str| {
-        urdf.joints
-            .iter()
-            .find(|j| j.child.link == link)
-            .map(|j| j.parent.link.clone())
+        let l = model.link(link)?;
+        let j = model.links[l].parent_joint?;
+        Some(model.links[model.joints[j].parent_link].name.clone())
     };
     let ancestors = |link: &str| {
         let mut out = vec![link.to_string()];
@@ -205,31 +178,22 @@ pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimErr
         if !joint_xml.is_empty() {
             let _ = writeln!(ctx.out, "{ind}  {joint_xml}");
         }
-        let link = ctx
-            .urdf
-            .links
-            .iter()
-            .find(|l| l.name == link_name)
-            .ok_or_else(|| SimError::Model {
-                what: ctx.what.clone(),
-                problem: format!("link {link_name:?} is not defined"),
-            })?;
-        let m = link.inertial.mass.value;
+        let li = ctx.model.link(link_name).ok_or_else(|| SimError::Model {
+            what: ctx.what.clone(),
+            problem: format!("link {link_name:?} is not defined"),
+        })?;
+        let link = &ctx.model.links[li];
+        let m = link.inertial.mass_kg;
         if m > 0.0 {
             // MJCF takes fullinertia only without an orientation: rotate the tensor into
             // the body frame (R I Rᵀ).
-            let i = &link.inertial.inertia;
             let o = &link.inertial.origin;
-            let r = UnitQuaternion::from_euler_angles(o.rpy[0], o.rpy[1], o.rpy[2])
-                .to_rotation_matrix();
-            let it = Matrix3::new(
-                i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
-            );
-            let b = r.matrix() * it * r.matrix().transpose();
+            let r = o.rotation().to_rotation_matrix();
+            let b = r.matrix() * link.inertial.inertia * r.matrix().transpose();
             let _ = writeln!(
                 ctx.out,
                 r#"{ind}  <inertial pos="{}" mass="{}" fullinertia="{} {} {} {} {} {}"/>"#,
-                v3(o.xyz.0),
+                v3(o.xyz),
                 f(m),
                 f(b[(0, 0)]),
                 f(b[(1, 1)]),
@@ -288,9 +252,9 @@ pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimErr
             }
             ctx.sole_sites[s] = names;
         } else {
-            for (k, col) in link.collision.iter().enumerate() {
+            for (k, col) in link.collisions.iter().enumerate() {
                 let shape = match &col.geometry {
-                    urdf_rs::Geometry::Box { size } => {
+                    Geometry::Box { size } => {
                         format!(
                             r#"type="box" size="{} {} {}""#,
                             f(size[0] / 2.0),
@@ -298,25 +262,25 @@ pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimErr
                             f(size[2] / 2.0)
                         )
                     }
-                    urdf_rs::Geometry::Cylinder { radius, length } => {
+                    Geometry::Cylinder { radius, length } => {
                         format!(
                             r#"type="cylinder" size="{} {}""#,
                             f(*radius),
                             f(length / 2.0)
                         )
                     }
-                    urdf_rs::Geometry::Capsule { radius, length } => {
+                    Geometry::Capsule { radius, length } => {
                         format!(
                             r#"type="capsule" size="{} {}""#,
                             f(*radius),
                             f(length / 2.0)
                         )
                     }
-                    urdf_rs::Geometry::Sphere { radius } => {
+                    Geometry::Sphere { radius } => {
                         format!(r#"type="sphere" size="{}""#, f(*radius))
                     }
                     // Meshes would need the files; the shipped robots use primitives.
-                    urdf_rs::Geometry::Mesh { .. } => continue,
+                    Geometry::Mesh { .. } => continue,
                 };
                 let name = format!("{link_name}_col{k}");
                 let _ = writeln!(
@@ -328,17 +292,11 @@ pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimErr
                 ctx.geoms.push((name, link_name.to_string()));
             }
         }
-        let children: Vec<urdf_rs::Joint> = ctx
-            .urdf
-            .joints
-            .iter()
-            .filter(|j| j.parent.link == link_name)
-            .cloned()
-            .collect();
-        for j in children {
+        for ji in ctx.model.child_joints(li) {
+            let j = &ctx.model.joints[ji];
             let attrs = pose_attrs(&j.origin);
-            let jx = match j.joint_type {
-                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+            let jx = match (j.kind, j.axis) {
+                (JointKind::Revolute | JointKind::Continuous, Some(axis)) => {
                     let Some(d) = ctx.robot.joint_index(&j.name) else {
                         return Err(SimError::Model {
                             what: ctx.what.clone(),
@@ -348,7 +306,7 @@ pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimErr
                     ctx.hinges.push(d);
                     let dy = ctx.dynamics[d];
                     let (lo, hi) = ctx.robot.joints[d].limits_rad;
-                    let a = Vector3::from(j.axis.xyz.0).normalize();
+                    let a = axis.into_inner();
                     format!(
                         r#"<joint name="{}" type="hinge" axis="{}" range="{} {}" damping="{}" armature="{}" frictionloss="{}"/>"#,
                         esc(&j.name),
@@ -362,7 +320,8 @@ pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimErr
                 }
                 _ => String::new(),
             };
-            write_link(ctx, &j.child.link, depth + 1, &attrs, &jx)?;
+            let child = ctx.model.links[j.child_link].name.clone();
+            write_link(ctx, &child, depth + 1, &attrs, &jx)?;
         }
         let _ = writeln!(ctx.out, "{ind}</body>");
         Ok(())
@@ -370,7 +329,7 @@ pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimErr
 
     struct Ctx<'a> {
         out: &'a mut String,
-        urdf: &'a urdf_rs::Robot,
+        model: &'a Model,
         robot: &'a Robot,
         opts: &'a MjcfOptions,
         dynamics: &'a [ServoDynamics],
@@ -384,7 +343,7 @@ pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimErr
     {
         let mut ctx = Ctx {
             out: &mut body,
-            urdf: &urdf,
+            model,
             robot,
             opts,
             dynamics: &dynamics,

@@ -468,23 +468,12 @@ fn cube_index(px: &[u8]) -> u8 {
     (level(px[0]) * CUBE_LEVELS * CUBE_LEVELS + level(px[1]) * CUBE_LEVELS + level(px[2])) as u8
 }
 
-/// (child link, parent link) index pairs from the URDF, for drawing bones.
+/// (child link, parent link) index pairs in URDF joint order, for drawing bones.
 fn robot_tree(robot: &Robot) -> Vec<(usize, usize)> {
-    let names = robot.link_names();
-    let Ok(text) = crate::mjcf::urdf_text(robot) else {
-        return Vec::new();
-    };
-    let Ok(urdf) = urdf_rs::read_from_string(&text) else {
-        return Vec::new();
-    };
-    urdf.joints
-        .iter()
-        .filter_map(|j| {
-            let c = names.iter().position(|n| *n == j.child.link)?;
-            let p = names.iter().position(|n| *n == j.parent.link)?;
-            Some((c, p))
-        })
-        .collect()
+    let m = &robot.model;
+    let mut joints: Vec<_> = m.joints.iter().collect();
+    joints.sort_by_key(|j| j.urdf_index);
+    joints.iter().map(|j| (j.child_link, j.parent_link)).collect()
 }
 
 /// The MuJoCo offscreen renderer script (`sim/render.py`), run with the venv's Python.

@@ -1,13 +1,12 @@
-use crate::common::mujoco_or_skip;
+use crate::common::mujoco;
 use dancebot_retarget::Robot;
 use dancebot_sim::mujoco::Simulation;
-use dancebot_sim::{robot_mjcf, MjcfOptions};
+use crate::common::rest;
+use dancebot_sim::{check_mujoco, robot_mjcf, CheckOptions, MjcfOptions};
 
 #[test]
 fn shipped_robots_compile_in_mujoco_with_one_actuator_per_joint() {
-    let Some(mj) = mujoco_or_skip("shipped_robots_compile_in_mujoco") else {
-        return;
-    };
+    let mj = mujoco();
     for name in ["op3", "sts18"] {
         let robot = Robot::load(name).unwrap();
         let m = robot_mjcf(&robot, &MjcfOptions::default()).unwrap();
@@ -19,4 +18,32 @@ fn shipped_robots_compile_in_mujoco_with_one_actuator_per_joint() {
             sim.site_id(s).unwrap();
         }
     }
+}
+
+/// A robot built from its profile and URDF texts alone (no file is read: the paths it
+/// carries do not exist) generates the same MJCF as the shipped one and runs the MuJoCo
+/// check with the same figures.
+#[test]
+fn a_robot_built_from_strings_runs_the_mujoco_check() {
+    let from_text = Robot::from_texts(
+        include_str!("../../../robots/op3.toml"),
+        include_str!("../../../urdf/op3.urdf"),
+    )
+    .unwrap();
+    assert!(!from_text.urdf_path.exists() && !from_text.profile_path.exists());
+    let shipped = Robot::load("op3").unwrap();
+    let opts = MjcfOptions::default();
+    assert_eq!(
+        robot_mjcf(&from_text, &opts).unwrap().xml,
+        robot_mjcf(&shipped, &opts).unwrap().xml
+    );
+    let mj = mujoco();
+    let run = |robot: &Robot| {
+        check_mujoco(&mj, &rest(robot, 2.0), robot, &CheckOptions::default()).unwrap()
+    };
+    let (a, b) = (run(&from_text), run(&shipped));
+    assert!(a.passed && a.fell == Some(false), "{:?}", a.failures);
+    assert_eq!(a.foot_slip_mm_max, b.foot_slip_mm_max);
+    assert_eq!(a.max_tilt_deg, b.max_tilt_deg);
+    assert_eq!(a.tracking_error_deg_mean, b.tracking_error_deg_mean);
 }

@@ -1,4 +1,4 @@
-use crate::common::{self, lean, mujoco_or_skip, rest};
+use crate::common::{self, lean, mujoco, rest};
 use dancebot_retarget::external::nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use dancebot_retarget::Robot;
 use dancebot_sim::mujoco::Simulation;
@@ -6,9 +6,7 @@ use dancebot_sim::{check_mujoco, robot_mjcf, Backend, CheckOptions, MjcfOptions}
 
 #[test]
 fn sole_sites_match_the_retargeter_forward_kinematics() {
-    let Some(mj) = mujoco_or_skip("sole_sites_match_fk") else {
-        return;
-    };
+    let mj = mujoco();
     for name in ["op3", "sts18"] {
         let robot = Robot::load(name).unwrap();
         let m = robot_mjcf(&robot, &MjcfOptions::default()).unwrap();
@@ -44,9 +42,7 @@ fn sole_sites_match_the_retargeter_forward_kinematics() {
 
 #[test]
 fn standing_in_the_rest_pose_passes_in_mujoco() {
-    let Some(mj) = mujoco_or_skip("standing_passes") else {
-        return;
-    };
+    let mj = mujoco();
     for name in ["op3", "sts18"] {
         let robot = Robot::load(name).unwrap();
         let r = check_mujoco(&mj, &rest(&robot, 3.0), &robot, &CheckOptions::default()).unwrap();
@@ -60,9 +56,7 @@ fn standing_in_the_rest_pose_passes_in_mujoco() {
 
 #[test]
 fn leaning_past_the_support_polygon_falls_in_mujoco() {
-    let Some(mj) = mujoco_or_skip("leaning_falls") else {
-        return;
-    };
+    let mj = mujoco();
     for name in ["op3", "sts18"] {
         let robot = Robot::load(name).unwrap();
         for delta in [0.6, -0.6] {
@@ -86,9 +80,7 @@ fn leaning_past_the_support_polygon_falls_in_mujoco() {
 
 #[test]
 fn a_fall_reports_the_same_figures_whether_or_not_the_run_goes_on() {
-    let Some(mj) = mujoco_or_skip("fall_figures_stop_at_the_fall") else {
-        return;
-    };
+    let mj = mujoco();
     let robot = Robot::load("sts18").unwrap();
     let traj = lean(&robot, 0.6, 1.5, 4.0);
     let a = check_mujoco(&mj, &traj, &robot, &CheckOptions::default()).unwrap();
@@ -110,9 +102,7 @@ fn a_fall_reports_the_same_figures_whether_or_not_the_run_goes_on() {
 
 #[test]
 fn an_arm_driven_into_the_torso_is_a_named_self_contact() {
-    let Some(mj) = mujoco_or_skip("arm_into_torso_self_contact") else {
-        return;
-    };
+    let mj = mujoco();
     let robot = Robot::load("op3").unwrap();
     let j = robot
         .joints

@@ -5,13 +5,13 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use super::ffi::LAYOUTS;
-use super::MujocoError;
+use crate::SimError;
 
 /// Environment variable naming libmujoco (a file) or a folder holding it.
 pub const LIB_ENV: &str = "DANCEBOT_MUJOCO_LIB";
 
 /// The first libmujoco found, in the documented order.
-pub fn find_library() -> Result<PathBuf, MujocoError> {
+pub fn find_library() -> Result<PathBuf, SimError> {
     let mut searched = Vec::new();
     if let Some(v) = std::env::var_os(LIB_ENV) {
         // An explicit choice is never silently replaced by another library.
@@ -22,7 +22,7 @@ pub fn find_library() -> Result<PathBuf, MujocoError> {
         if let Some(found) = lib_in_dir(&p) {
             return Ok(found);
         }
-        return Err(MujocoError::NotFound {
+        return Err(SimError::NotFound {
             searched: vec![format!("${LIB_ENV}={}", p.display())],
         });
     }
@@ -40,7 +40,7 @@ pub fn find_library() -> Result<PathBuf, MujocoError> {
             return Ok(found);
         }
     }
-    Err(MujocoError::NotFound { searched })
+    Err(SimError::NotFound { searched })
 }
 
 /// The project's venv candidates: `.venv` in the current folder or any parent, then the one

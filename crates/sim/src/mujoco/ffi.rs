@@ -9,7 +9,7 @@
 use std::ffi::{c_char, c_int, c_void};
 use std::path::{Path, PathBuf};
 
-use super::MujocoError;
+use crate::SimError;
 
 /// `mjSTATE_*` bits; identical in 3.17 and 4.0 (checked against both headers).
 pub const STATE_TIME: c_int = 1;
@@ -109,11 +109,11 @@ impl std::fmt::Debug for Api {
     }
 }
 
-fn sym<T: Copy>(lib: &libloading::Library, path: &Path, name: &str) -> Result<T, MujocoError> {
+fn sym<T: Copy>(lib: &libloading::Library, path: &Path, name: &str) -> Result<T, SimError> {
     // SAFETY: each caller names the symbol's real C signature (see mujoco.h in both wheels).
     unsafe { lib.get::<T>(name.as_bytes()) }
         .map(|s| *s)
-        .map_err(|e| MujocoError::Symbol {
+        .map_err(|e| SimError::Symbol {
             path: path.to_path_buf(),
             name: name.to_string(),
             reason: e.to_string(),
@@ -122,9 +122,9 @@ fn sym<T: Copy>(lib: &libloading::Library, path: &Path, name: &str) -> Result<T,
 
 impl Api {
     /// Load `path` and resolve every function; fails on a version without a known layout.
-    pub fn load(path: &Path) -> Result<Api, MujocoError> {
+    pub fn load(path: &Path) -> Result<Api, SimError> {
         // SAFETY: loading libmujoco runs no initialisers beyond its own static setup.
-        let lib = unsafe { libloading::Library::new(path) }.map_err(|e| MujocoError::Open {
+        let lib = unsafe { libloading::Library::new(path) }.map_err(|e| SimError::Open {
             path: path.to_path_buf(),
             reason: e.to_string(),
         })?;
@@ -132,7 +132,7 @@ impl Api {
         // SAFETY: mj_version takes nothing and returns an int.
         let v = unsafe { version() };
         let layout = *LAYOUTS.iter().find(|l| l.version == v).ok_or_else(|| {
-            MujocoError::UnsupportedVersion {
+            SimError::UnsupportedVersion {
                 path: path.to_path_buf(),
                 version: v,
                 supported: LAYOUTS.iter().map(|l| l.version).collect(),

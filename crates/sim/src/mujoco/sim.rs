@@ -5,7 +5,8 @@ use std::path::Path;
 use std::sync::{Arc, Mutex};
 
 use super::ffi::{self, Api};
-use super::{find_library, MujocoError};
+use super::find_library;
+use crate::SimError;
 
 /// A loaded MuJoCo library (cheap to clone).
 #[derive(Clone, Debug)]
@@ -17,7 +18,7 @@ static LOADED: Mutex<Option<Arc<Api>>> = Mutex::new(None);
 
 impl Mujoco {
     /// Find (see [`find_library`]) and load MuJoCo; later calls reuse the loaded library.
-    pub fn load() -> Result<Mujoco, MujocoError> {
+    pub fn load() -> Result<Mujoco, SimError> {
         let mut cached = LOADED.lock().unwrap_or_else(|p| p.into_inner());
         if let Some(api) = cached.as_ref() {
             return Ok(Mujoco { api: api.clone() });
@@ -28,7 +29,7 @@ impl Mujoco {
     }
 
     /// Load a specific library file.
-    pub fn from_path(path: &Path) -> Result<Mujoco, MujocoError> {
+    pub fn from_path(path: &Path) -> Result<Mujoco, SimError> {
         Ok(Mujoco {
             api: Arc::new(Api::load(path)?),
         })
@@ -85,7 +86,7 @@ impl Simulation {
         xml: &str,
         dir: &Path,
         label: &str,
-    ) -> Result<Simulation, MujocoError> {
+    ) -> Result<Simulation, SimError> {
         // mj_loadXML reads a file: write the text next to the files it refers to.
         static SEQ: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
         let n = SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
@@ -98,7 +99,7 @@ impl Simulation {
         if std::fs::write(&file, xml).is_err() {
             file = std::env::temp_dir()
                 .join(format!(".dancebot-model-{}-{n}.xml", std::process::id()));
-            std::fs::write(&file, xml).map_err(|e| MujocoError::Load {
+            std::fs::write(&file, xml).map_err(|e| SimError::Load {
                 model: label.into(),
                 message: format!("writing {}: {e}", file.display()),
             })?;
@@ -109,10 +110,10 @@ impl Simulation {
     }
 
     /// Compile an MJCF (or URDF) file.
-    pub fn from_file(mj: &Mujoco, file: &Path, label: &str) -> Result<Simulation, MujocoError> {
+    pub fn from_file(mj: &Mujoco, file: &Path, label: &str) -> Result<Simulation, SimError> {
         let api = mj.api.clone();
         let c_path =
-            CString::new(file.to_string_lossy().as_bytes()).map_err(|_| MujocoError::Load {
+            CString::new(file.to_string_lossy().as_bytes()).map_err(|_| SimError::Load {
                 model: label.into(),
                 message: "path contains a NUL byte".into(),
             })?;
@@ -132,7 +133,7 @@ impl Simulation {
                 .take_while(|&&c| c != 0)
                 .map(|&c| c as u8)
                 .collect();
-            return Err(MujocoError::Load {
+            return Err(SimError::Load {
                 model: label.into(),
                 message: String::from_utf8_lossy(&bytes).into_owned(),
             });
@@ -142,7 +143,7 @@ impl Simulation {
         if d.is_null() {
             // SAFETY: m is valid and not used afterwards.
             unsafe { (api.delete_model)(m) };
-            return Err(MujocoError::Load {
+            return Err(SimError::Load {
                 model: label.into(),
                 message: "mj_makeData returned NULL".into(),
             });
@@ -170,9 +171,9 @@ impl Simulation {
     }
 
     /// Prove the offset table on live data: `mjData.qpos` must hold what mj_getState says.
-    fn check_layout(&mut self) -> Result<(), MujocoError> {
+    fn check_layout(&mut self) -> Result<(), SimError> {
         let version = self.api.version_string();
-        let fail = |what: String| MujocoError::Layout {
+        let fail = |what: String| SimError::Layout {
             version: version.clone(),
             what,
         };
@@ -258,31 +259,31 @@ impl Simulation {
     }
 
     /// Id of a named object (`ffi::OBJ_*`).
-    fn id(&self, obj: c_int, kind: &'static str, name: &str) -> Result<usize, MujocoError> {
-        let c = CString::new(name).map_err(|_| MujocoError::Name {
+    fn id(&self, obj: c_int, kind: &'static str, name: &str) -> Result<usize, SimError> {
+        let c = CString::new(name).map_err(|_| SimError::Name {
             kind,
             name: name.into(),
         })?;
         // SAFETY: valid model and C string.
         let id = unsafe { (self.api.name2id)(self.m, obj, c.as_ptr()) };
-        usize::try_from(id).map_err(|_| MujocoError::Name {
+        usize::try_from(id).map_err(|_| SimError::Name {
             kind,
             name: name.into(),
         })
     }
-    pub fn site_id(&self, name: &str) -> Result<usize, MujocoError> {
+    pub fn site_id(&self, name: &str) -> Result<usize, SimError> {
         self.id(ffi::OBJ_SITE, "site", name)
     }
-    pub fn geom_id(&self, name: &str) -> Result<usize, MujocoError> {
+    pub fn geom_id(&self, name: &str) -> Result<usize, SimError> {
         self.id(ffi::OBJ_GEOM, "geom", name)
     }
-    pub fn body_id(&self, name: &str) -> Result<usize, MujocoError> {
+    pub fn body_id(&self, name: &str) -> Result<usize, SimError> {
         self.id(ffi::OBJ_BODY, "body", name)
     }
-    pub fn joint_id(&self, name: &str) -> Result<usize, MujocoError> {
+    pub fn joint_id(&self, name: &str) -> Result<usize, SimError> {
         self.id(ffi::OBJ_JOINT, "joint", name)
     }
-    pub fn actuator_id(&self, name: &str) -> Result<usize, MujocoError> {
+    pub fn actuator_id(&self, name: &str) -> Result<usize, SimError> {
         self.id(ffi::OBJ_ACTUATOR, "actuator", name)
     }
 
