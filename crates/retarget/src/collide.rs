@@ -2,6 +2,7 @@
 
 use crate::geometry::segment_distance;
 use crate::model::Model;
+use crate::robot::Robot;
 use nalgebra::{Isometry3, Point3};
 
 /// A capsule of link `link`, in that link's frame.
@@ -76,6 +77,16 @@ impl Collider {
                 .collect(),
         }
     }
+}
+
+/// The robot's collider: its link capsules and the pairs to check, leaving out pairs
+/// closer than `min_dist` in any of the link poses `poses` (they touch by design).
+pub(crate) fn robot_collider(
+    robot: &Robot,
+    poses: &[&[Isometry3<f64>]],
+    min_dist: f64,
+) -> Collider {
+    Collider::new(&robot.model, poses, min_dist)
 }
 
 /// The capsules in one pose, with their bounding spheres' centres in the world.

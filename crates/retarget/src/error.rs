@@ -27,15 +27,42 @@ pub enum RetargetError {
     /// `Robot::load` was given a name that is neither a shipped profile nor a file.
     #[error("unknown robot {name:?}: not a shipped profile ({known}) and not a file")]
     UnknownRobot { name: String, known: String },
-    /// The input motion is unusable (NaN, no frames, bad frame rate, ...).
-    #[error("{what}: {problem}")]
-    Motion { what: String, problem: String },
+    /// The input motion's frame rate is not a positive number.
+    #[error("{what}: frame rate {fps} is not a positive number")]
+    MotionFrameRate { what: String, fps: f64 },
+    /// The input motion has fewer than the two frames the solve needs.
+    #[error("{what}: {frames} frames; at least 2 are needed")]
+    TooFewFrames { what: String, frames: usize },
+    /// The input motion has a NaN or infinite value in one segment of one frame.
+    #[error("{what}: frame {frame}, segment {segment:?}: NaN or infinite value")]
+    MotionNotFinite {
+        what: String,
+        frame: usize,
+        segment: dancebot_motion::Segment,
+    },
     /// A trajectory breaks an invariant (shape, NaN, joint names).
     #[error("{what}: {problem}")]
     Trajectory { what: String, problem: String },
-    /// Retargeting options are out of range.
-    #[error("option {option}: {problem}")]
-    Option { option: String, problem: String },
+    /// A retargeting option is outside its valid range.
+    #[error("option {option}: {value} is outside [{lo}, {hi}]")]
+    OptionOutOfRange {
+        option: &'static str,
+        value: f64,
+        lo: f64,
+        hi: f64,
+    },
+    /// A beat time in `RetargetOptions::beats_s` is negative or not finite.
+    #[error("option beats_s: {value} is not a time")]
+    BeatNotATime { value: f64 },
+    /// A limb or head chain of the robot is longer than the IK supports.
+    #[error("{path}: links: {chain} chain has {joints} joints ({movable} movable); at most 16 (8 movable) are supported")]
+    ChainTooLong {
+        path: PathBuf,
+        /// `limb` or `head`.
+        chain: &'static str,
+        joints: usize,
+        movable: usize,
+    },
 }
 
 impl RetargetError {

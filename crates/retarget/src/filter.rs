@@ -2,6 +2,8 @@
 //! on time) and the final safety net that makes speed, acceleration and joint limits hold
 //! by construction.
 
+use crate::robot::Robot;
+
 /// Per-joint bounds used by the filters.
 pub(crate) struct Bounds<'a> {
     pub lo: &'a [f64],
@@ -24,6 +26,22 @@ pub(crate) struct Bounds<'a> {
 /// stall torque over no-load speed and its armature is the rotor inertia).
 pub(crate) fn torque_fraction(v: f64, a: f64, v_noload: f64, a_stall: f64) -> f64 {
     v.abs() / v_noload + a.abs() / a_stall
+}
+
+/// Per joint: the no-load speed at the supply voltage and the acceleration that takes the
+/// whole stall torque (twice the servo table's acceleration: the table derives the XM430's
+/// from stall torque over rotor inertia, halved), for [`torque_fraction`].
+pub(crate) fn torque_model(robot: &Robot) -> (Vec<f64>, Vec<f64>) {
+    robot
+        .joints
+        .iter()
+        .map(|j| {
+            (
+                j.servo.speed_at(robot.supply_voltage_v),
+                2.0 * j.servo.max_accel_rad_s2,
+            )
+        })
+        .unzip()
 }
 
 /// Lowers `alpha` to at most `to` at frame `t`, rising back to its old value with a

@@ -35,21 +35,17 @@ pub(crate) struct HMeasures {
 }
 
 pub(crate) fn validate(view: &SegmentView, what: &str) -> Result<(), RetargetError> {
-    let bad = |problem: String| RetargetError::Motion {
-        what: what.to_string(),
-        problem,
-    };
     if !(view.fps.is_finite() && view.fps > 0.0) {
-        return Err(bad(format!(
-            "frame rate {} is not a positive number",
-            view.fps
-        )));
+        return Err(RetargetError::MotionFrameRate {
+            what: what.to_string(),
+            fps: view.fps,
+        });
     }
     if view.frames.len() < 2 {
-        return Err(bad(format!(
-            "{} frames; at least 2 are needed",
-            view.frames.len()
-        )));
+        return Err(RetargetError::TooFewFrames {
+            what: what.to_string(),
+            frames: view.frames.len(),
+        });
     }
     for (t, f) in view.frames.iter().enumerate() {
         for (s, seg) in f.segments.iter().enumerate() {
@@ -61,10 +57,11 @@ pub(crate) fn validate(view: &SegmentView, what: &str) -> Result<(), RetargetErr
                 .chain(q.coords.iter())
                 .all(|v| v.is_finite());
             if !ok {
-                return Err(bad(format!(
-                    "frame {t}, segment {:?}: NaN or infinite value",
-                    dancebot_motion::SEGMENTS[s]
-                )));
+                return Err(RetargetError::MotionNotFinite {
+                    what: what.to_string(),
+                    frame: t,
+                    segment: dancebot_motion::SEGMENTS[s],
+                });
             }
         }
     }

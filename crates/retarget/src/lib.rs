@@ -2,7 +2,13 @@
 //!
 //! Owns the robot model (URDF + TOML profile + servo table, proportions measured from the
 //! URDF), the whole-clip constrained solve from a human `Motion` (as its key-segment
-//! [`SegmentView`](dancebot_motion::SegmentView)) to a robot [`Trajectory`] and its report.
+//! [`SegmentView`](dancebot_motion::SegmentView)) to a robot [`Trajectory`] and its report,
+//! and the physical [`check`] of a trajectory on a robot.
+//!
+//! [`retarget`] is a short driver over stages (upper-body IK, amplitude reduction, contact
+//! plan, lower body, assembly with the safety net, collision push, report), each a module
+//! that takes and returns plain structs. The report ([`RetargetReport`]) embeds the
+//! [`CheckFigures`] that [`check`] computes from the robot and the trajectory alone.
 //!
 //! Boundary types: [`Robot`] (immutable once loaded; [`Robot::load`] takes a shipped name
 //! or a profile path), [`ServoModel`] (the servo table), [`JointSpec`] (the one place
@@ -18,6 +24,14 @@
 // Index loops over parallel per-frame / per-joint arrays read clearer than zipped iterators.
 #![allow(clippy::needless_range_loop)]
 
+// Layers, each module using only those above it:
+// error, geometry, servo, model, proportions, robot: the robot model;
+// trajectory, human, plan, filter, ik: data and numerics;
+// options, collide, stance, tracking, pfc: options, self-collision, the nominal stance,
+//   tracking and contact figures;
+// report (the report types), check (the physical check of a trajectory);
+// setup (the solver's view of the robot), stages (the solve's stages), solve (the driver).
+mod check;
 mod collide;
 mod error;
 mod filter;
@@ -25,24 +39,31 @@ pub mod geometry;
 mod human;
 mod ik;
 mod model;
+mod options;
 mod pfc;
 mod plan;
 mod proportions;
 mod report;
 mod robot;
 mod servo;
+mod setup;
 mod solve;
+mod stages;
+mod stance;
+mod tracking;
 mod trajectory;
 
+pub use check::{check, zmp_margins};
 pub use error::RetargetError;
+pub use options::RetargetOptions;
 pub use proportions::Proportions;
 pub use report::{
-    check, zmp_margins, AttenuatedSpan, AttenuationCauses, Breakdown, CheckFigures, JointBreakdown,
-    LowerBodyLimits, RetargetReport, StageError,
+    AttenuatedSpan, AttenuationCauses, Breakdown, CheckFigures, JointBreakdown, LowerBodyLimits,
+    RetargetReport, StageError,
 };
 pub use robot::{shipped_robots, Foot, JointSpec, Robot, SafeStop};
 pub use servo::{BusKind, Rating, ServoModel, SERVO_TABLE};
-pub use solve::{retarget, RetargetOptions, Retargeted};
+pub use solve::{retarget, Retargeted};
 pub use trajectory::{Provenance, Trajectory};
 
 /// nalgebra as used in this crate's public API (0.30, the version `k` uses).

@@ -3,7 +3,6 @@
 //! points resampled to its 30 fps), so the two numbers are comparable.
 
 use crate::human::HFrame;
-use crate::report::base_of;
 use crate::robot::Robot;
 use crate::trajectory::Trajectory;
 use dancebot_motion::metrics::{pfc, resample_points, PfcFrame};
@@ -35,7 +34,7 @@ pub(crate) fn pfc_robot(t: &Trajectory, robot: &Robot, leg_scale: f64) -> f64 {
     let k = 1.0 / leg_scale;
     let pts: Vec<PfcFrame> = (0..t.frames())
         .map(|i| {
-            let base = base_of(t, i);
+            let base = t.base_pose(i);
             let poses = m.fk(&base, &t.angles[i]);
             let foot = |s: usize| {
                 let ankle = poses[c.feet[s].link] * Point3::origin();

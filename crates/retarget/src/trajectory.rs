@@ -1,6 +1,7 @@
 //! [`Trajectory`]: what the retargeter produces and the simulator and servo player consume.
 
 use crate::error::RetargetError;
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -56,6 +57,17 @@ impl Trajectory {
     /// Duration in seconds.
     pub fn duration_s(&self) -> f64 {
         self.frames() as f64 / self.fps
+    }
+
+    /// The floating base pose of frame `i` (world), from `base_position` and
+    /// `base_orientation` (normalised).
+    pub fn base_pose(&self, i: usize) -> Isometry3<f64> {
+        let p = self.base_position[i];
+        let q = self.base_orientation[i];
+        Isometry3::from_parts(
+            Translation3::new(p[0], p[1], p[2]),
+            UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3])),
+        )
     }
 
     /// Checks the invariants; `what` names the file or producer for the error.

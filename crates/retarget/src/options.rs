@@ -1,0 +1,131 @@
+//! [`RetargetOptions`]: the knobs of the solve and their valid ranges.
+
+use crate::error::RetargetError;
+
+/// Knobs of the solve. Defaults are the documented behaviour; every constraint is on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RetargetOptions {
+    /// Output frame rate (Hz).
+    pub fps: f64,
+    /// Joints stay this far inside their soft limits (rad).
+    pub limit_margin_rad: f64,
+    /// Fraction of the servo's no-load speed at the supply voltage that is allowed
+    /// (load derating).
+    pub speed_fraction: f64,
+    /// Fraction of the servo table's maximum acceleration that is allowed.
+    pub accel_fraction: f64,
+    /// Speed and acceleration together: the amplitude reduction keeps every joint's
+    /// torque fraction |v|/v₀ + |a|/a_stall (v₀ the no-load speed at the supply voltage,
+    /// a_stall twice the servo table's acceleration, the table's derivation for the XM430)
+    /// at most this. Each bound alone allows 0.8 + 0.5: at full speed a position servo has
+    /// little torque left to accelerate, and MuJoCo's servo model saturates there. 0 turns
+    /// it off. A target of the reduction, not a guarantee of the safety net (which bounds
+    /// speed and acceleration separately); the report gives the largest fraction reached.
+    pub torque_budget: f64,
+    /// The COM's ground projection stays this far inside the support polygon (m).
+    pub com_margin_m: f64,
+    /// The cart-table zero-moment point (COM acceleration included) stays this far
+    /// inside the support polygon (m).
+    pub zmp_margin_m: f64,
+    /// Self-collision avoidance (capsule per link).
+    pub self_collision: bool,
+    /// Minimum distance between link capsules (m).
+    pub min_link_distance_m: f64,
+    /// Low-pass on the human input (Gaussian σ, s).
+    pub smoothing_s: f64,
+    /// Nominal knee bend: the base sits this fraction of the leg length below straight legs.
+    pub crouch: f64,
+    /// Copy the human's steps (single-support phases). Off by default: replayed open loop
+    /// on position servos (MuJoCo with the servos' identified gains), the robot lags a
+    /// weight shift by ~0.1 s, overshoots it, and in single support tips over the stance
+    /// foot's edge or lets it creep (issue 7's clip runs: 11 of 12 fell, every fall in the
+    /// first single-support phase). With both feet planted the robot follows the human's
+    /// sway, squats and turns of the upper body. A player with balance feedback can turn
+    /// this on.
+    pub steps: bool,
+    /// Shortest foot lift the robot copies (s); shorter ones keep the foot planted.
+    pub min_swing_s: f64,
+    /// Shortest touch between two lifts of the same foot (s).
+    pub min_stance_s: f64,
+    /// Time to shift the weight onto the stance foot before a lift and back after (s).
+    pub weight_shift_s: f64,
+    /// Time the COM rests over the stance foot before a lift and after a touch-down (s).
+    pub dwell_s: f64,
+    /// The COM target following the human's sway keeps this far inside the support
+    /// polygon (m); the hard limit is `com_margin_m`.
+    pub sway_margin_m: f64,
+    /// Low-pass on the sway the COM follows (Gaussian σ, s).
+    pub sway_smoothing_s: f64,
+    /// Fraction of the human's (leg-scaled) sway the COM follows.
+    pub sway_gain: f64,
+    /// Beat times (s) to mark in the trajectory.
+    pub beats_s: Vec<f64>,
+    /// Name of the motion, for the trajectory's provenance.
+    pub source: String,
+}
+
+impl Default for RetargetOptions {
+    fn default() -> Self {
+        RetargetOptions {
+            fps: 50.0,
+            limit_margin_rad: 0.05,
+            speed_fraction: 0.8,
+            accel_fraction: 1.0,
+            torque_budget: 0.9,
+            com_margin_m: 0.01,
+            zmp_margin_m: 0.003,
+            self_collision: true,
+            min_link_distance_m: 0.01,
+            smoothing_s: 0.04,
+            crouch: 0.08,
+            steps: false,
+            min_swing_s: 0.25,
+            min_stance_s: 0.2,
+            weight_shift_s: 1.0,
+            dwell_s: 0.3,
+            sway_margin_m: 0.035,
+            sway_smoothing_s: 0.2,
+            sway_gain: 0.75,
+            beats_s: Vec::new(),
+            source: String::new(),
+        }
+    }
+}
+
+impl RetargetOptions {
+    pub(crate) fn validate(&self) -> Result<(), RetargetError> {
+        let check = |option: &'static str, v: f64, lo: f64, hi: f64| {
+            if v.is_finite() && v >= lo && v <= hi {
+                Ok(())
+            } else {
+                Err(RetargetError::OptionOutOfRange {
+                    option,
+                    value: v,
+                    lo,
+                    hi,
+                })
+            }
+        };
+        check("fps", self.fps, 5.0, 500.0)?;
+        check("limit_margin_rad", self.limit_margin_rad, 0.0, 0.5)?;
+        check("speed_fraction", self.speed_fraction, 0.05, 1.0)?;
+        check("accel_fraction", self.accel_fraction, 0.05, 1.0)?;
+        check("torque_budget", self.torque_budget, 0.0, 2.0)?;
+        check("com_margin_m", self.com_margin_m, 0.0, 0.05)?;
+        check("zmp_margin_m", self.zmp_margin_m, 0.0, 0.05)?;
+        check("min_link_distance_m", self.min_link_distance_m, 0.0, 0.05)?;
+        check("smoothing_s", self.smoothing_s, 0.0, 1.0)?;
+        check("crouch", self.crouch, 0.0, 0.3)?;
+        check("min_swing_s", self.min_swing_s, 0.0, 5.0)?;
+        check("min_stance_s", self.min_stance_s, 0.0, 5.0)?;
+        check("weight_shift_s", self.weight_shift_s, 0.05, 2.0)?;
+        check("dwell_s", self.dwell_s, 0.0, 2.0)?;
+        check("sway_margin_m", self.sway_margin_m, 0.0, 0.1)?;
+        check("sway_smoothing_s", self.sway_smoothing_s, 0.0, 1.0)?;
+        check("sway_gain", self.sway_gain, 0.0, 1.0)?;
+        if let Some(b) = self.beats_s.iter().find(|b| !b.is_finite() || **b < 0.0) {
+            return Err(RetargetError::BeatNotATime { value: *b });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,158 @@
+//! [`Setup`]: everything about the robot the solve needs, derived once from the robot and
+//! the options.
+
+use crate::collide::{self, Collider};
+use crate::error::RetargetError;
+use crate::filter::{torque_model, Bounds};
+use crate::ik::{self, ChainPath};
+use crate::options::RetargetOptions;
+use crate::plan::FootPose;
+use crate::robot::Robot;
+use crate::stance::{LimbPaths, Stance};
+use nalgebra::{Isometry3, Point3, UnitQuaternion};
+
+/// Everything about the robot the solve needs, derived once.
+pub(crate) struct Setup<'r> {
+    pub robot: &'r Robot,
+    /// Joint box, leg chains, nominal stance.
+    pub stance: Stance,
+    pub arms: [ChainPath; 2],
+    pub head: Option<(ChainPath, usize)>,
+    pub elbow_at: [usize; 2],
+    pub hand_at: [usize; 2],
+    pub vmax: Vec<f64>,
+    pub amax: Vec<f64>,
+    pub v_noload: Vec<f64>,
+    pub a_stall: Vec<f64>,
+    pub torque_budget: f64,
+    pub dt: f64,
+    pub hip0: [Point3<f64>; 2],
+    pub ankle_in_foot: [Point3<f64>; 2],
+    pub reach: [f64; 2],
+    pub has_yaw: bool,
+    pub shoulder0: [Point3<f64>; 2],
+    pub upper_len: [f64; 2],
+    pub fore_len: [f64; 2],
+    pub head_rot0: UnitQuaternion<f64>,
+    pub collider: Option<Collider>,
+    pub leg_links: Vec<bool>,
+    pub arm_links: [Vec<bool>; 2],
+    pub min_distance: f64,
+}
+
+impl<'r> Setup<'r> {
+    pub fn new(robot: &'r Robot, o: &RetargetOptions) -> Result<Setup<'r>, RetargetError> {
+        let m = &robot.model;
+        let c = &robot.chains;
+        let paths = LimbPaths::new(robot)?;
+        let stance = Stance::new(robot, &paths, o.limit_margin_rad, o.crouch);
+        let n = robot.joints.len();
+        let (v_noload, a_stall) = torque_model(robot);
+        let vmax = (robot.joints.iter())
+            .map(|j| j.servo.speed_at(robot.supply_voltage_v) * o.speed_fraction)
+            .collect();
+        let amax = (robot.joints.iter())
+            .map(|j| j.servo.max_accel_rad_s2 * o.accel_fraction)
+            .collect();
+        let q0 = vec![0.0; n];
+        let poses0 = m.fk(&Isometry3::identity(), &q0);
+        let legs = &paths.legs;
+        let has_yaw = legs.iter().all(|p| {
+            p.joints.iter().any(|&j| {
+                let jj = &m.joints[j];
+                jj.axis
+                    .map(|a| (poses0[jj.child_link].rotation * a.into_inner()).z.abs() > 0.9)
+                    .unwrap_or(false)
+            })
+        });
+        let hand0 = [0, 1].map(|s| poses0[c.arms[s].end_link] * Point3::origin());
+        let head_rot0 = (paths.head.as_ref())
+            .map(|(p, a)| ik::frame_at(m, p, &q0, *a).rotation)
+            .unwrap_or_default();
+        let mut leg_links = vec![false; m.links.len()];
+        for p in legs {
+            for &j in &p.joints {
+                leg_links[m.joints[j].child_link] = true;
+            }
+        }
+        let mut arm_links = [vec![false; m.links.len()], vec![false; m.links.len()]];
+        for (s, p) in paths.arms.iter().enumerate() {
+            for &j in &p.joints {
+                arm_links[s][m.joints[j].child_link] = true;
+            }
+        }
+        let collider = o.self_collision.then(|| {
+            let [p0, pn] = stance.pose_samples(m);
+            collide::robot_collider(robot, &[&p0, &pn], o.min_link_distance_m)
+        });
+        Ok(Setup {
+            robot,
+            stance,
+            arms: paths.arms,
+            head: paths.head,
+            elbow_at: paths.elbow_at,
+            hand_at: paths.hand_at,
+            vmax,
+            amax,
+            v_noload,
+            a_stall,
+            torque_budget: o.torque_budget,
+            dt: 1.0 / o.fps,
+            hip0: [c.legs[0].hip0, c.legs[1].hip0],
+            ankle_in_foot: [0, 1]
+                .map(|s| poses0[c.legs[s].end_link].inverse() * c.legs[s].end0),
+            reach: [0, 1].map(|s| 0.97 * (c.legs[s].end0 - c.legs[s].hip0).norm()),
+            has_yaw,
+            shoulder0: [c.arms[0].root0, c.arms[1].root0],
+            upper_len: [0, 1].map(|s| (c.arms[s].mid0 - c.arms[s].root0).norm()),
+            fore_len: [0, 1].map(|s| (hand0[s] - c.arms[s].mid0).norm()),
+            head_rot0,
+            collider,
+            leg_links,
+            arm_links,
+            min_distance: o.min_link_distance_m,
+        })
+    }
+
+    /// The leg chains.
+    pub fn legs(&self) -> &[ChainPath; 2] {
+        &self.stance.legs
+    }
+
+    /// Whether joint `d` is on either leg.
+    pub fn is_leg_dof(&self, d: usize) -> bool {
+        self.stance.legs[0].dofs.contains(&d) || self.stance.legs[1].dofs.contains(&d)
+    }
+
+    /// Pose of foot `s`'s link for a sole placed at `f`.
+    pub fn foot_link_pose(&self, s: usize, f: &FootPose) -> Isometry3<f64> {
+        self.stance.foot_link_pose(s, f)
+    }
+
+    /// Solves leg `s` (in `q`) for its sole flat at `f` with the base at `base`.
+    pub fn solve_leg(
+        &self,
+        s: usize,
+        base: &Isometry3<f64>,
+        f: &FootPose,
+        q: &mut [f64],
+        iters: usize,
+    ) -> ik::Residual {
+        self.stance
+            .solve_leg(&self.robot.model, s, base, f, q, iters)
+    }
+
+    /// The joint bounds the filters enforce.
+    pub fn bounds(&self) -> Bounds<'_> {
+        Bounds {
+            lo: &self.stance.lo,
+            hi: &self.stance.hi,
+            vmax: &self.vmax,
+            amax: &self.amax,
+            dt: self.dt,
+            v_noload: &self.v_noload,
+            a_stall: &self.a_stall,
+            torque_budget: self.torque_budget,
+        }
+    }
+}

@@ -1,0 +1,489 @@
+//! Lower body: base pose from the human pelvis (scaled), the centre of mass moved over the
+//! support polygon by shifting the base, legs solved so planted soles stay flat and fixed.
+//! Where a frame is infeasible (reach, balance, ZMP, speed, acceleration, leg collisions)
+//! the lower-body amplitude is reduced around it and the pass repeats; a step that still
+//! cannot be made is cancelled (the foot stays planted).
+
+use super::contact_plan::ContactPlan;
+use super::{Clip, HEADROOM};
+use crate::check::zmp_margins;
+use crate::filter::{dip, ratio_at, smooth_alpha};
+use crate::geometry::{convex_hull, project_inside, signed_distance};
+use crate::ik;
+use crate::options::RetargetOptions;
+use crate::plan::{self, FootPose, Plan, StepKnobs, Swing};
+use crate::report::LowerBodyLimits;
+use crate::setup::Setup;
+use nalgebra::{
+    Isometry3, Point2, Point3, Rotation2, Translation3, UnitQuaternion, Vector2, Vector3,
+};
+
+/// The lower body's solve.
+pub(crate) struct LowerBody {
+    /// Joint angles per frame (leg joints solved, the others from the upper body).
+    pub legs_q: Vec<Vec<f64>>,
+    /// Base pose per frame.
+    pub bases: Vec<Isometry3<f64>>,
+    /// The contact plan of the last pass.
+    pub plan: Plan,
+    /// Worse leg's IK residual per frame.
+    pub leg_res: Vec<ik::Residual>,
+    /// Infeasible frames of the first full pass, by reason.
+    pub first_reasons: LowerBodyLimits,
+    /// The legs of the first full pass (no reduction yet): the reachable target.
+    pub legs_reach: Vec<Vec<f64>>,
+    /// Passes run.
+    pub passes: usize,
+    /// Lower-body amplitude factor per frame.
+    pub alpha: Vec<f64>,
+    /// The steps kept.
+    pub swings: Vec<Swing>,
+}
+
+/// Base pose targets of one pass.
+struct BaseTargets {
+    rots: Vec<UnitQuaternion<f64>>,
+    polys: Vec<Vec<Point2<f64>>>,
+    xys: Vec<Vector2<f64>>,
+    zs: Vec<f64>,
+}
+
+/// What one pass found.
+struct PassResult {
+    bad: Vec<bool>,
+    reasons: LowerBodyLimits,
+    /// Per frame, base minus COM (ground plane).
+    actual: Vec<Vector2<f64>>,
+    coms: Vec<Point3<f64>>,
+}
+
+/// The solve's state across passes.
+struct Passes {
+    legs_q: Vec<Vec<f64>>,
+    bases: Vec<Isometry3<f64>>,
+    leg_res: Vec<ik::Residual>,
+    offsets: Vec<Vector2<f64>>,
+}
+
+pub(crate) fn solve(
+    setup: &Setup,
+    clip: &Clip,
+    o: &RetargetOptions,
+    cp: &ContactPlan,
+    out: &[Vec<f64>],
+) -> LowerBody {
+    let n = clip.n;
+    let win = clip.frames(0.3).max(2);
+    let mut swings = cp.swings.clone();
+    let mut req_lower = clip.ramp.clone();
+    let mut alpha = smooth_alpha(&req_lower, win);
+    let mut st = Passes {
+        legs_q: vec![setup.stance.q_nominal.clone(); n],
+        bases: vec![Isometry3::identity(); n],
+        leg_res: vec![ik::Residual::default(); n],
+        offsets: vec![Vector2::zeros(); n],
+    };
+    let mut plan_out = None;
+    let mut first_reasons = LowerBodyLimits::default();
+    let mut legs_reach = st.legs_q.clone();
+    let mut passes = 0;
+    for iter in 0..24 {
+        let p = build_plan(setup, clip, cp, &swings, &alpha);
+        let targets = base_targets(setup, clip, o, cp, &p, &alpha, &st.offsets);
+        let mut r = solve_pass(setup, o, &p, &targets, out, &mut st);
+        // Dynamic balance: the COM's acceleration moves the zero-moment point; where it
+        // leaves the (planned) support polygon the amplitude comes down there.
+        for (t, z) in zmp_margins(&r.coms, &targets.polys, clip.fps).iter().enumerate() {
+            if *z < o.zmp_margin_m {
+                r.bad[t] = true;
+                r.reasons.zmp += 1;
+            }
+        }
+        // The COM sits `offset` from the base; follow its slow part next pass.
+        st.offsets = smooth_vec2(&r.actual, (0.06 * clip.fps).max(0.5));
+        check_leg_speeds(setup, &st.legs_q, &mut r);
+        plan_out = Some(p);
+        if iter == 1 {
+            first_reasons = r.reasons;
+            legs_reach = st.legs_q.clone();
+        }
+        passes = iter + 1;
+        if !r.bad.iter().any(|&x| x) && iter >= 1 {
+            break;
+        }
+        if iter == 0 {
+            // The first pass only measures where the COM sits relative to the base.
+            continue;
+        }
+        reduce(&mut req_lower, &mut swings, &alpha, &r.bad, iter, cp, win);
+        alpha = smooth_alpha(&req_lower, win);
+    }
+    LowerBody {
+        legs_q: st.legs_q,
+        bases: st.bases,
+        plan: plan_out.expect("at least one pass ran"),
+        leg_res: st.leg_res,
+        first_reasons,
+        legs_reach,
+        passes,
+        alpha,
+        swings,
+    }
+}
+
+fn build_plan(
+    setup: &Setup,
+    clip: &Clip,
+    cp: &ContactPlan,
+    swings: &[Swing],
+    alpha: &[f64],
+) -> Plan {
+    let hm = &clip.hm;
+    plan::build(
+        &clip.h,
+        swings,
+        &StepKnobs {
+            nominal: setup.stance.nominal_feet,
+            leg_scale: clip.leg_scale,
+            robot_leg: setup.robot.proportions.leg_length_m,
+            human_hip_width: hm.hip_width,
+            human_ankle_height: hm.ankle_height,
+            human_ground: hm.ground_z,
+            has_yaw: setup.has_yaw,
+            alpha,
+            smooth_sigma_frames: (0.06 * clip.fps).max(1.0),
+            lead: cp.knobs.lead,
+            lag: cp.knobs.lag,
+            dwell: cp.knobs.dwell,
+        },
+    )
+}
+
+/// Base orientation, support polygon and base position targets for every frame first,
+/// so base height can be smoothed over the clip.
+fn base_targets(
+    setup: &Setup,
+    clip: &Clip,
+    o: &RetargetOptions,
+    cp: &ContactPlan,
+    p: &Plan,
+    alpha: &[f64],
+    offsets: &[Vector2<f64>],
+) -> BaseTargets {
+    let (rots, polys, targets) = com_targets(setup, clip, o, cp, p, alpha);
+    let n = clip.n;
+    let leg_len = setup.robot.proportions.leg_length_m;
+    let mut xys = Vec::with_capacity(n);
+    let mut zs = Vec::with_capacity(n);
+    for t in 0..n {
+        let a = alpha[t];
+        let rot = rots[t];
+        let drop = (clip.hm.stand_pelvis_height - cp.pelvis_h[t]).max(0.0) * clip.leg_scale;
+        let mut z = (setup.stance.z_nominal - a * drop).max(setup.stance.z_straight - 0.35 * leg_len);
+        let xy = targets[t].coords + offsets[t];
+        // Keep both legs within reach: cap the base height over each foot's ankle.
+        for s in 0..2 {
+            let foot = setup.foot_link_pose(s, &p.feet[t][s]);
+            let ankle = foot * setup.ankle_in_foot[s];
+            let hip = rot * setup.hip0[s];
+            let d = Vector2::new(xy.x + hip.x - ankle.x, xy.y + hip.y - ankle.y).norm();
+            z = z.min(ankle.z - hip.z + (setup.reach[s].powi(2) - d * d).max(0.0).sqrt());
+        }
+        xys.push(xy);
+        zs.push(z);
+    }
+    // Erode then smooth: the result never exceeds any frame's cap, and is smooth.
+    let zs = plan::smooth(
+        &plan::sliding_min(&zs, clip.frames(0.15).max(1)),
+        (0.05 * clip.fps).max(0.5),
+    );
+    BaseTargets {
+        rots,
+        polys,
+        xys,
+        zs,
+    }
+}
+
+/// Per frame: base rotation, support polygon, and the COM target (support centre plus
+/// the human's scaled, low-passed sway, kept inside the polygon).
+fn com_targets(
+    setup: &Setup,
+    clip: &Clip,
+    o: &RetargetOptions,
+    cp: &ContactPlan,
+    p: &Plan,
+    alpha: &[f64],
+) -> (Vec<UnitQuaternion<f64>>, Vec<Vec<Point2<f64>>>, Vec<Point2<f64>>) {
+    let (h, n, fps) = (&clip.h, clip.n, clip.fps);
+    let mut rots = Vec::with_capacity(n);
+    let mut polys = Vec::with_capacity(n);
+    let mut targets = Vec::with_capacity(n);
+    // The human's sway, low-passed below the robot's own sway resonance: a servo-held
+    // robot is compliant (MuJoCo with the identified gains lags the plan by ~0.1 s
+    // and overshoots it), so faster sway only rocks it off its feet.
+    let mut sway_x = Vec::with_capacity(n);
+    let mut sway_y = Vec::with_capacity(n);
+    for t in 0..n {
+        let sway_h = Rotation2::new(-cp.psi_h[t]) * (h[t].pelvis.xy() - p.human_support[t]);
+        let mut sway = Rotation2::new(p.heading[t]) * sway_h * clip.leg_scale;
+        let cap = 0.5 * setup.robot.proportions.leg_length_m;
+        if sway.norm() > cap {
+            sway *= cap / sway.norm();
+        }
+        let sway = sway * (o.sway_gain * alpha[t] * p.sway_weight[t]);
+        sway_x.push(sway.x);
+        sway_y.push(sway.y);
+    }
+    let sigma = (o.sway_smoothing_s * fps).max(0.5);
+    let (sway_x, sway_y) = (plan::smooth(&sway_x, sigma), plan::smooth(&sway_y, sigma));
+    for t in 0..n {
+        let a = alpha[t];
+        let rot = base_rotation(&h[t].torso, cp.psi_h[t], p.heading[t], a, setup.has_yaw);
+        let poly = support_polygon(setup, &p.feet[t], p.stance[t]);
+        let sway = Vector2::new(sway_x[t], sway_y[t]);
+        // The target keeps well inside the feet (`sway_margin_m`), the hard COM margin
+        // is what the check enforces.
+        let margin = o.sway_margin_m.max(o.com_margin_m + 0.003);
+        let com_target = project_inside(&poly, &(p.support[t] + sway), margin);
+        rots.push(rot);
+        polys.push(poly);
+        targets.push(com_target);
+    }
+    // Projection leaves kinks where the target slides along the margin: smooth them out
+    // (a short window), then put the target back inside the hard margin.
+    let tx = plan::smooth(
+        &targets.iter().map(|p| p.x).collect::<Vec<_>>(),
+        sigma / 2.0,
+    );
+    let ty = plan::smooth(
+        &targets.iter().map(|p| p.y).collect::<Vec<_>>(),
+        sigma / 2.0,
+    );
+    for t in 0..n {
+        targets[t] = project_inside(
+            &polys[t],
+            &Point2::new(tx[t], ty[t]),
+            o.com_margin_m + 0.003,
+        );
+    }
+    (rots, polys, targets)
+}
+
+/// Solves the legs for every frame of one pass (into `st`) and marks the frames that are
+/// out of reach, off balance or in leg collision.
+fn solve_pass(
+    setup: &Setup,
+    o: &RetargetOptions,
+    p: &Plan,
+    targets: &BaseTargets,
+    out: &[Vec<f64>],
+    st: &mut Passes,
+) -> PassResult {
+    let robot = setup.robot;
+    let n = out.len();
+    let nj = robot.joints.len();
+    let mut q = out[0].clone();
+    for (i, v) in setup.stance.q_nominal.iter().enumerate() {
+        if setup.is_leg_dof(i) {
+            q[i] = *v;
+        }
+    }
+    let mut r = PassResult {
+        bad: vec![false; n],
+        reasons: LowerBodyLimits::default(),
+        actual: vec![Vector2::zeros(); n],
+        coms: Vec::with_capacity(n),
+    };
+    for t in 0..n {
+        for i in 0..nj {
+            if !setup.is_leg_dof(i) {
+                q[i] = out[t][i];
+            }
+        }
+        let base = Isometry3::from_parts(
+            Translation3::new(targets.xys[t].x, targets.xys[t].y, targets.zs[t]),
+            targets.rots[t],
+        );
+        let mut res = [ik::Residual::default(); 2];
+        for s in 0..2 {
+            res[s] = setup.solve_leg(s, &base, &p.feet[t][s], &mut q, if t == 0 { 80 } else { 20 });
+        }
+        let poses = robot.model.fk(&base, &q);
+        let com = robot.model.com(&poses);
+        r.actual[t] = base.translation.vector.xy() - com.xy().coords;
+        r.coms.push(com);
+        let margin = signed_distance(&targets.polys[t], &com.xy());
+        st.leg_res[t] = ik::Residual {
+            pos_m: res[0].pos_m.max(res[1].pos_m),
+            rot_rad: res[0].rot_rad.max(res[1].rot_rad),
+        };
+        if st.leg_res[t].pos_m > 1e-3 || st.leg_res[t].rot_rad > 0.02 {
+            r.bad[t] = true;
+            r.reasons.reach += 1;
+        }
+        if margin < o.com_margin_m - 5e-4 {
+            r.bad[t] = true;
+            r.reasons.balance += 1;
+        }
+        let collisions = leg_collisions(setup, &poses, o.min_link_distance_m);
+        if collisions > 0 {
+            r.bad[t] = true;
+            r.reasons.leg_collision += collisions;
+        }
+        st.legs_q[t].copy_from_slice(&q);
+        st.bases[t] = base;
+    }
+    r
+}
+
+/// Capsule pairs closer than `min_distance` of a leg against the other leg or the
+/// torso/head (arms move out of the way later, so arm pairs are theirs to fix).
+fn leg_collisions(setup: &Setup, poses: &[Isometry3<f64>], min_distance: f64) -> usize {
+    let Some(c) = &setup.collider else { return 0 };
+    let at = c.at(poses);
+    let arm = |l: usize| setup.arm_links[0][l] || setup.arm_links[1][l];
+    let mut count = 0;
+    for &(i, j) in &c.pairs {
+        let (li, lj) = (c.caps[i].link, c.caps[j].link);
+        if (setup.leg_links[li] || setup.leg_links[lj])
+            && !arm(li)
+            && !arm(lj)
+            && at.distance_below(i, j, min_distance).is_some()
+        {
+            count += 1;
+        }
+    }
+    count
+}
+
+/// Marks frames (and the frame before) where a leg joint's speed or acceleration is over
+/// the headroom.
+fn check_leg_speeds(setup: &Setup, legs_q: &[Vec<f64>], r: &mut PassResult) {
+    let b = setup.bounds();
+    let leg_dofs: Vec<usize> = setup.legs()[0]
+        .dofs
+        .iter()
+        .chain(&setup.legs()[1].dofs)
+        .copied()
+        .collect();
+    for t in 0..legs_q.len() {
+        if ratio_at(legs_q, &leg_dofs, &b, t) > HEADROOM {
+            r.bad[t] = true;
+            r.bad[t.saturating_sub(1)] = true;
+            r.reasons.speed_accel += 1;
+        }
+    }
+}
+
+/// Lowers the requested lower-body amplitude around every bad frame and cancels the
+/// steps that cannot be made. Late passes go straight to the nominal pose and drop nearby
+/// steps, so the loop always ends feasible.
+fn reduce(
+    req_lower: &mut [f64],
+    swings: &mut Vec<Swing>,
+    alpha: &[f64],
+    bad: &[bool],
+    iter: usize,
+    cp: &ContactPlan,
+    win: usize,
+) {
+    let knobs = &cp.knobs;
+    let mut cancel = Vec::new();
+    for t in (0..bad.len()).filter(|&t| bad[t]) {
+        if alpha[t] < 0.05 {
+            if let Some(k) = swings
+                .iter()
+                .position(|s| t + knobs.lead >= s.start && t <= s.end + knobs.lag)
+            {
+                cancel.push(k);
+            }
+        }
+        let late = iter >= 6;
+        let to = if late { 0.0 } else { alpha[t] * 0.55 };
+        if late {
+            let reach = knobs.lead + win;
+            let mut hit = false;
+            for (k, s) in swings.iter().enumerate() {
+                if t + reach >= s.start && t <= s.end + reach {
+                    cancel.push(k);
+                    hit = true;
+                }
+            }
+            // Far from any step, the stance itself (where the last step put the foot)
+            // is the problem: undo that step.
+            if !hit {
+                if let Some(k) = swings.iter().rposition(|s| s.end < t) {
+                    cancel.push(k);
+                }
+            }
+        }
+        dip(
+            req_lower,
+            t,
+            if to < 0.05 { 0.0 } else { to },
+            if late { 2 * win } else { win },
+        );
+    }
+    cancel.sort();
+    cancel.dedup();
+    for k in cancel.into_iter().rev() {
+        swings.remove(k);
+    }
+}
+
+/// Support polygon of the planned stance feet.
+fn support_polygon(setup: &Setup, feet: &[FootPose; 2], stance: [bool; 2]) -> Vec<Point2<f64>> {
+    let mut pts = Vec::with_capacity(8);
+    for s in 0..2 {
+        if !stance[s] {
+            continue;
+        }
+        let sole = &setup.robot.chains.feet[s];
+        let r = Rotation2::new(feet[s].yaw);
+        for (a, b) in [(1.0, 1.0), (1.0, -1.0), (-1.0, -1.0), (-1.0, 1.0)] {
+            pts.push(feet[s].xy + r * Vector2::new(a * sole.half_length, b * sole.half_width));
+        }
+    }
+    convex_hull(&pts)
+}
+
+fn rz(a: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), a)
+}
+
+/// Robot base orientation: the human torso relative to the human's feet heading, scaled
+/// by `alpha`, tilt clamped, placed on the robot's feet heading.
+fn base_rotation(
+    torso: &UnitQuaternion<f64>,
+    psi_h: f64,
+    psi_r: f64,
+    alpha: f64,
+    has_yaw: bool,
+) -> UnitQuaternion<f64> {
+    let rel = rz(-psi_h) * torso;
+    let z = rel * Vector3::z();
+    let tilt = UnitQuaternion::rotation_between(&Vector3::z(), &z).unwrap_or_default();
+    let yaw_part = tilt.inverse() * rel;
+    let yaw = yaw_part.scaled_axis().z;
+    let mut sa = tilt.scaled_axis() * alpha;
+    let ang = sa.norm();
+    if ang > 0.2 {
+        sa *= 0.2 / ang;
+    }
+    let yaw = if has_yaw {
+        (yaw * alpha).clamp(-0.4, 0.4)
+    } else {
+        0.0
+    };
+    rz(psi_r) * UnitQuaternion::from_scaled_axis(sa) * rz(yaw)
+}
+
+fn smooth_vec2(v: &[Vector2<f64>], sigma: f64) -> Vec<Vector2<f64>> {
+    let x = plan::smooth(&v.iter().map(|p| p.x).collect::<Vec<_>>(), sigma);
+    let y = plan::smooth(&v.iter().map(|p| p.y).collect::<Vec<_>>(), sigma);
+    x.into_iter()
+        .zip(y)
+        .map(|(a, b)| Vector2::new(a, b))
+        .collect()
+}

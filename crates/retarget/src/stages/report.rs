@@ -1,0 +1,244 @@
+//! The trajectory and its report from the stage outputs: beat marks, attenuated spans and
+//! their causes, provenance notes, the check's figures of the finished trajectory, tracking
+//! error, the breakdown and PFC.
+
+use super::amplitude::Amplitude;
+use super::assemble::Assembled;
+use super::breakdown::breakdown;
+use super::collision_push::Pushed;
+use super::contact_plan::ContactPlan;
+use super::lower_body::LowerBody;
+use super::upper_body::UpperBody;
+use super::{Clip, NOTABLE};
+use crate::check::check;
+use crate::options::RetargetOptions;
+use crate::pfc::{pfc_human, pfc_robot};
+use crate::report::{AttenuatedSpan, AttenuationCauses, RetargetReport};
+use crate::robot::Robot;
+use crate::setup::Setup;
+use crate::tracking::tracking_error;
+use crate::trajectory::{Provenance, Trajectory};
+
+/// What the stages produced, for the report.
+pub(crate) struct StageOutputs<'a> {
+    pub upper: &'a UpperBody,
+    pub amplitude: &'a Amplitude,
+    pub contacts: &'a ContactPlan,
+    pub lower: &'a LowerBody,
+    pub assembled: &'a Assembled,
+    pub pushed: Pushed,
+}
+
+/// The trajectory and its report.
+pub(crate) fn finish(
+    setup: &Setup,
+    clip: &Clip,
+    o: &RetargetOptions,
+    st: StageOutputs,
+) -> (Trajectory, RetargetReport) {
+    let robot = setup.robot;
+    let (n, fps) = (clip.n, clip.fps);
+    let att = attenuation(clip, st.amplitude, &st.lower.alpha);
+    let mut trajectory = trajectory(robot, clip, o, st.lower, st.pushed.qs, &att.spans);
+    let figures = check(&trajectory, robot, o);
+    trajectory.com_margin_m = figures.com_margin_per_frame.clone();
+    let tracking = tracking_error(&trajectory, robot, &clip.h);
+    let (sum, cnt) = (0..n)
+        .filter(|&t| clip.ramp[t] >= 1.0)
+        .flat_map(|t| st.amplitude.upper_alpha.iter().map(move |(_, a)| a[t]))
+        .fold((0.0, 0usize), |(s, c), a| (s + a, c + 1));
+    let breakdown = crate::report::Breakdown {
+        upper_amplitude_mean: if cnt > 0 { sum / cnt as f64 } else { 1.0 },
+        ..breakdown(
+            robot,
+            setup,
+            &clip.h,
+            [
+                &st.upper.reach_q,
+                &st.upper.raw,
+                &st.amplitude.out,
+                &st.lower.legs_reach,
+                &st.lower.legs_q,
+            ],
+            [
+                &st.assembled.assembled,
+                &st.assembled.netted,
+                &trajectory.angles,
+            ],
+            att.causes,
+            &st.amplitude.dip_log,
+        )
+    };
+    let pfc_human = pfc_human(&clip.h, fps);
+    let pfc_robot = pfc_robot(&trajectory, robot, clip.leg_scale);
+    let report = RetargetReport {
+        robot: robot.name.clone(),
+        source: o.source.clone(),
+        frames: n,
+        fps,
+        duration_s: n as f64 / fps,
+        figures,
+        tracking_error_deg_mean: tracking.0,
+        tracking_error_deg_max: tracking.1,
+        attenuated_frames: att.frames,
+        attenuated_spans: att.spans,
+        steps_detected: st.contacts.detected_steps,
+        steps_kept: st.lower.swings.len(),
+        safety_net_frames: st.pushed.net_frames,
+        leg_ik_error_mm_max: (st.lower.leg_res.iter())
+            .map(|r| r.pos_m * 1000.0)
+            .fold(0.0, f64::max),
+        pfc_human,
+        pfc_robot,
+        lower_body_limits: st.lower.first_reasons,
+        lower_body_passes: st.lower.passes,
+        breakdown,
+    };
+    (trajectory, report)
+}
+
+/// Where and why amplitude was reduced.
+struct Attenuation {
+    spans: Vec<AttenuatedSpan>,
+    /// Frames with a reduction of at least [`NOTABLE`].
+    frames: usize,
+    causes: AttenuationCauses,
+}
+
+fn attenuation(clip: &Clip, amp: &Amplitude, alpha: &[f64]) -> Attenuation {
+    let (n, ramp) = (clip.n, &clip.ramp);
+    let upper_alpha = &amp.upper_alpha;
+    let dip_log = &amp.dip_log;
+    let mut spans = Vec::new();
+    for (name, a) in upper_alpha
+        .iter()
+        .chain(std::iter::once(&("lower body".to_string(), alpha.to_vec())))
+    {
+        spans.extend(spans_of(name, a, ramp, clip.fps));
+    }
+    // Reduction of the fast component by at least 2 % counts; less is noise.
+    let reduced_by = |t: usize| {
+        upper_alpha
+            .iter()
+            .map(|(_, a)| ramp[t] - a[t])
+            .fold(ramp[t] - alpha[t], f64::max)
+    };
+    let frames = (0..n).filter(|&t| reduced_by(t) >= NOTABLE).count();
+    let upper_reduced = |t: usize| upper_alpha.iter().any(|(_, a)| ramp[t] - a[t] >= NOTABLE);
+    let causes = AttenuationCauses {
+        speed: (0..n)
+            .filter(|&t| upper_reduced(t) && dip_log.speed[t])
+            .count(),
+        accel: (0..n)
+            .filter(|&t| upper_reduced(t) && dip_log.accel[t])
+            .count(),
+        torque: (0..n)
+            .filter(|&t| upper_reduced(t) && dip_log.torque[t])
+            .count(),
+        lower_body: (0..n).filter(|&t| ramp[t] - alpha[t] >= NOTABLE).count(),
+        negligible: (0..n)
+            .filter(|&t| (1e-3..NOTABLE).contains(&reduced_by(t)))
+            .count(),
+    };
+    Attenuation {
+        spans,
+        frames,
+        causes,
+    }
+}
+
+/// Spans where the amplitude is below the start/end fade (the fade itself is not counted).
+fn spans_of(part: &str, a: &[f64], ramp: &[f64], fps: f64) -> Vec<AttenuatedSpan> {
+    let mut out = Vec::new();
+    let mut t = 0;
+    while t < a.len() {
+        if ramp[t] - a[t] >= NOTABLE {
+            let s = t;
+            let mut lowest: f64 = 1.0;
+            while t < a.len() && ramp[t] - a[t] >= NOTABLE {
+                lowest = lowest.min(a[t]);
+                t += 1;
+            }
+            out.push(AttenuatedSpan {
+                part: part.to_string(),
+                start: s,
+                end: t - 1,
+                start_s: s as f64 / fps,
+                end_s: (t - 1) as f64 / fps,
+                min_amplitude: lowest,
+            });
+        } else {
+            t += 1;
+        }
+    }
+    out
+}
+
+/// The trajectory (COM margins still zero: the check fills them in).
+fn trajectory(
+    robot: &Robot,
+    clip: &Clip,
+    o: &RetargetOptions,
+    lower: &LowerBody,
+    qs: Vec<Vec<f64>>,
+    spans: &[AttenuatedSpan],
+) -> Trajectory {
+    let (n, fps) = (clip.n, clip.fps);
+    let bases = &lower.bases;
+    Trajectory {
+        joint_names: robot.joint_names(),
+        fps,
+        angles: qs,
+        base_position: bases.iter().map(|b| b.translation.vector.into()).collect(),
+        base_orientation: bases
+            .iter()
+            .map(|b| {
+                let q = b.rotation.quaternion();
+                [q.w, q.i, q.j, q.k]
+            })
+            .collect(),
+        stance: lower.plan.stance.clone(),
+        com_margin_m: vec![0.0; n],
+        beats: beat_frames(o, n, fps),
+        provenance: Provenance {
+            source: o.source.clone(),
+            robot: robot.name.clone(),
+            generator: format!("dancebot-retarget {}", env!("CARGO_PKG_VERSION")),
+            notes: notes(robot, o, clip.leg_scale, spans),
+        },
+    }
+}
+
+/// The beat times as frame indices inside the clip, sorted, without repeats.
+fn beat_frames(o: &RetargetOptions, n: usize, fps: f64) -> Vec<usize> {
+    let mut v: Vec<usize> = o
+        .beats_s
+        .iter()
+        .map(|&s| (s * fps).round() as usize)
+        .filter(|&f| f < n)
+        .collect();
+    v.sort();
+    v.dedup();
+    v
+}
+
+/// The provenance notes: the options used, then the attenuated spans.
+fn notes(
+    robot: &Robot,
+    o: &RetargetOptions,
+    leg_scale: f64,
+    spans: &[AttenuatedSpan],
+) -> Vec<String> {
+    let fps = o.fps;
+    let mut notes = vec![format!(
+        "fps {fps}, limit margin {} rad, speed {}x no-load at {} V, accel {}x table, COM margin {} m, ZMP margin {} m, self-collision {} ({} m), leg scale {leg_scale:.3}",
+        o.limit_margin_rad, o.speed_fraction, robot.supply_voltage_v, o.accel_fraction, o.com_margin_m, o.zmp_margin_m, o.self_collision, o.min_link_distance_m
+    )];
+    for s in spans {
+        notes.push(format!(
+            "{}: frames {}..={} ({:.2}-{:.2} s) amplitude down to {:.2}",
+            s.part, s.start, s.end, s.start_s, s.end_s, s.min_amplitude
+        ));
+    }
+    notes
+}

@@ -1,0 +1,248 @@
+//! Upper body: arm IK of the human's arm directions, warm-started forwards and backwards
+//! through the clip (per frame the better pass where switching makes no jump), the head
+//! orientation, and the arms pushed clear of the body.
+
+use super::collision_push::push_arms_clear;
+use super::Clip;
+use crate::human::HFrame;
+use crate::ik::{self, Goal, Limits};
+use crate::setup::Setup;
+use nalgebra::{Isometry3, Point3};
+
+/// The upper body's joint angles per frame (legs at the nominal stance).
+pub(crate) struct UpperBody {
+    /// The IK before the collision push: the reachable target the report compares with.
+    pub reach_q: Vec<Vec<f64>>,
+    /// After the collision push.
+    pub raw: Vec<Vec<f64>>,
+}
+
+/// One IK pass through the clip: per frame, the angles and the two arms' residuals (m).
+type Pass = Vec<(Vec<f64>, [f64; 2])>;
+
+pub(crate) fn solve(setup: &Setup, clip: &Clip) -> UpperBody {
+    let n = clip.n;
+    // Arms: warm-started IK forwards through the clip and again backwards, then per arm
+    // the cheaper of the two at every frame, switching only where both agree (a greedy
+    // warm start stays on whatever branch the past left it on; the backward pass comes
+    // from the other side).
+    let passes: [Pass; 2] = [arm_pass(setup, &clip.h, false), arm_pass(setup, &clip.h, true)];
+    let mut reach_q = vec![setup.stance.q_nominal.clone(); n];
+    for s in 0..2 {
+        let pick = pick_passes(&passes, s, &setup.arms[s].dofs);
+        for t in 0..n {
+            for &d in &setup.arms[s].dofs {
+                reach_q[t][d] = passes[pick[t]][t].0[d];
+            }
+        }
+    }
+    let mut raw = vec![setup.stance.q_nominal.clone(); n];
+    head_and_push(setup, &clip.h, &mut reach_q, &mut raw);
+    UpperBody { reach_q, raw }
+}
+
+fn limits<'a>(setup: &'a Setup) -> Limits<'a> {
+    Limits {
+        lo: &setup.stance.lo,
+        hi: &setup.stance.hi,
+        active_set: true,
+    }
+}
+
+/// Elbow and hand targets of arm `s` from the human's arm directions.
+fn arm_goal(setup: &Setup, h: &HFrame, s: usize) -> Goal {
+    let e = setup.shoulder0[s] + h.arm[s][0] * setup.upper_len[s];
+    let w = e + h.arm[s][1] * setup.fore_len[s];
+    Goal::Points {
+        a: (setup.elbow_at[s], e),
+        b: (setup.hand_at[s], w),
+    }
+}
+
+/// Both arms' IK through the clip, forwards or backwards, each frame warm-started from the
+/// one before it.
+fn arm_pass(setup: &Setup, h: &[HFrame], backwards: bool) -> Pass {
+    let n = h.len();
+    let model = &setup.robot.model;
+    let lim = limits(setup);
+    let mut q = setup.stance.q_nominal.clone();
+    let order: Vec<usize> = if backwards {
+        (0..n).rev().collect()
+    } else {
+        (0..n).collect()
+    };
+    let mut rows = vec![(Vec::new(), [0.0; 2]); n];
+    for (i, &t) in order.iter().enumerate() {
+        let mut r = [0.0; 2];
+        for s in 0..2 {
+            let iters = if i == 0 { 60 } else { 12 };
+            let goal = arm_goal(setup, &h[t], s);
+            r[s] = solve_arm(setup, s, &goal, &mut q, &lim, iters, i == 0).pos_m;
+            // Once more with the hand target taken from where the elbow actually got to
+            // (its direction from there as the human's forearm): an upper arm the
+            // robot cannot point exactly then does not also bend the forearm off its
+            // direction, which is what the tracking is judged on. (Measured: arms'
+            // reachable error on the op3 demo 23.4 -> 20.9 deg.)
+            let el = ik::frame_at(model, &setup.arms[s], &q, setup.elbow_at[s]) * Point3::origin();
+            if let Goal::Points { a, .. } = goal {
+                let goal = Goal::Points {
+                    a,
+                    b: (setup.hand_at[s], el + h[t].arm[s][1] * setup.fore_len[s]),
+                };
+                r[s] = ik::solve(model, &setup.arms[s], &goal, &mut q, &lim, 8).pos_m;
+            }
+        }
+        rows[t] = (q.clone(), r);
+    }
+    rows
+}
+
+/// Per frame: the picked arm angles, the head's orientation IK (into `reach_q`), then the
+/// arms pushed clear of the body (into `raw`).
+fn head_and_push(setup: &Setup, h: &[HFrame], reach_q: &mut [Vec<f64>], raw: &mut [Vec<f64>]) {
+    let lim = limits(setup);
+    let mut q = setup.stance.q_nominal.clone();
+    for t in 0..h.len() {
+        for s in 0..2 {
+            for &d in &setup.arms[s].dofs {
+                q[d] = reach_q[t][d];
+            }
+        }
+        if let Some((p, at)) = &setup.head {
+            let goal = Goal::Orientation {
+                at: *at,
+                rot: h[t].head_in_torso * setup.head_rot0,
+            };
+            ik::solve(
+                &setup.robot.model,
+                p,
+                &goal,
+                &mut q,
+                &lim,
+                if t == 0 { 60 } else { 10 },
+            );
+        }
+        reach_q[t].copy_from_slice(&q);
+        push_arms_clear(setup, &Isometry3::identity(), &mut q, 0.006);
+        raw[t].copy_from_slice(&q);
+    }
+}
+
+/// For arm `s`, which of the two IK passes (0 forwards, 1 backwards) each frame takes:
+/// the least total residual, changing pass only at frames where the two agree within
+/// 0.05 rad on every joint of the arm (so the choice never makes a jump).
+fn pick_passes(passes: &[Pass; 2], s: usize, dofs: &[usize]) -> Vec<usize> {
+    let n = passes[0].len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let close = |t: usize| {
+        dofs.iter()
+            .all(|&d| (passes[0][t].0[d] - passes[1][t].0[d]).abs() < 0.05)
+    };
+    // cost[k]: least residual sum of frames 0..=t ending in pass k; from[t][k]: pass at t-1.
+    let mut cost = [passes[0][0].1[s], passes[1][0].1[s]];
+    let mut from = vec![[0usize, 1usize]; n];
+    for t in 1..n {
+        let mut next = [0.0; 2];
+        for k in 0..2 {
+            let (stay, other) = (cost[k], cost[1 - k]);
+            // Switching at t-1 → t needs the passes to agree at t-1.
+            if close(t - 1) && other < stay {
+                next[k] = other;
+                from[t][k] = 1 - k;
+            } else {
+                next[k] = stay;
+                from[t][k] = k;
+            }
+            next[k] += passes[k][t].1[s];
+        }
+        cost = next;
+    }
+    let mut pick = vec![0; n];
+    pick[n - 1] = if cost[1] < cost[0] { 1 } else { 0 };
+    for t in (1..n).rev() {
+        pick[t - 1] = from[t][pick[t]];
+    }
+    pick
+}
+
+/// Arm IK warm-started from the previous frame. On the first frame (no previous frame to
+/// follow) a few seeds spread over the joint box are tried as well where the warm start ends
+/// more than 1 cm off, and a clearly better one is kept: a start against the joint limits
+/// otherwise stays stuck in that local minimum for the whole clip. Later frames never
+/// switch branch (measured: switches mid-clip are jumps the servo cannot follow, and the
+/// tracking lost while the safety net catches up outweighs what the better branch gains).
+fn solve_arm(
+    setup: &Setup,
+    s: usize,
+    goal: &Goal,
+    q: &mut [f64],
+    lim: &Limits,
+    iters: usize,
+    first: bool,
+) -> ik::Residual {
+    let m = &setup.robot.model;
+    let chain = &setup.arms[s];
+    let mut best = ik::solve(m, chain, goal, q, lim, iters);
+    if !first || best.pos_m <= 0.01 {
+        return best;
+    }
+    let dofs = &chain.dofs;
+    let k = dofs.len().min(4);
+    let mut trial = q.to_vec();
+    let mut found: Option<Vec<f64>> = None;
+    for code in 0..(1usize << k) {
+        for (i, &d) in dofs.iter().enumerate() {
+            let f = if i < k && code & (1 << i) != 0 {
+                0.75
+            } else {
+                0.25
+            };
+            trial[d] = setup.stance.lo[d] + f * (setup.stance.hi[d] - setup.stance.lo[d]);
+        }
+        let r = ik::solve(m, chain, goal, &mut trial, lim, 24);
+        if r.pos_m < 0.7 * best.pos_m && best.pos_m - r.pos_m > 0.003 {
+            best = r;
+            found = Some(dofs.iter().map(|&d| trial[d]).collect());
+        }
+    }
+    if let Some(v) = found {
+        for (i, &d) in dofs.iter().enumerate() {
+            q[d] = v[i];
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pick_passes;
+
+    type Pass = Vec<(Vec<f64>, [f64; 2])>;
+
+    fn pass(q: &[f64], res: &[f64]) -> Pass {
+        q.iter()
+            .zip(res)
+            .map(|(&q, &r)| (vec![q], [r, 0.0]))
+            .collect()
+    }
+
+    #[test]
+    fn passes_switch_only_where_they_agree() {
+        // Forwards is stuck (residual 1) until frame 6; backwards is good (0) but far from
+        // forwards except at frame 3. The pick may only change pass at frame 3 → 4.
+        let fw = pass(&[0.0; 8], &[0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0]);
+        let bw = pass(
+            &[1.0, 1.0, 1.0, 0.01, 1.0, 1.0, 1.0, 1.0],
+            &[1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+        );
+        let pick = pick_passes(&[fw.clone(), bw.clone()], 0, &[0]);
+        assert_eq!(pick, vec![0, 0, 0, 0, 1, 1, 1, 1]);
+        // Nowhere close: no switch at all, the cheaper whole pass wins.
+        let bw_far = pass(&[1.0; 8], &[0.6; 8]);
+        let pick = pick_passes(&[fw, bw_far], 0, &[0]);
+        assert!(pick.iter().all(|&k| k == pick[0]), "{pick:?}");
+        assert_eq!(pick[0], 0, "forwards costs 4, backwards 4.8");
+    }
+}
