@@ -86,7 +86,7 @@ fn demo_dance_passes_builtin_check_on_both_robots() {
         assert_eq!(r["passed"], true, "{robot}");
         assert_eq!(r["generator"]["name"], "choreo");
         assert_eq!(r["check"]["backend"], "builtin");
-        assert_eq!(r["retarget"]["limit_violations"], 0);
+        assert_eq!(r["retarget"]["joint_limit_violations"], 0);
         assert_eq!(r["retarget"]["speed_violations"], 0);
         // The demo song is 8 bars at 120 BPM: the beat tracker must find its grid.
         let bpm = r["tempo_bpm"].as_f64().unwrap();
@@ -445,7 +445,7 @@ fn dance_with_an_official_checkpoint_runs_gcdance() {
         .as_str()
         .unwrap()
         .contains("gcdance_small_official.pt"));
-    assert_eq!(r["retarget"]["limit_violations"], 0);
+    assert_eq!(r["retarget"]["joint_limit_violations"], 0);
     assert_eq!(r["retarget"]["speed_violations"], 0);
     // Long-form generation: 4-s windows overlapping by 2 s cover the whole song, and the
     // dance ends with it (8 bars at 120 BPM and a 1-s tail: 17 s at 30 fps; the windows

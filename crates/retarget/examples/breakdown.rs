@@ -51,13 +51,13 @@ fn main() {
             b.attenuated_by.lower_body,
             b.attenuated_by.negligible,
             b.upper_amplitude_mean,
-            rep.max_torque_fraction,
-            rep.torque_frames,
+            rep.figures.torque_fraction_max,
+            rep.figures.torque_frames,
             rep.safety_net_frames,
-            rep.self_collision_frames,
-            rep.limit_violations,
-            rep.speed_violations,
-            rep.accel_violations,
+            rep.figures.self_collision_frames,
+            rep.figures.joint_limit_violations,
+            rep.figures.speed_violations,
+            rep.figures.accel_violations,
         );
         for s in &b.stages {
             println!(

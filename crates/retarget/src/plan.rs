@@ -161,6 +161,33 @@ fn wrap(a: f64) -> f64 {
 }
 
 pub(crate) fn build(h: &[HFrame], swings: &[Swing], k: &StepKnobs) -> Plan {
+    let (stance, feet) = place_feet(h, swings, k);
+    let (support, sway_weight, human_raw) = support_targets(h, swings, k, &feet);
+    let human_support = smooth_points(&human_raw, k.smooth_sigma_frames);
+    let heading = feet
+        .iter()
+        .map(|f| {
+            let v = Vector2::new(
+                f[0].yaw.cos() + f[1].yaw.cos(),
+                f[0].yaw.sin() + f[1].yaw.sin(),
+            );
+            v.y.atan2(v.x)
+        })
+        .collect();
+    Plan {
+        stance,
+        feet,
+        support,
+        heading,
+        human_support,
+        sway_weight,
+    }
+}
+
+/// Per frame, which feet are planted and where both feet are: planted feet stay put, each
+/// swing moves its foot on a minimum-jerk path (with a lift) to where the human put it
+/// relative to the other foot, scaled to the robot and by the amplitude.
+fn place_feet(h: &[HFrame], swings: &[Swing], k: &StepKnobs) -> (Vec<[bool; 2]>, Vec<[FootPose; 2]>) {
     let n = h.len();
     let mut stance = vec![[true, true]; n];
     let mut feet = vec![k.nominal; n];
@@ -234,6 +261,18 @@ pub(crate) fn build(h: &[HFrame], swings: &[Swing], k: &StepKnobs) -> Plan {
         }
         cur[a] = p1;
     }
+    (stance, feet)
+}
+
+/// The support centre the COM follows and the sway weight per frame, with the human's
+/// support centre (unsmoothed) for the sway signal.
+fn support_targets(
+    h: &[HFrame],
+    swings: &[Swing],
+    k: &StepKnobs,
+    feet: &[[FootPose; 2]],
+) -> (Vec<Point2<f64>>, Vec<f64>, Vec<Point2<f64>>) {
+    let n = h.len();
     // Support targets: the stance foot during a swing, the middle of both feet away from
     // steps, and minimum-jerk transitions over the `lead` frames before a lift and the `lag`
     // frames after touch-down. (A smoothed step would be steepest right at its ends; the
@@ -301,25 +340,7 @@ pub(crate) fn build(h: &[HFrame], swings: &[Swing], k: &StepKnobs) -> Plan {
             sway_weight.push(from.1 + (to.1 - from.1) * m);
         }
     }
-    let human_support = smooth_points(&human_raw, k.smooth_sigma_frames);
-    let heading = feet
-        .iter()
-        .map(|f| {
-            let v = Vector2::new(
-                f[0].yaw.cos() + f[1].yaw.cos(),
-                f[0].yaw.sin() + f[1].yaw.sin(),
-            );
-            v.y.atan2(v.x)
-        })
-        .collect();
-    Plan {
-        stance,
-        feet,
-        support,
-        heading,
-        human_support,
-        sway_weight,
-    }
+    (support, sway_weight, human_raw)
 }
 
 pub(crate) fn smooth_points(p: &[Point2<f64>], sigma: f64) -> Vec<Point2<f64>> {

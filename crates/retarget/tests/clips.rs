@@ -47,31 +47,31 @@ fn every_real_clip_on_both_robots_is_safe() {
             let out = retarget(&view, &r, &o).unwrap();
             let rep = &out.report;
             eprintln!(
-                "{robot} {}: frames {} lim {} spd {} acc {} spd_ratio {:.2} slip {:.2} mm pen {:.2} mm flat {:.2} mm com_min {:.4} zmp_min {:.4} coll {} (min {:.4} {:?}) track {:.1}/{:.1} att {} steps {}/{} net {} ik {:.2} mm pfc {:.3}/{:.3} why {:?} passes {}",
+                "{robot} {}: frames {} lim {} spd {} acc {} spd_ratio {:.2} slip {:.2} mm pen {:.2} mm flat {:.2} mm com_min {:.1} mm zmp_min {:.1} mm coll {} (min {:.1} mm {:?}) track {:.1}/{:.1} att {} steps {}/{} net {} ik {:.2} mm pfc {:.3}/{:.3} why {:?} passes {}",
                 clip.file_name().unwrap().to_string_lossy(),
-                rep.frames, rep.limit_violations, rep.speed_violations, rep.accel_violations, rep.max_speed_ratio,
-                rep.foot_slip_mm_max, rep.ground_penetration_mm_max, rep.stance_height_mm_max, rep.com_margin_min_m, rep.zmp_margin_min_m,
-                rep.self_collision_frames, rep.min_link_distance_m, rep.closest_links, rep.tracking_error_deg_mean, rep.tracking_error_deg_max,
+                rep.frames, rep.figures.joint_limit_violations, rep.figures.speed_violations, rep.figures.accel_violations, rep.figures.speed_fraction_max,
+                rep.figures.foot_slip_mm_max, rep.figures.penetration_mm_max, rep.figures.stance_height_mm_max, rep.figures.com_margin_mm_min, rep.figures.zmp_margin_mm_min,
+                rep.figures.self_collision_frames, rep.figures.link_distance_mm_min, rep.figures.closest_links, rep.tracking_error_deg_mean, rep.tracking_error_deg_max,
                 rep.attenuated_frames, rep.steps_kept, rep.steps_detected, rep.safety_net_frames, rep.leg_ik_error_mm_max,
                 rep.pfc_human, rep.pfc_robot, rep.lower_body_limits, rep.lower_body_passes
             );
             let what = format!("{robot} {}", clip.file_name().unwrap().to_string_lossy());
             let checks = [
-                (rep.limit_violations == 0, "limit violations"),
-                (rep.speed_violations == 0, "speed violations"),
-                (rep.accel_violations == 0, "accel violations"),
-                (rep.foot_slip_mm_max <= 5.0, "slip > 5 mm"),
-                (rep.ground_penetration_mm_max <= 1.0, "penetration > 1 mm"),
-                (rep.com_margin_min_m >= 0.0, "COM outside support"),
-                (rep.zmp_margin_min_m >= 0.0, "ZMP outside support"),
+                (rep.figures.joint_limit_violations == 0, "limit violations"),
+                (rep.figures.speed_violations == 0, "speed violations"),
+                (rep.figures.accel_violations == 0, "accel violations"),
+                (rep.figures.foot_slip_mm_max <= 5.0, "slip > 5 mm"),
+                (rep.figures.penetration_mm_max <= 1.0, "penetration > 1 mm"),
+                (rep.figures.com_margin_mm_min >= 0.0, "COM outside support"),
+                (rep.figures.zmp_margin_mm_min >= 0.0, "ZMP outside support"),
                 (
                     out.trajectory.com_margin_m.iter().all(|&m| m >= 0.0),
                     "COM margin < 0 on a frame",
                 ),
                 // Every link pair keeps the 1 cm minimum distance on every frame.
-                (rep.self_collision_frames == 0, "self-collision frames"),
+                (rep.figures.self_collision_frames == 0, "self-collision frames"),
                 (
-                    rep.min_link_distance_m >= 0.0099,
+                    rep.figures.link_distance_mm_min >= 9.9,
                     "links closer than the 1 cm minimum",
                 ),
                 (
@@ -98,7 +98,7 @@ fn every_real_clip_on_both_robots_is_safe() {
                 // The torque budget holds except where the safety net has to act (measured
                 // ≤ 46 of 1875 frames).
                 (
-                    rep.torque_frames * 20 <= rep.frames,
+                    rep.figures.torque_frames * 20 <= rep.frames,
                     "torque budget broken on > 5 % of frames",
                 ),
                 (b.stages.len() == 5, "breakdown stages missing"),

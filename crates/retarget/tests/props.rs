@@ -69,7 +69,7 @@ fn run(d: &Dance, robot: usize) -> Result<(), TestCaseError> {
     };
     let out = retarget(&clip(d), r, &o).map_err(|e| TestCaseError::fail(e.to_string()))?;
     let f = check(&out.trajectory, r, &o);
-    prop_assert_eq!(f.limit_violations, 0);
+    prop_assert_eq!(f.joint_limit_violations, 0);
     prop_assert_eq!(f.speed_violations, 0);
     prop_assert_eq!(f.accel_violations, 0);
     prop_assert!(out

@@ -4,11 +4,11 @@ use crate::synth::{clip, Dance};
 use dancebot_retarget::{check, retarget, RetargetOptions, Robot};
 
 fn assert_safe(rep: &dancebot_retarget::RetargetReport, what: &str) {
-    assert_eq!(rep.limit_violations, 0, "{what}");
-    assert_eq!(rep.speed_violations, 0, "{what}");
-    assert_eq!(rep.accel_violations, 0, "{what}");
+    assert_eq!(rep.figures.joint_limit_violations, 0, "{what}");
+    assert_eq!(rep.figures.speed_violations, 0, "{what}");
+    assert_eq!(rep.figures.accel_violations, 0, "{what}");
     assert!(
-        rep.max_speed_ratio <= 1.0 + 1e-6 && rep.max_accel_ratio <= 1.0 + 1e-6,
+        rep.figures.speed_fraction_max <= 1.0 + 1e-6 && rep.figures.accel_fraction_max <= 1.0 + 1e-6,
         "{what}"
     );
 }
@@ -26,16 +26,16 @@ fn calm_dance_is_tracked_without_violations_on_both_robots() {
         let out = retarget(&clip(&d), &r, &RetargetOptions::default()).unwrap();
         let rep = &out.report;
         assert_safe(rep, name);
-        assert!(rep.foot_slip_mm_max <= 5.0, "{name}: {rep:?}");
-        assert!(rep.com_margin_min_m >= 0.0, "{name}: {rep:?}");
-        assert_eq!(rep.self_collision_frames, 0, "{name}: {rep:?}");
-        assert!(rep.ground_penetration_mm_max <= 1.0, "{name}: {rep:?}");
+        assert!(rep.figures.foot_slip_mm_max <= 5.0, "{name}: {rep:?}");
+        assert!(rep.figures.com_margin_mm_min >= 0.0, "{name}: {rep:?}");
+        assert_eq!(rep.figures.self_collision_frames, 0, "{name}: {rep:?}");
+        assert!(rep.figures.penetration_mm_max <= 1.0, "{name}: {rep:?}");
         assert_eq!(rep.frames, 201);
         assert_eq!(out.trajectory.frames(), 201);
         assert_eq!(out.trajectory.joint_names, r.joint_names());
         // The report is the check of the trajectory itself.
         let f = check(&out.trajectory, &r, &RetargetOptions::default());
-        assert_eq!(f.foot_slip_mm_max, rep.foot_slip_mm_max);
+        assert_eq!(f.foot_slip_mm_max, rep.figures.foot_slip_mm_max);
     }
 }
 
@@ -90,9 +90,9 @@ fn steps_keep_planted_feet_fixed_and_balance_over_the_stance_foot() {
             out.trajectory.stance.iter().any(|s| !s[0] || !s[1]),
             "{name}: the robot never lifts a foot"
         );
-        assert!(rep.foot_slip_mm_max <= 5.0, "{name}: {rep:?}");
-        assert!(rep.com_margin_min_m >= 0.0, "{name}: {rep:?}");
-        assert!(rep.ground_penetration_mm_max <= 1.0, "{name}: {rep:?}");
+        assert!(rep.figures.foot_slip_mm_max <= 5.0, "{name}: {rep:?}");
+        assert!(rep.figures.com_margin_mm_min >= 0.0, "{name}: {rep:?}");
+        assert!(rep.figures.penetration_mm_max <= 1.0, "{name}: {rep:?}");
     }
 }
 
@@ -110,7 +110,7 @@ fn by_default_the_feet_stay_planted_through_the_humans_steps() {
     assert!(out.report.steps_detected >= 2, "{:?}", out.report);
     assert_eq!(out.report.steps_kept, 0);
     assert!(out.trajectory.stance.iter().all(|s| s[0] && s[1]));
-    assert!(out.report.foot_slip_mm_max <= 5.0);
+    assert!(out.report.figures.foot_slip_mm_max <= 5.0);
 }
 
 #[test]

@@ -238,14 +238,14 @@ fn a_16_dof_robot_with_other_conventions_retargets_unchanged() {
     let out = retarget(&clip(&d), &r, &RetargetOptions::default()).unwrap();
     let rep = &out.report;
     assert_eq!(
-        rep.limit_violations + rep.speed_violations + rep.accel_violations,
+        rep.figures.joint_limit_violations + rep.figures.speed_violations + rep.figures.accel_violations,
         0,
         "{rep:?}"
     );
     assert!(
-        rep.foot_slip_mm_max <= 5.0
-            && rep.com_margin_min_m >= 0.0
-            && rep.ground_penetration_mm_max <= 1.0,
+        rep.figures.foot_slip_mm_max <= 5.0
+            && rep.figures.com_margin_mm_min >= 0.0
+            && rep.figures.penetration_mm_max <= 1.0,
         "{rep:?}"
     );
     // It really moves: the knees bend with the squat and the arms follow the waves.

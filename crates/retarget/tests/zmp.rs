@@ -79,27 +79,27 @@ fn demo_like_dances_keep_the_zmp_inside_on_both_robots() {
             let out = retarget(&clip(d), &r, &o).unwrap();
             let rep = &out.report;
             eprintln!(
-                "{robot} dance {k}: zmp_min {:.4} m com_min {:.4} m steps {}/{} why {:?}",
-                rep.zmp_margin_min_m,
-                rep.com_margin_min_m,
+                "{robot} dance {k}: zmp_min {:.1} mm com_min {:.1} mm steps {}/{} why {:?}",
+                rep.figures.zmp_margin_mm_min,
+                rep.figures.com_margin_mm_min,
                 rep.steps_kept,
                 rep.steps_detected,
                 rep.lower_body_limits
             );
             assert!(
-                rep.zmp_margin_min_m >= 0.0,
+                rep.figures.zmp_margin_mm_min >= 0.0,
                 "{robot} dance {k}: ZMP {:.1} mm outside",
-                -rep.zmp_margin_min_m * 1000.0
+                -rep.figures.zmp_margin_mm_min
             );
             // The report's figure is the independent check of the written trajectory.
             let fig = check(&out.trajectory, &r, &o);
-            assert_eq!(fig.zmp_margin_min_m, rep.zmp_margin_min_m);
+            assert_eq!(fig.zmp_margin_mm_min, rep.figures.zmp_margin_mm_min);
             assert!(fig.zmp_margin_per_frame.iter().all(|&m| m >= 0.0));
             assert_eq!(
-                rep.limit_violations + rep.speed_violations + rep.accel_violations,
+                rep.figures.joint_limit_violations + rep.figures.speed_violations + rep.figures.accel_violations,
                 0
             );
-            assert!(rep.foot_slip_mm_max <= 5.0 && rep.com_margin_min_m >= 0.0);
+            assert!(rep.figures.foot_slip_mm_max <= 5.0 && rep.figures.com_margin_mm_min >= 0.0);
         }
     }
 }

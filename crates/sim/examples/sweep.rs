@@ -62,7 +62,7 @@ fn main() {
             println!(
                 "{name:36} {r:5} | retarget track {:5.1}/{:5.1} att {:4}/{:4} steps {:2}/{:2} zmp {:5.1} mm selfF {:2} | builtin {} | mujoco {} fell {:5} slip {:5.1} self {} tilt {:4.1} track {:.2}/{:.2}",
                 rep.tracking_error_deg_mean, rep.tracking_error_deg_max, rep.attenuated_frames, rep.frames,
-                rep.steps_kept, rep.steps_detected, rep.zmp_margin_min_m * 1000.0, rep.self_collision_frames,
+                rep.steps_kept, rep.steps_detected, rep.figures.zmp_margin_mm_min, rep.figures.self_collision_frames,
                 if b.passed { "ok  " } else { "FAIL" },
                 if m.passed { "ok  " } else { "FAIL" },
                 m.fell_at_s.map(|t| format!("{t:.2}")).unwrap_or("-".into()),

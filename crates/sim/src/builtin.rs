@@ -249,10 +249,10 @@ pub fn check_builtin(
     r.joint_limit_violations = Some(violations);
     r.joint_limit_excess_deg_max = Some(excess_max);
     r.speed_fraction_max = Some(speed_max);
-    r.accel_fraction_max = Some(fig.max_accel_ratio);
+    r.accel_fraction_max = Some(fig.accel_fraction_max);
     // No support at all comes back as -1 m, which the threshold catches.
-    r.com_margin_mm_min = Some(fig.com_margin_min_m * 1000.0);
-    r.penetration_mm_max = Some(fig.ground_penetration_mm_max);
+    r.com_margin_mm_min = Some(fig.com_margin_mm_min);
+    r.penetration_mm_max = Some(fig.penetration_mm_max);
     r.zmp_margin_mm_min = Some(zmp_min.max(-1.0) * 1000.0);
     r.gravity_torque_fraction_max = Some(torque_max);
     let labels = ["limit", "speed", "gravity torque"];

@@ -195,11 +195,11 @@ pub fn run_job(job: &Job, dir: &Path, progress: &ProgressBar) -> Result<DanceSum
     let mut failures = report.failures.clone();
     let r = &out.report;
     for (count, what) in [
-        (r.limit_violations, "joint-limit violations"),
-        (r.speed_violations, "servo-speed violations"),
-        (r.accel_violations, "servo-acceleration violations"),
+        (r.figures.joint_limit_violations, "joint-limit violations"),
+        (r.figures.speed_violations, "servo-speed violations"),
+        (r.figures.accel_violations, "servo-acceleration violations"),
         (
-            r.self_collision_frames,
+            r.figures.self_collision_frames,
             "frames with links closer than the self-collision margin",
         ),
     ] {
@@ -404,7 +404,7 @@ fn print_summary(s: &DanceSummary, out: &Path) {
     );
     println!(
         "retarget:   limits {} / speed {} / accel {} violations, max speed {:.0} % of the allowed, slip {:.2} mm, COM margin {:.1} mm, self-collision frames {}, tracking {:.1}° mean / {:.1}° max, attenuated frames {}",
-        r.limit_violations, r.speed_violations, r.accel_violations, r.max_speed_ratio * 100.0, r.foot_slip_mm_max, r.com_margin_min_m * 1e3, r.self_collision_frames, r.tracking_error_deg_mean, r.tracking_error_deg_max, r.attenuated_frames
+        r.figures.joint_limit_violations, r.figures.speed_violations, r.figures.accel_violations, r.figures.speed_fraction_max * 100.0, r.figures.foot_slip_mm_max, r.figures.com_margin_mm_min, r.figures.self_collision_frames, r.tracking_error_deg_mean, r.tracking_error_deg_max, r.attenuated_frames
     );
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
     println!(

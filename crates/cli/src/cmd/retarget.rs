@@ -71,28 +71,28 @@ pub fn run(a: RetargetArgs, json: bool) -> anyhow::Result<ExitCode> {
         );
         println!(
             "  limits/speed/accel violations  {} / {} / {}",
-            r.limit_violations, r.speed_violations, r.accel_violations
+            r.figures.joint_limit_violations, r.figures.speed_violations, r.figures.accel_violations
         );
         println!(
             "  max speed / accel ratio        {:.2} / {:.2} (of the allowed)",
-            r.max_speed_ratio, r.max_accel_ratio
+            r.figures.speed_fraction_max, r.figures.accel_fraction_max
         );
         println!(
             "  foot slip max                  {:.2} mm",
-            r.foot_slip_mm_max
+            r.figures.foot_slip_mm_max
         );
         println!(
             "  ground penetration max         {:.2} mm",
-            r.ground_penetration_mm_max
+            r.figures.penetration_mm_max
         );
         println!(
             "  COM margin min                 {:.1} mm",
-            r.com_margin_min_m * 1000.0
+            r.figures.com_margin_mm_min
         );
         println!(
             "  self-collision frames          {} (closest {:.1} mm)",
-            r.self_collision_frames,
-            r.min_link_distance_m * 1000.0
+            r.figures.self_collision_frames,
+            r.figures.link_distance_mm_min
         );
         println!(
             "  tracking error mean / max      {:.1}° / {:.1}°",
@@ -122,7 +122,7 @@ pub fn run(a: RetargetArgs, json: bool) -> anyhow::Result<ExitCode> {
             );
         }
     }
-    let safe = r.limit_violations == 0 && r.speed_violations == 0 && r.accel_violations == 0;
+    let safe = r.figures.joint_limit_violations == 0 && r.figures.speed_violations == 0 && r.figures.accel_violations == 0;
     Ok(if safe {
         ExitCode::SUCCESS
     } else {

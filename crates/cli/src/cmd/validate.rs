@@ -151,10 +151,10 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                         generator: s.generator.name.to_string(),
                         passed: s.passed,
                         fell: s.check.fell,
-                        slip_mm_max: s.check.foot_slip_mm_max.max(s.retarget.foot_slip_mm_max),
-                        violations: s.retarget.limit_violations
-                            + s.retarget.speed_violations
-                            + s.retarget.accel_violations,
+                        slip_mm_max: s.check.foot_slip_mm_max.max(s.retarget.figures.foot_slip_mm_max),
+                        violations: s.retarget.figures.joint_limit_violations
+                            + s.retarget.figures.speed_violations
+                            + s.retarget.figures.accel_violations,
                         tracking_deg_mean: s.retarget.tracking_error_deg_mean,
                         tracking_deg_max: s.retarget.tracking_error_deg_max,
                         seconds: s.seconds,
