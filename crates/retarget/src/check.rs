@@ -28,10 +28,18 @@ pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures
         foot_slip_mm_max: poses.slip_mm,
         penetration_mm_max: poses.penetration_mm.max(0.0),
         stance_height_mm_max: poses.flat_mm,
-        com_margin_mm_min: poses.com_margins.iter().cloned().fold(f64::INFINITY, f64::min)
+        com_margin_mm_min: poses
+            .com_margins
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min)
             * 1000.0,
         com_margin_per_frame: poses.com_margins,
-        zmp_margin_mm_min: poses.zmp_margins.iter().cloned().fold(f64::INFINITY, f64::min)
+        zmp_margin_mm_min: poses
+            .zmp_margins
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min)
             * 1000.0,
         zmp_margin_per_frame: poses.zmp_margins,
         self_collision_frames: poses.collision_frames,

@@ -187,7 +187,11 @@ pub(crate) fn build(h: &[HFrame], swings: &[Swing], k: &StepKnobs) -> Plan {
 /// Per frame, which feet are planted and where both feet are: planted feet stay put, each
 /// swing moves its foot on a minimum-jerk path (with a lift) to where the human put it
 /// relative to the other foot, scaled to the robot and by the amplitude.
-fn place_feet(h: &[HFrame], swings: &[Swing], k: &StepKnobs) -> (Vec<[bool; 2]>, Vec<[FootPose; 2]>) {
+fn place_feet(
+    h: &[HFrame],
+    swings: &[Swing],
+    k: &StepKnobs,
+) -> (Vec<[bool; 2]>, Vec<[FootPose; 2]>) {
     let n = h.len();
     let mut stance = vec![[true, true]; n];
     let mut feet = vec![k.nominal; n];

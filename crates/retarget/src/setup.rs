@@ -99,8 +99,7 @@ impl<'r> Setup<'r> {
             torque_budget: o.torque_budget,
             dt: 1.0 / o.fps,
             hip0: [c.legs[0].hip0, c.legs[1].hip0],
-            ankle_in_foot: [0, 1]
-                .map(|s| poses0[c.legs[s].end_link].inverse() * c.legs[s].end0),
+            ankle_in_foot: [0, 1].map(|s| poses0[c.legs[s].end_link].inverse() * c.legs[s].end0),
             reach: [0, 1].map(|s| 0.97 * (c.legs[s].end0 - c.legs[s].hip0).norm()),
             has_yaw,
             shoulder0: [c.arms[0].root0, c.arms[1].root0],

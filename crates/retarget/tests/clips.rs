@@ -69,7 +69,10 @@ fn every_real_clip_on_both_robots_is_safe() {
                     "COM margin < 0 on a frame",
                 ),
                 // Every link pair keeps the 1 cm minimum distance on every frame.
-                (rep.figures.self_collision_frames == 0, "self-collision frames"),
+                (
+                    rep.figures.self_collision_frames == 0,
+                    "self-collision frames",
+                ),
                 (
                     rep.figures.link_distance_mm_min >= 9.9,
                     "links closer than the 1 cm minimum",

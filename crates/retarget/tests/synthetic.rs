@@ -8,7 +8,8 @@ fn assert_safe(rep: &dancebot_retarget::RetargetReport, what: &str) {
     assert_eq!(rep.figures.speed_violations, 0, "{what}");
     assert_eq!(rep.figures.accel_violations, 0, "{what}");
     assert!(
-        rep.figures.speed_fraction_max <= 1.0 + 1e-6 && rep.figures.accel_fraction_max <= 1.0 + 1e-6,
+        rep.figures.speed_fraction_max <= 1.0 + 1e-6
+            && rep.figures.accel_fraction_max <= 1.0 + 1e-6,
         "{what}"
     );
 }

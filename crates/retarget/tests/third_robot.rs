@@ -238,7 +238,9 @@ fn a_16_dof_robot_with_other_conventions_retargets_unchanged() {
     let out = retarget(&clip(&d), &r, &RetargetOptions::default()).unwrap();
     let rep = &out.report;
     assert_eq!(
-        rep.figures.joint_limit_violations + rep.figures.speed_violations + rep.figures.accel_violations,
+        rep.figures.joint_limit_violations
+            + rep.figures.speed_violations
+            + rep.figures.accel_violations,
         0,
         "{rep:?}"
     );

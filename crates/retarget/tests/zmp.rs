@@ -96,7 +96,9 @@ fn demo_like_dances_keep_the_zmp_inside_on_both_robots() {
             assert_eq!(fig.zmp_margin_mm_min, rep.figures.zmp_margin_mm_min);
             assert!(fig.zmp_margin_per_frame.iter().all(|&m| m >= 0.0));
             assert_eq!(
-                rep.figures.joint_limit_violations + rep.figures.speed_violations + rep.figures.accel_violations,
+                rep.figures.joint_limit_violations
+                    + rep.figures.speed_violations
+                    + rep.figures.accel_violations,
                 0
             );
             assert!(rep.figures.foot_slip_mm_max <= 5.0 && rep.figures.com_margin_mm_min >= 0.0);

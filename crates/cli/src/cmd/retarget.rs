@@ -71,7 +71,9 @@ pub fn run(a: RetargetArgs, json: bool) -> anyhow::Result<ExitCode> {
         );
         println!(
             "  limits/speed/accel violations  {} / {} / {}",
-            r.figures.joint_limit_violations, r.figures.speed_violations, r.figures.accel_violations
+            r.figures.joint_limit_violations,
+            r.figures.speed_violations,
+            r.figures.accel_violations
         );
         println!(
             "  max speed / accel ratio        {:.2} / {:.2} (of the allowed)",
@@ -91,8 +93,7 @@ pub fn run(a: RetargetArgs, json: bool) -> anyhow::Result<ExitCode> {
         );
         println!(
             "  self-collision frames          {} (closest {:.1} mm)",
-            r.figures.self_collision_frames,
-            r.figures.link_distance_mm_min
+            r.figures.self_collision_frames, r.figures.link_distance_mm_min
         );
         println!(
             "  tracking error mean / max      {:.1}° / {:.1}°",
@@ -122,7 +123,9 @@ pub fn run(a: RetargetArgs, json: bool) -> anyhow::Result<ExitCode> {
             );
         }
     }
-    let safe = r.figures.joint_limit_violations == 0 && r.figures.speed_violations == 0 && r.figures.accel_violations == 0;
+    let safe = r.figures.joint_limit_violations == 0
+        && r.figures.speed_violations == 0
+        && r.figures.accel_violations == 0;
     Ok(if safe {
         ExitCode::SUCCESS
     } else {

@@ -151,7 +151,10 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                         generator: s.generator.name.to_string(),
                         passed: s.passed,
                         fell: s.check.fell,
-                        slip_mm_max: s.check.foot_slip_mm_max.max(s.retarget.figures.foot_slip_mm_max),
+                        slip_mm_max: s
+                            .check
+                            .foot_slip_mm_max
+                            .max(s.retarget.figures.foot_slip_mm_max),
                         violations: s.retarget.figures.joint_limit_violations
                             + s.retarget.figures.speed_violations
                             + s.retarget.figures.accel_violations,

@@ -93,7 +93,10 @@ pub(crate) fn solve(
         let mut r = solve_pass(setup, o, &p, &targets, out, &mut st);
         // Dynamic balance: the COM's acceleration moves the zero-moment point; where it
         // leaves the (planned) support polygon the amplitude comes down there.
-        for (t, z) in zmp_margins(&r.coms, &targets.polys, clip.fps).iter().enumerate() {
+        for (t, z) in zmp_margins(&r.coms, &targets.polys, clip.fps)
+            .iter()
+            .enumerate()
+        {
             if *z < o.zmp_margin_m {
                 r.bad[t] = true;
                 r.reasons.zmp += 1;
@@ -179,7 +182,8 @@ fn base_targets(
         let a = alpha[t];
         let rot = rots[t];
         let drop = (clip.hm.stand_pelvis_height - cp.pelvis_h[t]).max(0.0) * clip.leg_scale;
-        let mut z = (setup.stance.z_nominal - a * drop).max(setup.stance.z_straight - 0.35 * leg_len);
+        let mut z =
+            (setup.stance.z_nominal - a * drop).max(setup.stance.z_straight - 0.35 * leg_len);
         let xy = targets[t].coords + offsets[t];
         // Keep both legs within reach: cap the base height over each foot's ankle.
         for s in 0..2 {
@@ -214,7 +218,11 @@ fn com_targets(
     cp: &ContactPlan,
     p: &Plan,
     alpha: &[f64],
-) -> (Vec<UnitQuaternion<f64>>, Vec<Vec<Point2<f64>>>, Vec<Point2<f64>>) {
+) -> (
+    Vec<UnitQuaternion<f64>>,
+    Vec<Vec<Point2<f64>>>,
+    Vec<Point2<f64>>,
+) {
     let (h, n, fps) = (&clip.h, clip.n, clip.fps);
     let mut rots = Vec::with_capacity(n);
     let mut polys = Vec::with_capacity(n);
@@ -307,7 +315,13 @@ fn solve_pass(
         );
         let mut res = [ik::Residual::default(); 2];
         for s in 0..2 {
-            res[s] = setup.solve_leg(s, &base, &p.feet[t][s], &mut q, if t == 0 { 80 } else { 20 });
+            res[s] = setup.solve_leg(
+                s,
+                &base,
+                &p.feet[t][s],
+                &mut q,
+                if t == 0 { 80 } else { 20 },
+            );
         }
         let poses = robot.model.fk(&base, &q);
         let com = robot.model.com(&poses);

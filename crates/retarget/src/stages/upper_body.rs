@@ -26,7 +26,10 @@ pub(crate) fn solve(setup: &Setup, clip: &Clip) -> UpperBody {
     // the cheaper of the two at every frame, switching only where both agree (a greedy
     // warm start stays on whatever branch the past left it on; the backward pass comes
     // from the other side).
-    let passes: [Pass; 2] = [arm_pass(setup, &clip.h, false), arm_pass(setup, &clip.h, true)];
+    let passes: [Pass; 2] = [
+        arm_pass(setup, &clip.h, false),
+        arm_pass(setup, &clip.h, true),
+    ];
     let mut reach_q = vec![setup.stance.q_nominal.clone(); n];
     for s in 0..2 {
         let pick = pick_passes(&passes, s, &setup.arms[s].dofs);
