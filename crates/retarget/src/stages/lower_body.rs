@@ -48,6 +48,13 @@ struct BaseTargets {
     zs: Vec<f64>,
 }
 
+/// Per frame: base rotation, support polygon, COM target.
+struct ComTargets {
+    rots: Vec<UnitQuaternion<f64>>,
+    polys: Vec<Vec<Point2<f64>>>,
+    targets: Vec<Point2<f64>>,
+}
+
 /// What one pass found.
 struct PassResult {
     bad: Vec<bool>,
@@ -173,7 +180,11 @@ fn base_targets(
     alpha: &[f64],
     offsets: &[Vector2<f64>],
 ) -> BaseTargets {
-    let (rots, polys, targets) = com_targets(setup, clip, o, cp, p, alpha);
+    let ComTargets {
+        rots,
+        polys,
+        targets,
+    } = com_targets(setup, clip, o, cp, p, alpha);
     let n = clip.n;
     let leg_len = setup.robot.proportions.leg_length_m;
     let mut xys = Vec::with_capacity(n);
@@ -218,11 +229,7 @@ fn com_targets(
     cp: &ContactPlan,
     p: &Plan,
     alpha: &[f64],
-) -> (
-    Vec<UnitQuaternion<f64>>,
-    Vec<Vec<Point2<f64>>>,
-    Vec<Point2<f64>>,
-) {
+) -> ComTargets {
     let (h, n, fps) = (&clip.h, clip.n, clip.fps);
     let mut rots = Vec::with_capacity(n);
     let mut polys = Vec::with_capacity(n);
@@ -275,7 +282,11 @@ fn com_targets(
             o.com_margin_m + 0.003,
         );
     }
-    (rots, polys, targets)
+    ComTargets {
+        rots,
+        polys,
+        targets,
+    }
 }
 
 /// Solves the legs for every frame of one pass (into `st`) and marks the frames that are
