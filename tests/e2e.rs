@@ -115,7 +115,10 @@ fn demo_dance_passes_builtin_check_on_both_robots() {
 }
 
 /// (robot, [trajectory.json, report.json]) fingerprints of the popping demo.
-const DEMO_FINGERPRINTS: [(&str, [u64; 2]); 2] = [("op3", [0, 0]), ("sts18", [0, 0])];
+const DEMO_FINGERPRINTS: [(&str, [u64; 2]); 2] = [
+    ("op3", [0xd4f0551725f4731e, 0x41866821245ea6d8]),
+    ("sts18", [0x92d6236ec1dcb2ee, 0x7ff28e57bf30e7a6]),
+];
 
 #[test]
 fn real_song_dances_and_plays_over_the_emulator() {

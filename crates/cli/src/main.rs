@@ -1,5 +1,6 @@
-//! `dancebot`: the one binary. Thin: argument parsing and printing; the work is in the
-//! crates. Exit codes: 0 ok, 1 error (bad arguments included), 2 a check failed.
+//! dancebot-cli: the dancebot binary, thin: argument parsing and printing; the work is in the crates.
+//!
+//! Exit codes: 0 ok, 1 error (bad arguments included), 2 a check failed.
 
 mod cmd;
 mod pipeline;

@@ -21,9 +21,6 @@
 //! assert_eq!(knee.ticks_to_rad(knee.rad_to_ticks(0.5)), 2.0 * std::f64::consts::PI * 326.0 / 4096.0);
 //! ```
 
-// Index loops over parallel per-frame / per-joint arrays read clearer than zipped iterators.
-#![allow(clippy::needless_range_loop)]
-
 // Layers, each module using only those above it:
 // error, geometry, servo, model, parts, proportions, robot: the robot model;
 // trajectory, human, plan, filter, ik: data and numerics;

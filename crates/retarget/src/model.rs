@@ -181,50 +181,7 @@ impl Model {
                     "defined twice",
                 ));
             }
-            let field = format!("link {}: inertial", l.name);
-            let mass = l.inertial.mass.value;
-            let has_geometry = !l.visual.is_empty() || !l.collision.is_empty();
-            if !mass.is_finite() || mass < 0.0 || (has_geometry && mass <= 0.0) {
-                return Err(RetargetError::field(
-                    path,
-                    field,
-                    format!("missing or non-positive mass ({mass}); every link with geometry needs an <inertial>"),
-                ));
-            }
-            let it = &l.inertial.inertia;
-            let inertia = Matrix3::new(
-                it.ixx, it.ixy, it.ixz, it.ixy, it.iyy, it.iyz, it.ixz, it.iyz, it.izz,
-            );
-            if mass > 0.0 {
-                check_inertia(&inertia)
-                    .map_err(|p| RetargetError::field(path, format!("{field}: inertia"), p))?;
-            }
-            let com = pose_iso(&l.inertial.origin) * Point3::origin();
-            let mut capsules = Vec::new();
-            for c in &l.collision {
-                capsules.extend(capsules_of(&c.geometry, &pose_iso(&c.origin)));
-            }
-            let shapes = |v: &mut dyn Iterator<Item = (&urdf_rs::Pose, &urdf_rs::Geometry)>| {
-                v.map(|(o, g)| Shape {
-                    origin: Origin::of(o),
-                    geometry: Geometry::of(g),
-                })
-                .collect::<Vec<_>>()
-            };
-            links.push(Link {
-                name: l.name.clone(),
-                parent_joint: None,
-                mass_kg: mass,
-                com_in_link: com,
-                inertial: Inertial {
-                    origin: Origin::of(&l.inertial.origin),
-                    mass_kg: mass,
-                    inertia,
-                },
-                visuals: shapes(&mut l.visual.iter().map(|v| (&v.origin, &v.geometry))),
-                collisions: shapes(&mut l.collision.iter().map(|c| (&c.origin, &c.geometry))),
-                capsules,
-            });
+            links.push(link_of(l, path)?);
         }
         let mut joints = Vec::with_capacity(urdf.joints.len());
         let mut unmapped = Vec::new();
@@ -240,38 +197,11 @@ impl Model {
                 ));
             }
             links[child].parent_joint = Some(joints.len());
-            let (kind, axis, dof) = match j.joint_type {
-                ref t @ (urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous) => {
-                    let a = Vector3::from(j.axis.xyz.0);
-                    if a.norm() <= 1e-9 || a.iter().any(|v| !v.is_finite()) {
-                        return Err(RetargetError::field(
-                            path,
-                            format!("{field}: axis"),
-                            "zero or invalid axis",
-                        ));
-                    }
-                    let d = dof_of(&j.name);
-                    if d.is_none() {
-                        unmapped.push(j.name.clone());
-                    }
-                    let kind = if matches!(t, urdf_rs::JointType::Revolute) {
-                        JointKind::Revolute
-                    } else {
-                        JointKind::Continuous
-                    };
-                    (kind, Some(Unit::new_normalize(a)), d)
-                }
-                urdf_rs::JointType::Fixed => (JointKind::Fixed, None, None),
-                ref other => {
-                    return Err(RetargetError::field(
-                        path,
-                        field,
-                        format!(
-                            "joint type {other:?} is not supported (revolute, continuous, fixed)"
-                        ),
-                    ))
-                }
-            };
+            let (kind, axis) = kind_of(j, path, &field)?;
+            let dof = axis.and_then(|_| dof_of(&j.name));
+            if axis.is_some() && dof.is_none() {
+                unmapped.push(j.name.clone());
+            }
             joints.push(Joint {
                 name: j.name.clone(),
                 kind,
@@ -500,5 +430,85 @@ fn capsules_of(g: &urdf_rs::Geometry, link_from_shape: &Isometry3<f64>) -> Vec<C
             }
         }
         urdf_rs::Geometry::Mesh { .. } => Vec::new(),
+    }
+}
+
+/// One URDF link with its mass properties checked, its shapes and its capsules.
+fn link_of(l: &urdf_rs::Link, path: &Path) -> Result<Link, RetargetError> {
+    let field = format!("link {}: inertial", l.name);
+    let mass = l.inertial.mass.value;
+    let has_geometry = !l.visual.is_empty() || !l.collision.is_empty();
+    if !mass.is_finite() || mass < 0.0 || (has_geometry && mass <= 0.0) {
+        return Err(RetargetError::field(
+            path,
+            field,
+            format!("missing or non-positive mass ({mass}); every link with geometry needs an <inertial>"),
+        ));
+    }
+    let it = &l.inertial.inertia;
+    let inertia = Matrix3::new(
+        it.ixx, it.ixy, it.ixz, it.ixy, it.iyy, it.iyz, it.ixz, it.iyz, it.izz,
+    );
+    if mass > 0.0 {
+        check_inertia(&inertia)
+            .map_err(|p| RetargetError::field(path, format!("{field}: inertia"), p))?;
+    }
+    let com = pose_iso(&l.inertial.origin) * Point3::origin();
+    let mut capsules = Vec::new();
+    for c in &l.collision {
+        capsules.extend(capsules_of(&c.geometry, &pose_iso(&c.origin)));
+    }
+    let shapes = |v: &mut dyn Iterator<Item = (&urdf_rs::Pose, &urdf_rs::Geometry)>| {
+        v.map(|(o, g)| Shape {
+            origin: Origin::of(o),
+            geometry: Geometry::of(g),
+        })
+        .collect::<Vec<_>>()
+    };
+    Ok(Link {
+        name: l.name.clone(),
+        parent_joint: None,
+        mass_kg: mass,
+        com_in_link: com,
+        inertial: Inertial {
+            origin: Origin::of(&l.inertial.origin),
+            mass_kg: mass,
+            inertia,
+        },
+        visuals: shapes(&mut l.visual.iter().map(|v| (&v.origin, &v.geometry))),
+        collisions: shapes(&mut l.collision.iter().map(|c| (&c.origin, &c.geometry))),
+        capsules,
+    })
+}
+
+/// A URDF joint's kind and, for a movable one, its unit axis.
+fn kind_of(
+    j: &urdf_rs::Joint,
+    path: &Path,
+    field: &str,
+) -> Result<(JointKind, Option<Unit<Vector3<f64>>>), RetargetError> {
+    match j.joint_type {
+        ref t @ (urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous) => {
+            let a = Vector3::from(j.axis.xyz.0);
+            if a.norm() <= 1e-9 || a.iter().any(|v| !v.is_finite()) {
+                return Err(RetargetError::field(
+                    path,
+                    format!("{field}: axis"),
+                    "zero or invalid axis",
+                ));
+            }
+            let kind = if matches!(t, urdf_rs::JointType::Revolute) {
+                JointKind::Revolute
+            } else {
+                JointKind::Continuous
+            };
+            Ok((kind, Some(Unit::new_normalize(a))))
+        }
+        urdf_rs::JointType::Fixed => Ok((JointKind::Fixed, None)),
+        ref other => Err(RetargetError::field(
+            path,
+            field,
+            format!("joint type {other:?} is not supported (revolute, continuous, fixed)"),
+        )),
     }
 }

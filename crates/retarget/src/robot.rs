@@ -182,17 +182,7 @@ impl Robot {
         })?;
         let perr =
             |field: String, problem: String| RetargetError::field(profile_path, field, problem);
-        let bus = match p.bus.as_str() {
-            "dynamixel2" => BusKind::Dynamixel2,
-            "feetech-sts" => BusKind::FeetechSts,
-            "feetech-scs" => BusKind::FeetechScs,
-            other => {
-                return Err(perr(
-                    "bus".into(),
-                    format!("unknown bus {other:?} (dynamixel2, feetech-sts, feetech-scs)"),
-                ))
-            }
-        };
+        let bus = bus_of(&p, &perr)?;
         if p.baud == 0 {
             return Err(perr("baud".into(), "must be positive".into()));
         }
@@ -205,109 +195,8 @@ impl Robot {
         if p.joints.is_empty() {
             return Err(perr("joints".into(), "no joints".into()));
         }
-        let mut joints = Vec::with_capacity(p.joints.len());
-        for (i, j) in p.joints.iter().enumerate() {
-            let f = |k: &str| format!("joints[{i}] ({}).{k}", j.name);
-            if p.joints[..i].iter().any(|o| o.name == j.name) {
-                return Err(perr(f("name"), "joint listed twice".into()));
-            }
-            if let Some(o) = p.joints[..i].iter().find(|o| o.id == j.id) {
-                return Err(perr(
-                    f("id"),
-                    format!("servo id {} already used by {}", j.id, o.name),
-                ));
-            }
-            let Some(servo) = ServoModel::find(&j.servo) else {
-                return Err(perr(
-                    f("servo"),
-                    format!(
-                        "unknown servo model {:?} (known: {})",
-                        j.servo,
-                        ServoModel::known_names()
-                    ),
-                ));
-            };
-            if servo.bus != bus {
-                return Err(perr(
-                    f("servo"),
-                    format!(
-                        "{} speaks {}, but the bus is {}",
-                        servo.name,
-                        servo.bus.as_str(),
-                        bus.as_str()
-                    ),
-                ));
-            }
-            let (lo, hi) = (servo.voltage_range_v.0, servo.voltage_range_v.1);
-            if p.supply_voltage < lo || p.supply_voltage > hi {
-                return Err(perr(
-                    "supply_voltage".into(),
-                    format!(
-                        "{} V is outside {}'s range {lo}–{hi} V (joint {})",
-                        p.supply_voltage, servo.name, j.name
-                    ),
-                ));
-            }
-            if j.direction != 1 && j.direction != -1 {
-                return Err(perr(
-                    f("direction"),
-                    format!("{} must be +1 or -1", j.direction),
-                ));
-            }
-            let [l, u] = j.limits;
-            if !(l.is_finite() && u.is_finite()) || l >= u {
-                return Err(perr(
-                    f("limits"),
-                    format!("[{l}, {u}] is not an increasing range (lower < upper, radians)"),
-                ));
-            }
-            let spec = JointSpec {
-                name: j.name.clone(),
-                motor_id: j.id,
-                servo,
-                direction: j.direction,
-                zero_offset_ticks: j.zero_offset,
-                limits_rad: (l, u),
-            };
-            let (t0, t1) = (spec.rad_to_ticks(l), spec.rad_to_ticks(u));
-            let (pmin, pmax) = servo.position_range;
-            if t0.min(t1) < pmin || t0.max(t1) > pmax {
-                return Err(perr(
-                    f("limits"),
-                    format!(
-                        "limits map to ticks {}..{}, outside {}'s range {pmin}..{pmax}",
-                        t0.min(t1),
-                        t0.max(t1),
-                        servo.name
-                    ),
-                ));
-            }
-            joints.push(spec);
-        }
-        let mut rest_pose = vec![0.0; joints.len()];
-        for (name, v) in &p.rest_pose {
-            let Some(i) = joints.iter().position(|j| &j.name == name) else {
-                return Err(perr(format!("rest_pose.{name}"), "unknown joint".into()));
-            };
-            let (l, u) = joints[i].limits_rad;
-            if !(v.is_finite() && *v >= l && *v <= u) {
-                return Err(perr(
-                    format!("rest_pose.{name}"),
-                    format!("{v} is outside the soft limits [{l}, {u}]"),
-                ));
-            }
-            rest_pose[i] = *v;
-        }
-        for (i, j) in joints.iter().enumerate() {
-            let (l, u) = j.limits_rad;
-            if !p.rest_pose.contains_key(&j.name) && (0.0 < l || 0.0 > u) {
-                return Err(perr(
-                    format!("rest_pose.{}", j.name),
-                    "missing, and 0 is outside the soft limits".into(),
-                ));
-            }
-            let _ = i;
-        }
+        let joints = joint_specs(&p, bus, &perr)?;
+        let rest_pose = rest_pose_of(&p, &joints, &perr)?;
         if let SafeStop::RampToRest { ramp_s } = p.safe_stop {
             if !(ramp_s.is_finite() && ramp_s > 0.0) {
                 return Err(perr(
@@ -503,4 +392,144 @@ impl Robot {
     ) -> [Point3<f64>; 4] {
         self.chains.feet[side].corners(poses_world_from_link)
     }
+}
+
+/// Builds a profile field error: (field, problem).
+type FieldErr<'a> = dyn Fn(String, String) -> RetargetError + 'a;
+
+/// The profile's bus protocol.
+fn bus_of(p: &ProfileToml, perr: &FieldErr) -> Result<BusKind, RetargetError> {
+    let bus = match p.bus.as_str() {
+        "dynamixel2" => BusKind::Dynamixel2,
+        "feetech-sts" => BusKind::FeetechSts,
+        "feetech-scs" => BusKind::FeetechScs,
+        other => {
+            return Err(perr(
+                "bus".into(),
+                format!("unknown bus {other:?} (dynamixel2, feetech-sts, feetech-scs)"),
+            ))
+        }
+    };
+    Ok(bus)
+}
+
+/// The profile's joints, each checked against its servo and the supply.
+fn joint_specs(
+    p: &ProfileToml,
+    bus: BusKind,
+    perr: &FieldErr,
+) -> Result<Vec<JointSpec>, RetargetError> {
+    let mut joints = Vec::with_capacity(p.joints.len());
+    for (i, j) in p.joints.iter().enumerate() {
+        let f = |k: &str| format!("joints[{i}] ({}).{k}", j.name);
+        if p.joints[..i].iter().any(|o| o.name == j.name) {
+            return Err(perr(f("name"), "joint listed twice".into()));
+        }
+        if let Some(o) = p.joints[..i].iter().find(|o| o.id == j.id) {
+            return Err(perr(
+                f("id"),
+                format!("servo id {} already used by {}", j.id, o.name),
+            ));
+        }
+        let Some(servo) = ServoModel::find(&j.servo) else {
+            return Err(perr(
+                f("servo"),
+                format!(
+                    "unknown servo model {:?} (known: {})",
+                    j.servo,
+                    ServoModel::known_names()
+                ),
+            ));
+        };
+        if servo.bus != bus {
+            return Err(perr(
+                f("servo"),
+                format!(
+                    "{} speaks {}, but the bus is {}",
+                    servo.name,
+                    servo.bus.as_str(),
+                    bus.as_str()
+                ),
+            ));
+        }
+        let (lo, hi) = (servo.voltage_range_v.0, servo.voltage_range_v.1);
+        if p.supply_voltage < lo || p.supply_voltage > hi {
+            return Err(perr(
+                "supply_voltage".into(),
+                format!(
+                    "{} V is outside {}'s range {lo}–{hi} V (joint {})",
+                    p.supply_voltage, servo.name, j.name
+                ),
+            ));
+        }
+        if j.direction != 1 && j.direction != -1 {
+            return Err(perr(
+                f("direction"),
+                format!("{} must be +1 or -1", j.direction),
+            ));
+        }
+        let [l, u] = j.limits;
+        if !(l.is_finite() && u.is_finite()) || l >= u {
+            return Err(perr(
+                f("limits"),
+                format!("[{l}, {u}] is not an increasing range (lower < upper, radians)"),
+            ));
+        }
+        let spec = JointSpec {
+            name: j.name.clone(),
+            motor_id: j.id,
+            servo,
+            direction: j.direction,
+            zero_offset_ticks: j.zero_offset,
+            limits_rad: (l, u),
+        };
+        let (t0, t1) = (spec.rad_to_ticks(l), spec.rad_to_ticks(u));
+        let (pmin, pmax) = servo.position_range;
+        if t0.min(t1) < pmin || t0.max(t1) > pmax {
+            return Err(perr(
+                f("limits"),
+                format!(
+                    "limits map to ticks {}..{}, outside {}'s range {pmin}..{pmax}",
+                    t0.min(t1),
+                    t0.max(t1),
+                    servo.name
+                ),
+            ));
+        }
+        joints.push(spec);
+    }
+    Ok(joints)
+}
+
+/// The rest pose in profile order: listed joints inside their limits, unlisted ones at 0.
+fn rest_pose_of(
+    p: &ProfileToml,
+    joints: &[JointSpec],
+    perr: &FieldErr,
+) -> Result<Vec<f64>, RetargetError> {
+    let mut rest_pose = vec![0.0; joints.len()];
+    for (name, v) in &p.rest_pose {
+        let Some(i) = joints.iter().position(|j| &j.name == name) else {
+            return Err(perr(format!("rest_pose.{name}"), "unknown joint".into()));
+        };
+        let (l, u) = joints[i].limits_rad;
+        if !(v.is_finite() && *v >= l && *v <= u) {
+            return Err(perr(
+                format!("rest_pose.{name}"),
+                format!("{v} is outside the soft limits [{l}, {u}]"),
+            ));
+        }
+        rest_pose[i] = *v;
+    }
+    for (i, j) in joints.iter().enumerate() {
+        let (l, u) = j.limits_rad;
+        if !p.rest_pose.contains_key(&j.name) && (0.0 < l || 0.0 > u) {
+            return Err(perr(
+                format!("rest_pose.{}", j.name),
+                "missing, and 0 is outside the soft limits".into(),
+            ));
+        }
+        let _ = i;
+    }
+    Ok(rest_pose)
 }

@@ -1,4 +1,4 @@
-//! dancebot-sim: checks a `Trajectory` before any servo moves.
+//! dancebot-sim: checks a Trajectory before any servo moves.
 //!
 //! Owns the built-in kinematic/quasi-static check ([`check_builtin`]), the MuJoCo physics
 //! check ([`check_mujoco`]; libmujoco loaded at run time, see [`mujoco`]), the shared

@@ -7,7 +7,7 @@
 
 use std::fmt::Write as _;
 
-use dancebot_retarget::model::{Geometry, JointKind, Model, Origin};
+use dancebot_retarget::model::{Geometry, JointKind, Link, Model, Origin};
 use dancebot_retarget::{Robot, ServoModel};
 use nalgebra::{Isometry3, Point3, UnitQuaternion};
 
@@ -162,183 +162,6 @@ pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimErr
     let mut sole_sites: [[String; 5]; 2] = Default::default();
     let free_joint = format!("{root}_free");
 
-    fn write_link(
-        ctx: &mut Ctx,
-        link_name: &str,
-        depth: usize,
-        body_attrs: &str,
-        joint_xml: &str,
-    ) -> Result<(), SimError> {
-        let ind = "  ".repeat(depth + 2);
-        let _ = writeln!(
-            ctx.out,
-            r#"{ind}<body name="{}" {body_attrs}>"#,
-            esc(link_name)
-        );
-        if !joint_xml.is_empty() {
-            let _ = writeln!(ctx.out, "{ind}  {joint_xml}");
-        }
-        let li = ctx.model.link(link_name).ok_or_else(|| SimError::Model {
-            what: ctx.what.clone(),
-            problem: format!("link {link_name:?} is not defined"),
-        })?;
-        let link = &ctx.model.links[li];
-        let m = link.inertial.mass_kg;
-        if m > 0.0 {
-            // MJCF takes fullinertia only without an orientation: rotate the tensor into
-            // the body frame (R I Rᵀ).
-            let o = &link.inertial.origin;
-            let r = o.rotation().to_rotation_matrix();
-            let b = r.matrix() * link.inertial.inertia * r.matrix().transpose();
-            let _ = writeln!(
-                ctx.out,
-                r#"{ind}  <inertial pos="{}" mass="{}" fullinertia="{} {} {} {} {} {}"/>"#,
-                v3(o.xyz),
-                f(m),
-                f(b[(0, 0)]),
-                f(b[(1, 1)]),
-                f(b[(2, 2)]),
-                f(b[(0, 1)]),
-                f(b[(0, 2)]),
-                f(b[(1, 2)])
-            );
-        }
-        let side = (ctx.foot_side)(link_name);
-        if let Some(s) = side {
-            // The sole box replaces the foot's own collision shapes so floor contact happens
-            // exactly on the profile's sole rectangle.
-            let c = ctx.robot.sole_corners(&Isometry3::identity(), s);
-            let center =
-                Point3::from((c[0].coords + c[1].coords + c[2].coords + c[3].coords) / 4.0);
-            let ex = (c[0] - c[3]).normalize();
-            let ey = (c[0] - c[1]).normalize();
-            let mut ez = ex.cross(&ey).normalize();
-            // The box grows from the sole towards the foot link, never below the sole.
-            if ez.dot(&(Point3::origin() - center)) < 0.0 {
-                ez = -ez;
-            }
-            let ey = ez.cross(&ex);
-            let (hl, hw) = ((c[0] - c[3]).norm() / 2.0, (c[0] - c[1]).norm() / 2.0);
-            let h = ctx.opts.sole_thickness_m / 2.0;
-            let box_c = center + ez * h;
-            let name = format!("{link_name}_sole");
-            let _ = writeln!(
-                ctx.out,
-                r#"{ind}  <geom name="{}" type="box" size="{} {} {}" pos="{}" xyaxes="{} {}" class="sole"/>"#,
-                esc(&name),
-                f(hl),
-                f(hw),
-                f(h),
-                v3([box_c.x, box_c.y, box_c.z]),
-                v3([ex.x, ex.y, ex.z]),
-                v3([ey.x, ey.y, ey.z])
-            );
-            ctx.geoms.push((name, link_name.to_string()));
-            let mut names: [String; 5] = Default::default();
-            let pts = [center, c[0], c[1], c[2], c[3]];
-            for (k, p) in pts.iter().enumerate() {
-                let n = if k == 0 {
-                    format!("{link_name}_sole_c")
-                } else {
-                    format!("{link_name}_sole_{}", k - 1)
-                };
-                let _ = writeln!(
-                    ctx.out,
-                    r#"{ind}  <site name="{}" pos="{}" size="0.003"/>"#,
-                    esc(&n),
-                    v3([p.x, p.y, p.z])
-                );
-                names[k] = n;
-            }
-            ctx.sole_sites[s] = names;
-        } else {
-            for (k, col) in link.collisions.iter().enumerate() {
-                let shape = match &col.geometry {
-                    Geometry::Box { size } => {
-                        format!(
-                            r#"type="box" size="{} {} {}""#,
-                            f(size[0] / 2.0),
-                            f(size[1] / 2.0),
-                            f(size[2] / 2.0)
-                        )
-                    }
-                    Geometry::Cylinder { radius, length } => {
-                        format!(
-                            r#"type="cylinder" size="{} {}""#,
-                            f(*radius),
-                            f(length / 2.0)
-                        )
-                    }
-                    Geometry::Capsule { radius, length } => {
-                        format!(
-                            r#"type="capsule" size="{} {}""#,
-                            f(*radius),
-                            f(length / 2.0)
-                        )
-                    }
-                    Geometry::Sphere { radius } => {
-                        format!(r#"type="sphere" size="{}""#, f(*radius))
-                    }
-                    // Meshes would need the files; the shipped robots use primitives.
-                    Geometry::Mesh { .. } => continue,
-                };
-                let name = format!("{link_name}_col{k}");
-                let _ = writeln!(
-                    ctx.out,
-                    r#"{ind}  <geom name="{}" {shape} {} class="link"/>"#,
-                    esc(&name),
-                    pose_attrs(&col.origin)
-                );
-                ctx.geoms.push((name, link_name.to_string()));
-            }
-        }
-        for ji in ctx.model.child_joints(li) {
-            let j = &ctx.model.joints[ji];
-            let attrs = pose_attrs(&j.origin);
-            let jx = match (j.kind, j.axis) {
-                (JointKind::Revolute | JointKind::Continuous, Some(axis)) => {
-                    let Some(d) = ctx.robot.joint_index(&j.name) else {
-                        return Err(SimError::Model {
-                            what: ctx.what.clone(),
-                            problem: format!("movable joint {:?} is not in the profile", j.name),
-                        });
-                    };
-                    ctx.hinges.push(d);
-                    let dy = ctx.dynamics[d];
-                    let (lo, hi) = ctx.robot.joints[d].limits_rad;
-                    let a = axis.into_inner();
-                    format!(
-                        r#"<joint name="{}" type="hinge" axis="{}" range="{} {}" damping="{}" armature="{}" frictionloss="{}"/>"#,
-                        esc(&j.name),
-                        v3([a.x, a.y, a.z]),
-                        f(lo),
-                        f(hi),
-                        f(dy.damping),
-                        f(dy.armature),
-                        f(dy.frictionloss)
-                    )
-                }
-                _ => String::new(),
-            };
-            let child = ctx.model.links[j.child_link].name.clone();
-            write_link(ctx, &child, depth + 1, &attrs, &jx)?;
-        }
-        let _ = writeln!(ctx.out, "{ind}</body>");
-        Ok(())
-    }
-
-    struct Ctx<'a> {
-        out: &'a mut String,
-        model: &'a Model,
-        robot: &'a Robot,
-        opts: &'a MjcfOptions,
-        dynamics: &'a [ServoDynamics],
-        geoms: &'a mut Vec<(String, String)>,
-        sole_sites: &'a mut [[String; 5]; 2],
-        foot_side: &'a dyn Fn(&str) -> Option<usize>,
-        hinges: &'a mut Vec<usize>,
-        what: String,
-    }
     let mut hinge_order = Vec::new();
     {
         let mut ctx = Ctx {
@@ -437,6 +260,205 @@ pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimErr
         hinge_order,
         timestep_s: opts.timestep_s,
     })
+}
+
+/// What the body writer carries down the link tree.
+struct Ctx<'a> {
+    out: &'a mut String,
+    model: &'a Model,
+    robot: &'a Robot,
+    opts: &'a MjcfOptions,
+    dynamics: &'a [ServoDynamics],
+    geoms: &'a mut Vec<(String, String)>,
+    sole_sites: &'a mut [[String; 5]; 2],
+    foot_side: &'a dyn Fn(&str) -> Option<usize>,
+    hinges: &'a mut Vec<usize>,
+    what: String,
+}
+
+fn write_link(
+    ctx: &mut Ctx,
+    link_name: &str,
+    depth: usize,
+    body_attrs: &str,
+    joint_xml: &str,
+) -> Result<(), SimError> {
+    let ind = "  ".repeat(depth + 2);
+    let _ = writeln!(
+        ctx.out,
+        r#"{ind}<body name="{}" {body_attrs}>"#,
+        esc(link_name)
+    );
+    if !joint_xml.is_empty() {
+        let _ = writeln!(ctx.out, "{ind}  {joint_xml}");
+    }
+    let model = ctx.model;
+    let li = model.link(link_name).ok_or_else(|| SimError::Model {
+        what: ctx.what.clone(),
+        problem: format!("link {link_name:?} is not defined"),
+    })?;
+    let link = &model.links[li];
+    write_inertial(ctx, link, &ind);
+    match (ctx.foot_side)(link_name) {
+        Some(s) => write_sole(ctx, link_name, s, &ind),
+        None => write_collisions(ctx, link, link_name, &ind),
+    }
+    write_children(ctx, li, depth)?;
+    let _ = writeln!(ctx.out, "{ind}</body>");
+    Ok(())
+}
+
+/// The link's `<inertial>` (nothing for a massless link).
+fn write_inertial(ctx: &mut Ctx, link: &Link, ind: &str) {
+    let m = link.inertial.mass_kg;
+    if m > 0.0 {
+        // MJCF takes fullinertia only without an orientation: rotate the tensor into
+        // the body frame (R I Rᵀ).
+        let o = &link.inertial.origin;
+        let r = o.rotation().to_rotation_matrix();
+        let b = r.matrix() * link.inertial.inertia * r.matrix().transpose();
+        let _ = writeln!(
+            ctx.out,
+            r#"{ind}  <inertial pos="{}" mass="{}" fullinertia="{} {} {} {} {} {}"/>"#,
+            v3(o.xyz),
+            f(m),
+            f(b[(0, 0)]),
+            f(b[(1, 1)]),
+            f(b[(2, 2)]),
+            f(b[(0, 1)]),
+            f(b[(0, 2)]),
+            f(b[(1, 2)])
+        );
+    }
+}
+
+/// A foot: the sole box (it replaces the foot's own collision shapes so floor contact
+/// happens exactly on the profile's sole rectangle) and sites at its centre and corners.
+fn write_sole(ctx: &mut Ctx, link_name: &str, s: usize, ind: &str) {
+    let c = ctx.robot.sole_corners(&Isometry3::identity(), s);
+    let center =
+        Point3::from((c[0].coords + c[1].coords + c[2].coords + c[3].coords) / 4.0);
+    let ex = (c[0] - c[3]).normalize();
+    let ey = (c[0] - c[1]).normalize();
+    let mut ez = ex.cross(&ey).normalize();
+    // The box grows from the sole towards the foot link, never below the sole.
+    if ez.dot(&(Point3::origin() - center)) < 0.0 {
+        ez = -ez;
+    }
+    let ey = ez.cross(&ex);
+    let (hl, hw) = ((c[0] - c[3]).norm() / 2.0, (c[0] - c[1]).norm() / 2.0);
+    let h = ctx.opts.sole_thickness_m / 2.0;
+    let box_c = center + ez * h;
+    let name = format!("{link_name}_sole");
+    let _ = writeln!(
+        ctx.out,
+        r#"{ind}  <geom name="{}" type="box" size="{} {} {}" pos="{}" xyaxes="{} {}" class="sole"/>"#,
+        esc(&name),
+        f(hl),
+        f(hw),
+        f(h),
+        v3([box_c.x, box_c.y, box_c.z]),
+        v3([ex.x, ex.y, ex.z]),
+        v3([ey.x, ey.y, ey.z])
+    );
+    ctx.geoms.push((name, link_name.to_string()));
+    let mut names: [String; 5] = Default::default();
+    let pts = [center, c[0], c[1], c[2], c[3]];
+    for (k, p) in pts.iter().enumerate() {
+        let n = if k == 0 {
+            format!("{link_name}_sole_c")
+        } else {
+            format!("{link_name}_sole_{}", k - 1)
+        };
+        let _ = writeln!(
+            ctx.out,
+            r#"{ind}  <site name="{}" pos="{}" size="0.003"/>"#,
+            esc(&n),
+            v3([p.x, p.y, p.z])
+        );
+        names[k] = n;
+    }
+    ctx.sole_sites[s] = names;
+}
+
+/// The link's collision shapes (meshes are skipped: the shipped robots use primitives).
+fn write_collisions(ctx: &mut Ctx, link: &Link, link_name: &str, ind: &str) {
+    for (k, col) in link.collisions.iter().enumerate() {
+        let shape = match &col.geometry {
+            Geometry::Box { size } => {
+                format!(
+                    r#"type="box" size="{} {} {}""#,
+                    f(size[0] / 2.0),
+                    f(size[1] / 2.0),
+                    f(size[2] / 2.0)
+                )
+            }
+            Geometry::Cylinder { radius, length } => {
+                format!(
+                    r#"type="cylinder" size="{} {}""#,
+                    f(*radius),
+                    f(length / 2.0)
+                )
+            }
+            Geometry::Capsule { radius, length } => {
+                format!(
+                    r#"type="capsule" size="{} {}""#,
+                    f(*radius),
+                    f(length / 2.0)
+                )
+            }
+            Geometry::Sphere { radius } => {
+                format!(r#"type="sphere" size="{}""#, f(*radius))
+            }
+            // Meshes would need the files; the shipped robots use primitives.
+            Geometry::Mesh { .. } => continue,
+        };
+        let name = format!("{link_name}_col{k}");
+        let _ = writeln!(
+            ctx.out,
+            r#"{ind}  <geom name="{}" {shape} {} class="link"/>"#,
+            esc(&name),
+            pose_attrs(&col.origin)
+        );
+        ctx.geoms.push((name, link_name.to_string()));
+    }
+}
+
+/// The child bodies, with their hinges, in URDF order.
+fn write_children(ctx: &mut Ctx, li: usize, depth: usize) -> Result<(), SimError> {
+    let model = ctx.model;
+    for ji in model.child_joints(li) {
+        let j = &model.joints[ji];
+        let attrs = pose_attrs(&j.origin);
+        let jx = match (j.kind, j.axis) {
+            (JointKind::Revolute | JointKind::Continuous, Some(axis)) => {
+                let Some(d) = ctx.robot.joint_index(&j.name) else {
+                    return Err(SimError::Model {
+                        what: ctx.what.clone(),
+                        problem: format!("movable joint {:?} is not in the profile", j.name),
+                    });
+                };
+                ctx.hinges.push(d);
+                let dy = ctx.dynamics[d];
+                let (lo, hi) = ctx.robot.joints[d].limits_rad;
+                let a = axis.into_inner();
+                format!(
+                    r#"<joint name="{}" type="hinge" axis="{}" range="{} {}" damping="{}" armature="{}" frictionloss="{}"/>"#,
+                    esc(&j.name),
+                    v3([a.x, a.y, a.z]),
+                    f(lo),
+                    f(hi),
+                    f(dy.damping),
+                    f(dy.armature),
+                    f(dy.frictionloss)
+                )
+            }
+            _ => String::new(),
+        };
+        let child = &model.links[j.child_link].name;
+        write_link(ctx, child, depth + 1, &attrs, &jx)?;
+    }
+    Ok(())
 }
 
 /// Put the robot into the scene: settings after `<mujoco ...>`, robot sections before

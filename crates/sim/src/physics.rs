@@ -147,25 +147,7 @@ pub fn run_mujoco(
         .round()
         .max(1.0) as usize;
     let tick_s = steps_per_tick as f64 * m.timestep_s;
-
-    // Geom id -> robot body index, for self-contacts.
-    let floor = sim.geom_id("floor")?;
-    let mut body_names: Vec<String> = Vec::new();
-    let mut geom_body: Vec<Option<usize>> = Vec::new();
-    for (g, b) in &m.geoms {
-        let id = sim.geom_id(g)?;
-        let bi = match body_names.iter().position(|x| x == b) {
-            Some(i) => i,
-            None => {
-                body_names.push(b.clone());
-                body_names.len() - 1
-            }
-        };
-        if geom_body.len() <= id {
-            geom_body.resize(id + 1, None);
-        }
-        geom_body[id] = Some(bi);
-    }
+    let bodies = GeomBodies::of(&sim, &m)?;
     let sole_c = [
         sim.site_id(&m.sole_sites[0][0])?,
         sim.site_id(&m.sole_sites[1][0])?,
@@ -195,13 +177,7 @@ pub fn run_mujoco(
     let standing_z = qpos[2];
 
     let mut target = vec![0.0; nj];
-    let mut contacts: Vec<Contact> = Vec::new();
-    let mut touching: HashSet<(usize, usize)> = HashSet::new();
-    let mut now_touching: HashSet<(usize, usize)> = HashSet::new();
-    let mut anchor: [Option<[f64; 2]>; 2] = [None, None];
-    let (mut err_sum, mut err_n, mut err_max) = (0.0f64, 0usize, 0.0f64);
-    let (mut sat_ticks, mut ticks) = (0usize, 0usize);
-    let (mut max_tilt, mut slip_max) = (0.0f64, 0.0f64);
+    let mut fig = Figures::default();
     let mut fell_at = None;
     let end_s = (traj.frames() - 1) as f64 / traj.fps;
     let n_ticks = (end_s / tick_s).floor() as usize + 1;
@@ -215,7 +191,7 @@ pub fn run_mujoco(
         for _ in 0..steps_per_tick {
             sim.step();
         }
-        ticks += 1;
+        fig.ticks += 1;
         let t_after = t_s + tick_s;
         sim.qpos_into(&mut qpos);
         if opts.record_fps > 0.0 && t_s + 1e-9 >= next_rec {
@@ -226,7 +202,7 @@ pub fn run_mujoco(
 
         // Fall: base too low or tilted too far, or the physics blew up.
         let tilt = tilt_deg(&qpos[3..7]);
-        max_tilt = max_tilt.max(tilt);
+        fig.max_tilt = fig.max_tilt.max(tilt);
         let blew_up = qpos.iter().any(|v| !v.is_finite()) || sim.bad_qacc_count() > bad0;
         if blew_up || qpos[2] < t.fall_height_fraction * standing_z || tilt > t.fall_tilt_deg {
             fell_at = fell_at.or(Some(t_after));
@@ -238,85 +214,161 @@ pub fn run_mujoco(
             // Keep simulating for the picture only; figures stop at the fall.
             continue;
         }
+        fig.track(&m, &qpos, &target, &sim.actuator_force());
+        fig.self_contacts(&mut sim, &bodies, t_after, &mut report);
+        let stance = traj.stance[frame_at(traj, t_after.min(end_s))];
+        fig.slip(&mut sim, sole_c, stance);
+    }
 
-        // Tracking against the targets just applied.
+    report.fell = Some(fell_at.is_some());
+    report.fell_at_s = fell_at;
+    fig.into_report(&mut report);
+    let simulated = (fig.ticks as f64 * tick_s).max(tick_s);
+    report.realtime_factor = simulated / wall.elapsed().as_secs_f64().max(1e-9);
+    report.judge();
+    Ok((report, rec))
+}
+
+/// Which robot body each geom belongs to, for telling self-contacts apart.
+struct GeomBodies {
+    floor: usize,
+    names: Vec<String>,
+    /// Geom id → index into `names`.
+    of_geom: Vec<Option<usize>>,
+}
+
+impl GeomBodies {
+    fn of(sim: &Simulation, m: &RobotMjcf) -> Result<GeomBodies, SimError> {
+        let floor = sim.geom_id("floor")?;
+        let mut names: Vec<String> = Vec::new();
+        let mut of_geom: Vec<Option<usize>> = Vec::new();
+        for (g, b) in &m.geoms {
+            let id = sim.geom_id(g)?;
+            let bi = match names.iter().position(|x| x == b) {
+                Some(i) => i,
+                None => {
+                    names.push(b.clone());
+                    names.len() - 1
+                }
+            };
+            if of_geom.len() <= id {
+                of_geom.resize(id + 1, None);
+            }
+            of_geom[id] = Some(bi);
+        }
+        Ok(GeomBodies {
+            floor,
+            names,
+            of_geom,
+        })
+    }
+
+    fn body(&self, g: i32) -> Option<usize> {
+        usize::try_from(g)
+            .ok()
+            .and_then(|g| self.of_geom.get(g).copied().flatten())
+    }
+}
+
+/// The figures a MuJoCo run accumulates tick by tick until the end or a fall.
+#[derive(Default)]
+struct Figures {
+    err_sum: f64,
+    err_n: usize,
+    err_max: f64,
+    sat_ticks: usize,
+    ticks: usize,
+    max_tilt: f64,
+    slip_max: f64,
+    /// Each stance foot's sole centre where its stance began.
+    anchor: [Option<[f64; 2]>; 2],
+    contacts: Vec<Contact>,
+    touching: HashSet<(usize, usize)>,
+    now_touching: HashSet<(usize, usize)>,
+}
+
+impl Figures {
+    /// Tracking against the targets just applied, and torque saturation.
+    fn track(&mut self, m: &RobotMjcf, qpos: &[f64], target: &[f64], forces: &[f64]) {
         for (k, &d) in m.hinge_order.iter().enumerate() {
             let e = (qpos[7 + k] - target[d]).abs().to_degrees();
-            err_sum += e;
-            err_n += 1;
-            err_max = err_max.max(e);
+            self.err_sum += e;
+            self.err_n += 1;
+            self.err_max = self.err_max.max(e);
         }
-        let forces = sim.actuator_force();
         if forces
             .iter()
             .zip(&m.dynamics)
             .any(|(f, d)| f.abs() >= 0.999 * d.force_limit_nm)
         {
-            sat_ticks += 1;
+            self.sat_ticks += 1;
         }
+    }
 
-        // Self-contacts: count each robot body pair when it starts touching.
-        sim.contacts(&mut contacts);
-        now_touching.clear();
-        for c in &contacts {
-            if c.geom[0] as usize == floor || c.geom[1] as usize == floor {
+    /// Self-contacts: each robot body pair counts when it starts touching.
+    fn self_contacts(
+        &mut self,
+        sim: &mut Simulation,
+        bodies: &GeomBodies,
+        t_after: f64,
+        report: &mut Report,
+    ) {
+        sim.contacts(&mut self.contacts);
+        self.now_touching.clear();
+        for c in &self.contacts {
+            if c.geom[0] as usize == bodies.floor || c.geom[1] as usize == bodies.floor {
                 continue;
             }
-            let b = |g: i32| {
-                usize::try_from(g)
-                    .ok()
-                    .and_then(|g| geom_body.get(g).copied().flatten())
-            };
-            if let (Some(a), Some(b)) = (b(c.geom[0]), b(c.geom[1])) {
+            if let (Some(a), Some(b)) = (bodies.body(c.geom[0]), bodies.body(c.geom[1])) {
                 if a != b {
-                    now_touching.insert((a.min(b), a.max(b)));
+                    self.now_touching.insert((a.min(b), a.max(b)));
                 }
             }
         }
-        for &(a, b) in now_touching.difference(&touching) {
+        for &(a, b) in self.now_touching.difference(&self.touching) {
             report.self_collision_contacts += 1;
             // Which links touched and when: what a user needs to fix the dance or the limits.
             if report.self_collision_events.len() < MAX_CONTACT_EVENTS {
                 report.self_collision_events.push(format!(
                     "{} / {} at {:.2} s",
-                    body_names[a], body_names[b], t_after
+                    bodies.names[a], bodies.names[b], t_after
                 ));
             }
         }
-        std::mem::swap(&mut touching, &mut now_touching);
+        std::mem::swap(&mut self.touching, &mut self.now_touching);
+    }
 
-        // Slip of each stance foot's sole centre since its stance began.
-        let stance = traj.stance[frame_at(traj, t_after.min(end_s))];
+    /// Slip of each stance foot's sole centre since its stance began.
+    fn slip(&mut self, sim: &mut Simulation, sole_c: [usize; 2], stance: [bool; 2]) {
         for s in 0..2 {
             if !stance[s] {
-                anchor[s] = None;
+                self.anchor[s] = None;
                 continue;
             }
             let p = sim.site_xpos(sole_c[s]);
-            match anchor[s] {
-                None => anchor[s] = Some([p[0], p[1]]),
+            match self.anchor[s] {
+                None => self.anchor[s] = Some([p[0], p[1]]),
                 Some(a) => {
-                    slip_max = slip_max.max(((p[0] - a[0]).powi(2) + (p[1] - a[1]).powi(2)).sqrt())
+                    self.slip_max = self
+                        .slip_max
+                        .max(((p[0] - a[0]).powi(2) + (p[1] - a[1]).powi(2)).sqrt())
                 }
             }
         }
     }
 
-    report.fell = Some(fell_at.is_some());
-    report.fell_at_s = fell_at;
-    report.max_tilt_deg = Some(max_tilt);
-    report.foot_slip_mm_max = slip_max * 1000.0;
-    report.tracking_error_deg_mean = Some(if err_n > 0 {
-        err_sum / err_n as f64
-    } else {
-        0.0
-    });
-    report.tracking_error_deg_max = Some(err_max);
-    report.torque_saturation_fraction = Some(sat_ticks as f64 / ticks.max(1) as f64);
-    let simulated = (ticks as f64 * tick_s).max(tick_s);
-    report.realtime_factor = simulated / wall.elapsed().as_secs_f64().max(1e-9);
-    report.judge();
-    Ok((report, rec))
+    fn into_report(&self, report: &mut Report) {
+        report.max_tilt_deg = Some(self.max_tilt);
+        report.foot_slip_mm_max = self.slip_max * 1000.0;
+        report.tracking_error_deg_mean = Some(if self.err_n > 0 {
+            self.err_sum / self.err_n as f64
+        } else {
+            0.0
+        });
+        report.tracking_error_deg_max = Some(self.err_max);
+        report.torque_saturation_fraction =
+            Some(self.sat_ticks as f64 / self.ticks.max(1) as f64);
+    }
 }
 
 #[cfg(test)]

@@ -113,7 +113,28 @@ fn every_real_clip_on_both_robots_passes_both_checks() {
 /// and unit each). A change meant to move no number must leave them all as they are; a
 /// change that moves numbers on purpose updates this table from the test's failure message
 /// and says why in its commit.
-const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[];
+const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
+    ("jesse_dance.bvh", "op3", [0x580b63c2cc4f40c3, 0xd6cd6669a309e457, 0x7788c969bac28c72, 0x4967432782a52080]),
+    ("jesse_dance.bvh", "sts18", [0x9d9205de61e71aaf, 0x2aeeda9fa4b2fa68, 0x1e59d42bc9ed1716, 0xea583d96fe6ea8d1]),
+    ("cmu_1006_dance.bvh", "op3", [0xd145af7954573ca3, 0x31503228f2d08b37, 0x7f2c73453e33ad38, 0x7c08ffd283afdb95]),
+    ("cmu_1006_dance.bvh", "sts18", [0x4c9b8a42b8782014, 0xb68b9665d6564800, 0x04cbb18a1ec3328e, 0xd367fbad79af500c]),
+    ("cmu_1006_dance_ballet.bvh", "op3", [0x85a17d441bc0fa9f, 0x11d0a677af9da584, 0x9b75712af9c8760c, 0x511478f7ff7bc270]),
+    ("cmu_1006_dance_ballet.bvh", "sts18", [0xc409e315602c5f96, 0xd5246a922766348f, 0xba6a8589076d6029, 0x5b7affd273e0c9a5]),
+    ("cmu_new2_Indian_Dance_Odissi005.bvh", "op3", [0x95065fab61e37176, 0x4c4ccba4122ca08c, 0x98fefc04407fca2b, 0x997286e4d0a9b6a1]),
+    ("cmu_new2_Indian_Dance_Odissi005.bvh", "sts18", [0x04a0f43903f6fdec, 0x2f1dd7badbdceba8, 0x09fecf66b14ad32c, 0x753156ea15a83534]),
+    ("cmu_new2_dance.bvh", "op3", [0x8bf985f69fdbbdc0, 0xee11561579b1eb27, 0x75e4afbcf6e370ee, 0x10295c1ad51cafef]),
+    ("cmu_new2_dance.bvh", "sts18", [0x07344efb69f3776a, 0x0483215182e695ee, 0x574719c5ab1de047, 0x2b47c31b9426f7f2]),
+    ("amp_humanoid_dance.npy", "op3", [0x9d4038594f5ae0ed, 0x88a7592c2a977ef3, 0x995c5547d93ffc2d, 0x0f1b2a63270f3437]),
+    ("amp_humanoid_dance.npy", "sts18", [0xfb7f2fea34b84f7f, 0x1c6afb89296b1f10, 0xa0387affd4dacfe3, 0x85a788e64dc08fd1]),
+    ("Tristan.bvh", "op3", [0xaf450267bc801416, 0x85bde319581e6099, 0x1ad169cc38cc0c4f, 0xfb3220b0df846026]),
+    ("Tristan.bvh", "sts18", [0x60ac621c9a6d127b, 0x40931224accd7454, 0x5c7ea944c9cdcefa, 0x458776511377a2b8]),
+    ("A_test.bvh", "op3", [0xb979d13c77c65a44, 0xc192d115dc7153e1, 0x58c41d9bfa3a14ae, 0x665849a74a02d50d]),
+    ("A_test.bvh", "sts18", [0xe8afe31b7d90045a, 0x90f2e41e2873c797, 0xa600f14f3212f0a6, 0x429b99d5c4f77b74]),
+    ("hiplet_99.bvh", "op3", [0x434b22b98e8f514e, 0x27d81922c17c9377, 0x73d737dd44560243, 0x110bf28cdd34772c]),
+    ("hiplet_99.bvh", "sts18", [0x8b689cf4410a4ec1, 0xcacc5595fc291050, 0x8bdc85368e449cb8, 0x2c9544e91ca021c0]),
+    ("S02-Trial-Walk-1.bvh", "op3", [0x1b7011b832db89e2, 0x04edceabfc66e36c, 0x9cf1e687ce3f83b8, 0x8a5ab235c9df5888]),
+    ("S02-Trial-Walk-1.bvh", "sts18", [0x25b2f26e0198f2f2, 0x5dfb29cebeaaae01, 0x29bd862df8a950a2, 0x129aedbe2d99541e]),
+];
 
 #[test]
 fn every_trajectory_and_report_is_bit_identical_to_its_fingerprint() {

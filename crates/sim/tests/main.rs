@@ -1,5 +1,6 @@
-//! Integration tests of dancebot-sim, one binary. MuJoCo tests print `SKIP <test>: <why>`
-//! and pass when no MuJoCo library can be found (install one with `dancebot setup mujoco`).
+//! Integration tests of dancebot-sim, one binary. The MuJoCo tests load MuJoCo the
+//! documented way or set it up in the project's .venv as `dancebot setup mujoco` does
+//! (`mujoco::load_or_setup`); where that fails they fail with the reason, never pass unrun.
 mod builtin;
 mod clips;
 mod common;

@@ -164,3 +164,52 @@ fn close_frames(setup: &Setup, qs: &[Vec<f64>]) -> usize {
         })
         .count()
 }
+
+/// Shrinks the head's angles in `q` towards its nominal pose until no head capsule comes
+/// closer than the minimum distance (+1 mm) to the torso or legs: the arms are pushed clear
+/// afterwards, but nothing else moves a head that nods into the body (the Perfume clip
+/// did on op3). Bisection on the fraction kept; the nominal head is clear.
+pub(crate) fn keep_head_clear(setup: &Setup, q: &mut [f64]) {
+    let (Some(col), Some((path, _))) = (&setup.collider, &setup.head) else {
+        return;
+    };
+    let m = &setup.robot.model;
+    let mut head_link = vec![false; m.links.len()];
+    for &j in &path.joints {
+        head_link[m.joints[j].child_link] = true;
+    }
+    let arm = |l: usize| setup.arm_links[0][l] || setup.arm_links[1][l];
+    let want = setup.min_distance + 0.001;
+    let clear = |q: &[f64]| {
+        let poses = m.fk(&Isometry3::identity(), q);
+        let at = col.at(&poses);
+        !col.pairs.iter().any(|&(i, j)| {
+            let (li, lj) = (col.caps[i].link, col.caps[j].link);
+            head_link[li] != head_link[lj]
+                && !arm(li)
+                && !arm(lj)
+                && at.distance_below(i, j, want).is_some()
+        })
+    };
+    if clear(q) {
+        return;
+    }
+    let nominal = &setup.stance.q_nominal;
+    let full: Vec<f64> = path.dofs.iter().map(|&d| q[d]).collect();
+    let set = |q: &mut [f64], kept: f64| {
+        for (k, &d) in path.dofs.iter().enumerate() {
+            q[d] = nominal[d] + kept * (full[k] - nominal[d]);
+        }
+    };
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..12 {
+        let mid = 0.5 * (lo + hi);
+        set(q, mid);
+        if clear(q) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    set(q, lo);
+}

@@ -2,7 +2,7 @@
 //! through the clip (per frame the better pass where switching makes no jump), the head
 //! orientation, and the arms pushed clear of the body.
 
-use super::collision_push::push_arms_clear;
+use super::collision_push::{keep_head_clear, push_arms_clear};
 use super::Clip;
 use crate::human::HFrame;
 use crate::ik::{self, Goal, Limits};
@@ -124,6 +124,7 @@ fn head_and_push(setup: &Setup, h: &[HFrame], reach_q: &mut [Vec<f64>], raw: &mu
                 &lim,
                 if t == 0 { 60 } else { 10 },
             );
+            keep_head_clear(setup, &mut q);
         }
         reach_q[t].copy_from_slice(&q);
         push_arms_clear(setup, &Isometry3::identity(), &mut q, 0.006);
