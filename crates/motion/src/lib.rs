@@ -1,10 +1,10 @@
-//! dancebot-motion: the human side of the pipeline.
+//! dancebot-motion: skeletons, rotations, forward kinematics, dance files and motion metrics.
 //!
-//! Owns the skeletons (SMPL-X 55, GCDance 52, SMPL 24), rotation conversions, the
-//! official `SMPLX_Skeleton` forward kinematics, the GCDance 319-d frame, readers and
-//! writers for dance files (GCDance/EDGE pickles, FineDance `.npy`, AIST++, BVH), the
-//! skeleton-independent key-segment view the retargeter consumes, and physical metrics
-//! (PFC, foot skate, kinematic beats).
+//! The human side of the pipeline. Owns the skeletons (SMPL-X 55, GCDance 52, SMPL 24),
+//! rotation conversions, the official `SMPLX_Skeleton` forward kinematics, the GCDance
+//! 319-d frame, readers and writers for dance files (GCDance/EDGE pickles, FineDance
+//! `.npy`, AIST++, BVH), the skeleton-independent key-segment view the retargeter consumes,
+//! and physical metrics (PFC, foot skate, kinematic beats).
 //!
 //! The one boundary type is [`Motion`]: SMPL-X body-model parameters (52 joints,
 //! axis-angle, GCDance order) plus root translation, y-up metres, at a fixed frame rate.

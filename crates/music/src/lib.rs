@@ -1,8 +1,9 @@
-//! dancebot-music: everything the pipeline needs from a song.
+//! dancebot-music: decoding, STFT features, onsets, tempo, beats and 8-count phrases of a song.
 //!
-//! Owns decoding (symphonia), resampling to the model rate 15 360 Hz, GCDance's STFT
-//! feature, onset strength, tempo, the beat tracker, downbeats and 8-count phrases, beat
-//! metrics (F-measure, BAS), and the [`Song`] value the generators consume.
+//! Everything the pipeline needs from a song. Owns decoding (symphonia), resampling to the
+//! model rate 15 360 Hz, GCDance's STFT feature, onset strength, tempo, the beat tracker,
+//! downbeats and 8-count phrases, beat metrics (F-measure, BAS), and the [`Song`] value the
+//! generators consume.
 //!
 //! The signal path matches librosa 0.11 step by step (see each module), so GCDance's
 //! features and beats computed here agree with the Python reference.

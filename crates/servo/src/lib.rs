@@ -1,5 +1,7 @@
-//! dancebot-servo: Dynamixel Protocol 2.0 and Feetech STS/SCS buses, the safe real-time
-//! player, calibration, and a servo emulator on a pseudo-terminal.
+//! dancebot-servo: Dynamixel and Feetech buses, the real-time player, calibration, an emulator.
+//!
+//! Speaks Dynamixel Protocol 2.0 and Feetech STS/SCS; the emulator serves virtual servos
+//! on a pseudo-terminal.
 //!
 //! Layers: [`protocol`] is pure bytes; [`ServoBus`] is the seam the player sees, implemented
 //! by [`DynamixelBus`] (through `dynamixel2`) and [`FeetechBus`] (over `serialport`); the
