@@ -17,6 +17,7 @@
 //! sound card sink ([`DeviceSink`], rodio) is behind the `audio` cargo feature.
 
 use crate::clock::Clock;
+use crate::ServoError;
 use std::sync::mpsc;
 use std::sync::Arc;
 use std::time::Duration;
@@ -26,19 +27,6 @@ mod device;
 #[cfg(feature = "audio")]
 pub use device::{output_devices, DeviceSink};
 
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum AudioError {
-    /// The output device cannot be opened (none, not found, busy).
-    #[error("audio output: {0}")]
-    Device(String),
-    /// The song cannot be turned into samples for the device.
-    #[error("audio: {0}")]
-    Song(String),
-    #[error("audio thread: {0}")]
-    Thread(String),
-}
-
 /// Something that plays one song: a sound card, or a recorder in tests.
 pub trait MusicSink {
     /// Seconds between `play_from` and the first sample leaving the device (its buffer).
@@ -46,7 +34,7 @@ pub trait MusicSink {
         0.0
     }
     /// Start the song `offset_s` seconds in, now; returns without waiting for it to end.
-    fn play_from(&mut self, offset_s: f64) -> Result<(), AudioError>;
+    fn play_from(&mut self, offset_s: f64) -> Result<(), ServoError>;
 }
 
 /// When the output starts (clock time) and where in the song.
@@ -85,7 +73,7 @@ pub fn start_at(
     clock: &dyn Clock,
     cue: MusicCue,
     cancelled: &mut dyn FnMut() -> bool,
-) -> Result<Option<f64>, AudioError> {
+) -> Result<Option<f64>, ServoError> {
     loop {
         let now = clock.now();
         if now >= cue.at {
@@ -121,13 +109,13 @@ pub struct CommandSink {
 }
 
 impl CommandSink {
-    pub fn new(template: &str, file: &std::path::Path) -> Result<Self, AudioError> {
+    pub fn new(template: &str, file: &std::path::Path) -> Result<Self, ServoError> {
         let Some(program) = template.split_whitespace().next() else {
-            return Err(AudioError::Device("the audio command is empty".into()));
+            return Err(ServoError::AudioDevice("the audio command is empty".into()));
         };
         // Found now, before any servo moves, rather than at the cue mid-dance.
         if !program_exists(program) {
-            return Err(AudioError::Device(format!(
+            return Err(ServoError::AudioDevice(format!(
                 "the audio command {program:?} is not installed (not on PATH): install it \
                  (aplay is in Debian's alsa-utils), pass --audio-cmd \"PLAYER {{}}\", or build \
                  with `--features audio` to play through the sound card"
@@ -151,7 +139,7 @@ impl CommandSink {
 }
 
 impl MusicSink for CommandSink {
-    fn play_from(&mut self, offset_s: f64) -> Result<(), AudioError> {
+    fn play_from(&mut self, offset_s: f64) -> Result<(), ServoError> {
         if offset_s > 0.01 {
             eprintln!(
                 "warning: the audio command cannot skip; the song starts {:.0} ms late",
@@ -163,7 +151,10 @@ impl MusicSink for CommandSink {
             .args(&argv[1..])
             .spawn()
             .map_err(|e| {
-                AudioError::Device(format!("cannot start the audio command {:?}: {e}", argv[0]))
+                ServoError::AudioDevice(format!(
+                    "cannot start the audio command {:?}: {e}",
+                    argv[0]
+                ))
             })?;
         self.child = Some(child);
         Ok(())
@@ -190,15 +181,15 @@ enum Msg {
 /// any servo moves: a missing device is an error up front.
 pub struct MusicThread {
     tx: Option<mpsc::Sender<Msg>>,
-    handle: std::thread::JoinHandle<Result<Option<f64>, AudioError>>,
+    handle: std::thread::JoinHandle<Result<Option<f64>, ServoError>>,
 }
 
 impl MusicThread {
-    pub fn spawn<F>(open: F, clock: Arc<dyn Clock>) -> Result<Self, AudioError>
+    pub fn spawn<F>(open: F, clock: Arc<dyn Clock>) -> Result<Self, ServoError>
     where
-        F: FnOnce() -> Result<Box<dyn MusicSink>, AudioError> + Send + 'static,
+        F: FnOnce() -> Result<Box<dyn MusicSink>, ServoError> + Send + 'static,
     {
-        let (ready_tx, ready_rx) = mpsc::channel::<Result<(), AudioError>>();
+        let (ready_tx, ready_rx) = mpsc::channel::<Result<(), ServoError>>();
         let (tx, rx) = mpsc::channel::<Msg>();
         let handle = std::thread::Builder::new()
             .name("music".into())
@@ -231,14 +222,14 @@ impl MusicThread {
                 }
                 Ok(started)
             })
-            .map_err(|e| AudioError::Thread(e.to_string()))?;
+            .map_err(|e| ServoError::AudioThread(e.to_string()))?;
         match ready_rx.recv() {
             Ok(Ok(())) => Ok(Self {
                 tx: Some(tx),
                 handle,
             }),
             Ok(Err(e)) => Err(e),
-            Err(_) => Err(AudioError::Thread(
+            Err(_) => Err(ServoError::AudioThread(
                 "the music thread ended while opening the output".into(),
             )),
         }
@@ -252,13 +243,13 @@ impl MusicThread {
     }
 
     /// Stop the song (or cancel a pending start) and report the song offset it started at.
-    pub fn stop(mut self) -> Result<Option<f64>, AudioError> {
+    pub fn stop(mut self) -> Result<Option<f64>, ServoError> {
         if let Some(tx) = self.tx.take() {
             let _ = tx.send(Msg::Stop);
         }
         self.handle
             .join()
-            .unwrap_or_else(|_| Err(AudioError::Thread("the music thread panicked".into())))
+            .unwrap_or_else(|_| Err(ServoError::AudioThread("the music thread panicked".into())))
     }
 }
 
@@ -315,7 +306,7 @@ mod tests {
         fn output_latency_s(&self) -> f64 {
             self.latency
         }
-        fn play_from(&mut self, offset_s: f64) -> Result<(), AudioError> {
+        fn play_from(&mut self, offset_s: f64) -> Result<(), ServoError> {
             self.starts
                 .lock()
                 .unwrap()
@@ -435,7 +426,7 @@ mod tests {
     fn a_sink_that_cannot_open_is_an_error_before_anything_starts() {
         let clock = Arc::new(VirtualClock::new());
         let err = MusicThread::spawn(
-            || Err(AudioError::Device("no such device 'hw:9'".into())),
+            || Err(ServoError::AudioDevice("no such device 'hw:9'".into())),
             clock,
         )
         .err()

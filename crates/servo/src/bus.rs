@@ -5,38 +5,16 @@
 //! [`ControlTable`].
 
 use crate::table::{self, ControlTable, Protocol, ServoState};
+use crate::ServoError;
 use std::time::Duration;
 
-/// A bus failure. `NoResponse` and `Corrupt` are worth a retry; `Port` is not.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[non_exhaustive]
-pub enum BusError {
-    #[error("servo {motor_id}: no status packet")]
-    NoResponse { motor_id: u8 },
-    #[error("servo {motor_id}: corrupt status packet ({detail})")]
-    Corrupt { motor_id: u8, detail: String },
-    #[error("servo {motor_id}: instruction error {code:#04x}")]
-    Instruction { motor_id: u8, code: u8 },
-    #[error("serial port: {0}")]
-    Port(String),
-    #[error("{0}")]
-    Unsupported(String),
-}
-
-impl BusError {
-    /// Whether this error means the port itself is gone (unplugged adapter, closed pty).
-    pub fn is_port(&self) -> bool {
-        matches!(self, BusError::Port(_))
-    }
-}
-
 /// Convert an I/O error: timeouts are a missing packet, anything else is the port.
-pub(crate) fn io_error(motor_id: u8, e: &std::io::Error) -> BusError {
+pub(crate) fn io_error(motor_id: u8, e: &std::io::Error) -> ServoError {
     match e.kind() {
         std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock => {
-            BusError::NoResponse { motor_id }
+            ServoError::NoResponse { motor_id }
         }
-        _ => BusError::Port(e.to_string()),
+        _ => ServoError::Port(e.to_string()),
     }
 }
 
@@ -86,7 +64,7 @@ pub fn open(
     protocol: Protocol,
     path: &std::path::Path,
     opts: BusOptions,
-) -> Result<Box<dyn ServoBus>, BusError> {
+) -> Result<Box<dyn ServoBus>, ServoError> {
     Ok(match protocol {
         Protocol::Dynamixel => Box::new(crate::DynamixelBus::open(path, opts)?),
         p => Box::new(crate::FeetechBus::open(path, p, opts)?),
@@ -103,18 +81,18 @@ pub trait ServoBus: Send {
     fn set_response_timeout(&mut self, timeout: Duration);
 
     /// Ping one id; `Ok(None)` when nothing answers.
-    fn ping(&mut self, motor_id: u8) -> Result<Option<u16>, BusError>;
+    fn ping(&mut self, motor_id: u8) -> Result<Option<u16>, ServoError>;
     /// Read `len` bytes at `addr`; the reply's status byte is returned with it.
-    fn read(&mut self, motor_id: u8, addr: u16, len: u16) -> Result<Reply, BusError>;
+    fn read(&mut self, motor_id: u8, addr: u16, len: u16) -> Result<Reply, ServoError>;
     /// Write bytes at `addr` and wait for the acknowledgement.
-    fn write(&mut self, motor_id: u8, addr: u16, data: &[u8]) -> Result<(), BusError>;
+    fn write(&mut self, motor_id: u8, addr: u16, data: &[u8]) -> Result<(), ServoError>;
     /// Broadcast write of `len` bytes at `addr` to several servos; no replies.
     fn sync_write(
         &mut self,
         addr: u16,
         len: u16,
         records: &[(u8, Vec<u8>)],
-    ) -> Result<(), BusError>;
+    ) -> Result<(), ServoError>;
     /// Group read; one result per id, in order. Without a sync read instruction this falls
     /// back to one read per servo.
     fn sync_read(
@@ -122,10 +100,10 @@ pub trait ServoBus: Send {
         addr: u16,
         len: u16,
         ids: &[u8],
-    ) -> Result<Vec<Result<Reply, BusError>>, BusError>;
+    ) -> Result<Vec<Result<Reply, ServoError>>, ServoError>;
 
     /// Ping every id in `ids` (or the bus's broadcast scan when it has one).
-    fn scan(&mut self, ids: std::ops::RangeInclusive<u8>) -> Result<Vec<FoundServo>, BusError> {
+    fn scan(&mut self, ids: std::ops::RangeInclusive<u8>) -> Result<Vec<FoundServo>, ServoError> {
         let mut found = Vec::new();
         for id in ids {
             if let Some(model_number) = self.ping(id)? {
@@ -137,7 +115,7 @@ pub trait ServoBus: Send {
 
     /// Torque on or off, one servo at a time (acknowledged). Feetech also sets Lock, as
     /// LeRobot does: locked with torque on, unlocked with torque off.
-    fn set_torque(&mut self, table: &ControlTable, ids: &[u8], on: bool) -> Result<(), BusError> {
+    fn set_torque(&mut self, table: &ControlTable, ids: &[u8], on: bool) -> Result<(), ServoError> {
         for &id in ids {
             self.write(id, table.torque_enable.addr, &[u8::from(on)])?;
             if let Some(lock) = table.lock {
@@ -148,7 +126,7 @@ pub trait ServoBus: Send {
     }
 
     /// Sync write of goal positions in ticks.
-    fn write_goals(&mut self, table: &ControlTable, goals: &[(u8, i32)]) -> Result<(), BusError> {
+    fn write_goals(&mut self, table: &ControlTable, goals: &[(u8, i32)]) -> Result<(), ServoError> {
         let reg = table.goal_position;
         let records: Vec<(u8, Vec<u8>)> = goals
             .iter()
@@ -163,7 +141,7 @@ pub trait ServoBus: Send {
         &mut self,
         table: &ControlTable,
         ids: &[u8],
-    ) -> Result<Vec<Result<ServoState, BusError>>, BusError> {
+    ) -> Result<Vec<Result<ServoState, ServoError>>, ServoError> {
         let (addr, len) = table.state_block();
         let replies = self.sync_read(addr, len, ids)?;
         let mut out = Vec::with_capacity(ids.len());
@@ -176,7 +154,7 @@ pub trait ServoBus: Send {
                 };
                 let mut st = table
                     .decode_state(id, &r.data, status_bits)
-                    .ok_or_else(|| BusError::Corrupt {
+                    .ok_or_else(|| ServoError::Corrupt {
                         motor_id: id,
                         detail: format!("{} bytes, expected {len}", r.data.len()),
                     })?;

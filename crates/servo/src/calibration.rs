@@ -1,8 +1,9 @@
 //! Calibration: record the zero pose, check each joint's direction, store one file per
 //! robot, and refuse a bus whose ids or model numbers differ from the profile.
 
-use crate::bus::{BusError, ServoBus};
+use crate::bus::ServoBus;
 use crate::player::{protocol_of, table_of};
+use crate::ServoError;
 use dancebot_retarget::Robot;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -27,47 +28,22 @@ pub struct Calibration {
     pub joints: Vec<CalibratedJoint>,
 }
 
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum CalibrationError {
-    #[error("robot {robot}: the bus does not match the profile: {problems}")]
-    Mismatch { robot: String, problems: String },
-    #[error("{path}: {problem}")]
-    File { path: PathBuf, problem: String },
-    #[error("joint {joint} (servo {motor_id}) moved {ticks} ticks; move it at least {MIN_MOVE_TICKS} ticks")]
-    NotMoved {
-        joint: String,
-        motor_id: u8,
-        ticks: i32,
-    },
-    #[error("zero pose of joint {joint} (servo {motor_id}) is at tick {ticks}, outside the servo's range")]
-    ZeroOutOfRange {
-        joint: String,
-        motor_id: u8,
-        ticks: i32,
-    },
-    #[error("calibration aborted: {0}")]
-    Aborted(String),
-    #[error(transparent)]
-    Bus(#[from] BusError),
-}
-
 /// The person at the robot.
 pub trait Operator {
     /// Show `prompt` and wait until the operator confirms.
-    fn wait(&mut self, prompt: &str) -> Result<(), CalibrationError>;
+    fn wait(&mut self, prompt: &str) -> Result<(), ServoError>;
     fn tell(&mut self, message: &str);
 }
 
 /// Compare the bus with the profile ([`crate::preflight::check_bus`], scanning at the bus's
 /// own timeout): every profile id answers with the right model number, no other id answers.
-pub fn check_bus(bus: &mut dyn ServoBus, robot: &Robot) -> Result<(), CalibrationError> {
+pub fn check_bus(bus: &mut dyn ServoBus, robot: &Robot) -> Result<(), ServoError> {
     let timeout = bus.response_timeout();
     let problems = crate::preflight::check_bus(bus, robot, timeout)?;
     if problems.is_empty() {
         Ok(())
     } else {
-        Err(CalibrationError::Mismatch {
+        Err(ServoError::CalibrationMismatch {
             robot: robot.name.clone(),
             problems: crate::preflight::describe(&problems),
         })
@@ -78,10 +54,10 @@ pub fn check_bus(bus: &mut dyn ServoBus, robot: &Robot) -> Result<(), Calibratio
 /// Delay 0 (2 µs instead of the factory 500 µs); on STS/SMS also Maximum_Acceleration and
 /// Acceleration 254 and Phase bit 4 cleared, so positions stay single-turn (0–4095,
 /// LeRobot issue #1296). Needs torque off (EEPROM); returns the settings written.
-pub fn configure(bus: &mut dyn ServoBus, robot: &Robot) -> Result<Vec<String>, CalibrationError> {
+pub fn configure(bus: &mut dyn ServoBus, robot: &Robot) -> Result<Vec<String>, ServoError> {
     let mut done = Vec::new();
     for j in &robot.joints {
-        let t = table_of(robot, j).map_err(|e| CalibrationError::Aborted(e.to_string()))?;
+        let t = table_of(robot, j).map_err(|e| ServoError::Aborted(e.to_string()))?;
         let id = j.motor_id;
         bus.set_torque(&t, &[id], false)?;
         bus.write(id, t.return_delay.addr, &[0])?;
@@ -105,10 +81,10 @@ pub fn configure(bus: &mut dyn ServoBus, robot: &Robot) -> Result<Vec<String>, C
     Ok(done)
 }
 
-fn present_ticks(bus: &mut dyn ServoBus, robot: &Robot) -> Result<Vec<i32>, CalibrationError> {
+fn present_ticks(bus: &mut dyn ServoBus, robot: &Robot) -> Result<Vec<i32>, ServoError> {
     let mut out = Vec::with_capacity(robot.joints.len());
     for j in &robot.joints {
-        let t = table_of(robot, j).map_err(|e| CalibrationError::Aborted(e.to_string()))?;
+        let t = table_of(robot, j).map_err(|e| ServoError::Aborted(e.to_string()))?;
         let r = bus.read(
             j.motor_id,
             t.present_position.addr,
@@ -124,9 +100,9 @@ pub fn calibrate(
     bus: &mut dyn ServoBus,
     robot: &Robot,
     op: &mut dyn Operator,
-) -> Result<Calibration, CalibrationError> {
+) -> Result<Calibration, ServoError> {
     if bus.protocol() != protocol_of(robot.bus) {
-        return Err(CalibrationError::Aborted(format!(
+        return Err(ServoError::Aborted(format!(
             "robot {} uses {}, the bus speaks {:?}",
             robot.name,
             robot.bus.as_str(),
@@ -144,7 +120,7 @@ pub fn calibrate(
     for (i, j) in robot.joints.iter().enumerate() {
         let (lo, hi) = j.servo.position_range;
         if zero[i] < lo || zero[i] > hi {
-            return Err(CalibrationError::ZeroOutOfRange {
+            return Err(ServoError::ZeroOutOfRange {
                 joint: j.name.clone(),
                 motor_id: j.motor_id,
                 ticks: zero[i],
@@ -157,7 +133,7 @@ pub fn calibrate(
         let now = present_ticks(bus, robot)?[i];
         let moved = now - zero[i];
         if moved.abs() < MIN_MOVE_TICKS {
-            return Err(CalibrationError::NotMoved {
+            return Err(ServoError::NotMoved {
                 joint: j.name.clone(),
                 motor_id: j.motor_id,
                 ticks: moved,
@@ -201,8 +177,8 @@ impl Calibration {
         dir.join(format!("{robot}.toml"))
     }
 
-    pub fn save(&self, path: &Path) -> Result<(), CalibrationError> {
-        let file = |problem: String| CalibrationError::File {
+    pub fn save(&self, path: &Path) -> Result<(), ServoError> {
+        let file = |problem: String| ServoError::CalibrationFile {
             path: path.to_path_buf(),
             problem,
         };
@@ -213,8 +189,8 @@ impl Calibration {
         std::fs::write(path, text).map_err(|e| file(e.to_string()))
     }
 
-    pub fn load(path: &Path) -> Result<Self, CalibrationError> {
-        let file = |problem: String| CalibrationError::File {
+    pub fn load(path: &Path) -> Result<Self, ServoError> {
+        let file = |problem: String| ServoError::CalibrationFile {
             path: path.to_path_buf(),
             problem,
         };
@@ -232,8 +208,8 @@ impl Calibration {
 
     /// The robot with this calibration's offsets and directions, refused when the joints,
     /// ids or model numbers differ from the profile. Limits must still map into range.
-    pub fn apply(&self, robot: &Robot) -> Result<Robot, CalibrationError> {
-        let mismatch = |p: String| CalibrationError::Mismatch {
+    pub fn apply(&self, robot: &Robot) -> Result<Robot, ServoError> {
+        let mismatch = |p: String| ServoError::CalibrationMismatch {
             robot: robot.name.clone(),
             problems: p,
         };

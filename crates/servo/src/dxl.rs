@@ -4,9 +4,10 @@
 //! our own deadlines: its built-in timeout adds 34 ms per packet, which alone would blow a
 //! 20 ms cycle when one servo stays silent.
 
-use crate::bus::{io_error, wire_time, BusError, BusOptions, FoundServo, Reply, ServoBus};
+use crate::bus::{io_error, wire_time, BusOptions, FoundServo, Reply, ServoBus};
 use crate::protocol::dynamixel::{instruction, BROADCAST_ID, STATUS_OVERHEAD};
 use crate::table::Protocol;
+use crate::ServoError;
 use dynamixel2::{ReadError, TransferError, WriteError};
 use std::path::Path;
 use std::time::Instant;
@@ -24,28 +25,28 @@ impl std::fmt::Debug for DynamixelBus {
     }
 }
 
-fn write_err(e: WriteError) -> BusError {
+fn write_err(e: WriteError) -> ServoError {
     match e {
-        WriteError::BufferTooSmall(b) => BusError::Unsupported(format!(
+        WriteError::BufferTooSmall(b) => ServoError::Unsupported(format!(
             "packet of {} bytes exceeds the {}-byte buffer",
             b.required_size, b.total_size
         )),
-        WriteError::DiscardBuffer(e) | WriteError::Write(e) => BusError::Port(e.to_string()),
+        WriteError::DiscardBuffer(e) | WriteError::Write(e) => ServoError::Port(e.to_string()),
     }
 }
 
-fn read_err(motor_id: u8, e: ReadError) -> BusError {
+fn read_err(motor_id: u8, e: ReadError) -> ServoError {
     match e {
         ReadError::Io(e) => io_error(motor_id, &e),
-        ReadError::InvalidMessage(m) => BusError::Corrupt {
+        ReadError::InvalidMessage(m) => ServoError::Corrupt {
             motor_id,
             detail: format!("{m:?}"),
         },
-        ReadError::MotorError(m) => BusError::Instruction {
+        ReadError::MotorError(m) => ServoError::Instruction {
             motor_id,
             code: m.raw,
         },
-        ReadError::BufferFull(b) => BusError::Corrupt {
+        ReadError::BufferFull(b) => ServoError::Corrupt {
             motor_id,
             detail: format!("reply needs {} bytes", b.required_size),
         },
@@ -54,9 +55,9 @@ fn read_err(motor_id: u8, e: ReadError) -> BusError {
 
 impl DynamixelBus {
     /// Open a port. Buffers are sized for a sync write to 253 servos.
-    pub fn open(path: &Path, opts: BusOptions) -> Result<Self, BusError> {
+    pub fn open(path: &Path, opts: BusOptions) -> Result<Self, ServoError> {
         let bus = dynamixel2::Bus::open_with_buffers(path, opts.baud, vec![0; 4096], vec![0; 4096])
-            .map_err(|e| BusError::Port(format!("{}: {e}", path.display())))?;
+            .map_err(|e| ServoError::Port(format!("{}: {e}", path.display())))?;
         Ok(Self { bus, opts })
     }
 
@@ -67,14 +68,14 @@ impl DynamixelBus {
     }
 
     /// Read one status packet addressed from `motor_id`; returns (error byte, params).
-    fn status(&mut self, motor_id: u8, params: usize) -> Result<(u8, Vec<u8>), BusError> {
+    fn status(&mut self, motor_id: u8, params: usize) -> Result<(u8, Vec<u8>), ServoError> {
         let deadline = self.deadline(params);
         let p = self
             .bus
             .read_status_response_deadline(deadline)
             .map_err(|e| read_err(motor_id, e))?;
         if p.packet_id() != motor_id {
-            return Err(BusError::Corrupt {
+            return Err(ServoError::Corrupt {
                 motor_id,
                 detail: format!("reply from id {}", p.packet_id()),
             });
@@ -82,7 +83,7 @@ impl DynamixelBus {
         Ok((p.error(), p.parameters().to_vec()))
     }
 
-    fn send(&mut self, id: u8, instr: u8, params: &[u8]) -> Result<(), BusError> {
+    fn send(&mut self, id: u8, instr: u8, params: &[u8]) -> Result<(), ServoError> {
         self.bus
             .write_instruction(id, instr, params.len(), |buf| buf.copy_from_slice(params))
             .map_err(write_err)
@@ -103,26 +104,26 @@ impl ServoBus for DynamixelBus {
         self.opts.response_timeout = timeout;
     }
 
-    fn ping(&mut self, motor_id: u8) -> Result<Option<u16>, BusError> {
+    fn ping(&mut self, motor_id: u8) -> Result<Option<u16>, ServoError> {
         self.send(motor_id, instruction::PING, &[])?;
         match self.status(motor_id, 3) {
             Ok((_, p)) if p.len() == 3 => Ok(Some(u16::from_le_bytes([p[0], p[1]]))),
-            Ok((_, p)) => Err(BusError::Corrupt {
+            Ok((_, p)) => Err(ServoError::Corrupt {
                 motor_id,
                 detail: format!("ping reply has {} parameters", p.len()),
             }),
-            Err(BusError::NoResponse { .. }) => Ok(None),
+            Err(ServoError::NoResponse { .. }) => Ok(None),
             Err(e) => Err(e),
         }
     }
 
-    fn read(&mut self, motor_id: u8, addr: u16, len: u16) -> Result<Reply, BusError> {
+    fn read(&mut self, motor_id: u8, addr: u16, len: u16) -> Result<Reply, ServoError> {
         let mut p = addr.to_le_bytes().to_vec();
         p.extend_from_slice(&len.to_le_bytes());
         self.send(motor_id, instruction::READ, &p)?;
         let (status, data) = self.status(motor_id, usize::from(len))?;
         if data.len() != usize::from(len) {
-            return Err(BusError::Corrupt {
+            return Err(ServoError::Corrupt {
                 motor_id,
                 detail: format!("{} bytes, expected {len}", data.len()),
             });
@@ -134,7 +135,7 @@ impl ServoBus for DynamixelBus {
         })
     }
 
-    fn write(&mut self, motor_id: u8, addr: u16, data: &[u8]) -> Result<(), BusError> {
+    fn write(&mut self, motor_id: u8, addr: u16, data: &[u8]) -> Result<(), ServoError> {
         let mut p = addr.to_le_bytes().to_vec();
         p.extend_from_slice(data);
         self.send(motor_id, instruction::WRITE, &p)?;
@@ -146,7 +147,7 @@ impl ServoBus for DynamixelBus {
         addr: u16,
         len: u16,
         records: &[(u8, Vec<u8>)],
-    ) -> Result<(), BusError> {
+    ) -> Result<(), ServoError> {
         let data: Vec<dynamixel2::instructions::SyncWriteData<&[u8]>> = records
             .iter()
             .map(|(id, d)| dynamixel2::instructions::SyncWriteData {
@@ -155,7 +156,7 @@ impl ServoBus for DynamixelBus {
             })
             .collect();
         if let Some((id, d)) = records.iter().find(|(_, d)| d.len() != usize::from(len)) {
-            return Err(BusError::Unsupported(format!(
+            return Err(ServoError::Unsupported(format!(
                 "servo {id}: {} bytes for a {len}-byte sync write",
                 d.len()
             )));
@@ -168,7 +169,7 @@ impl ServoBus for DynamixelBus {
         addr: u16,
         len: u16,
         ids: &[u8],
-    ) -> Result<Vec<Result<Reply, BusError>>, BusError> {
+    ) -> Result<Vec<Result<Reply, ServoError>>, ServoError> {
         let mut p = addr.to_le_bytes().to_vec();
         p.extend_from_slice(&len.to_le_bytes());
         p.extend_from_slice(ids);
@@ -179,7 +180,7 @@ impl ServoBus for DynamixelBus {
                 self.opts.baud,
             )
             + self.opts.response_timeout;
-        let mut got: Vec<Option<Result<Reply, BusError>>> = vec![None; ids.len()];
+        let mut got: Vec<Option<Result<Reply, ServoError>>> = vec![None; ids.len()];
         // Errors whose sender is unknown (bad CRC): blamed, in order, on the silent ids.
         let mut anonymous = std::collections::VecDeque::new();
         while got.iter().any(Option::is_none) {
@@ -199,7 +200,7 @@ impl ServoBus for DynamixelBus {
                                 status: p.error(),
                             })
                         } else {
-                            Err(BusError::Corrupt {
+                            Err(ServoError::Corrupt {
                                 motor_id: id,
                                 detail: format!("{} bytes, expected {len}", data.len()),
                             })
@@ -207,7 +208,7 @@ impl ServoBus for DynamixelBus {
                     }
                 }
                 Err(ReadError::Io(e)) if e.kind() == std::io::ErrorKind::TimedOut => break,
-                Err(ReadError::Io(e)) => return Err(BusError::Port(e.to_string())),
+                Err(ReadError::Io(e)) => return Err(ServoError::Port(e.to_string())),
                 Err(e) => anonymous.push_back(read_err(0, e)),
             }
         }
@@ -217,14 +218,14 @@ impl ServoBus for DynamixelBus {
             .map(|(r, &id)| {
                 r.unwrap_or_else(|| {
                     Err(match anonymous.pop_front() {
-                        Some(BusError::Corrupt { detail, .. }) => BusError::Corrupt {
+                        Some(ServoError::Corrupt { detail, .. }) => ServoError::Corrupt {
                             motor_id: id,
                             detail,
                         },
-                        Some(BusError::Instruction { code, .. }) => {
-                            BusError::Instruction { motor_id: id, code }
+                        Some(ServoError::Instruction { code, .. }) => {
+                            ServoError::Instruction { motor_id: id, code }
                         }
-                        _ => BusError::NoResponse { motor_id: id },
+                        _ => ServoError::NoResponse { motor_id: id },
                     })
                 })
             })
@@ -232,7 +233,7 @@ impl ServoBus for DynamixelBus {
     }
 
     /// Broadcast ping: every servo answers in turn.
-    fn scan(&mut self, ids: std::ops::RangeInclusive<u8>) -> Result<Vec<FoundServo>, BusError> {
+    fn scan(&mut self, ids: std::ops::RangeInclusive<u8>) -> Result<Vec<FoundServo>, ServoError> {
         let mut found = Vec::new();
         match self.bus.scan_cb(|r| {
             found.push(crate::bus::found_servo(
@@ -246,7 +247,7 @@ impl ServoBus for DynamixelBus {
             Err(TransferError::ReadError(ReadError::Io(e)))
                 if e.kind() != std::io::ErrorKind::TimedOut =>
             {
-                return Err(BusError::Port(e.to_string()))
+                return Err(ServoError::Port(e.to_string()))
             }
             // A garbled reply ends dynamixel2's scan early; the ids seen so far still count.
             Err(TransferError::ReadError(_)) => {}

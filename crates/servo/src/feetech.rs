@@ -1,9 +1,10 @@
 //! Feetech STS/SMS/SCS bus over a `serialport` port, with the codec in
 //! [`crate::protocol::feetech`].
 
-use crate::bus::{io_error, wire_time, BusError, BusOptions, Reply, ServoBus};
+use crate::bus::{io_error, wire_time, BusOptions, Reply, ServoBus};
 use crate::protocol::feetech::{self as codec, Found, OVERHEAD};
 use crate::table::Protocol;
+use crate::ServoError;
 use serialport::SerialPort;
 use std::io::{Read, Write};
 use std::path::Path;
@@ -27,19 +28,19 @@ impl std::fmt::Debug for FeetechBus {
 
 impl FeetechBus {
     /// Open a port; `protocol` is [`Protocol::Feetech`] (STS/SMS) or [`Protocol::FeetechScs`].
-    pub fn open(path: &Path, protocol: Protocol, opts: BusOptions) -> Result<Self, BusError> {
+    pub fn open(path: &Path, protocol: Protocol, opts: BusOptions) -> Result<Self, ServoError> {
         if protocol == Protocol::Dynamixel {
-            return Err(BusError::Unsupported(
+            return Err(ServoError::Unsupported(
                 "FeetechBus cannot speak Dynamixel".into(),
             ));
         }
         let mut port = serialport::new(path.to_string_lossy(), opts.baud)
             .timeout(opts.response_timeout)
             .open_native()
-            .map_err(|e| BusError::Port(format!("{}: {e}", path.display())))?;
+            .map_err(|e| ServoError::Port(format!("{}: {e}", path.display())))?;
         // Several tools (and the emulator's tests) may open the same pty in turn.
         port.set_exclusive(false)
-            .map_err(|e| BusError::Port(e.to_string()))?;
+            .map_err(|e| ServoError::Port(e.to_string()))?;
         Ok(Self {
             port,
             protocol,
@@ -48,37 +49,41 @@ impl FeetechBus {
         })
     }
 
-    fn send(&mut self, frame: &[u8]) -> Result<(), BusError> {
+    fn send(&mut self, frame: &[u8]) -> Result<(), ServoError> {
         // Drop stale bytes (a late reply to the previous instruction) before talking.
         self.rx.clear();
         self.port
             .clear(serialport::ClearBuffer::Input)
-            .map_err(|e| BusError::Port(e.to_string()))?;
+            .map_err(|e| ServoError::Port(e.to_string()))?;
         self.port
             .write_all(frame)
-            .map_err(|e| BusError::Port(e.to_string()))?;
-        self.port.flush().map_err(|e| BusError::Port(e.to_string()))
+            .map_err(|e| ServoError::Port(e.to_string()))?;
+        self.port
+            .flush()
+            .map_err(|e| ServoError::Port(e.to_string()))
     }
 
     /// Read the next status frame from `motor_id`, skipping garbage.
-    fn status(&mut self, motor_id: u8, params: usize) -> Result<codec::Frame, BusError> {
+    fn status(&mut self, motor_id: u8, params: usize) -> Result<codec::Frame, ServoError> {
         let deadline = Instant::now()
             + wire_time(OVERHEAD + params, self.opts.baud)
             + self.opts.response_timeout;
         match self.next_frame(deadline) {
             Ok(f) if f.id == motor_id => Ok(f),
-            Ok(f) => Err(BusError::Corrupt {
+            Ok(f) => Err(ServoError::Corrupt {
                 motor_id,
                 detail: format!("reply from id {}", f.id),
             }),
-            Err(BusError::NoResponse { .. }) => Err(BusError::NoResponse { motor_id }),
-            Err(BusError::Corrupt { detail, .. }) => Err(BusError::Corrupt { motor_id, detail }),
+            Err(ServoError::NoResponse { .. }) => Err(ServoError::NoResponse { motor_id }),
+            Err(ServoError::Corrupt { detail, .. }) => {
+                Err(ServoError::Corrupt { motor_id, detail })
+            }
             Err(e) => Err(e),
         }
     }
 
     /// The next frame on the line before `deadline`; errors carry motor id 0 (unknown).
-    fn next_frame(&mut self, deadline: Instant) -> Result<codec::Frame, BusError> {
+    fn next_frame(&mut self, deadline: Instant) -> Result<codec::Frame, ServoError> {
         let mut buf = [0u8; 256];
         loop {
             match codec::find_frame(&self.rx) {
@@ -88,7 +93,7 @@ impl FeetechBus {
                 }
                 Found::Corrupt { start, error } => {
                     self.rx.drain(..=start);
-                    return Err(BusError::Corrupt {
+                    return Err(ServoError::Corrupt {
                         motor_id: 0,
                         detail: error.to_string(),
                     });
@@ -99,27 +104,27 @@ impl FeetechBus {
             }
             let now = Instant::now();
             if now >= deadline {
-                return Err(BusError::NoResponse { motor_id: 0 });
+                return Err(ServoError::NoResponse { motor_id: 0 });
             }
             self.port
                 .set_timeout(deadline - now)
-                .map_err(|e| BusError::Port(e.to_string()))?;
+                .map_err(|e| ServoError::Port(e.to_string()))?;
             match self.port.read(&mut buf) {
-                Ok(0) => return Err(BusError::Port("port closed".into())),
+                Ok(0) => return Err(ServoError::Port("port closed".into())),
                 Ok(n) => self.rx.extend_from_slice(&buf[..n]),
                 Err(e) => return Err(io_error(0, &e)),
             }
         }
     }
 
-    fn addr8(addr: u16) -> Result<u8, BusError> {
+    fn addr8(addr: u16) -> Result<u8, ServoError> {
         u8::try_from(addr)
-            .map_err(|_| BusError::Unsupported(format!("Feetech register address {addr} > 255")))
+            .map_err(|_| ServoError::Unsupported(format!("Feetech register address {addr} > 255")))
     }
 }
 
-fn proto(e: crate::protocol::ProtocolError) -> BusError {
-    BusError::Unsupported(e.to_string())
+fn proto(e: ServoError) -> ServoError {
+    ServoError::Unsupported(e.to_string())
 }
 
 impl ServoBus for FeetechBus {
@@ -137,24 +142,24 @@ impl ServoBus for FeetechBus {
     }
 
     /// Feetech's ping reply carries no model, so a found servo is asked for its model number.
-    fn ping(&mut self, motor_id: u8) -> Result<Option<u16>, BusError> {
+    fn ping(&mut self, motor_id: u8) -> Result<Option<u16>, ServoError> {
         self.send(&codec::encode_ping(motor_id))?;
         match self.status(motor_id, 0) {
             Ok(_) => {}
-            Err(BusError::NoResponse { .. }) => return Ok(None),
+            Err(ServoError::NoResponse { .. }) => return Ok(None),
             Err(e) => return Err(e),
         }
         let r = self.read(motor_id, 3, 2)?;
         Ok(Some(self.protocol.endian().decode(&r.data) as u16))
     }
 
-    fn read(&mut self, motor_id: u8, addr: u16, len: u16) -> Result<Reply, BusError> {
-        let len8 =
-            u8::try_from(len).map_err(|_| BusError::Unsupported(format!("read of {len} bytes")))?;
+    fn read(&mut self, motor_id: u8, addr: u16, len: u16) -> Result<Reply, ServoError> {
+        let len8 = u8::try_from(len)
+            .map_err(|_| ServoError::Unsupported(format!("read of {len} bytes")))?;
         self.send(&codec::encode_read(motor_id, Self::addr8(addr)?, len8))?;
         let f = self.status(motor_id, usize::from(len))?;
         if f.params.len() != usize::from(len) {
-            return Err(BusError::Corrupt {
+            return Err(ServoError::Corrupt {
                 motor_id,
                 detail: format!("{} bytes, expected {len}", f.params.len()),
             });
@@ -166,7 +171,7 @@ impl ServoBus for FeetechBus {
         })
     }
 
-    fn write(&mut self, motor_id: u8, addr: u16, data: &[u8]) -> Result<(), BusError> {
+    fn write(&mut self, motor_id: u8, addr: u16, data: &[u8]) -> Result<(), ServoError> {
         self.send(&codec::encode_write(motor_id, Self::addr8(addr)?, data).map_err(proto)?)?;
         self.status(motor_id, 0).map(|_| ())
     }
@@ -176,9 +181,9 @@ impl ServoBus for FeetechBus {
         addr: u16,
         len: u16,
         records: &[(u8, Vec<u8>)],
-    ) -> Result<(), BusError> {
+    ) -> Result<(), ServoError> {
         let len8 = u8::try_from(len)
-            .map_err(|_| BusError::Unsupported(format!("sync write of {len} bytes")))?;
+            .map_err(|_| ServoError::Unsupported(format!("sync write of {len} bytes")))?;
         self.send(&codec::encode_sync_write(Self::addr8(addr)?, len8, records).map_err(proto)?)
     }
 
@@ -187,7 +192,7 @@ impl ServoBus for FeetechBus {
         addr: u16,
         len: u16,
         ids: &[u8],
-    ) -> Result<Vec<Result<Reply, BusError>>, BusError> {
+    ) -> Result<Vec<Result<Reply, ServoError>>, ServoError> {
         let mut out = Vec::with_capacity(ids.len());
         if !self.protocol.has_sync_read() {
             // SCS has no sync read: one read per servo.
@@ -200,12 +205,12 @@ impl ServoBus for FeetechBus {
             return Ok(out);
         }
         let len8 = u8::try_from(len)
-            .map_err(|_| BusError::Unsupported(format!("sync read of {len} bytes")))?;
+            .map_err(|_| ServoError::Unsupported(format!("sync read of {len} bytes")))?;
         self.send(&codec::encode_sync_read(Self::addr8(addr)?, len8, ids).map_err(proto)?)?;
         let deadline = Instant::now()
             + wire_time(ids.len() * (OVERHEAD + usize::from(len)), self.opts.baud)
             + self.opts.response_timeout;
-        let mut got: Vec<Option<Result<Reply, BusError>>> = vec![None; ids.len()];
+        let mut got: Vec<Option<Result<Reply, ServoError>>> = vec![None; ids.len()];
         let mut anonymous = std::collections::VecDeque::new();
         while got.iter().any(Option::is_none) {
             match self.next_frame(deadline) {
@@ -222,14 +227,14 @@ impl ServoBus for FeetechBus {
                                 status: f.code,
                             })
                         } else {
-                            Err(BusError::Corrupt {
+                            Err(ServoError::Corrupt {
                                 motor_id: f.id,
                                 detail: format!("{} bytes, expected {len}", f.params.len()),
                             })
                         });
                     }
                 }
-                Err(BusError::NoResponse { .. }) => break,
+                Err(ServoError::NoResponse { .. }) => break,
                 Err(e) if e.is_port() => return Err(e),
                 Err(e) => anonymous.push_back(e),
             }
@@ -237,11 +242,11 @@ impl ServoBus for FeetechBus {
         out.extend(got.into_iter().zip(ids).map(|(r, &id)| {
             r.unwrap_or_else(|| {
                 Err(match anonymous.pop_front() {
-                    Some(BusError::Corrupt { detail, .. }) => BusError::Corrupt {
+                    Some(ServoError::Corrupt { detail, .. }) => ServoError::Corrupt {
                         motor_id: id,
                         detail,
                     },
-                    _ => BusError::NoResponse { motor_id: id },
+                    _ => ServoError::NoResponse { motor_id: id },
                 })
             })
         }));

@@ -8,9 +8,10 @@
 //! sync-write the goals, read the servos' state and watch it. A fault, the end of the
 //! dance or Ctrl-C leads to the profile's safe stop, logged with its cause.
 
-use crate::bus::{cycle_bytes, wire_time, BusError, ServoBus};
+use crate::bus::{cycle_bytes, wire_time, ServoBus};
 use crate::clock::Clock;
 use crate::table::{self, ControlTable, HwFault, Protocol};
+use crate::ServoError;
 use dancebot_retarget::{BusKind, JointSpec, Robot, SafeStop, Trajectory};
 use serde::Serialize;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -199,37 +200,6 @@ pub struct PlayReport {
     pub events: Vec<Event>,
 }
 
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum PlayError {
-    #[error("{0}")]
-    Options(String),
-    #[error("{budget}; refusing {rate_hz} Hz: the bus needs more than {fraction:.0} % of the cycle", fraction = .budget_fraction * 100.0)]
-    Budget {
-        budget: Budget,
-        rate_hz: f64,
-        budget_fraction: f64,
-    },
-    #[error("trajectory does not fit robot {robot}: {problem}")]
-    Trajectory { robot: String, problem: String },
-    #[error("servo {motor_id} ({joint}): {problem}")]
-    Servo {
-        motor_id: u8,
-        joint: String,
-        problem: String,
-    },
-    #[error("robot {robot}: {problem}")]
-    Model { robot: String, problem: String },
-    /// The servos on the bus are not the profile's (ids or model numbers).
-    #[error("robot {robot}: refusing to play, the bus does not match the profile: {}", crate::preflight::describe(.problems))]
-    Mismatch {
-        robot: String,
-        problems: Vec<crate::preflight::Mismatch>,
-    },
-    #[error(transparent)]
-    Bus(#[from] BusError),
-}
-
 /// A joint as the player drives it.
 struct Drive<'r> {
     spec: &'r JointSpec,
@@ -247,9 +217,9 @@ pub fn protocol_of(bus: BusKind) -> Protocol {
 }
 
 /// The control table of a profile joint.
-pub fn table_of(robot: &Robot, spec: &JointSpec) -> Result<ControlTable, PlayError> {
+pub fn table_of(robot: &Robot, spec: &JointSpec) -> Result<ControlTable, ServoError> {
     table::by_model(protocol_of(robot.bus), spec.servo.model_number).ok_or_else(|| {
-        PlayError::Model {
+        ServoError::Model {
             robot: robot.name.clone(),
             problem: format!(
                 "joint {}: no control table for {} (model {})",
@@ -260,7 +230,7 @@ pub fn table_of(robot: &Robot, spec: &JointSpec) -> Result<ControlTable, PlayErr
 }
 
 /// Servos grouped by control table: one sync write and one group read per group.
-fn groups(robot: &Robot) -> Result<Vec<(ControlTable, Vec<usize>)>, PlayError> {
+fn groups(robot: &Robot) -> Result<Vec<(ControlTable, Vec<usize>)>, ServoError> {
     let mut out: Vec<(ControlTable, Vec<usize>)> = Vec::new();
     for (i, j) in robot.joints.iter().enumerate() {
         let t = table_of(robot, j)?;
@@ -276,7 +246,7 @@ fn groups(robot: &Robot) -> Result<Vec<(ControlTable, Vec<usize>)>, PlayError> {
 }
 
 /// Bytes and time per cycle for this robot at `rate_hz`.
-pub fn budget(robot: &Robot, rate_hz: f64, budget_fraction: f64) -> Result<Budget, PlayError> {
+pub fn budget(robot: &Robot, rate_hz: f64, budget_fraction: f64) -> Result<Budget, ServoError> {
     let (mut sent, mut recv) = (0, 0);
     for (t, idx) in groups(robot)? {
         let (s, r) = cycle_bytes(&t, idx.len());
@@ -346,9 +316,9 @@ impl<'a> Player<'a> {
         traj: &Trajectory,
         opts: PlayOptions,
         clock: &'a dyn Clock,
-    ) -> Result<Self, PlayError> {
+    ) -> Result<Self, ServoError> {
         if !(opts.rate_hz.is_finite() && opts.rate_hz >= 1.0 && opts.rate_hz <= MAX_RATE_HZ) {
-            return Err(PlayError::Options(format!(
+            return Err(ServoError::Options(format!(
                 "rate {} Hz is outside 1..={MAX_RATE_HZ} Hz",
                 opts.rate_hz
             )));
@@ -356,12 +326,12 @@ impl<'a> Player<'a> {
         // `contains` is false for NaN, so these reject it too.
         let fraction = |v: f64| v > 0.0 && v <= 1.0;
         if !fraction(opts.speed_fraction) || !fraction(opts.ramp_speed_fraction) {
-            return Err(PlayError::Options(
+            return Err(ServoError::Options(
                 "speed fractions must be in (0, 1]".into(),
             ));
         }
         if !(2.0..=f64::MAX).contains(&opts.ramp_min_s) {
-            return Err(PlayError::Options(format!(
+            return Err(ServoError::Options(format!(
                 "ramp of {} s is shorter than the 2 s minimum",
                 opts.ramp_min_s
             )));
@@ -371,21 +341,21 @@ impl<'a> Player<'a> {
             || !opts.latency_s.is_finite()
             || !(0.0..=f64::MAX).contains(&opts.start_delay_s)
         {
-            return Err(PlayError::Options(
+            return Err(ServoError::Options(
                 "max_failures, max_step_rad must be positive; latency finite; start delay ≥ 0"
                     .into(),
             ));
         }
         let bus_proto = bus.protocol();
         if bus_proto != protocol_of(robot.bus) {
-            return Err(PlayError::Options(format!(
+            return Err(ServoError::Options(format!(
                 "robot {} uses {}, the bus speaks {bus_proto:?}",
                 robot.name,
                 robot.bus.as_str()
             )));
         }
         if traj.angles.is_empty() || !(f64::MIN_POSITIVE..=f64::MAX).contains(&traj.fps) {
-            return Err(PlayError::Trajectory {
+            return Err(ServoError::Trajectory {
                 robot: robot.name.clone(),
                 problem: "no frames or no frame rate".into(),
             });
@@ -394,7 +364,7 @@ impl<'a> Player<'a> {
         for (i, spec) in robot.joints.iter().enumerate() {
             let column = traj
                 .joint_index(&spec.name)
-                .ok_or_else(|| PlayError::Trajectory {
+                .ok_or_else(|| ServoError::Trajectory {
                     robot: robot.name.clone(),
                     problem: format!("no column for joint {}", spec.name),
                 })?;
@@ -403,7 +373,7 @@ impl<'a> Player<'a> {
                 .iter()
                 .position(|r| r.get(column).is_none_or(|v| !v.is_finite()))
             {
-                return Err(PlayError::Trajectory {
+                return Err(ServoError::Trajectory {
                     robot: robot.name.clone(),
                     problem: format!("frame {row}: joint {} is missing or not finite", spec.name),
                 });
@@ -416,7 +386,7 @@ impl<'a> Player<'a> {
         }
         let b = budget(robot, opts.rate_hz, opts.budget_fraction)?;
         if b.bus_ms > b.period_ms * opts.budget_fraction {
-            return Err(PlayError::Budget {
+            return Err(ServoError::OverBudget {
                 budget: b,
                 rate_hz: opts.rate_hz,
                 budget_fraction: opts.budget_fraction,
@@ -454,13 +424,13 @@ impl<'a> Player<'a> {
     /// Check the bus against the profile ([`crate::preflight::check_bus`]): every profile
     /// servo answers with its model number and no other id answers. [`Player::run`] calls
     /// it before anything moves.
-    pub fn preflight(&mut self) -> Result<(), PlayError> {
+    pub fn preflight(&mut self) -> Result<(), ServoError> {
         let problems =
             crate::preflight::check_bus(&mut *self.bus, self.robot, self.opts.scan_timeout)?;
         if problems.is_empty() {
             Ok(())
         } else {
-            Err(PlayError::Mismatch {
+            Err(ServoError::Mismatch {
                 robot: self.robot.name.clone(),
                 problems,
             })
@@ -468,7 +438,7 @@ impl<'a> Player<'a> {
     }
 
     /// Present positions (rad) of all joints, with retries.
-    fn present_rad(&mut self) -> Result<Vec<f64>, PlayError> {
+    fn present_rad(&mut self) -> Result<Vec<f64>, ServoError> {
         let mut out = vec![f64::NAN; self.drives.len()];
         for (t, idx) in self.groups.clone() {
             let reg = t.present_position;
@@ -487,7 +457,7 @@ impl<'a> Player<'a> {
                     }
                 }
                 if let Some(e) = last {
-                    return Err(PlayError::Servo {
+                    return Err(ServoError::Servo {
                         motor_id: spec.motor_id,
                         joint: spec.name.clone(),
                         problem: format!("cannot read present position: {e}"),
@@ -501,8 +471,8 @@ impl<'a> Player<'a> {
     /// Run a setup transaction, retrying missing or garbled replies.
     fn retry<T>(
         &mut self,
-        mut f: impl FnMut(&mut dyn ServoBus) -> Result<T, BusError>,
-    ) -> Result<T, BusError> {
+        mut f: impl FnMut(&mut dyn ServoBus) -> Result<T, ServoError>,
+    ) -> Result<T, ServoError> {
         let mut tries = 0;
         loop {
             match f(&mut *self.bus) {
@@ -516,7 +486,7 @@ impl<'a> Player<'a> {
     }
 
     /// Put every servo in position mode and switch torque on.
-    fn torque_on(&mut self) -> Result<(), PlayError> {
+    fn torque_on(&mut self) -> Result<(), ServoError> {
         for (t, idx) in self.groups.clone() {
             for &i in &idx {
                 let id = self.drives[i].spec.motor_id;
@@ -558,7 +528,7 @@ impl<'a> Player<'a> {
         steps: u32,
         speed_scale: f64,
         count_clamps: bool,
-    ) -> Result<(), BusError> {
+    ) -> Result<(), ServoError> {
         let dt = self.period.as_secs_f64() * f64::from(steps);
         for (i, d) in self.drives.iter().enumerate() {
             let max_step =
@@ -608,7 +578,7 @@ impl<'a> Player<'a> {
                     st = self
                         .bus
                         .read_states(&t, &[id])
-                        .and_then(|mut v| v.pop().ok_or(BusError::NoResponse { motor_id: id }))
+                        .and_then(|mut v| v.pop().ok_or(ServoError::NoResponse { motor_id: id }))
                         .and_then(|r| r);
                 }
                 match st {
@@ -639,7 +609,7 @@ impl<'a> Player<'a> {
                         if mon.failures[i] >= self.opts.max_failures {
                             let (cycles, last_error) = (mon.failures[i], e.to_string());
                             return Some(match e {
-                                BusError::Corrupt { .. } => StopCause::CorruptStatus {
+                                ServoError::Corrupt { .. } => StopCause::CorruptStatus {
                                     motor_id: id,
                                     cycles,
                                     last_error,
@@ -666,7 +636,7 @@ impl<'a> Player<'a> {
         traj: &Trajectory,
         stop: &AtomicBool,
         on_music_start: &mut dyn FnMut(Duration),
-    ) -> Result<PlayReport, PlayError> {
+    ) -> Result<PlayReport, ServoError> {
         let b = budget(self.robot, self.opts.rate_hz, self.opts.budget_fraction)?;
         self.preflight()?;
         let present = self.present_rad()?;
@@ -674,7 +644,7 @@ impl<'a> Player<'a> {
             let (lo, hi) = d.spec.limits_rad;
             let tol = self.opts.start_tolerance_rad;
             if present[i] < lo - tol || present[i] > hi + tol {
-                return Err(PlayError::Servo {
+                return Err(ServoError::Servo {
                     motor_id: d.spec.motor_id,
                     joint: d.spec.name.clone(),
                     problem: format!("present position {:.3} rad is outside the soft limits [{lo}, {hi}]; move it by hand or recalibrate", present[i]),

@@ -2,8 +2,9 @@
 //! profile's model number, and no other id answers. The [`Player`](crate::Player) runs it
 //! before torque-on and calibration before it writes EEPROM, so no caller can skip it.
 
-use crate::bus::{BusError, ServoBus};
+use crate::bus::ServoBus;
 use crate::table;
+use crate::ServoError;
 use dancebot_retarget::Robot;
 use serde::Serialize;
 use std::time::Duration;
@@ -76,7 +77,7 @@ pub fn check_bus(
     bus: &mut dyn ServoBus,
     robot: &Robot,
     scan_timeout: Duration,
-) -> Result<Vec<Mismatch>, BusError> {
+) -> Result<Vec<Mismatch>, ServoError> {
     let mut problems = Vec::new();
     for j in &robot.joints {
         let mut answer = None;
@@ -128,13 +129,13 @@ pub fn check_bus(
         let mut answer = bus.ping(id);
         bus.set_response_timeout(timeout);
         for _ in 1..PING_TRIES {
-            if !matches!(answer, Err(BusError::Corrupt { .. })) {
+            if !matches!(answer, Err(ServoError::Corrupt { .. })) {
                 break;
             }
             answer = bus.ping(id);
         }
         match answer {
-            Ok(None) | Err(BusError::NoResponse { .. }) => {}
+            Ok(None) | Err(ServoError::NoResponse { .. }) => {}
             Ok(Some(model_number)) => problems.push(Mismatch::Extra {
                 motor_id: id,
                 model_number,

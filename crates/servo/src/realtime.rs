@@ -3,8 +3,9 @@
 //! beats `tokio::time::interval` on jitter).
 
 use crate::clock::RealClock;
-use crate::player::{PlayError, PlayOptions, PlayReport, Player};
+use crate::player::{PlayOptions, PlayReport, Player};
 use crate::ServoBus;
+use crate::ServoError;
 use dancebot_retarget::{Robot, Trajectory};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -17,14 +18,14 @@ pub fn play_realtime(
     traj: &Trajectory,
     opts: PlayOptions,
     on_music_start: &mut (dyn FnMut(Duration) + Send),
-) -> Result<PlayReport, PlayError> {
+) -> Result<PlayReport, ServoError> {
     let clock = RealClock::new();
     let stop = AtomicBool::new(false);
     let player = Player::new(bus, robot, traj, opts, &clock)?;
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
-        .map_err(|e| PlayError::Options(format!("starting the signal runtime: {e}")))?;
+        .map_err(|e| ServoError::Options(format!("starting the signal runtime: {e}")))?;
     std::thread::scope(|s| {
         let (done_tx, done_rx) = tokio::sync::oneshot::channel::<()>();
         let stop = &stop;
@@ -38,7 +39,7 @@ pub fn play_realtime(
                 let _ = done_tx.send(());
                 r
             })
-            .map_err(|e| PlayError::Options(format!("starting the servo thread: {e}")))?;
+            .map_err(|e| ServoError::Options(format!("starting the servo thread: {e}")))?;
         rt.block_on(async {
             tokio::select! {
                 _ = tokio::signal::ctrl_c() => stop.store(true, Ordering::SeqCst),
@@ -47,6 +48,6 @@ pub fn play_realtime(
         });
         worker
             .join()
-            .unwrap_or_else(|_| Err(PlayError::Options("servo thread panicked".into())))
+            .unwrap_or_else(|_| Err(ServoError::Options("servo thread panicked".into())))
     })
 }

@@ -1,6 +1,7 @@
 use crate::common::*;
-use dancebot_servo::calibration::{calibrate, check_bus, Calibration, CalibrationError, Operator};
+use dancebot_servo::calibration::{calibrate, check_bus, Calibration, Operator};
 use dancebot_servo::emulator::Emulator;
+use dancebot_servo::ServoError;
 
 /// Plays the person at the robot by turning the emulated horns.
 struct Hands<'a> {
@@ -12,7 +13,7 @@ struct Hands<'a> {
 }
 
 impl Operator for Hands<'_> {
-    fn wait(&mut self, prompt: &str) -> Result<(), CalibrationError> {
+    fn wait(&mut self, prompt: &str) -> Result<(), ServoError> {
         let mut st = self.emu.state();
         if prompt.starts_with("put the robot in its zero pose") || prompt.starts_with("put ") {
             for &(id, t) in &self.zero {
@@ -137,6 +138,6 @@ fn calibration_is_refused_when_ids_or_models_differ() {
     };
     assert!(matches!(
         cal.apply(&robot),
-        Err(CalibrationError::Mismatch { .. })
+        Err(ServoError::CalibrationMismatch { .. })
     ));
 }

@@ -1,8 +1,9 @@
 //! The song starts in step with the dance: the player's music t = 0, the latency offset and
 //! the sink's own output latency, on the virtual clock over the emulator.
 use crate::common::*;
-use dancebot_servo::audio::{self, AudioError, MusicSink};
+use dancebot_servo::audio::{self, MusicSink};
 use dancebot_servo::player::{sample, StopCause};
+use dancebot_servo::ServoError;
 use dancebot_servo::{Clock, PlayOptions, VirtualClock};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -18,7 +19,7 @@ impl MusicSink for Recorder {
     fn output_latency_s(&self) -> f64 {
         self.output_latency_s
     }
-    fn play_from(&mut self, offset_s: f64) -> Result<(), AudioError> {
+    fn play_from(&mut self, offset_s: f64) -> Result<(), ServoError> {
         assert!(self.started.is_none(), "started twice");
         self.started = Some((self.clock.now().as_secs_f64(), offset_s));
         Ok(())

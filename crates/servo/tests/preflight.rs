@@ -2,7 +2,7 @@
 use crate::common::*;
 use dancebot_retarget::{Robot, ServoModel};
 use dancebot_servo::preflight::Mismatch;
-use dancebot_servo::{PlayError, PlayOptions};
+use dancebot_servo::{PlayOptions, ServoError};
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
@@ -29,7 +29,7 @@ fn refused(on_bus: Robot, profile: &Robot) -> (Vec<Mismatch>, String) {
     let run = rig.play_as(profile, &traj, opts, &AtomicBool::new(false), &mut |_| {});
     let err = run.report.expect_err("played on a bus that differs");
     let msg = err.to_string();
-    let PlayError::Mismatch { problems, .. } = err else {
+    let ServoError::Mismatch { problems, .. } = err else {
         panic!("not a mismatch: {msg}");
     };
     assert!(rig.emu.state().goals.is_empty(), "nothing may move: {msg}");

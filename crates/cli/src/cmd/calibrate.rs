@@ -2,7 +2,8 @@
 use anyhow::Context;
 use clap::Args;
 use dancebot_retarget::Robot;
-use dancebot_servo::calibration::{calibrate, CalibrationError, Operator};
+use dancebot_servo::calibration::{calibrate, Operator};
+use dancebot_servo::ServoError;
 use dancebot_servo::{bus, player, BusOptions, Calibration};
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
@@ -27,17 +28,17 @@ pub struct CalibrateArgs {
 struct Terminal;
 
 impl Operator for Terminal {
-    fn wait(&mut self, prompt: &str) -> Result<(), CalibrationError> {
+    fn wait(&mut self, prompt: &str) -> Result<(), ServoError> {
         eprint!("{prompt} ");
         std::io::stderr().flush().ok();
         let mut line = String::new();
         match std::io::stdin().lock().read_line(&mut line) {
-            Ok(0) => Err(CalibrationError::Aborted("end of input".into())),
+            Ok(0) => Err(ServoError::Aborted("end of input".into())),
             Ok(_) if line.trim().eq_ignore_ascii_case("q") => {
-                Err(CalibrationError::Aborted("quit".into()))
+                Err(ServoError::Aborted("quit".into()))
             }
             Ok(_) => Ok(()),
-            Err(e) => Err(CalibrationError::Aborted(e.to_string())),
+            Err(e) => Err(ServoError::Aborted(e.to_string())),
         }
     }
     fn tell(&mut self, message: &str) {

@@ -1,6 +1,7 @@
 //! The sound card sink (feature `audio`): decoded samples into rodio's mixer.
 
-use super::{AudioError, MusicSink};
+use super::MusicSink;
+use crate::ServoError;
 use rodio::cpal::traits::HostTrait;
 use rodio::cpal::BufferSize;
 use rodio::{cpal, DeviceSinkBuilder, MixerDeviceSink, Source};
@@ -8,10 +9,10 @@ use std::num::NonZero;
 use std::time::Duration;
 
 /// Names of the output devices the default audio host lists.
-pub fn output_devices() -> Result<Vec<String>, AudioError> {
+pub fn output_devices() -> Result<Vec<String>, ServoError> {
     let devices = cpal::default_host()
         .output_devices()
-        .map_err(|e| AudioError::Device(format!("cannot list output devices: {e}")))?;
+        .map_err(|e| ServoError::AudioDevice(format!("cannot list output devices: {e}")))?;
     Ok(devices.map(|d| d.to_string()).collect())
 }
 
@@ -29,27 +30,27 @@ impl DeviceSink {
         samples: Vec<f32>,
         channels: u16,
         sample_rate: u32,
-    ) -> Result<Self, AudioError> {
+    ) -> Result<Self, ServoError> {
         let (Some(ch), Some(rate)) = (NonZero::new(channels), NonZero::new(sample_rate)) else {
-            return Err(AudioError::Song(format!(
+            return Err(ServoError::AudioSong(format!(
                 "{channels} channels at {sample_rate} Hz cannot be played"
             )));
         };
         if samples.is_empty() {
-            return Err(AudioError::Song("the song has no samples".into()));
+            return Err(ServoError::AudioSong("the song has no samples".into()));
         }
         let mut out = match device {
             None => DeviceSinkBuilder::open_default_sink().map_err(|e| {
-                AudioError::Device(format!(
+                ServoError::AudioDevice(format!(
                     "cannot open the default output device: {}",
                     chain(&e)
                 ))
             })?,
             Some(name) => {
                 let host = cpal::default_host();
-                let devices = host
-                    .output_devices()
-                    .map_err(|e| AudioError::Device(format!("cannot list output devices: {e}")))?;
+                let devices = host.output_devices().map_err(|e| {
+                    ServoError::AudioDevice(format!("cannot list output devices: {e}"))
+                })?;
                 let mut names = Vec::new();
                 let mut found = None;
                 for d in devices {
@@ -60,7 +61,7 @@ impl DeviceSink {
                     names.push(n);
                 }
                 let Some(d) = found else {
-                    return Err(AudioError::Device(format!(
+                    return Err(ServoError::AudioDevice(format!(
                         "no output device named {name:?} (available: {})",
                         if names.is_empty() {
                             "none".to_string()
@@ -72,7 +73,7 @@ impl DeviceSink {
                 DeviceSinkBuilder::from_device(d)
                     .and_then(|b| b.open_stream())
                     .map_err(|e| {
-                        AudioError::Device(format!("cannot open {name:?}: {}", chain(&e)))
+                        ServoError::AudioDevice(format!("cannot open {name:?}: {}", chain(&e)))
                     })?
             }
         };
@@ -104,7 +105,7 @@ impl MusicSink for DeviceSink {
         }
     }
 
-    fn play_from(&mut self, offset_s: f64) -> Result<(), AudioError> {
+    fn play_from(&mut self, offset_s: f64) -> Result<(), ServoError> {
         let skip = Duration::from_secs_f64(offset_s.max(0.0));
         self.out.mixer().add(self.song.clone().skip_duration(skip));
         Ok(())

@@ -3,6 +3,7 @@
 //! first goal-position write the emulator receives; no id means every servo.
 
 use crate::table::HwFault;
+use crate::ServoError;
 use std::time::Duration;
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -29,17 +30,10 @@ pub struct FaultSpec {
     pub at_s: f64,
 }
 
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("fault spec {spec:?}: {problem} (expected KIND[=VALUE][:ID][@SECONDS], KIND one of drop, corrupt, delay=MS, error=overload|overheat|voltage, overheat=CELSIUS, unplug)")]
-pub struct FaultSpecError {
-    pub spec: String,
-    pub problem: String,
-}
-
 impl std::str::FromStr for FaultSpec {
-    type Err = FaultSpecError;
+    type Err = ServoError;
     fn from_str(spec: &str) -> Result<Self, Self::Err> {
-        let err = |p: &str| FaultSpecError {
+        let err = |p: &str| ServoError::FaultSpec {
             spec: spec.to_string(),
             problem: p.to_string(),
         };

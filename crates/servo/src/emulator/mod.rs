@@ -6,13 +6,14 @@
 mod fault;
 mod servo;
 
-pub use fault::{FaultKind, FaultSpec, FaultSpecError};
+pub use fault::{FaultKind, FaultSpec};
 pub use servo::VirtualServo;
 
 use crate::bus::wire_time;
 use crate::clock::Clock;
 use crate::protocol::{dynamixel as dxl, feetech as ft};
 use crate::table::Protocol;
+use crate::ServoError;
 use serialport::SerialPort;
 use std::io::{Read, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -75,10 +76,6 @@ impl std::fmt::Debug for Emulator {
     }
 }
 
-#[derive(Debug, thiserror::Error)]
-#[error("emulator: {0}")]
-pub struct EmulatorError(String);
-
 impl Emulator {
     /// Open a pty pair and serve `servos` on its master side from a named thread.
     pub fn start(
@@ -86,15 +83,15 @@ impl Emulator {
         faults: Vec<FaultSpec>,
         opts: EmulatorOptions,
         clock: Arc<dyn Clock>,
-    ) -> Result<Self, EmulatorError> {
+    ) -> Result<Self, ServoError> {
         let (mut master, slave) = serialport::TTYPort::pair()
-            .map_err(|e| EmulatorError(format!("opening a pseudo-terminal: {e}")))?;
+            .map_err(|e| ServoError::Emulator(format!("opening a pseudo-terminal: {e}")))?;
         let path = slave
             .name()
-            .ok_or_else(|| EmulatorError("pseudo-terminal has no name".into()))?;
+            .ok_or_else(|| ServoError::Emulator("pseudo-terminal has no name".into()))?;
         master
             .set_timeout(Duration::from_millis(20))
-            .map_err(|e| EmulatorError(e.to_string()))?;
+            .map_err(|e| ServoError::Emulator(e.to_string()))?;
         let n = faults.len();
         let state = Arc::new(Mutex::new(EmulatorState {
             servos,
@@ -111,7 +108,7 @@ impl Emulator {
                 let slave = Some(slave);
                 serve(&mut master, slave, &st, &sp, opts, clock.as_ref());
             })
-            .map_err(|e| EmulatorError(e.to_string()))?;
+            .map_err(|e| ServoError::Emulator(e.to_string()))?;
         Ok(Self {
             path,
             state,
@@ -128,12 +125,12 @@ impl Emulator {
         faults: Vec<FaultSpec>,
         wire_baud: Option<u32>,
         clock: Arc<dyn Clock>,
-    ) -> Result<Self, EmulatorError> {
+    ) -> Result<Self, ServoError> {
         let protocol = crate::player::protocol_of(robot.bus);
         let mut servos = Vec::with_capacity(robot.joints.len());
         for (i, j) in robot.joints.iter().enumerate() {
-            let mut table =
-                crate::player::table_of(robot, j).map_err(|e| EmulatorError(e.to_string()))?;
+            let mut table = crate::player::table_of(robot, j)
+                .map_err(|e| ServoError::Emulator(e.to_string()))?;
             table.max_speed_rad_s = robot.no_load_speed_rad_s(i);
             let (lo, hi) = j.limits_rad;
             let offset = if i % 2 == 0 { 0.1 } else { -0.1 };

@@ -5,7 +5,7 @@
 //! CRC-16 (poly 0x8005, as in the ROBOTIS e-Manual) over everything before it. Byte stuffing:
 //! inside the body, `FF FF FD` is followed by an extra `FD`.
 
-use super::ProtocolError;
+use crate::ServoError;
 
 pub const HEADER: [u8; 4] = [0xFF, 0xFF, 0xFD, 0x00];
 pub const BROADCAST_ID: u8 = 0xFE;
@@ -122,7 +122,7 @@ pub struct Packet {
 }
 
 /// What [`find_packet`] found at the front of a receive buffer.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Found {
     Packet {
         start: usize,
@@ -132,7 +132,7 @@ pub enum Found {
     /// Bad length or CRC at `start`; drop `..start + 1` and retry.
     Corrupt {
         start: usize,
-        error: ProtocolError,
+        error: ServoError,
     },
     NeedMore {
         garbage: usize,
@@ -159,7 +159,7 @@ pub fn find_packet(buf: &[u8]) -> Found {
         if !(3..=MAX_PACKET).contains(&len) {
             return Found::Corrupt {
                 start: i,
-                error: ProtocolError::BadLength { length: len },
+                error: ServoError::BadLength { length: len },
             };
         }
         let total = 7 + len;
@@ -171,7 +171,7 @@ pub fn find_packet(buf: &[u8]) -> Found {
         if got != computed {
             return Found::Corrupt {
                 start: i,
-                error: ProtocolError::Checksum { got, computed },
+                error: ServoError::Checksum { got, computed },
             };
         }
         let packet = Packet {

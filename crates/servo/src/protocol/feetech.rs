@@ -4,7 +4,7 @@
 //! `LEN = params + 2` and `CHECKSUM = !(ID + LEN + INSTR + sum(params))` (low byte).
 //! Multi-byte values are little-endian on STS/SMS and big-endian on SCS; see [`Endian`].
 
-use super::ProtocolError;
+use crate::ServoError;
 
 /// Every frame starts with these two bytes.
 pub const HEADER: [u8; 2] = [0xFF, 0xFF];
@@ -74,9 +74,9 @@ pub fn checksum(body: &[u8]) -> u8 {
 }
 
 /// Encode one frame (instruction or status: the layout is the same).
-pub fn encode_frame(id: u8, code: u8, params: &[u8]) -> Result<Vec<u8>, ProtocolError> {
+pub fn encode_frame(id: u8, code: u8, params: &[u8]) -> Result<Vec<u8>, ServoError> {
     let len = params.len() + 2;
-    let len = u8::try_from(len).map_err(|_| ProtocolError::TooLong {
+    let len = u8::try_from(len).map_err(|_| ServoError::TooLong {
         params: params.len(),
         max: 253,
     })?;
@@ -98,7 +98,7 @@ pub fn encode_read(id: u8, addr: u8, len: u8) -> Vec<u8> {
     encode_frame(id, instruction::READ, &[addr, len]).expect("two params fit")
 }
 
-pub fn encode_write(id: u8, addr: u8, data: &[u8]) -> Result<Vec<u8>, ProtocolError> {
+pub fn encode_write(id: u8, addr: u8, data: &[u8]) -> Result<Vec<u8>, ServoError> {
     let mut p = Vec::with_capacity(data.len() + 1);
     p.push(addr);
     p.extend_from_slice(data);
@@ -106,7 +106,7 @@ pub fn encode_write(id: u8, addr: u8, data: &[u8]) -> Result<Vec<u8>, ProtocolEr
 }
 
 /// Registered write: stored by the servo, executed on [`encode_action`].
-pub fn encode_reg_write(id: u8, addr: u8, data: &[u8]) -> Result<Vec<u8>, ProtocolError> {
+pub fn encode_reg_write(id: u8, addr: u8, data: &[u8]) -> Result<Vec<u8>, ServoError> {
     let mut p = Vec::with_capacity(data.len() + 1);
     p.push(addr);
     p.extend_from_slice(data);
@@ -122,13 +122,13 @@ pub fn encode_sync_write(
     addr: u8,
     data_len: u8,
     records: &[(u8, Vec<u8>)],
-) -> Result<Vec<u8>, ProtocolError> {
+) -> Result<Vec<u8>, ServoError> {
     let mut p = Vec::with_capacity(2 + records.len() * (1 + usize::from(data_len)));
     p.push(addr);
     p.push(data_len);
     for (id, data) in records {
         if data.len() != usize::from(data_len) {
-            return Err(ProtocolError::RecordLength {
+            return Err(ServoError::RecordLength {
                 motor_id: *id,
                 got: data.len(),
                 expected: data_len.into(),
@@ -141,7 +141,7 @@ pub fn encode_sync_write(
 }
 
 /// Sync read (STS/SMS only): `addr, len, id*`; each listed servo answers with its own status.
-pub fn encode_sync_read(addr: u8, data_len: u8, ids: &[u8]) -> Result<Vec<u8>, ProtocolError> {
+pub fn encode_sync_read(addr: u8, data_len: u8, ids: &[u8]) -> Result<Vec<u8>, ServoError> {
     let mut p = Vec::with_capacity(2 + ids.len());
     p.push(addr);
     p.push(data_len);
@@ -158,23 +158,23 @@ pub struct Frame {
 }
 
 /// Decode exactly one frame.
-pub fn decode_frame(bytes: &[u8]) -> Result<Frame, ProtocolError> {
+pub fn decode_frame(bytes: &[u8]) -> Result<Frame, ServoError> {
     if bytes.len() < OVERHEAD {
-        return Err(ProtocolError::Truncated {
+        return Err(ServoError::Truncated {
             got: bytes.len(),
             need: OVERHEAD,
         });
     }
     if bytes[..2] != HEADER {
-        return Err(ProtocolError::BadHeader);
+        return Err(ServoError::BadHeader);
     }
     let len = usize::from(bytes[3]);
     if len < 2 {
-        return Err(ProtocolError::BadLength { length: len });
+        return Err(ServoError::BadLength { length: len });
     }
     let total = len + 4;
     if bytes.len() != total {
-        return Err(ProtocolError::Truncated {
+        return Err(ServoError::Truncated {
             got: bytes.len(),
             need: total,
         });
@@ -182,7 +182,7 @@ pub fn decode_frame(bytes: &[u8]) -> Result<Frame, ProtocolError> {
     let got = bytes[total - 1];
     let want = checksum(&bytes[2..total - 1]);
     if got != want {
-        return Err(ProtocolError::Checksum {
+        return Err(ServoError::Checksum {
             got: got.into(),
             computed: want.into(),
         });
@@ -195,7 +195,7 @@ pub fn decode_frame(bytes: &[u8]) -> Result<Frame, ProtocolError> {
 }
 
 /// What [`find_frame`] found at the front of a receive buffer.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Found {
     /// A valid frame occupying `buf[start..end]`; drop `..end` afterwards.
     Frame {
@@ -204,7 +204,7 @@ pub enum Found {
         frame: Frame,
     },
     /// A header whose checksum or length is wrong at `start`; drop `..start + 1` and retry.
-    Corrupt { start: usize, error: ProtocolError },
+    Corrupt { start: usize, error: ServoError },
     /// No complete frame yet; `garbage` leading bytes can be dropped.
     NeedMore { garbage: usize },
 }
@@ -226,7 +226,7 @@ pub fn find_frame(buf: &[u8]) -> Found {
             if len < 2 {
                 return Found::Corrupt {
                     start: i,
-                    error: ProtocolError::BadLength { length: len },
+                    error: ServoError::BadLength { length: len },
                 };
             }
             let end = i + 4 + len;

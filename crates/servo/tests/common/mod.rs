@@ -5,7 +5,7 @@
 use dancebot_retarget::{Provenance, Robot, Trajectory};
 use dancebot_servo::bus::{self, BusOptions, ServoBus};
 use dancebot_servo::emulator::{Emulator, EmulatorOptions, FaultSpec, VirtualServo};
-use dancebot_servo::{player, Clock, PlayError, PlayOptions, PlayReport, Player, Protocol};
+use dancebot_servo::{player, Clock, PlayOptions, PlayReport, Player, Protocol, ServoError};
 use dancebot_servo::{RealClock, VirtualClock};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -21,7 +21,7 @@ pub struct Rig<C: Clock + 'static> {
 
 /// What a [`Rig::play`] run gave: the report (or the refusal) and the music's t = 0.
 pub struct Run {
-    pub report: Result<PlayReport, PlayError>,
+    pub report: Result<PlayReport, ServoError>,
     pub music_t0: Option<Duration>,
 }
 
