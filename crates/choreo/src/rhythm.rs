@@ -37,31 +37,31 @@ pub struct Rhythm {
 impl Rhythm {
     /// Reads beats, phrases and energy from a song, checking them.
     pub fn from_song(song: &Song) -> Result<Rhythm, ChoreoError> {
-        let bad = |problem: String| ChoreoError::Song {
-            song: song.name.clone(),
-            problem,
-        };
+        let name = || song.name.clone();
         if !(song.duration_s.is_finite() && song.duration_s > 0.0) {
-            return Err(bad(format!(
-                "duration {} s is not a positive number",
-                song.duration_s
-            )));
+            return Err(ChoreoError::Duration {
+                song: name(),
+                duration_s: song.duration_s,
+            });
         }
         if let Some(i) = song.beat_times_s.iter().position(|t| !t.is_finite()) {
-            return Err(bad(format!("beat {i} has a non-finite time")));
+            return Err(ChoreoError::BeatTime {
+                song: name(),
+                beat: i,
+            });
         }
         if let Some(i) = song.beat_times_s.windows(2).position(|w| w[1] <= w[0]) {
-            return Err(bad(format!(
-                "beat times are not increasing at beat {} ({} s then {} s)",
-                i + 1,
-                song.beat_times_s[i],
-                song.beat_times_s[i + 1]
-            )));
+            return Err(ChoreoError::BeatOrder {
+                song: name(),
+                beat: i + 1,
+                prev_s: song.beat_times_s[i],
+                next_s: song.beat_times_s[i + 1],
+            });
         }
         let phrase_starts: Vec<usize> = song.phrases.iter().map(|p| p.first_beat).collect();
         let energy: Vec<f64> = song.energy.iter().map(|&e| f64::from(e)).collect();
         if energy.iter().any(|e| !e.is_finite()) {
-            return Err(bad("energy envelope contains NaN or infinity".into()));
+            return Err(ChoreoError::Energy { song: name() });
         }
         Ok(Rhythm::new(
             song.duration_s,

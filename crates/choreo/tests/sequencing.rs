@@ -120,7 +120,7 @@ fn unusable_songs_are_errors_naming_the_song() {
     let mut s = song("Choice").clone();
     s.beat_times_s[3] = f64::NAN;
     let e = choreograph(&s, Genre::Jazz, 0).unwrap_err();
-    assert!(matches!(e, ChoreoError::Song { .. }));
+    assert!(matches!(e, ChoreoError::BeatTime { beat: 3, .. }));
     assert!(
         e.to_string().contains("Choice") && e.to_string().contains("beat 3"),
         "{e}"

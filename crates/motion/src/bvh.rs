@@ -273,9 +273,9 @@ impl Bvh {
             path: path.to_path_buf(),
             source,
         })?;
-        let text = std::str::from_utf8(&bytes).map_err(|e| MotionError::Format {
+        let text = std::str::from_utf8(&bytes).map_err(|e| MotionError::NotUtf8 {
             path: path.to_path_buf(),
-            problem: format!("not a BVH file: not UTF-8 text (byte {})", e.valid_up_to()),
+            valid_up_to: e.valid_up_to(),
         })?;
         Bvh::parse(text).map_err(|problem| MotionError::Format {
             path: path.to_path_buf(),

@@ -74,15 +74,17 @@ impl Motion {
         let mut contacts = Vec::with_capacity(frames.len());
         for (t, f) in frames.iter().enumerate() {
             if f.iter().any(|v| !v.is_finite()) {
-                return Err(MotionError::Invalid {
+                return Err(MotionError::NonFinite {
                     what: what.to_string(),
-                    problem: format!("frame {t} contains NaN or infinity"),
+                    frame: t,
                 });
             }
-            let (pose, tr, c) = unpack_frame(f).map_err(|joint| MotionError::Invalid {
-                what: what.to_string(),
-                problem: format!("frame {t}: joint {joint} has a degenerate 6D rotation"),
-            })?;
+            let (pose, tr, c) =
+                unpack_frame(f).map_err(|joint| MotionError::DegenerateRotation {
+                    what: what.to_string(),
+                    frame: t,
+                    joint,
+                })?;
             poses.push(pose);
             trans.push(tr);
             contacts.push(c);

@@ -149,7 +149,10 @@ impl Motion {
         }
         for (t, (p, tr)) in self.poses.iter().zip(&self.trans).enumerate() {
             if p.iter().flatten().chain(tr.iter()).any(|v| !v.is_finite()) {
-                return Err(bad(format!("frame {t} contains NaN or infinity")));
+                return Err(MotionError::NonFinite {
+                    what: what.to_string(),
+                    frame: t,
+                });
             }
         }
         Ok(())

@@ -40,9 +40,8 @@ pub fn detect_kind(path: &Path, head: &[u8]) -> Result<FileKind, MotionError> {
         Some("bvh") => Ok(FileKind::Bvh),
         Some("npy") => Ok(FileKind::Npy),
         Some("pkl") | Some("pickle") => Ok(FileKind::Pickle),
-        _ => Err(MotionError::Format {
+        _ => Err(MotionError::UnknownFormat {
             path: path.to_path_buf(),
-            problem: "unknown motion format (expected .bvh, .npy or .pkl content)".into(),
         }),
     }
 }
@@ -102,12 +101,9 @@ pub fn load_segments_with(
 }
 
 pub(crate) fn parse_bvh(path: &Path, bytes: &[u8]) -> Result<Bvh, MotionError> {
-    let text = std::str::from_utf8(bytes).map_err(|e| MotionError::Format {
+    let text = std::str::from_utf8(bytes).map_err(|e| MotionError::NotUtf8 {
         path: path.to_path_buf(),
-        problem: format!(
-            "not a BVH file: not UTF-8 text (bad byte at {})",
-            e.valid_up_to()
-        ),
+        valid_up_to: e.valid_up_to(),
     })?;
     Bvh::parse(text).map_err(|problem| MotionError::Format {
         path: path.to_path_buf(),
@@ -137,9 +133,8 @@ pub fn fit_file(
                 },
                 &path.display().to_string(),
             ),
-            None => Err(MotionError::Format {
+            None => Err(MotionError::NothingToFit {
                 path: path.to_path_buf(),
-                problem: "already SMPL/SMPL-X parameters; nothing to fit".into(),
             }),
         },
     }
