@@ -452,7 +452,7 @@ impl<'a> Player<'a> {
                             last = None;
                             break;
                         }
-                        Err(e) if e.is_port() => return Err(e.into()),
+                        Err(e) if e.is_port() => return Err(e),
                         Err(e) => last = Some(e),
                     }
                 }
