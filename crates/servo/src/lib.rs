@@ -1,5 +1,7 @@
-//! dancebot-servo: Dynamixel Protocol 2.0 and Feetech STS/SCS buses, the safe real-time
-//! player, calibration, and a servo emulator on a pseudo-terminal.
+//! dancebot-servo: Dynamixel and Feetech buses, the real-time player, calibration, an emulator.
+//!
+//! Speaks Dynamixel Protocol 2.0 and Feetech STS/SCS; the emulator serves virtual servos
+//! on a pseudo-terminal.
 //!
 //! Layers: [`protocol`] is pure bytes; [`ServoBus`] is the seam the player sees, implemented
 //! by [`DynamixelBus`] (through `dynamixel2`) and [`FeetechBus`] (over `serialport`); the
@@ -23,6 +25,7 @@ pub mod clock;
 pub mod discover;
 mod dxl;
 pub mod emulator;
+mod error;
 mod feetech;
 pub mod player;
 pub mod preflight;
@@ -30,10 +33,11 @@ pub mod protocol;
 pub mod realtime;
 pub mod table;
 
-pub use bus::{BusError, BusOptions, FoundServo, ServoBus};
-pub use calibration::{Calibration, CalibrationError};
+pub use bus::{BusOptions, FoundServo, ServoBus};
+pub use calibration::Calibration;
 pub use clock::{Clock, RealClock, VirtualClock};
 pub use dxl::DynamixelBus;
+pub use error::ServoError;
 pub use feetech::FeetechBus;
-pub use player::{PlayError, PlayOptions, PlayReport, Player, StopCause};
+pub use player::{PlayOptions, PlayReport, Player, StopCause};
 pub use table::{ControlTable, HwFault, Protocol, ServoState};
