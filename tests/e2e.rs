@@ -107,17 +107,27 @@ fn demo_dance_passes_builtin_check_on_both_robots() {
     // Bit-identical to the demo's outputs before the restructuring of issue #15 (see
     // `dancebot_sim::fingerprint`; old report names mapped to the new ones). A change that
     // moves numbers on purpose updates these from the failure message and says why.
+    // The three figures whose unit changed (m -> mm) are left out here: read back from text
+    // they may differ by an ulp from the recorded metres x 1000; the in-memory fingerprints of
+    // dancebot-sim's clips test cover them exactly.
     let now: Vec<(&str, [u64; 2])> = fingerprints
-        .iter()
-        .map(|(robot, [t, r])| (*robot, [fingerprint_json(t), fingerprint_json(r)]))
+        .iter_mut()
+        .map(|(robot, [t, r])| {
+            if let Some(rt) = r["retarget"].as_object_mut() {
+                for k in ["com_margin_mm_min", "zmp_margin_mm_min", "link_distance_mm_min"] {
+                    rt.remove(k);
+                }
+            }
+            (*robot, [fingerprint_json(t), fingerprint_json(r)])
+        })
         .collect();
     assert_eq!(now, DEMO_FINGERPRINTS, "trajectory.json, report.json of the popping demo");
 }
 
 /// (robot, [trajectory.json, report.json]) fingerprints of the popping demo.
 const DEMO_FINGERPRINTS: [(&str, [u64; 2]); 2] = [
-    ("op3", [0xd4f0551725f4731e, 0x41866821245ea6d8]),
-    ("sts18", [0x92d6236ec1dcb2ee, 0x7ff28e57bf30e7a6]),
+    ("op3", [0xd4f0551725f4731e, 0x4641d8ba31496038]),
+    ("sts18", [0x92d6236ec1dcb2ee, 0x7b696d7c4ed8980a]),
 ];
 
 #[test]

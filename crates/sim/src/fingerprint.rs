@@ -9,13 +9,12 @@ use serde_json::Value;
 /// time, and the output files' paths.
 pub const NOT_RESULTS: [&str; 3] = ["realtime_factor", "seconds", "files"];
 
-/// A 64-bit FNV-1a fingerprint of `x` as JSON: the value goes through its JSON text (as the
-/// files the project writes do), object keys are sorted, the keys in [`NOT_RESULTS`] are
-/// left out, and every float counts by its bits. Equal fingerprints: bit-identical results.
+/// A 64-bit FNV-1a fingerprint of `x` as a JSON value (straight from the value, never
+/// through text, whose parsing may move a float by an ulp): object keys are sorted, the keys
+/// in [`NOT_RESULTS`] are left out, and every float counts by its bits. Equal fingerprints:
+/// bit-identical results.
 pub fn fingerprint<T: Serialize + ?Sized>(x: &T) -> u64 {
-    let text = serde_json::to_string(x).expect("results serialise to JSON");
-    let v: Value = serde_json::from_str(&text).expect("JSON reads back");
-    fingerprint_json(&v)
+    fingerprint_json(&serde_json::to_value(x).expect("results serialise to JSON"))
 }
 
 /// [`fingerprint`] of a JSON value already read (a `report.json`, a `trajectory.json`).
