@@ -1,6 +1,7 @@
 //! `dancebot`: the one binary. Thin: argument parsing and printing; the work is in the
 //! crates. Exit codes: 0 ok, 1 error (bad arguments included), 2 a check failed.
 
+mod args;
 mod cmd;
 mod pipeline;
 

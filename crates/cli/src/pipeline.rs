@@ -2,6 +2,7 @@
 //! pick the generator. Each step returns plain values and errors that name their input.
 
 use anyhow::{bail, Context, Result};
+use dancebot_gcdance::GeneratorSpec;
 use dancebot_motion::genre::Genre;
 use dancebot_motion::Motion;
 use dancebot_music::Song;
@@ -107,71 +108,15 @@ pub struct GeneratorInfo {
     pub seed: u64,
 }
 
-/// Generation options shared by `generate`, `dance` and `validate`.
+/// Generation options shared by `generate`, `dance` and `validate`
+/// ([`crate::args::ModelArgs::options`]).
 #[derive(Debug, Clone)]
 pub struct GenerateOptions {
-    pub checkpoint: Option<PathBuf>,
+    /// GCDance and what completes its checkpoint; `None`: the built-in choreographer.
+    pub model: Option<GeneratorSpec>,
     pub seed: u64,
-    pub steps: usize,
-    pub wav2clip: Wav2ClipSource,
-    /// A genre-embedding table that replaces (or supplies) the checkpoint's own.
-    pub genre_table: Option<PathBuf>,
-    /// Clamp the predicted clean sample to [−1, 1] at every step (the official sampler).
-    pub clamp_x0: bool,
-}
-
-/// The generator flags of `generate`, `dance` and `validate` (flattened into each).
-#[derive(clap::Args, Debug, Clone)]
-pub struct ModelArgs {
-    /// GCDance checkpoint (.safetensors, official .pt, or a `dancebot train` folder);
-    /// without it the built-in choreographer dances.
-    #[arg(long)]
-    pub checkpoint: Option<PathBuf>,
     /// DDIM steps for GCDance.
-    #[arg(long, default_value_t = 50)]
     pub steps: usize,
-    /// Wav2CLIP encoder weights (official Wav2CLIP.pt or safetensors with its names), for
-    /// checkpoints whose music condition includes Wav2CLIP (the official one does).
-    #[arg(long, value_name = "WEIGHTS", requires = "checkpoint")]
-    pub wav2clip: Option<PathBuf>,
-    /// Without --wav2clip, feed zeros where the checkpoint expects Wav2CLIP (degraded).
-    #[arg(long, conflicts_with = "wav2clip", requires = "checkpoint")]
-    pub zero_wav2clip: bool,
-    /// Genre-embedding table (16 × text width: .npy, .safetensors or .json) for checkpoints
-    /// without one, such as the official .pt (CLIP ViT-B/32 text features of the prompts).
-    #[arg(long, value_name = "FILE", requires = "checkpoint")]
-    pub genre_table: Option<PathBuf>,
-    /// Do not clamp the predicted clean motion to [-1, 1] at each diffusion step. The official
-    /// sampler clamps (and its checkpoints were trained to live with it, although their data
-    /// are not normalised: root translation saturates at ±1 m); use this for checkpoints
-    /// trained on unnormalised data without the clamp.
-    #[arg(long, requires = "checkpoint")]
-    pub no_clamp: bool,
-}
-
-impl ModelArgs {
-    pub fn options(&self, seed: u64) -> GenerateOptions {
-        GenerateOptions {
-            checkpoint: self.checkpoint.clone(),
-            seed,
-            steps: self.steps,
-            wav2clip: Wav2ClipSource {
-                weights: self.wav2clip.clone(),
-                zeros: self.zero_wav2clip,
-            },
-            genre_table: self.genre_table.clone(),
-            clamp_x0: !self.no_clamp,
-        }
-    }
-}
-
-/// Where GCDance's Wav2CLIP music feature comes from.
-#[derive(Debug, Clone, Default)]
-pub struct Wav2ClipSource {
-    /// Wav2CLIP encoder weights (the official Wav2CLIP.pt, or safetensors with its names).
-    pub weights: Option<PathBuf>,
-    /// Feed zeros instead when no weights are given (degraded; explicit opt-in).
-    pub zeros: bool,
 }
 
 /// Runs GCDance when a checkpoint is given, else the built-in choreographer.
@@ -180,8 +125,22 @@ pub fn generate(
     genre: Genre,
     opts: &GenerateOptions,
 ) -> Result<(Motion, GeneratorInfo)> {
-    match &opts.checkpoint {
-        Some(ckpt) => generate_gcdance(song, genre, ckpt, opts),
+    match &opts.model {
+        Some(spec) => {
+            if opts.steps == 0 {
+                bail!("--steps must be at least 1");
+            }
+            let gen = spec.load()?;
+            let motion = gen.generate(song, genre, opts.steps, opts.seed)?;
+            Ok((
+                motion,
+                GeneratorInfo {
+                    name: "gcdance",
+                    detail: gen.describe(opts.steps),
+                    seed: opts.seed,
+                },
+            ))
+        }
         None => {
             let motion = dancebot_choreo::choreograph(song, genre, opts.seed)
                 .with_context(|| format!("choreographing {}", song.name))?;
@@ -195,105 +154,6 @@ pub fn generate(
             ))
         }
     }
-}
-
-fn generate_gcdance(
-    song: &Song,
-    genre: Genre,
-    ckpt: &Path,
-    opts: &GenerateOptions,
-) -> Result<(Motion, GeneratorInfo)> {
-    let w2c = &opts.wav2clip;
-    use dancebot_gcdance::generate::{GcDance, GenerateOptions as GcOptions, MusicFeatures};
-    use dancebot_gcdance::sample::{Method, SampleOptions};
-    if opts.steps == 0 {
-        bail!("--steps must be at least 1");
-    }
-    // A `dancebot train` checkpoint folder samples from its EMA weights; a model trained
-    // without Wav2CLIP features gets zeros there, as in training.
-    let ckpt = &dancebot_gcdance::train::checkpoint::inference_weights(ckpt);
-    let zero_w2c = dancebot_gcdance::train::checkpoint::trained_without_wav2clip(ckpt);
-    let mut model =
-        GcDance::load(ckpt).with_context(|| format!("loading checkpoint {}", ckpt.display()))?;
-    match &opts.genre_table {
-        Some(t) => {
-            let table = dancebot_gcdance::genre::GenreTable::load(t)?;
-            model
-                .set_genre_table(table)
-                .with_context(|| format!("{}: genre table for {}", t.display(), ckpt.display()))?;
-        }
-        None if model.genres.is_none() => bail!(
-            "{} carries no genre-embedding table (official .pt checkpoints don't): pass \
-             --genre-table FILE (16 × {} CLIP text features of \"This is a {{genre}} type of \
-             music.\", as .npy, .safetensors or .json), or bake one in with \
-             `dancebot convert {0} model.safetensors --genre-table FILE`",
-            ckpt.display(),
-            model.config().latent_dim
-        ),
-        None => {}
-    }
-    let music = match &w2c.weights {
-        Some(w) => {
-            let width = dancebot_gcdance::wav2clip::WIDTH;
-            if model.config().latent_dim != width {
-                bail!(
-                    "{}: this model's Wav2CLIP width is {} (latent_dim), but Wav2CLIP gives {width}; drop --wav2clip",
-                    ckpt.display(),
-                    model.config().latent_dim
-                );
-            }
-            let enc = dancebot_gcdance::wav2clip::Wav2Clip::load(w)
-                .with_context(|| format!("loading Wav2CLIP weights {}", w.display()))?;
-            MusicFeatures::from_song_with_wav2clip(song, &enc)
-                .with_context(|| format!("Wav2CLIP features of {}", song.name))?
-        }
-        None if model.needs_wav2clip() && !zero_w2c && !w2c.zeros => bail!(
-            "{} expects Wav2CLIP music features (condition width {} = {} Wav2CLIP + 193 STFT): \
-             pass --wav2clip WAV2CLIP.pt (the official lyrebird-wav2clip weights, or safetensors \
-             with the same names), or --zero-wav2clip to feed zeros (degraded output)",
-            ckpt.display(),
-            model.config().cond_feature_dim,
-            model.config().latent_dim
-        ),
-        None => MusicFeatures::from_song(song),
-    };
-    let zero_w2c = zero_w2c || (w2c.weights.is_none() && w2c.zeros);
-    let gen = GcOptions {
-        sample: SampleOptions {
-            method: Method::Ddim {
-                steps: opts.steps,
-                eta: 1.0,
-            },
-            seed: opts.seed,
-            clamp_x0: opts.clamp_x0,
-            ..SampleOptions::default()
-        },
-        long_form: true,
-        zero_missing_wav2clip: zero_w2c,
-    };
-    let motion = model
-        .generate(&music, genre, &gen)
-        .with_context(|| format!("generating with {}", ckpt.display()))?;
-    Ok((
-        motion,
-        GeneratorInfo {
-            name: "gcdance",
-            detail: format!(
-                "GCDance diffusion model, checkpoint {}, {} DDIM steps{}{}",
-                ckpt.display(),
-                opts.steps,
-                if opts.clamp_x0 { "" } else { ", x0 unclamped" },
-                if w2c.weights.is_some() {
-                    " with Wav2CLIP features"
-                } else if zero_w2c {
-                    " (Wav2CLIP features: zeros)"
-                } else {
-                    ""
-                }
-            ),
-            seed: opts.seed,
-        },
-    ))
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so a

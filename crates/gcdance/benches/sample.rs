@@ -50,6 +50,45 @@ fn forward_flops(c: &ModelConfig) -> f64 {
         + mm(l, COND_HAND_WIDTH as f64, c.cond_feature_dim as f64)
 }
 
+/// The guided step through the plain (uncached) forward pass, one 2B batch: what the
+/// sampler's cached memory ([`SeqModel::prepare_guided`]) saves.
+fn guided_forward_uncached(
+    model: &SeqModel,
+    x: &Tensor,
+    cond: &Tensor,
+    t: &[i64],
+    text: &Tensor,
+    w: f64,
+) -> candle_core::Result<Tensor> {
+    let b = x.dim(0)?;
+    let x2 = Tensor::cat(&[x, x], 0)?;
+    let c2 = Tensor::cat(&[cond, cond], 0)?;
+    let txt2 = Tensor::cat(&[text, text], 0)?;
+    let t2: Vec<i64> = t.iter().chain(t.iter()).copied().collect();
+    let mut keep = vec![0f32; b];
+    keep.extend(std::iter::repeat_n(1f32, b));
+    let keep = Tensor::from_vec(keep, 2 * b, x.device())?;
+    let out = model.forward_masked(&x2, &c2, &t2, &txt2, &keep, &keep, None)?;
+    let u = out.narrow(0, 0, b)?;
+    let c = out.narrow(0, b, b)?;
+    &u + ((c - &u)? * w)?
+}
+
+/// The same guidance as two separate passes (what the official code does): what batching
+/// the two halves buys.
+fn guided_forward_sequential(
+    model: &SeqModel,
+    x: &Tensor,
+    cond: &Tensor,
+    t: &[i64],
+    text: &Tensor,
+    w: f64,
+) -> candle_core::Result<Tensor> {
+    let u = model.forward(x, cond, t, text, false)?;
+    let c = model.forward(x, cond, t, text, true)?;
+    &u + ((c - &u)? * w)?
+}
+
 /// `/proc/loadavg`'s 1/5/15-minute figures: timings on a shared VM depend on them.
 fn loadavg() -> String {
     std::fs::read_to_string("/proc/loadavg")
@@ -156,12 +195,10 @@ fn main() {
     // The sampler's step: condition prepared once, per step only x and t change.
     let prep = model.prepare_guided(&cond, &text).unwrap();
     let sb = best_of(3, || {
-        model.guided_prepared(&x, &t, &prep, 2.7).unwrap();
+        model.guided_forward(&x, &t, &prep, 2.7).unwrap();
     });
     let su = best_of(3, || {
-        model
-            .guided_forward_uncached(&x, &cond, &t, &text, 2.7)
-            .unwrap();
+        guided_forward_uncached(&model, &x, &cond, &t, &text, 2.7).unwrap();
     });
     println!(
         "guided step, batched: with the step-invariant memory cached {:.3} s vs recomputed every step {:.3} s -> x{:.2}",
@@ -177,7 +214,7 @@ fn main() {
         dropout: None,
     });
     let sp = best_of(2, || {
-        plain.guided_prepared(&x, &t, &prep, 2.7).unwrap();
+        plain.guided_forward(&x, &t, &prep, 2.7).unwrap();
     });
     drop(plain);
     println!(
@@ -187,9 +224,7 @@ fn main() {
         sp / sb
     );
     let ss = best_of(3, || {
-        model
-            .guided_forward_sequential(&x, &cond, &t, &text, 2.7)
-            .unwrap();
+        guided_forward_sequential(&model, &x, &cond, &t, &text, 2.7).unwrap();
     });
     println!(
         "guided step: batched cond+uncond {:.3} s ({:.1} GFLOP/s) vs two passes {:.3} s -> batching x{:.2}",
@@ -205,7 +240,7 @@ fn main() {
         let tt = vec![500i64; b];
         let pb = model.prepare_guided(&cb, &tb).unwrap();
         let sw = best_of(2, || {
-            model.guided_prepared(&xb, &tt, &pb, 2.7).unwrap();
+            model.guided_forward(&xb, &tt, &pb, 2.7).unwrap();
         });
         println!(
             "long-form guided step, {b} windows in one batch: {:.3} s vs {b} x one window {:.3} s -> x{:.2} ({:.1} GFLOP/s)",

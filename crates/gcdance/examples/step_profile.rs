@@ -26,11 +26,11 @@ fn main() -> candle_core::Result<()> {
     let text = Tensor::randn(0f32, 0.4, (batch, 512), &dev)?;
     let t = vec![500i64; batch];
     let prep = model.prepare_guided(&cond, &text)?;
-    model.guided_prepared(&x, &t, &prep, 2.7)?;
+    model.guided_forward(&x, &t, &prep, 2.7)?;
     println!("setup {:.0} ms", t0.elapsed().as_secs_f64() * 1e3);
     let t1 = Instant::now();
     for _ in 0..steps {
-        model.guided_prepared(&x, &t, &prep, 2.7)?;
+        model.guided_forward(&x, &t, &prep, 2.7)?;
     }
     println!(
         "{steps} guided steps, batch {batch}: {:.1} ms per step",

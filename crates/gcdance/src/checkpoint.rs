@@ -2,33 +2,13 @@
 //! (`config` = model JSON, optional genre table tensor), and official PyTorch `.pt` files
 //! (`torch.save` zip with `ema_state_dict`), read through candle's pickle reader.
 
-use crate::config::{ConfigError, ModelConfig};
-use crate::genre::{GenreTable, GenreTableError};
+use crate::config::ModelConfig;
+use crate::genre::GenreTable;
+use crate::GcDanceError;
 use crate::model::SeqModel;
 use candle_core::{DType, Device, Tensor};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-
-/// Why a checkpoint could not be used.
-#[derive(Debug, thiserror::Error)]
-pub enum CheckpointError {
-    #[error("{path}: {msg}")]
-    File { path: PathBuf, msg: String },
-    #[error("{path}: bad model config: {source}")]
-    Config {
-        path: PathBuf,
-        #[source]
-        source: ConfigError,
-    },
-    #[error("{path}: weights do not fit the config: {msg}")]
-    Weights { path: PathBuf, msg: String },
-    #[error("{path}: genre table: {source}")]
-    Genre {
-        path: PathBuf,
-        #[source]
-        source: GenreTableError,
-    },
-}
 
 /// A loaded checkpoint: the denoiser, its config, and the genre table when it has one.
 #[derive(Debug, Clone)]
@@ -41,12 +21,12 @@ pub struct Checkpoint {
 
 impl Checkpoint {
     /// Load `.safetensors` or an official `.pt` on the CPU.
-    pub fn load(path: &Path) -> Result<Self, CheckpointError> {
+    pub fn load(path: &Path) -> Result<Self, GcDanceError> {
         Self::load_on(path, &Device::Cpu)
     }
 
     /// Load onto a device (CPU, or CUDA with the `cuda` feature).
-    pub fn load_on(path: &Path, dev: &Device) -> Result<Self, CheckpointError> {
+    pub fn load_on(path: &Path, dev: &Device) -> Result<Self, GcDanceError> {
         Self::load_with_heads(path, None, dev)
     }
 
@@ -57,7 +37,7 @@ impl Checkpoint {
         path: &Path,
         heads: Option<usize>,
         dev: &Device,
-    ) -> Result<Self, CheckpointError> {
+    ) -> Result<Self, GcDanceError> {
         let (tensors, meta) = read_tensors(path)?;
         let config = config_of(path, &tensors, &meta, heads)?;
         Self::from_config(path, tensors, config, dev)
@@ -71,7 +51,7 @@ impl Checkpoint {
         tensors: HashMap<String, Tensor>,
         config_json: Option<&str>,
         dev: &Device,
-    ) -> Result<Self, CheckpointError> {
+    ) -> Result<Self, GcDanceError> {
         let mut meta = Metadata::new();
         if let Some(j) = config_json {
             meta.insert("config".into(), j.to_string());
@@ -86,7 +66,7 @@ impl Checkpoint {
         mut tensors: HashMap<String, Tensor>,
         config: ModelConfig,
         dev: &Device,
-    ) -> Result<Self, CheckpointError> {
+    ) -> Result<Self, GcDanceError> {
         let genres = match tensors.remove(GenreTable::KEY) {
             Some(t) => {
                 let width = t.dim(1).unwrap_or(0);
@@ -94,14 +74,14 @@ impl Checkpoint {
                     .to_dtype(DType::F32)
                     .and_then(|t| t.flatten_all())
                     .and_then(|t| t.to_vec1::<f32>())
-                    .map_err(|e| CheckpointError::File {
+                    .map_err(|e| GcDanceError::File {
                         path: path.to_path_buf(),
                         msg: e.to_string(),
                     })?;
                 let table =
-                    GenreTable::new(width, data).map_err(|source| CheckpointError::Genre {
+                    GenreTable::new(width, data).map_err(|source| GcDanceError::CheckpointGenre {
                         path: path.to_path_buf(),
-                        source,
+                        source: Box::new(source),
                     })?;
                 Some(table)
             }
@@ -112,14 +92,14 @@ impl Checkpoint {
             let t = t
                 .to_dtype(DType::F32)
                 .and_then(|t| t.to_device(dev))
-                .map_err(|e| CheckpointError::Weights {
+                .map_err(|e| GcDanceError::CheckpointWeights {
                     path: path.to_path_buf(),
                     msg: format!("{k}: {e}"),
                 })?;
             f32s.insert(k, t);
         }
         let vb = candle_nn::VarBuilder::from_tensors(f32s, DType::F32, dev);
-        let model = SeqModel::new(&config, vb).map_err(|e| CheckpointError::Weights {
+        let model = SeqModel::new(&config, vb).map_err(|e| GcDanceError::CheckpointWeights {
             path: path.to_path_buf(),
             msg: e.to_string(),
         })?;
@@ -132,8 +112,8 @@ impl Checkpoint {
     }
 }
 
-fn file_err(path: &Path, msg: impl ToString) -> CheckpointError {
-    CheckpointError::File {
+fn file_err(path: &Path, msg: impl ToString) -> GcDanceError {
+    GcDanceError::File {
         path: path.to_path_buf(),
         msg: msg.to_string(),
     }
@@ -145,7 +125,7 @@ pub type TensorMap = HashMap<String, Tensor>;
 pub type Metadata = HashMap<String, String>;
 
 /// Read every tensor and the string metadata of a checkpoint file.
-pub fn read_tensors(path: &Path) -> Result<(TensorMap, Metadata), CheckpointError> {
+pub fn read_tensors(path: &Path) -> Result<(TensorMap, Metadata), GcDanceError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -179,7 +159,7 @@ pub fn read_tensors(path: &Path) -> Result<(TensorMap, Metadata), CheckpointErro
 
 /// Official `train-N.pt`: take `ema_state_dict` (what the official test code loads), else
 /// `model_state_dict`, else a bare state_dict; strip a DDP `module.` prefix.
-fn read_pt(path: &Path) -> Result<HashMap<String, Tensor>, CheckpointError> {
+fn read_pt(path: &Path) -> Result<HashMap<String, Tensor>, GcDanceError> {
     let mut last_err = String::new();
     for key in [Some("ema_state_dict"), Some("model_state_dict"), None] {
         match candle_core::pickle::read_all_with_key(path, key) {
@@ -205,13 +185,13 @@ fn config_of(
     tensors: &TensorMap,
     meta: &Metadata,
     heads: Option<usize>,
-) -> Result<ModelConfig, CheckpointError> {
+) -> Result<ModelConfig, GcDanceError> {
     match meta.get("config") {
-        Some(j) => ModelConfig::from_json(j).map_err(|source| CheckpointError::Config {
+        Some(j) => ModelConfig::from_json(j).map_err(|source| GcDanceError::CheckpointConfig {
             path: path.to_path_buf(),
-            source,
+            source: Box::new(source),
         }),
-        None => infer_config(tensors, heads).map_err(|msg| CheckpointError::Weights {
+        None => infer_config(tensors, heads).map_err(|msg| GcDanceError::CheckpointWeights {
             path: path.to_path_buf(),
             msg,
         }),
@@ -270,7 +250,7 @@ pub fn save_safetensors(
     tensors: &HashMap<String, Tensor>,
     config: &ModelConfig,
     genres: Option<&GenreTable>,
-) -> Result<(), CheckpointError> {
+) -> Result<(), GcDanceError> {
     let mut all: Vec<(String, Tensor)> = tensors
         .iter()
         .map(|(k, v)| (k.clone(), v.clone()))
@@ -316,7 +296,7 @@ pub fn convert(
     input: &Path,
     output: &Path,
     genre_table: Option<&Path>,
-) -> Result<ConvertSummary, CheckpointError> {
+) -> Result<ConvertSummary, GcDanceError> {
     convert_with_heads(input, output, genre_table, None)
 }
 
@@ -327,15 +307,15 @@ pub fn convert_with_heads(
     output: &Path,
     genre_table: Option<&Path>,
     heads: Option<usize>,
-) -> Result<ConvertSummary, CheckpointError> {
+) -> Result<ConvertSummary, GcDanceError> {
     let (mut tensors, meta) = read_tensors(input)?;
     let config = config_of(input, &tensors, &meta, heads)?;
     let ck = Checkpoint::from_config(input, tensors.clone(), config, &Device::Cpu)?;
     let table = match genre_table {
         Some(p) => Some(
-            GenreTable::load(p).map_err(|source| CheckpointError::Genre {
+            GenreTable::load(p).map_err(|source| GcDanceError::CheckpointGenre {
                 path: p.to_path_buf(),
-                source,
+                source: Box::new(source),
             })?,
         ),
         None => ck.genres.clone(),

@@ -2,6 +2,7 @@
 //! the same JSON keys as the official `SeqModel` constructor) so the official model, the
 //! small golden config and our own variants load through one code path.
 
+use crate::GcDanceError;
 use serde::{Deserialize, Serialize};
 
 /// Body branch width: 4 contacts + 3 root + 22 joints × 6D (spec §1).
@@ -53,23 +54,6 @@ fn default_features() -> Vec<MusicFeature> {
     vec![MusicFeature::Wav2clip, MusicFeature::Stft]
 }
 
-/// A configuration the model code cannot run.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ConfigError {
-    #[error("invalid model config JSON: {0}")]
-    Json(String),
-    #[error("latent_dim {latent} is not divisible by num_heads {heads}")]
-    Heads { latent: usize, heads: usize },
-    #[error("latent_dim {0} must be even (rotary embedding)")]
-    OddLatent(usize),
-    #[error("cond_feature_dim {got} must be latent_dim + 193 = {want} (the Wav2CLIP width is tied to latent_dim)")]
-    CondDim { got: usize, want: usize },
-    #[error("config {0} must be > 0")]
-    Zero(&'static str),
-    #[error("features must be [\"wav2clip\", \"stft\"] (the official layout); got {0:?}")]
-    Features(Vec<MusicFeature>),
-}
-
 impl ModelConfig {
     /// The official GCDance configuration (87,636,863 parameters).
     pub fn official() -> Self {
@@ -86,15 +70,15 @@ impl ModelConfig {
     }
 
     /// Parse the metadata JSON (unknown keys such as `nfeats` or `activation` are ignored).
-    pub fn from_json(s: &str) -> Result<Self, ConfigError> {
+    pub fn from_json(s: &str) -> Result<Self, GcDanceError> {
         let c: ModelConfig =
-            serde_json::from_str(s).map_err(|e| ConfigError::Json(e.to_string()))?;
+            serde_json::from_str(s).map_err(|e| GcDanceError::ConfigJson { msg: e.to_string() })?;
         c.validate()?;
         Ok(c)
     }
 
     /// Check the invariants the forward pass relies on.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), GcDanceError> {
         for (v, name) in [
             (self.latent_dim, "latent_dim"),
             (self.ff_size, "ff_size"),
@@ -103,26 +87,30 @@ impl ModelConfig {
             (self.seq_len, "seq_len"),
         ] {
             if v == 0 {
-                return Err(ConfigError::Zero(name));
+                return Err(GcDanceError::ConfigZero { field: name });
             }
         }
         if !self.latent_dim.is_multiple_of(self.num_heads) {
-            return Err(ConfigError::Heads {
+            return Err(GcDanceError::ConfigHeads {
                 latent: self.latent_dim,
                 heads: self.num_heads,
             });
         }
         if !self.latent_dim.is_multiple_of(2) {
-            return Err(ConfigError::OddLatent(self.latent_dim));
+            return Err(GcDanceError::ConfigOddLatent {
+                latent: self.latent_dim,
+            });
         }
         if self.cond_feature_dim != self.latent_dim + STFT_WIDTH {
-            return Err(ConfigError::CondDim {
+            return Err(GcDanceError::ConfigCondDim {
                 got: self.cond_feature_dim,
                 want: self.latent_dim + STFT_WIDTH,
             });
         }
         if self.features != default_features() {
-            return Err(ConfigError::Features(self.features.clone()));
+            return Err(GcDanceError::ConfigFeatures {
+                got: self.features.clone(),
+            });
         }
         Ok(())
     }
@@ -184,12 +172,12 @@ mod tests {
         let bad = json.replace("257", "705");
         assert!(matches!(
             ModelConfig::from_json(&bad),
-            Err(ConfigError::CondDim { .. })
+            Err(GcDanceError::ConfigCondDim { .. })
         ));
         let bad = json.replace("\"num_heads\": 4", "\"num_heads\": 5");
         assert!(matches!(
             ModelConfig::from_json(&bad),
-            Err(ConfigError::Heads { .. })
+            Err(GcDanceError::ConfigHeads { .. })
         ));
     }
 }

@@ -1,44 +1,18 @@
 //! The high-level API: a loaded model + schedule + genre table that turns music features
 //! and a genre into a [`Motion`].
 
-use crate::checkpoint::{Checkpoint, CheckpointError};
+use crate::checkpoint::Checkpoint;
 use crate::config::{ModelConfig, MusicFeature, NFEATS, STFT_WIDTH};
 use crate::diffusion::{Schedule, T_STEPS};
 use crate::edit::EditMask;
 use crate::genre::{Genre, GenreTable};
 use crate::model::SeqModel;
+use crate::GcDanceError;
 use crate::sample::{n_windows, sample, stitch_windows, Constraint, SampleOptions};
 use candle_core::Tensor;
 use dancebot_motion::frame319::FRAME_DIM;
 use dancebot_motion::{Motion, MotionFormat};
 use std::path::Path;
-
-/// Errors of generation.
-#[derive(Debug, thiserror::Error)]
-pub enum GcDanceError {
-    #[error(transparent)]
-    Checkpoint(#[from] CheckpointError),
-    #[error("the checkpoint expects the {feature:?} music feature, which was not supplied{hint}")]
-    MissingFeature { feature: MusicFeature, hint: String },
-    #[error("music feature {feature:?} has {got} values per frame, the checkpoint expects {want}")]
-    FeatureWidth {
-        feature: MusicFeature,
-        got: usize,
-        want: usize,
-    },
-    #[error("no music frames")]
-    NoMusic,
-    #[error("the checkpoint carries no genre-embedding table; supply one (16 × {width}, CLIP text features of the genre prompts)")]
-    NoGenreTable { width: usize },
-    #[error("genre table width {got} does not match the model's text width {want}")]
-    GenreWidth { got: usize, want: usize },
-    #[error("known motion has {got} frames, expected {want}")]
-    KnownFrames { got: usize, want: usize },
-    #[error("model: {0}")]
-    Candle(#[from] candle_core::Error),
-    #[error("generated motion: {0}")]
-    Motion(#[from] dancebot_motion::MotionError),
-}
 
 /// Per-frame music features at 30 fps. Missing features are an error unless
 /// `zero_missing_wav2clip` is set in [`GenerateOptions`].
@@ -65,7 +39,7 @@ impl MusicFeatures {
     pub fn from_song_with_wav2clip(
         song: &dancebot_music::Song,
         encoder: &crate::wav2clip::Wav2Clip,
-    ) -> Result<Self, crate::wav2clip::Wav2ClipError> {
+    ) -> Result<Self, GcDanceError> {
         Ok(MusicFeatures {
             stft: song.stft_real.clone(),
             wav2clip: Some(encoder.embed(&song.samples)?),

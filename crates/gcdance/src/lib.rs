@@ -9,10 +9,15 @@ pub mod checkpoint;
 pub mod config;
 pub mod diffusion;
 pub mod edit;
+pub mod error;
 pub mod generate;
+pub mod generator;
 pub mod genre;
 pub mod model;
 pub mod prng;
 pub mod sample;
 pub mod train;
 pub mod wav2clip;
+
+pub use error::GcDanceError;
+pub use generator::{Generator, GeneratorSpec, Wav2ClipFeed};

@@ -3,6 +3,7 @@
 //! shipping 350 MB of weights), and a manifest-free variant for benchmarks.
 
 use crate::config::ModelConfig;
+use crate::GcDanceError;
 use candle_core::{Device, Tensor};
 use serde::Deserialize;
 use std::collections::HashMap;
@@ -46,34 +47,29 @@ struct Manifest {
     tensors: Vec<ManifestTensor>,
 }
 
-/// A regenerated tensor that does not match its manifest checks.
-#[derive(Debug, thiserror::Error)]
-pub enum PrngError {
-    #[error("{0}: {1}")]
-    File(String, String),
-    #[error("tensor {key}: {what}")]
-    Check { key: String, what: String },
-    #[error(transparent)]
-    Candle(#[from] candle_core::Error),
-}
-
 /// Regenerate every parameter of a manifest, verifying `check_first` (bit-exact) and
 /// `check_sum_f64` (rel 1e-9). Buffers (`rotary.freqs`) are skipped: they are computed.
 pub fn tensors_from_manifest(
     path: &Path,
     dev: &Device,
-) -> Result<HashMap<String, Tensor>, PrngError> {
+) -> Result<HashMap<String, Tensor>, GcDanceError> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| PrngError::File(path.display().to_string(), e.to_string()))?;
+        .map_err(|e| GcDanceError::File {
+            path: path.to_path_buf(),
+            msg: e.to_string(),
+        })?;
     let m: Manifest = serde_json::from_str(&text)
-        .map_err(|e| PrngError::File(path.display().to_string(), e.to_string()))?;
+        .map_err(|e| GcDanceError::File {
+            path: path.to_path_buf(),
+            msg: e.to_string(),
+        })?;
     let mut out = HashMap::new();
     for t in m.tensors.iter().filter(|t| t.kind == "param") {
         let n: usize = t.shape.iter().product();
         let v = splitmix_values(t.seed, n, t.offset, t.scale);
         for (i, want) in t.check_first.iter().enumerate() {
             if v[i] != *want as f32 {
-                return Err(PrngError::Check {
+                return Err(GcDanceError::PrngCheck {
                     key: t.key.clone(),
                     what: format!("element {i} = {} but manifest says {want}", v[i]),
                 });
@@ -81,7 +77,7 @@ pub fn tensors_from_manifest(
         }
         let sum: f64 = v.iter().map(|&x| x as f64).sum();
         if (sum - t.check_sum_f64).abs() > 1e-9 * t.check_sum_f64.abs().max(1.0) {
-            return Err(PrngError::Check {
+            return Err(GcDanceError::PrngCheck {
                 key: t.key.clone(),
                 what: format!("sum {sum} but manifest says {}", t.check_sum_f64),
             });

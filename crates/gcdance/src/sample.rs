@@ -94,7 +94,7 @@ impl<'a> Denoiser<'a> {
                 self.guided = Some(self.model.prepare_guided(self.cond, self.text)?);
             }
             let p = self.guided.as_ref().expect("prepared above");
-            self.model.guided_prepared(x, &ts, p, w)
+            self.model.guided_forward(x, &ts, p, w)
         }
     }
 }

@@ -14,11 +14,12 @@
 //! `audio_transform.*`), a `ResNetExtractor` state_dict (`encoder.*`, `transform.*`), as
 //! `.pt` (candle's pickle reader) or `.safetensors` with the same names.
 
+use crate::GcDanceError;
 use candle_core::{DType, Device, Module, Tensor};
 use candle_nn::{Conv2d, Conv2dConfig, Linear, VarBuilder};
 use realfft::RealFftPlanner;
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Samples per Wav2CLIP frame and hop between frames (GCDance: 512 / 512 at 15 360 Hz).
 pub const FRAME: usize = 512;
@@ -33,19 +34,6 @@ pub const WIDTH: usize = 512;
 /// Frames per trunk batch (memory bound only; BatchNorm in eval mode is per sample, so
 /// the result does not depend on it).
 const CHUNK: usize = 128;
-
-/// Why Wav2CLIP could not run.
-#[derive(Debug, thiserror::Error)]
-pub enum Wav2ClipError {
-    #[error("{path}: {msg}")]
-    File { path: PathBuf, msg: String },
-    #[error("{path}: not usable Wav2CLIP weights: {msg}")]
-    Weights { path: PathBuf, msg: String },
-    #[error("audio has {got} samples; Wav2CLIP needs at least one {FRAME}-sample frame")]
-    TooShort { got: usize },
-    #[error("wav2clip: {0}")]
-    Candle(#[from] candle_core::Error),
-}
 
 /// Number of Wav2CLIP frames of `n` samples (`librosa.util.frame`, no padding).
 pub fn n_frames(n: usize) -> usize {
@@ -125,10 +113,10 @@ impl Spectrogram {
 pub fn log_normalized(
     spec: &Spectrogram,
     samples: &[f32],
-) -> Result<(Vec<f32>, f64, f64), Wav2ClipError> {
+) -> Result<(Vec<f32>, f64, f64), GcDanceError> {
     let t = n_frames(samples.len());
     if t == 0 {
-        return Err(Wav2ClipError::TooShort { got: samples.len() });
+        return Err(GcDanceError::Wav2ClipTooShort { got: samples.len() });
     }
     let per = BINS * COLS;
     let mut logs = vec![0f32; t * per];
@@ -264,13 +252,13 @@ fn canonical(name: &str) -> Option<String> {
 
 impl Wav2Clip {
     /// Load user-supplied weights (`.pt` / `.pth` or `.safetensors`) onto the CPU.
-    pub fn load(path: &Path) -> Result<Self, Wav2ClipError> {
+    pub fn load(path: &Path) -> Result<Self, GcDanceError> {
         Self::load_on(path, &Device::Cpu)
     }
 
-    pub fn load_on(path: &Path, dev: &Device) -> Result<Self, Wav2ClipError> {
+    pub fn load_on(path: &Path, dev: &Device) -> Result<Self, GcDanceError> {
         let (tensors, _) =
-            crate::checkpoint::read_tensors(path).map_err(|e| Wav2ClipError::File {
+            crate::checkpoint::read_tensors(path).map_err(|e| GcDanceError::File {
                 path: path.to_path_buf(),
                 msg: e.to_string(),
             })?;
@@ -282,8 +270,8 @@ impl Wav2Clip {
         path: &Path,
         tensors: HashMap<String, Tensor>,
         dev: &Device,
-    ) -> Result<Self, Wav2ClipError> {
-        let werr = |msg: String| Wav2ClipError::Weights {
+    ) -> Result<Self, GcDanceError> {
+        let werr = |msg: String| GcDanceError::Wav2ClipWeights {
             path: path.to_path_buf(),
             msg,
         };
@@ -381,31 +369,38 @@ impl Wav2Clip {
     }
 
     /// Trunk features before the transform, (T_w, 512).
-    pub fn embed_trunk(&self, samples: &[f32]) -> Result<Tensor, Wav2ClipError> {
+    pub fn embed_trunk(&self, samples: &[f32]) -> Result<Tensor, GcDanceError> {
         let (z, _, _) = log_normalized(&self.spec, samples)?;
         let t = n_frames(samples.len());
         let per = BINS * COLS;
-        let mut parts = Vec::new();
-        for start in (0..t).step_by(CHUNK) {
-            let n = CHUNK.min(t - start);
-            let x = Tensor::from_slice(
-                &z[start * per..(start + n) * per],
-                (n, 1, BINS, COLS),
-                &self.device,
-            )?;
-            parts.push(self.trunk(&x)?);
-        }
-        Ok(Tensor::cat(&parts, 0)?)
+        let run = || -> candle_core::Result<Tensor> {
+            let mut parts = Vec::new();
+            for start in (0..t).step_by(CHUNK) {
+                let n = CHUNK.min(t - start);
+                let x = Tensor::from_slice(
+                    &z[start * per..(start + n) * per],
+                    (n, 1, BINS, COLS),
+                    &self.device,
+                )?;
+                parts.push(self.trunk(&x)?);
+            }
+            Tensor::cat(&parts, 0)
+        };
+        run().map_err(GcDanceError::Wav2ClipCandle)
     }
 
     /// Embeddings of 15 360 Hz audio: (T_w, 512) = `embed_audio(y, model)[0].T`.
-    pub fn embed_tensor(&self, samples: &[f32]) -> Result<Tensor, Wav2ClipError> {
-        Ok(self.transform(&self.embed_trunk(samples)?)?)
+    pub fn embed_tensor(&self, samples: &[f32]) -> Result<Tensor, GcDanceError> {
+        self.transform(&self.embed_trunk(samples)?)
+            .map_err(GcDanceError::Wav2ClipCandle)
     }
 
     /// Embeddings row-major, T_w × 512 (what [`crate::generate::MusicFeatures`] takes).
-    pub fn embed(&self, samples: &[f32]) -> Result<Vec<f32>, Wav2ClipError> {
-        Ok(self.embed_tensor(samples)?.flatten_all()?.to_vec1()?)
+    pub fn embed(&self, samples: &[f32]) -> Result<Vec<f32>, GcDanceError> {
+        self.embed_tensor(samples)?
+            .flatten_all()
+            .and_then(|t| t.to_vec1())
+            .map_err(GcDanceError::Wav2ClipCandle)
     }
 }
 
@@ -443,7 +438,7 @@ mod tests {
         let s = Spectrogram::new(None);
         assert!(matches!(
             log_normalized(&s, &[0.0; 100]),
-            Err(Wav2ClipError::TooShort { got: 100 })
+            Err(GcDanceError::Wav2ClipTooShort { got: 100 })
         ));
     }
 

@@ -1,8 +1,6 @@
 //! The cosine schedule, DDIM pairs and one DDIM step against golden/diffusion.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use dancebot_gcdance::diffusion::{cosine_betas_f64, Schedule, DDIM_STEPS, T_STEPS};
 
 fn vec_f32(rel: &str) -> Vec<f32> {

@@ -1,9 +1,7 @@
 //! Parity of the candle SeqModel with the official PyTorch code (golden/model, README §4).
 
-mod common;
-
 use candle_core::Device;
-use common::*;
+use crate::common::*;
 use dancebot_gcdance::checkpoint::Checkpoint;
 use dancebot_gcdance::model::{Trace, GUIDANCE_WEIGHT};
 
@@ -55,13 +53,11 @@ fn small_model_matches_official_outputs_and_intermediates() {
         &npy_f32("model/small_out_uncond.npy"),
     );
     let d_g = max_abs_diff(
-        &m.guided_forward(&x, &cond, &t, &text, GUIDANCE_WEIGHT)
-            .unwrap(),
+        &guided(&m, &x, &cond, &t, &text, GUIDANCE_WEIGHT).unwrap(),
         &npy_f32("model/small_out_guided.npy"),
     );
     let d_gs = max_abs_diff(
-        &m.guided_forward_sequential(&x, &cond, &t, &text, GUIDANCE_WEIGHT)
-            .unwrap(),
+        &guided_sequential(&m, &x, &cond, &t, &text, GUIDANCE_WEIGHT).unwrap(),
         &npy_f32("model/small_out_guided.npy"),
     );
     println!("small outputs max abs diff: cond {d_cond:.2e} uncond {d_unc:.2e} guided {d_g:.2e} (sequential {d_gs:.2e})");
@@ -126,11 +122,10 @@ fn full_prng_model_matches_official_outputs() {
         &npy_f32("model/full_prng_out_uncond.npy"),
     );
     let d_g = max_abs_diff(
-        &m.guided_forward(&x, &cond, &t, &text, GUIDANCE_WEIGHT)
-            .unwrap(),
+        &guided(&m, &x, &cond, &t, &text, GUIDANCE_WEIGHT).unwrap(),
         &npy_f32("model/full_prng_out_guided.npy"),
     );
-    // The sampler's path: step-invariant memory prepared once (guided_forward above uses
+    // The sampler's path: step-invariant memory prepared once (guided above uses
     // it too); and the plain uncached batch for comparison.
     let pc = m.prepare(&cond, &text, true).unwrap();
     let d_pc = max_abs_diff(
@@ -143,8 +138,7 @@ fn full_prng_model_matches_official_outputs() {
         &npy_f32("model/full_prng_out_uncond.npy"),
     );
     let d_gu = max_abs_diff(
-        &m.guided_forward_uncached(&x, &cond, &t, &text, GUIDANCE_WEIGHT)
-            .unwrap(),
+        &guided_uncached(&m, &x, &cond, &t, &text, GUIDANCE_WEIGHT).unwrap(),
         &npy_f32("model/full_prng_out_guided.npy"),
     );
     println!("full outputs max abs diff: cond {d_cond:.2e} uncond {d_unc:.2e} guided {d_g:.2e}; prepared cond {d_pc:.2e} uncond {d_pu:.2e}; guided uncached {d_gu:.2e}");

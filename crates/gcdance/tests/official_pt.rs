@@ -2,6 +2,7 @@
 //! torch 2.15 `torch.save` of {ema_state_dict, model_state_dict, optimizer_state_dict,
 //! normalizer}, small widths, splitmix64 weights) read directly and through `convert`.
 
+use crate::common::guided;
 use candle_core::{DType, Device, Tensor};
 use dancebot_gcdance::checkpoint::{self, Checkpoint};
 use dancebot_gcdance::model::layers::rotary_freqs;
@@ -156,8 +157,8 @@ fn pt_builds_the_model_and_converts_to_identical_safetensors() {
     .unwrap();
     let (x, cond, text) = inputs(2, 64);
     let t = [17i64, 823];
-    let a = values(&ck.model.guided_forward(&x, &cond, &t, &text, 2.7).unwrap());
-    let b = values(&reference.guided_forward(&x, &cond, &t, &text, 2.7).unwrap());
+    let a = values(&guided(&ck.model, &x, &cond, &t, &text, 2.7).unwrap());
+    let b = values(&guided(&reference, &x, &cond, &t, &text, 2.7).unwrap());
     assert!(a == b, "model from the .pt differs from the PRNG weights");
     assert!(a.iter().all(|v| v.is_finite()));
 
@@ -174,7 +175,7 @@ fn pt_builds_the_model_and_converts_to_identical_safetensors() {
     assert_same_tensors(&t2, &expected("seed"));
     let ck2 = Checkpoint::load(&out).unwrap();
     assert_eq!(ck2.config, ck.config);
-    let c2 = values(&ck2.model.guided_forward(&x, &cond, &t, &text, 2.7).unwrap());
+    let c2 = values(&guided(&ck2.model, &x, &cond, &t, &text, 2.7).unwrap());
     assert!(c2 == a);
 
     // Another head count changes the model (and is recorded in the converted config).
@@ -182,7 +183,7 @@ fn pt_builds_the_model_and_converts_to_identical_safetensors() {
     let s4 = checkpoint::convert_with_heads(&pt, &out4, None, Some(4)).unwrap();
     assert_eq!(s4.config.num_heads, 4);
     let ck4 = Checkpoint::load(&out4).unwrap();
-    let c4 = values(&ck4.model.guided_forward(&x, &cond, &t, &text, 2.7).unwrap());
+    let c4 = values(&guided(&ck4.model, &x, &cond, &t, &text, 2.7).unwrap());
     assert!(c4 != a);
     // 7 heads do not divide 64: a clear error naming the file.
     let e = Checkpoint::load_with_heads(&pt, Some(7), &Device::Cpu)

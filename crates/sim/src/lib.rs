@@ -20,6 +20,7 @@ pub mod mujoco;
 mod physics;
 mod preview;
 mod report;
+mod verdict;
 
 pub use builtin::check_builtin;
 pub use interp::{frame_at, sample_into};
@@ -32,6 +33,7 @@ pub use preview::{
     Pose, RENDER_PY,
 };
 pub use report::{Backend, Report, Thresholds};
+pub use verdict::{verdict, Verdict};
 
 use std::path::PathBuf;
 

@@ -1,18 +1,11 @@
 //! `dancebot check`: the built-in or MuJoCo check of a trajectory, with an optional preview.
 use anyhow::Context;
-use clap::{Args, ValueEnum};
+use crate::args::CheckKind;
+use clap::Args;
 use dancebot_retarget::{Robot, Trajectory};
 use dancebot_sim::{Backend, CheckOptions, Thresholds};
 use std::path::PathBuf;
 use std::process::ExitCode;
-
-#[derive(Clone, Copy, ValueEnum)]
-pub enum CheckKind {
-    /// Kinematic and quasi-static: limits, speeds, COM margin, slip, gravity torque.
-    Builtin,
-    /// Physics in MuJoCo (install it with `dancebot setup mujoco`).
-    Mujoco,
-}
 
 #[derive(Args)]
 #[command(
@@ -53,10 +46,7 @@ pub fn run(a: CheckArgs, json: bool) -> anyhow::Result<ExitCode> {
         opts.thresholds = serde_json::from_str::<Thresholds>(&text)
             .with_context(|| format!("{}: not a thresholds JSON", p.display()))?;
     }
-    let backend = match a.kind {
-        CheckKind::Builtin => Backend::Builtin,
-        CheckKind::Mujoco => Backend::Mujoco,
-    };
+    let backend = a.kind.backend();
     if a.preview.is_some() && backend == Backend::Mujoco {
         opts.record_fps = 30.0;
         // Show the whole clip, fall included; the figures still stop at the fall.

@@ -1,31 +1,15 @@
 //! `dancebot dance`: the whole job — generate, retarget, check, write everything, and
 //! optionally play on the servos.
+use crate::args::{CheckKind, GenreArgs, ModelArgs, PlayerArgs, SongArgs};
 use crate::pipeline::{self, GenerateOptions, SongSource};
 use anyhow::{bail, Context, Result};
-use clap::{Args, ValueEnum};
-use dancebot_retarget::{retarget, RetargetOptions, Robot};
-use dancebot_sim::{Backend, CheckOptions};
+use clap::Args;
+use dancebot_retarget::{retarget, RetargetOptions, Robot, Trajectory};
+use dancebot_sim::CheckOptions;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
-
-#[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
-pub enum CheckKind {
-    /// Kinematic and quasi-static (always available).
-    Builtin,
-    /// MuJoCo physics (install it with `dancebot setup mujoco`).
-    Mujoco,
-}
-
-impl CheckKind {
-    pub fn backend(self) -> Backend {
-        match self {
-            CheckKind::Builtin => Backend::Builtin,
-            CheckKind::Mujoco => Backend::Mujoco,
-        }
-    }
-}
 
 #[derive(Args)]
 #[command(
@@ -36,20 +20,15 @@ Writes into --out: motion.pkl (GCDance pickle), trajectory.json, trajectory.csv,
 timeline.png, timeline.svg, dance.gif, side_by_side.gif. Exit 0 passed, 2 the check failed, 1 error."
 )]
 pub struct DanceArgs {
-    /// Audio file (wav, flac, mp3, ogg).
-    #[arg(long)]
-    pub music: Option<PathBuf>,
-    /// Use a short song the program synthesizes (drums, bass, chords at 120 BPM).
-    #[arg(long)]
-    pub demo: bool,
-    /// A FineDance genre name (popping, HanTang, ...) or a free-text description.
-    #[arg(long)]
-    pub genre: String,
+    #[command(flatten)]
+    pub song: SongArgs,
+    #[command(flatten)]
+    pub genre: GenreArgs,
     /// Robot: a shipped name (op3, sts18) or a profile TOML.
     #[arg(long)]
     pub robot: String,
     #[command(flatten)]
-    pub model: pipeline::ModelArgs,
+    pub model: ModelArgs,
     /// Which simulation check gates the dance.
     #[arg(long = "check", value_enum, default_value = "builtin")]
     pub check: CheckKind,
@@ -62,6 +41,8 @@ pub struct DanceArgs {
     /// After a passed check, play on the servos on this serial port.
     #[arg(long)]
     pub port: Option<PathBuf>,
+    #[command(flatten)]
+    pub player: PlayerArgs,
     /// Play without asking for confirmation.
     #[arg(long)]
     pub yes: bool,
@@ -108,7 +89,13 @@ pub struct Job<'a> {
     pub stepping: bool,
 }
 
-pub fn run_job(job: &Job, dir: &Path, progress: &ProgressBar) -> Result<DanceSummary> {
+/// Runs `job`, writing its files and report.json into `dir`; returns the summary and the
+/// checked trajectory (what `dance --port` plays).
+pub fn run_job(
+    job: &Job,
+    dir: &Path,
+    progress: &ProgressBar,
+) -> Result<(DanceSummary, Trajectory)> {
     let t0 = Instant::now();
     let genre = pipeline::resolve_genre(job.genre_text)?;
     progress.set_message(format!("analysing {}", job.source.label()));
@@ -116,7 +103,7 @@ pub fn run_job(job: &Job, dir: &Path, progress: &ProgressBar) -> Result<DanceSum
     progress.set_message(format!(
         "generating {} ({})",
         genre.genre,
-        if job.gen.checkpoint.is_some() {
+        if job.gen.model.is_some() {
             "GCDance"
         } else {
             "choreographer"
@@ -190,24 +177,8 @@ pub fn run_job(job: &Job, dir: &Path, progress: &ProgressBar) -> Result<DanceSum
             job.robot,
         )?);
     }
-    // The gate: the check's own criteria, plus the retargeter's hard constraints (a
-    // violation there means its safety net failed, which no check may wave through).
-    let mut failures = report.failures.clone();
-    let r = &out.report;
-    for (count, what) in [
-        (r.limit_violations, "joint-limit violations"),
-        (r.speed_violations, "servo-speed violations"),
-        (r.accel_violations, "servo-acceleration violations"),
-        (
-            r.self_collision_frames,
-            "frames with links closer than the self-collision margin",
-        ),
-    ] {
-        if count > 0 {
-            failures.push(format!("{count} {what} in the trajectory"));
-        }
-    }
-    let passed = report.passed && failures.is_empty();
+    // The gate: the check's own criteria, plus the retargeter's hard constraints.
+    let verdict = dancebot_sim::verdict(&out.report, &report);
     let mut summary = DanceSummary {
         music: job.source.label(),
         genre,
@@ -215,8 +186,8 @@ pub fn run_job(job: &Job, dir: &Path, progress: &ProgressBar) -> Result<DanceSum
         robot: job.robot.name.clone(),
         tempo_bpm: song.tempo_bpm,
         beats: song.beat_times_s.len(),
-        passed,
-        failures,
+        passed: verdict.passed,
+        failures: verdict.failures,
         retarget: out.report,
         check: report,
         files,
@@ -229,7 +200,7 @@ pub fn run_job(job: &Job, dir: &Path, progress: &ProgressBar) -> Result<DanceSum
         serde_json::to_string_pretty(&summary)?,
     )
     .with_context(|| format!("writing {}", dir.join("report.json").display()))?;
-    Ok(summary)
+    Ok((summary, out.trajectory))
 }
 
 /// A spinner on stderr (hidden when stderr is not a terminal or output is JSON).
@@ -324,7 +295,7 @@ fn interrupt_cleans(tmp: &Path) -> std::sync::Arc<std::sync::atomic::AtomicBool>
 }
 
 pub fn run(a: DanceArgs, json: bool) -> Result<ExitCode> {
-    let source = SongSource::from_args(a.music.clone(), a.demo)?;
+    let source = a.song.source()?;
     if let SongSource::File(p) = &source {
         if !p.is_file() {
             bail!(
@@ -333,12 +304,12 @@ pub fn run(a: DanceArgs, json: bool) -> Result<ExitCode> {
             );
         }
     }
-    pipeline::resolve_genre(&a.genre)?; // fail fast, before any work
+    pipeline::resolve_genre(&a.genre.genre)?; // fail fast, before any work
     let robot = Robot::load(&a.robot).with_context(|| format!("loading robot {}", a.robot))?;
     let gen = a.model.options(a.seed);
     let job = Job {
         source: &source,
-        genre_text: &a.genre,
+        genre_text: &a.genre.genre,
         robot: &robot,
         gen: &gen,
         check: a.check,
@@ -348,7 +319,7 @@ pub fn run(a: DanceArgs, json: bool) -> Result<ExitCode> {
     let pb = spinner(json);
     let result = with_output_dir(&a.out, |dir| run_job(&job, dir, &pb));
     pb.finish_and_clear();
-    let mut s = result?;
+    let (mut s, trajectory) = result?;
     for f in &mut s.files {
         *f = a.out.join(f.file_name().expect("files have names"));
     }
@@ -367,11 +338,11 @@ pub fn run(a: DanceArgs, json: bool) -> Result<ExitCode> {
     }
     if let Some(port) = &a.port {
         return crate::cmd::play::play_after_dance(
-            &a.robot,
-            &robot.name,
-            &a.out.join("trajectory.json"),
+            &trajectory,
+            &robot,
             port,
-            a.music.as_deref(),
+            a.song.music.as_deref(),
+            &a.player,
             a.yes,
             json,
         );

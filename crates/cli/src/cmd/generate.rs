@@ -1,5 +1,6 @@
 //! `dancebot generate`: a song and a genre → a dance (official GCDance pickle).
-use crate::pipeline::{self, SongSource};
+use crate::args::{GenreArgs, ModelArgs, SongArgs};
+use crate::pipeline;
 use anyhow::Result;
 use clap::Args;
 use std::path::PathBuf;
@@ -12,17 +13,12 @@ dancebot generate --demo --genre \"graceful Chinese classical dance\" --seed 3 -
 dancebot generate --music song.wav --genre Jazz --checkpoint gcdance.safetensors --wav2clip Wav2CLIP.pt --out dance.pkl"
 )]
 pub struct GenerateArgs {
-    /// Audio file (wav, flac, mp3, ogg).
-    #[arg(long)]
-    pub music: Option<PathBuf>,
-    /// Use the built-in synthesized demo song instead of a file.
-    #[arg(long)]
-    pub demo: bool,
-    /// A FineDance genre name (popping, HanTang, ...) or a free-text description.
-    #[arg(long)]
-    pub genre: String,
     #[command(flatten)]
-    pub model: pipeline::ModelArgs,
+    pub song: SongArgs,
+    #[command(flatten)]
+    pub genre: GenreArgs,
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// Random seed: the same seed gives the same dance.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -32,8 +28,8 @@ pub struct GenerateArgs {
 }
 
 pub fn run(a: GenerateArgs, json: bool) -> Result<ExitCode> {
-    let source = SongSource::from_args(a.music, a.demo)?;
-    let genre = pipeline::resolve_genre(&a.genre)?;
+    let source = a.song.source()?;
+    let genre = pipeline::resolve_genre(&a.genre.genre)?;
     let song = source.load()?;
     let opts = a.model.options(a.seed);
     let (motion, generator) = pipeline::generate(&song, genre.genre, &opts)?;

@@ -1,4 +1,5 @@
 //! `dancebot play`: stream a trajectory to the robot's servos, in time with the music.
+use crate::args::PlayerArgs;
 use anyhow::Context;
 use clap::Args;
 use dancebot_retarget::{Robot, Trajectory};
@@ -28,42 +29,24 @@ pub struct PlayArgs {
     /// `--features audio`, else by --audio-cmd.
     #[arg(long)]
     music: Option<PathBuf>,
-    /// Play the music with this command instead; `{}` is replaced by the music file
-    /// (default without the `audio` feature: "aplay -q {}").
-    #[arg(long)]
-    audio_cmd: Option<String>,
-    /// Sound card output device by name (needs the `audio` feature; default: the system's).
-    #[arg(long)]
-    audio_device: Option<String>,
-    /// Control rate (Hz), up to 125.
-    #[arg(long, default_value_t = 50.0)]
-    rate: f64,
-    /// Time between the end of the ramp-in and the music's start (ms), for the audio to start.
-    #[arg(long, default_value_t = 0.0)]
-    start_delay_ms: f64,
-    /// Positive: servo lag, poses are commanded this far ahead of the music. Negative: audio
-    /// lag the device does not report, the song starts this much early (ms).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    latency_ms: f64,
-    /// Calibration file (default: the per-robot file `calibrate` writes, if present).
-    #[arg(long)]
-    calibration: Option<PathBuf>,
-    /// Stop when a servo reports more than this (°C).
-    #[arg(long, default_value_t = 70.0)]
-    max_temp: f64,
-    /// Wait this long for a status packet beyond its wire time (ms). USB adapters need
-    /// their latency timer at 1 ms for the default.
-    #[arg(long, default_value_t = 5)]
-    timeout_ms: u64,
+    #[command(flatten)]
+    player: PlayerArgs,
 }
 
 pub fn run(a: PlayArgs, json: bool) -> anyhow::Result<ExitCode> {
-    let mut robot = Robot::load(&a.robot)?;
-    let cal_path = a
+    let robot = calibrated(Robot::load(&a.robot)?, &a.player, json)?;
+    let traj = Trajectory::load_json(&a.traj)?;
+    play(&traj, &robot, &a.port, a.music.as_deref(), &a.player, json)
+}
+
+/// `robot` with its calibration applied: `--calibration`, else the per-robot file
+/// `calibrate` writes when there is one.
+pub fn calibrated(mut robot: Robot, o: &PlayerArgs, json: bool) -> anyhow::Result<Robot> {
+    let cal_path = o
         .calibration
         .clone()
         .unwrap_or_else(|| Calibration::default_path(&robot.name));
-    if a.calibration.is_some() || cal_path.is_file() {
+    if o.calibration.is_some() || cal_path.is_file() {
         robot = Calibration::load(&cal_path)?
             .apply(&robot)
             .with_context(|| format!("applying {}", cal_path.display()))?;
@@ -71,28 +54,40 @@ pub fn run(a: PlayArgs, json: bool) -> anyhow::Result<ExitCode> {
             eprintln!("calibration: {}", cal_path.display());
         }
     }
-    let traj = Trajectory::load_json(&a.traj)?;
+    Ok(robot)
+}
+
+/// Plays `traj` on the servos of `robot` (calibrated, see [`calibrated`]) on `port`, in
+/// time with `music`; prints the player's report. What `play` and `dance --port` run.
+pub fn play(
+    traj: &Trajectory,
+    robot: &Robot,
+    port: &Path,
+    music: Option<&Path>,
+    o: &PlayerArgs,
+    json: bool,
+) -> anyhow::Result<ExitCode> {
     // The song is decoded and its output opened before any servo moves.
     let music_clock: Arc<dyn Clock> = Arc::new(RealClock::new());
-    let music = match &a.music {
-        Some(file) => Some(open_music(&a, file, music_clock.clone())?),
+    let music = match music {
+        Some(file) => Some(open_music(o, file, music_clock.clone())?),
         None => None,
     };
     let opts = PlayOptions {
-        rate_hz: a.rate,
-        start_delay_s: a.start_delay_ms / 1e3,
-        latency_s: a.latency_ms / 1e3,
-        max_temperature_c: a.max_temp,
+        rate_hz: o.rate,
+        start_delay_s: o.start_delay_ms / 1e3,
+        latency_s: o.latency_ms / 1e3,
+        max_temperature_c: o.max_temp,
         ..Default::default()
     };
-    let b = budget(&robot, opts.rate_hz, opts.budget_fraction)?;
+    let b = budget(robot, opts.rate_hz, opts.budget_fraction)?;
     if !json {
         eprintln!("{b}");
     }
     let mut bus_opts = BusOptions::new(robot.baud);
-    bus_opts.response_timeout = std::time::Duration::from_millis(a.timeout_ms);
-    let mut bus = bus::open(player::protocol_of(robot.bus), &a.port, bus_opts)
-        .with_context(|| format!("opening {}", a.port.display()))?;
+    bus_opts.response_timeout = std::time::Duration::from_millis(o.timeout_ms);
+    let mut bus = bus::open(player::protocol_of(robot.bus), port, bus_opts)
+        .with_context(|| format!("opening {}", port.display()))?;
     let starter = music.as_ref().map(MusicThread::starter);
     let latency_s = opts.latency_s;
     let mut start_music = move |delay: std::time::Duration| {
@@ -101,7 +96,7 @@ pub fn run(a: PlayArgs, json: bool) -> anyhow::Result<ExitCode> {
         }
     };
     // The player checks the bus against the profile (ids, models) before anything moves.
-    let played = play_realtime(bus.as_mut(), &robot, &traj, opts, &mut start_music);
+    let played = play_realtime(bus.as_mut(), robot, traj, opts, &mut start_music);
     if let Some(m) = music {
         match m.stop() {
             Ok(Some(offset)) if offset > 0.0005 && !json => {
@@ -142,14 +137,13 @@ pub fn run(a: PlayArgs, json: bool) -> anyhow::Result<ExitCode> {
     })
 }
 
-/// `dance --port`: play a just-checked trajectory with the default player settings, after
-/// the user confirms (or `--yes`).
+/// `dance --port`: play the just-checked trajectory, after the user confirms (or `--yes`).
 pub fn play_after_dance(
-    robot_arg: &str,
-    robot_name: &str,
-    traj: &std::path::Path,
-    port: &std::path::Path,
-    music: Option<&std::path::Path>,
+    traj: &Trajectory,
+    robot: &Robot,
+    port: &Path,
+    music: Option<&Path>,
+    o: &PlayerArgs,
     yes: bool,
     json: bool,
 ) -> anyhow::Result<ExitCode> {
@@ -158,7 +152,7 @@ pub fn play_after_dance(
         eprint!(
             "About to move the servos of {} on {} (the robot ramps slowly to the first pose, \
              then dances; Ctrl-C stops safely). Type 'yes' to start: ",
-            robot_name,
+            robot.name,
             port.display()
         );
         std::io::stderr().flush().ok();
@@ -170,26 +164,13 @@ pub fn play_after_dance(
             );
         }
     }
-    let args = PlayArgs {
-        traj: traj.to_path_buf(),
-        robot: robot_arg.to_string(),
-        port: port.to_path_buf(),
-        music: music.map(|m| m.to_path_buf()),
-        audio_cmd: None,
-        audio_device: None,
-        rate: 50.0,
-        start_delay_ms: 0.0,
-        latency_ms: 0.0,
-        calibration: None,
-        max_temp: 70.0,
-        timeout_ms: 5,
-    };
-    run(args, json)
+    let robot = calibrated(robot.clone(), o, json)?;
+    play(traj, &robot, port, music, o, json)
 }
 
 /// Decode the song and open its output on the music thread (sound card with the `audio`
 /// feature unless `--audio-cmd` is given; the command otherwise).
-fn open_music(a: &PlayArgs, file: &Path, clock: Arc<dyn Clock>) -> anyhow::Result<MusicThread> {
+fn open_music(a: &PlayerArgs, file: &Path, clock: Arc<dyn Clock>) -> anyhow::Result<MusicThread> {
     if !file.is_file() {
         anyhow::bail!("{}: no such music file", file.display());
     }

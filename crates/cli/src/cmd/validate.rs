@@ -1,6 +1,7 @@
 //! `dancebot validate`: every song × genre × robot through generate → retarget → check, in
 //! simulation only. How a user qualifies a robot before it ever dances on hardware.
-use crate::cmd::dance::{run_job, CheckKind, Job};
+use crate::args::{CheckKind, ModelArgs};
+use crate::cmd::dance::{run_job, Job};
 use crate::pipeline::{self, SongSource};
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -30,7 +31,7 @@ pub struct ValidateArgs {
     #[arg(long, num_args = 1.., required = true)]
     pub robot: Vec<String>,
     #[command(flatten)]
-    pub model: pipeline::ModelArgs,
+    pub model: ModelArgs,
     #[arg(long = "check", value_enum, default_value = "builtin")]
     pub check: CheckKind,
     #[arg(long, default_value_t = 0)]
@@ -144,7 +145,7 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                 };
                 let t0 = std::time::Instant::now();
                 let row = match run_job(&job, &dir, &ProgressBar::hidden()) {
-                    Ok(s) => Row {
+                    Ok((s, _)) => Row {
                         music: s.music,
                         genre: s.genre.genre.to_string(),
                         robot: s.robot,
@@ -165,7 +166,7 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                         music: song.label(),
                         genre: genre.clone(),
                         robot: robot.name.clone(),
-                        generator: if gen.checkpoint.is_some() {
+                        generator: if gen.model.is_some() {
                             "gcdance"
                         } else {
                             "choreo"

@@ -9,7 +9,7 @@ mod classifier;
 mod table;
 
 pub use classifier::{classify, Classification, GenreClassifier, LabelledText};
-pub use table::{GenreTable, GenreTableError};
+pub use table::GenreTable;
 
 pub use dancebot_motion::genre::{Genre, GenreFamily, UnknownGenre, N_GENRES};
 

@@ -6,18 +6,8 @@
 //! user as a file (`.safetensors` with that key, or a `.npy` / `.json` 16 × width array).
 
 use super::{Genre, N_GENRES};
-use std::path::{Path, PathBuf};
-
-/// Problems reading a genre table.
-#[derive(Debug, thiserror::Error)]
-pub enum GenreTableError {
-    #[error("{path}: {msg}")]
-    File { path: PathBuf, msg: String },
-    #[error("genre table has shape {got:?}, expected [16, width]")]
-    Shape { got: Vec<usize> },
-    #[error("genre table row {row} ({genre}) contains a non-finite value")]
-    NotFinite { row: usize, genre: Genre },
-}
+use crate::GcDanceError;
+use std::path::Path;
 
 /// Per-genre text embeddings, row = [`Genre::index`].
 #[derive(Debug, Clone, PartialEq)]
@@ -31,15 +21,15 @@ impl GenreTable {
     pub const KEY: &'static str = "genre_embeddings";
 
     /// Build from row-major values (16 × width).
-    pub fn new(width: usize, data: Vec<f32>) -> Result<Self, GenreTableError> {
+    pub fn new(width: usize, data: Vec<f32>) -> Result<Self, GcDanceError> {
         if width == 0 || data.len() != N_GENRES * width {
-            return Err(GenreTableError::Shape {
+            return Err(GcDanceError::GenreTableShape {
                 got: vec![data.len() / width.max(1), width],
             });
         }
         for (row, chunk) in data.chunks(width).enumerate() {
             if chunk.iter().any(|v| !v.is_finite()) {
-                return Err(GenreTableError::NotFinite {
+                return Err(GcDanceError::GenreTableNotFinite {
                     row,
                     genre: Genre::ALL[row],
                 });
@@ -84,8 +74,8 @@ impl GenreTable {
 
     /// Read a table file: `.safetensors` (tensor `genre_embeddings`), `.npy` (f32 or f64,
     /// C order) or `.json` (array of 16 arrays).
-    pub fn load(path: &Path) -> Result<Self, GenreTableError> {
-        let err = |msg: String| GenreTableError::File {
+    pub fn load(path: &Path) -> Result<Self, GcDanceError> {
+        let err = |msg: String| GcDanceError::File {
             path: path.to_path_buf(),
             msg,
         };
@@ -111,7 +101,7 @@ impl GenreTable {
                     .map_err(|e| err(e.to_string()))?;
                 let dims = t.dims().to_vec();
                 if dims.len() != 2 || dims[0] != N_GENRES {
-                    return Err(err(GenreTableError::Shape { got: dims }.to_string()));
+                    return Err(err(GcDanceError::GenreTableShape { got: dims }.to_string()));
                 }
                 let data = t
                     .flatten_all()
@@ -139,10 +129,10 @@ impl GenreTable {
     }
 
     /// From a safetensors view (f32, shape [16, width]).
-    pub fn from_view(view: &safetensors::tensor::TensorView<'_>) -> Result<Self, GenreTableError> {
+    pub fn from_view(view: &safetensors::tensor::TensorView<'_>) -> Result<Self, GcDanceError> {
         let shape = view.shape().to_vec();
         if shape.len() != 2 || shape[0] != N_GENRES || view.dtype() != safetensors::Dtype::F32 {
-            return Err(GenreTableError::Shape { got: shape });
+            return Err(GcDanceError::GenreTableShape { got: shape });
         }
         let data = view
             .data()

@@ -108,8 +108,8 @@ pub(crate) fn mish(x: &Tensor) -> Result<Tensor> {
 
 pub(crate) fn dropout(x: &Tensor, ops: Ops) -> Result<Tensor> {
     match ops.dropout {
-        // seeded by the trainer (crate::train::dropout), so training is reproducible
-        Some(p) if p > 0.0 => crate::train::dropout::dropout(x, p),
+        // seeded by the trainer (see super::dropout), so training is reproducible
+        Some(p) if p > 0.0 => super::dropout::dropout(x, p),
         _ => Ok(x.clone()),
     }
 }

@@ -5,6 +5,7 @@
 
 mod attention_cpu;
 mod cpu_ops;
+pub mod dropout;
 pub mod layers;
 
 pub use layers::Ops;
@@ -443,7 +444,7 @@ impl SeqModel {
     }
 
     /// One forward pass with a prepared condition. x (B·copies, L, 319): for a guided
-    /// preparation pass x twice (see [`SeqModel::guided_prepared`]).
+    /// preparation pass x twice (see [`SeqModel::guided_forward`]).
     pub fn forward_prepared(&self, x: &Tensor, t: &[i64], p: &Prepared) -> Result<Tensor> {
         let t_emb = self.timestep_embedding(t)?;
         let xb = x.narrow(2, 0, BODY_FEATS)?.contiguous()?;
@@ -462,71 +463,20 @@ impl SeqModel {
         Tensor::cat(&[&body, &hand], 2)
     }
 
-    /// Guided step u + w·(c − u) with a [`SeqModel::prepare_guided`] cache: both halves in
-    /// one 2B batch.
-    pub fn guided_prepared(&self, x: &Tensor, t: &[i64], p: &Prepared, w: f64) -> Result<Tensor> {
+    /// Classifier-free guidance u + w·(c − u) with a [`SeqModel::prepare_guided`] cache:
+    /// the unconditional and conditional passes run as ONE batch of 2B (cheaper than two
+    /// passes on CPU and GPU), through the cached-memory path. The one guided forward of
+    /// the model: the sampler's (crate::sample) and the tests' reference.
+    pub fn guided_forward(&self, x: &Tensor, t: &[i64], p: &Prepared, w: f64) -> Result<Tensor> {
         let b = x.dim(0)?;
         if p.copies != 2 {
-            candle_core::bail!("guided_prepared needs a prepare_guided cache");
+            candle_core::bail!("guided_forward needs a prepare_guided cache");
         }
         let x2 = Tensor::cat(&[x, x], 0)?;
         let t2: Vec<i64> = t.iter().chain(t.iter()).copied().collect();
         let out = self.forward_prepared(&x2, &t2, p)?;
         let u = out.narrow(0, 0, b)?;
         let c = out.narrow(0, b, b)?;
-        &u + ((c - &u)? * w)?
-    }
-
-    /// Classifier-free guidance: u + w·(c − u), with the unconditional and conditional
-    /// passes run as ONE batch of 2B (cheaper than two passes on CPU and GPU), through the
-    /// same cached-memory path the sampler uses.
-    pub fn guided_forward(
-        &self,
-        x: &Tensor,
-        cond: &Tensor,
-        t: &[i64],
-        text: &Tensor,
-        w: f64,
-    ) -> Result<Tensor> {
-        let p = self.prepare_guided(cond, text)?;
-        self.guided_prepared(x, t, &p, w)
-    }
-
-    /// [`SeqModel::guided_forward`] through the plain (uncached) forward pass, one 2B batch.
-    pub fn guided_forward_uncached(
-        &self,
-        x: &Tensor,
-        cond: &Tensor,
-        t: &[i64],
-        text: &Tensor,
-        w: f64,
-    ) -> Result<Tensor> {
-        let b = x.dim(0)?;
-        let x2 = Tensor::cat(&[x, x], 0)?;
-        let c2 = Tensor::cat(&[cond, cond], 0)?;
-        let txt2 = Tensor::cat(&[text, text], 0)?;
-        let t2: Vec<i64> = t.iter().chain(t.iter()).copied().collect();
-        let mut keep = vec![0f32; b];
-        keep.extend(std::iter::repeat_n(1f32, b));
-        let keep = Tensor::from_vec(keep, 2 * b, &self.device)?;
-        let out = self.forward_masked(&x2, &c2, &t2, &txt2, &keep, &keep, None)?;
-        let u = out.narrow(0, 0, b)?;
-        let c = out.narrow(0, b, b)?;
-        &u + ((c - &u)? * w)?
-    }
-
-    /// The same guidance as two separate passes (what the official code does); kept for
-    /// the benchmark comparison.
-    pub fn guided_forward_sequential(
-        &self,
-        x: &Tensor,
-        cond: &Tensor,
-        t: &[i64],
-        text: &Tensor,
-        w: f64,
-    ) -> Result<Tensor> {
-        let u = self.forward(x, cond, t, text, false)?;
-        let c = self.forward(x, cond, t, text, true)?;
         &u + ((c - &u)? * w)?
     }
 

@@ -18,7 +18,7 @@
 use super::mtl::MtlState;
 use super::optim::Optimizer;
 use super::trainer::{DataCursor, Denoiser, RngState, TrainConfig, Trainer};
-use super::TrainError;
+use crate::GcDanceError;
 use crate::genre::{GenreTable, N_GENRES};
 use candle_core::{Device, Tensor};
 use serde::{Deserialize, Serialize};
@@ -118,7 +118,7 @@ pub fn trained_without_wav2clip(weights: &Path) -> bool {
 }
 
 /// The string metadata of a safetensors file, from its header only.
-pub fn read_metadata(path: &Path) -> Result<HashMap<String, String>, TrainError> {
+pub fn read_metadata(path: &Path) -> Result<HashMap<String, String>, GcDanceError> {
     use std::io::Read;
     let mut f = std::fs::File::open(path).map_err(io(path))?;
     let mut len = [0u8; 8];
@@ -141,15 +141,15 @@ pub fn read_metadata(path: &Path) -> Result<HashMap<String, String>, TrainError>
         .unwrap_or_default())
 }
 
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
-    move |source| TrainError::Io {
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> GcDanceError + '_ {
+    move |source| GcDanceError::Io {
         path: path.to_path_buf(),
         source,
     }
 }
 
-fn bad(path: &Path, problem: impl Into<String>) -> TrainError {
-    TrainError::Checkpoint {
+fn bad(path: &Path, problem: impl Into<String>) -> GcDanceError {
+    GcDanceError::TrainCheckpoint {
         path: path.to_path_buf(),
         problem: problem.into(),
     }
@@ -159,13 +159,13 @@ fn write_safetensors(
     path: &Path,
     tensors: &HashMap<String, Tensor>,
     meta: Option<HashMap<String, String>>,
-) -> Result<(), TrainError> {
+) -> Result<(), GcDanceError> {
     let mut sorted: Vec<(&String, &Tensor)> = tensors.iter().collect();
     sorted.sort_by(|a, b| a.0.cmp(b.0));
     safetensors::serialize_to_file(sorted, meta, path).map_err(|e| bad(path, e.to_string()))
 }
 
-fn read_safetensors(path: &Path, device: &Device) -> Result<HashMap<String, Tensor>, TrainError> {
+fn read_safetensors(path: &Path, device: &Device) -> Result<HashMap<String, Tensor>, GcDanceError> {
     if !path.exists() {
         return Err(bad(path, "missing"));
     }
@@ -183,7 +183,7 @@ pub fn save<M: Denoiser>(
     trainer: &Trainer<M>,
     model_config: &str,
     out: &Path,
-) -> Result<PathBuf, TrainError> {
+) -> Result<PathBuf, GcDanceError> {
     save_with(trainer, model_config, &SaveExtras::default(), out)
 }
 
@@ -193,7 +193,7 @@ pub fn save_with<M: Denoiser>(
     model_config: &str,
     extras: &SaveExtras,
     out: &Path,
-) -> Result<PathBuf, TrainError> {
+) -> Result<PathBuf, GcDanceError> {
     std::fs::create_dir_all(out).map_err(io(out))?;
     let final_dir = out.join(checkpoint_name(trainer.step));
     let tmp = out.join(format!(".{}.tmp", checkpoint_name(trainer.step)));
@@ -263,7 +263,7 @@ pub fn save_with<M: Denoiser>(
 }
 
 /// Reads a checkpoint folder.
-pub fn load(dir: &Path, device: &Device) -> Result<Checkpoint, TrainError> {
+pub fn load(dir: &Path, device: &Device) -> Result<Checkpoint, GcDanceError> {
     let cfg_path = dir.join("config.json");
     let text = std::fs::read_to_string(&cfg_path).map_err(io(&cfg_path))?;
     let state: CheckpointState =
@@ -317,7 +317,7 @@ pub fn latest(out: &Path) -> Option<PathBuf> {
 impl<M: Denoiser> Trainer<M> {
     /// Restores live weights, EMA, optimizer, step, data cursor, random stream and MTL state
     /// from `ckpt` into a trainer built with the same model shape.
-    pub fn restore(&mut self, ckpt: &Checkpoint) -> Result<(), TrainError> {
+    pub fn restore(&mut self, ckpt: &Checkpoint) -> Result<(), GcDanceError> {
         let dir = &ckpt.dir;
         for (name, var) in self.params() {
             let t = ckpt

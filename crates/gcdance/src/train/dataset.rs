@@ -26,7 +26,7 @@
 //! folder, keyed by file name, size and modification time.
 
 use super::trainer::Batch;
-use super::TrainError;
+use crate::GcDanceError;
 use candle_core::{Device, Tensor};
 use dancebot_motion::genre::Genre;
 use std::collections::HashMap;
@@ -187,7 +187,7 @@ impl Dataset {
         idx: &[usize],
         text: &dyn Fn(Genre) -> Vec<f32>,
         device: &Device,
-    ) -> Result<Batch, TrainError> {
+    ) -> Result<Batch, GcDanceError> {
         let w = self.window;
         let mut motion = Vec::with_capacity(idx.len() * w * NFEATS);
         let mut cond = Vec::with_capacity(idx.len() * w * self.cond_dim);
@@ -207,7 +207,7 @@ impl Dataset {
             cond.extend_from_slice(&clip.cond[s * self.cond_dim..(s + w) * self.cond_dim]);
             let v = text(clip.genre);
             if *text_dim.get_or_insert(v.len()) != v.len() {
-                return Err(TrainError::Data {
+                return Err(GcDanceError::TrainData {
                     path: clip.name.clone().into(),
                     problem: "text vectors of different widths".into(),
                 });
@@ -224,15 +224,15 @@ impl Dataset {
     }
 }
 
-fn data_err(path: &Path, problem: impl Into<String>) -> TrainError {
-    TrainError::Data {
+fn data_err(path: &Path, problem: impl Into<String>) -> GcDanceError {
+    GcDanceError::TrainData {
         path: path.to_path_buf(),
         problem: problem.into(),
     }
 }
 
 /// Reads a 2-d f32/f64 `.npy` as (rows, cols, data).
-fn read_npy_2d(path: &Path) -> Result<(usize, usize, Vec<f32>), TrainError> {
+fn read_npy_2d(path: &Path) -> Result<(usize, usize, Vec<f32>), GcDanceError> {
     let t = Tensor::read_npy(path).map_err(|e| data_err(path, e.to_string()))?;
     let (r, c) = t.dims2().map_err(|_| {
         data_err(
@@ -250,9 +250,9 @@ fn read_npy_2d(path: &Path) -> Result<(usize, usize, Vec<f32>), TrainError> {
     Ok((r, c, v))
 }
 
-fn write_npy(path: &Path, rows: usize, cols: usize, data: &[f32]) -> Result<(), TrainError> {
+fn write_npy(path: &Path, rows: usize, cols: usize, data: &[f32]) -> Result<(), GcDanceError> {
     if let Some(p) = path.parent() {
-        std::fs::create_dir_all(p).map_err(|source| TrainError::Io {
+        std::fs::create_dir_all(p).map_err(|source| GcDanceError::Io {
             path: p.to_path_buf(),
             source,
         })?;
@@ -279,8 +279,8 @@ fn cached(
     cache: Option<&Path>,
     src: &Path,
     kind: &str,
-    make: impl FnOnce() -> Result<(usize, usize, Vec<f32>), TrainError>,
-) -> Result<(usize, usize, Vec<f32>), TrainError> {
+    make: impl FnOnce() -> Result<(usize, usize, Vec<f32>), GcDanceError>,
+) -> Result<(usize, usize, Vec<f32>), GcDanceError> {
     let Some(cp) = cache.and_then(|c| cache_path(c, src, kind)) else {
         return make();
     };
@@ -295,7 +295,7 @@ fn cached(
 }
 
 /// Any motion file as 30 fps 319-d frames (T, 319).
-pub fn motion_frames(path: &Path, cache: Option<&Path>) -> Result<(usize, Vec<f32>), TrainError> {
+pub fn motion_frames(path: &Path, cache: Option<&Path>) -> Result<(usize, Vec<f32>), GcDanceError> {
     let (t, _, v) = cached(cache, path, "motion319", || {
         // A bare (T, 319) GCDance array needs no conversion.
         if path.extension().is_some_and(|e| e == "npy") {
@@ -329,7 +329,7 @@ fn resample_nearest(m: &dancebot_motion::Motion, fps: f64) -> dancebot_motion::M
 }
 
 /// STFT-real music features (T, 193) of an audio file.
-pub fn audio_stft(path: &Path, cache: Option<&Path>) -> Result<(usize, Vec<f32>), TrainError> {
+pub fn audio_stft(path: &Path, cache: Option<&Path>) -> Result<(usize, Vec<f32>), GcDanceError> {
     let (t, _, v) = cached(cache, path, "stft", || {
         let song =
             dancebot_music::Song::from_file(path).map_err(|e| data_err(path, e.to_string()))?;
@@ -372,8 +372,8 @@ fn find_with_stem(dir: &Path, stem: &str, exts: &[&str]) -> Option<PathBuf> {
         .find(|p| p.exists())
 }
 
-fn sorted_files(dir: &Path, exts: &[&str]) -> Result<Vec<PathBuf>, TrainError> {
-    let rd = std::fs::read_dir(dir).map_err(|source| TrainError::Io {
+fn sorted_files(dir: &Path, exts: &[&str]) -> Result<Vec<PathBuf>, GcDanceError> {
+    let rd = std::fs::read_dir(dir).map_err(|source| GcDanceError::Io {
         path: dir.to_path_buf(),
         source,
     })?;
@@ -390,8 +390,8 @@ fn sorted_files(dir: &Path, exts: &[&str]) -> Result<Vec<PathBuf>, TrainError> {
 }
 
 /// FineDance's `dance_lable_data.json`: song id ("001") → `style2` genre.
-pub fn read_label_json(path: &Path) -> Result<HashMap<String, Genre>, TrainError> {
-    let text = std::fs::read_to_string(path).map_err(|source| TrainError::Io {
+pub fn read_label_json(path: &Path) -> Result<HashMap<String, Genre>, GcDanceError> {
+    let text = std::fs::read_to_string(path).map_err(|source| GcDanceError::Io {
         path: path.to_path_buf(),
         source,
     })?;
@@ -434,7 +434,7 @@ pub fn aist_genre(name: &str) -> Option<Genre> {
 }
 
 /// Loads any supported layout (see the module doc).
-pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, TrainError> {
+pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, GcDanceError> {
     if !dir.is_dir() {
         return Err(data_err(dir, "not a folder"));
     }
@@ -446,7 +446,7 @@ pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, TrainError
                     genre: Genre,
                     w2c: Option<(usize, Vec<f32>)>,
                     stft: Option<(usize, Vec<f32>)>|
-     -> Result<(), TrainError> {
+     -> Result<(), GcDanceError> {
         let (t, motion) = motion_frames(path, cache)?;
         let mut frames = t;
         for f in [&w2c, &stft].into_iter().flatten() {
@@ -539,7 +539,7 @@ pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, TrainError
     } else {
         let genres_json = dir.join("genres.json");
         let genres: HashMap<String, String> = if genres_json.exists() {
-            let text = std::fs::read_to_string(&genres_json).map_err(|source| TrainError::Io {
+            let text = std::fs::read_to_string(&genres_json).map_err(|source| GcDanceError::Io {
                 path: genres_json.clone(),
                 source,
             })?;
@@ -555,7 +555,7 @@ pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, TrainError
         let mut files = sorted_files(dir, &MOTION_EXT)?;
         // one level of genre-named subfolders
         let mut subdirs: Vec<PathBuf> = std::fs::read_dir(dir)
-            .map_err(|source| TrainError::Io {
+            .map_err(|source| GcDanceError::Io {
                 path: dir.to_path_buf(),
                 source,
             })?

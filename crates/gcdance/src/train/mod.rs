@@ -6,9 +6,7 @@
 
 pub mod checkpoint;
 pub mod dataset;
-pub mod dropout;
 pub mod ema;
-mod error;
 pub mod fk;
 pub mod losses;
 pub mod mtl;
@@ -24,7 +22,6 @@ mod testutil;
 
 pub use checkpoint::{Checkpoint, CheckpointState};
 pub use dataset::{Dataset, DatasetOptions};
-pub use error::TrainError;
 pub use fk::SmplxFk;
 pub use losses::{diffusion_losses, TaskLosses, EDGE_WEIGHTS};
 pub use mtl::{aligned_mtl, nash_mtl, MtlMethod, MtlState};

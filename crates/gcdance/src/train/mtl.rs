@@ -9,6 +9,7 @@
 //! The small linear algebra runs on the host in f64: a cyclic Jacobi eigensolver for
 //! Aligned-MTL and a damped Newton solve for Nash-MTL's fixed point.
 
+use crate::GcDanceError;
 use serde::{Deserialize, Serialize};
 
 /// Which balancing rule combines the per-task gradients.
@@ -157,16 +158,6 @@ pub struct Nash {
     pub residual: f64,
 }
 
-/// Why Nash-MTL produced no weights.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum NashError {
-    #[error("Nash-MTL: Gram matrix is not finite or has a non-positive diagonal (a task has a zero gradient)")]
-    Degenerate,
-    #[error("Nash-MTL: no fixed point α·(GGᵀα) = 1 found after {0} Newton steps (conflicting gradients make the problem unbounded)")]
-    NoConvergence(usize),
-}
-
 /// Nash-MTL weights (GC_Dance `methodMTL/Nash/weight_methods.py` `NashMTL`).
 ///
 /// Upstream normalises `GTG_n = GGᵀ / nf` with `nf = ‖GGᵀ‖_F` and then solves, with
@@ -177,11 +168,11 @@ pub enum NashError {
 /// `f(β) = ½ βᵀ GTG_n β − Σ log βᵢ` (its gradient is `GTG_n β − 1/β`), so it is found here by
 /// damped Newton on `f` and returned as `α = β / √nf`. `init` (the previous step's α) warm
 /// starts it, as upstream's `prvs_alpha` does.
-pub fn nash_mtl(gram: &Gram, init: Option<&[f64]>) -> Result<Nash, NashError> {
+pub fn nash_mtl(gram: &Gram, init: Option<&[f64]>) -> Result<Nash, GcDanceError> {
     let k = gram.len();
     let nf = gram.iter().flatten().map(|x| x * x).sum::<f64>().sqrt();
     if !nf.is_finite() || nf <= 0.0 || (0..k).any(|i| gram[i][i].is_nan() || gram[i][i] <= 0.0) {
-        return Err(NashError::Degenerate);
+        return Err(GcDanceError::NashDegenerate);
     }
     let kn: Gram = gram
         .iter()
@@ -219,7 +210,7 @@ pub fn nash_mtl(gram: &Gram, init: Option<&[f64]>) -> Result<Nash, NashError> {
             h[i][i] += 1.0 / (beta[i] * beta[i]);
         }
         let Some(step) = solve_spd(&h, &grad.iter().map(|g| -g).collect::<Vec<_>>()) else {
-            return Err(NashError::NoConvergence(it));
+            return Err(GcDanceError::NashNoConvergence { steps: it });
         };
         // Stay inside β > 0 (fraction to the boundary), then backtrack (Armijo).
         let mut t: f64 = 1.0;
@@ -239,11 +230,11 @@ pub fn nash_mtl(gram: &Gram, init: Option<&[f64]>) -> Result<Nash, NashError> {
             t *= 0.5;
         }
         if next.iter().any(|x| !x.is_finite() || *x > 1e12) {
-            return Err(NashError::NoConvergence(it));
+            return Err(GcDanceError::NashNoConvergence { steps: it });
         }
         beta = next;
     }
-    Err(NashError::NoConvergence(MAX_ITERS))
+    Err(GcDanceError::NashNoConvergence { steps: MAX_ITERS })
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {

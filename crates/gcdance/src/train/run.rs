@@ -4,7 +4,7 @@
 use super::checkpoint;
 use super::dataset::Dataset;
 use super::trainer::{Denoiser, StepReport, Trainer};
-use super::TrainError;
+use crate::GcDanceError;
 use dancebot_motion::genre::Genre;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -51,7 +51,7 @@ pub fn run<M: Denoiser>(
     opts: &RunOptions,
     stop: &AtomicBool,
     on_step: &mut dyn FnMut(&StepReport),
-) -> Result<RunSummary, TrainError> {
+) -> Result<RunSummary, GcDanceError> {
     let mut last = None;
     let mut last_ckpt: Option<PathBuf> = None;
     let reason = loop {
@@ -63,7 +63,7 @@ pub fn run<M: Denoiser>(
         }
         let idx = trainer
             .next_indices(data.len())
-            .map_err(|problem| TrainError::Data {
+            .map_err(|problem| GcDanceError::TrainData {
                 path: opts.out.clone(),
                 problem,
             })?;
@@ -71,7 +71,7 @@ pub fn run<M: Denoiser>(
         let report = trainer.step(&batch)?;
         if report.losses.iter().any(|l| !l.is_finite()) {
             let dir = save(trainer, opts)?;
-            return Err(TrainError::Data {
+            return Err(GcDanceError::TrainData {
                 path: dir,
                 problem: format!(
                     "loss became non-finite at step {}: {:?}",
@@ -100,7 +100,7 @@ pub fn run<M: Denoiser>(
     })
 }
 
-fn save<M: Denoiser>(trainer: &Trainer<M>, opts: &RunOptions) -> Result<PathBuf, TrainError> {
+fn save<M: Denoiser>(trainer: &Trainer<M>, opts: &RunOptions) -> Result<PathBuf, GcDanceError> {
     checkpoint::save_with(
         trainer,
         &opts.model_config_json,

@@ -6,7 +6,7 @@ use super::checkpoint;
 use super::dataset::{load_dir, Dataset, DatasetOptions};
 use super::run::RunOptions;
 use super::trainer::{TrainConfig, Trainer};
-use super::TrainError;
+use crate::GcDanceError;
 use crate::config::ModelConfig;
 use crate::genre::GenreTable;
 use crate::model::{Ops, SeqModel};
@@ -191,7 +191,7 @@ fn seeded_values(s: &Shape, h: Init, seed: u64, name: &str) -> Vec<f32> {
 }
 
 /// Builds the session; on resume the checkpoint's model and training configs are used.
-pub fn prepare(opts: &SessionOptions, device: &Device) -> Result<Session, TrainError> {
+pub fn prepare(opts: &SessionOptions, device: &Device) -> Result<Session, GcDanceError> {
     let ckpt = match &opts.resume {
         Some(dir) => Some(checkpoint::load(dir, device)?),
         None => None,
@@ -199,7 +199,7 @@ pub fn prepare(opts: &SessionOptions, device: &Device) -> Result<Session, TrainE
     let (model_cfg, train_cfg) = match &ckpt {
         Some(c) => {
             let m = ModelConfig::from_json(&c.state.model_config.to_string()).map_err(|e| {
-                TrainError::Checkpoint {
+                GcDanceError::TrainCheckpoint {
                     path: c.dir.clone(),
                     problem: e.to_string(),
                 }
@@ -207,7 +207,7 @@ pub fn prepare(opts: &SessionOptions, device: &Device) -> Result<Session, TrainE
             (m, c.state.train.clone())
         }
         None => {
-            opts.model.validate().map_err(|e| TrainError::Data {
+            opts.model.validate().map_err(|e| GcDanceError::TrainData {
                 path: opts.out.clone(),
                 problem: format!("model config: {e}"),
             })?;
@@ -224,7 +224,7 @@ pub fn prepare(opts: &SessionOptions, device: &Device) -> Result<Session, TrainE
         &opts.genre_table,
         ckpt.as_ref().and_then(|c| c.genre_table.clone()),
     ) {
-        (Some(p), _) => GenreTable::load(p).map_err(|e| TrainError::Data {
+        (Some(p), _) => GenreTable::load(p).map_err(|e| GcDanceError::TrainData {
             path: p.clone(),
             problem: e.to_string(),
         })?,
@@ -232,7 +232,7 @@ pub fn prepare(opts: &SessionOptions, device: &Device) -> Result<Session, TrainE
         (None, None) => GenreTable::placeholder(model_cfg.text_dim(), train_cfg.seed),
     };
     if table.width() != model_cfg.text_dim() {
-        return Err(TrainError::Data {
+        return Err(GcDanceError::TrainData {
             path: opts.genre_table.clone().unwrap_or_default(),
             problem: format!(
                 "genre table is {} wide, the model's text input {}",
@@ -245,7 +245,7 @@ pub fn prepare(opts: &SessionOptions, device: &Device) -> Result<Session, TrainE
     dopts.cache_dir = Some(opts.cache.clone().unwrap_or_else(|| opts.out.join("cache")));
     let data = load_dir(&opts.data, &dopts)?;
     if data.len() < trainer.cfg.batch_size {
-        return Err(TrainError::Data {
+        return Err(GcDanceError::TrainData {
             path: opts.data.clone(),
             problem: format!(
                 "{} training windows, fewer than one batch of {}",
@@ -280,8 +280,8 @@ pub fn latest_checkpoint(out: &Path) -> Option<PathBuf> {
 }
 
 /// `cpu`, `cuda` or `cuda:N`.
-pub fn parse_device(name: &str) -> Result<Device, TrainError> {
-    let bad = |problem: String| TrainError::Data {
+pub fn parse_device(name: &str) -> Result<Device, GcDanceError> {
+    let bad = |problem: String| GcDanceError::TrainData {
         path: PathBuf::from(name),
         problem,
     };

@@ -9,10 +9,10 @@
 //!
 //! Every random draw comes from one ChaCha8 stream whose position is checkpointed (model
 //! dropout included: the forward pass draws its masks from a stream seeded off it, see
-//! [`super::dropout`]), and the data order is a pure function of (seed, epoch), so a resumed
+//! [`crate::model::dropout`]), and the data order is a pure function of (seed, epoch), so a resumed
 //! run repeats the uninterrupted one bit for bit on CPU.
 
-use super::dropout;
+use crate::model::dropout;
 use super::ema::{Ema, EMA_DECAY};
 use super::fk::SmplxFk;
 use super::losses::{diffusion_losses, EDGE_WEIGHTS};

@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 use candle_core::{DType, Device, Tensor};
+use dancebot_gcdance::model::SeqModel;
 use std::path::{Path, PathBuf};
 
 pub fn shared() -> PathBuf {
@@ -53,4 +54,55 @@ pub fn max_abs_diff(a: &Tensor, b: &Tensor) -> f32 {
         .unwrap()
         .to_scalar()
         .unwrap()
+}
+
+/// Classifier-free guidance through the model's one guided forward (condition prepared
+/// for this call only).
+pub fn guided(
+    m: &SeqModel,
+    x: &Tensor,
+    cond: &Tensor,
+    t: &[i64],
+    text: &Tensor,
+    w: f64,
+) -> candle_core::Result<Tensor> {
+    let p = m.prepare_guided(cond, text)?;
+    m.guided_forward(x, t, &p, w)
+}
+
+/// Reference guidance as the official code does it: two separate passes.
+pub fn guided_sequential(
+    m: &SeqModel,
+    x: &Tensor,
+    cond: &Tensor,
+    t: &[i64],
+    text: &Tensor,
+    w: f64,
+) -> candle_core::Result<Tensor> {
+    let u = m.forward(x, cond, t, text, false)?;
+    let c = m.forward(x, cond, t, text, true)?;
+    &u + ((c - &u)? * w)?
+}
+
+/// Reference guidance through the plain (uncached) forward pass, one 2B batch.
+pub fn guided_uncached(
+    m: &SeqModel,
+    x: &Tensor,
+    cond: &Tensor,
+    t: &[i64],
+    text: &Tensor,
+    w: f64,
+) -> candle_core::Result<Tensor> {
+    let b = x.dim(0)?;
+    let x2 = Tensor::cat(&[x, x], 0)?;
+    let c2 = Tensor::cat(&[cond, cond], 0)?;
+    let txt2 = Tensor::cat(&[text, text], 0)?;
+    let t2: Vec<i64> = t.iter().chain(t.iter()).copied().collect();
+    let mut keep = vec![0f32; b];
+    keep.extend(std::iter::repeat_n(1f32, b));
+    let keep = Tensor::from_vec(keep, 2 * b, x.device())?;
+    let out = m.forward_masked(&x2, &c2, &t2, &txt2, &keep, &keep, None)?;
+    let u = out.narrow(0, 0, b)?;
+    let c = out.narrow(0, b, b)?;
+    &u + ((c - &u)? * w)?
 }

@@ -1,0 +1,132 @@
+//! The flag groups several verbs share, flattened into each (`#[command(flatten)]`), so a
+//! flag has one name, default and help text everywhere.
+
+use crate::pipeline::{GenerateOptions, SongSource};
+use anyhow::Result;
+use clap::{Args, ValueEnum};
+use dancebot_gcdance::GeneratorSpec;
+use dancebot_sim::Backend;
+use std::path::PathBuf;
+
+/// Where the song comes from (`generate`, `dance`).
+#[derive(Args, Debug, Clone)]
+pub struct SongArgs {
+    /// Audio file (wav, flac, mp3, ogg).
+    #[arg(long)]
+    pub music: Option<PathBuf>,
+    /// Use a short song the program synthesizes (drums, bass, chords at 120 BPM).
+    #[arg(long)]
+    pub demo: bool,
+}
+
+impl SongArgs {
+    /// `--music FILE` or `--demo`, exactly one.
+    pub fn source(&self) -> Result<SongSource> {
+        SongSource::from_args(self.music.clone(), self.demo)
+    }
+}
+
+/// The genre of the dance (`generate`, `dance`).
+#[derive(Args, Debug, Clone)]
+pub struct GenreArgs {
+    /// A FineDance genre name (popping, HanTang, ...) or a free-text description.
+    #[arg(long)]
+    pub genre: String,
+}
+
+/// The generator flags of `generate`, `dance` and `validate`.
+#[derive(Args, Debug, Clone)]
+pub struct ModelArgs {
+    /// GCDance checkpoint (.safetensors, official .pt, or a `dancebot train` folder);
+    /// without it the built-in choreographer dances.
+    #[arg(long)]
+    pub checkpoint: Option<PathBuf>,
+    /// DDIM steps for GCDance.
+    #[arg(long, default_value_t = 50)]
+    pub steps: usize,
+    /// Wav2CLIP encoder weights (official Wav2CLIP.pt or safetensors with its names), for
+    /// checkpoints whose music condition includes Wav2CLIP (the official one does).
+    #[arg(long, value_name = "WEIGHTS", requires = "checkpoint")]
+    pub wav2clip: Option<PathBuf>,
+    /// Without --wav2clip, feed zeros where the checkpoint expects Wav2CLIP (degraded).
+    #[arg(long, conflicts_with = "wav2clip", requires = "checkpoint")]
+    pub zero_wav2clip: bool,
+    /// Genre-embedding table (16 × text width: .npy, .safetensors or .json) for checkpoints
+    /// without one, such as the official .pt (CLIP ViT-B/32 text features of the prompts).
+    #[arg(long, value_name = "FILE", requires = "checkpoint")]
+    pub genre_table: Option<PathBuf>,
+    /// Do not clamp the predicted clean motion to [-1, 1] at each diffusion step. The official
+    /// sampler clamps (and its checkpoints were trained to live with it, although their data
+    /// are not normalised: root translation saturates at ±1 m); use this for checkpoints
+    /// trained on unnormalised data without the clamp.
+    #[arg(long, requires = "checkpoint")]
+    pub no_clamp: bool,
+}
+
+impl ModelArgs {
+    /// What to generate with: GCDance (the checkpoint and its pieces) or, without
+    /// --checkpoint, the choreographer.
+    pub fn options(&self, seed: u64) -> GenerateOptions {
+        GenerateOptions {
+            model: self.checkpoint.as_ref().map(|c| GeneratorSpec {
+                checkpoint: c.clone(),
+                wav2clip: self.wav2clip.clone(),
+                zero_wav2clip: self.zero_wav2clip,
+                genre_table: self.genre_table.clone(),
+                clamp: !self.no_clamp,
+            }),
+            seed,
+            steps: self.steps,
+        }
+    }
+}
+
+/// Which simulation check (`check`, `dance`, `validate`).
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
+pub enum CheckKind {
+    /// Kinematic and quasi-static: limits, speeds, COM margin, slip, gravity torque.
+    Builtin,
+    /// Physics in MuJoCo (install it with `dancebot setup mujoco`).
+    Mujoco,
+}
+
+impl CheckKind {
+    pub fn backend(self) -> Backend {
+        match self {
+            CheckKind::Builtin => Backend::Builtin,
+            CheckKind::Mujoco => Backend::Mujoco,
+        }
+    }
+}
+
+/// How the servos play a trajectory (`play`, and `dance --port`).
+#[derive(Args, Debug, Clone)]
+pub struct PlayerArgs {
+    /// Play the music with this command instead; `{}` is replaced by the music file
+    /// (default without the `audio` feature: "aplay -q {}").
+    #[arg(long)]
+    pub audio_cmd: Option<String>,
+    /// Sound card output device by name (needs the `audio` feature; default: the system's).
+    #[arg(long)]
+    pub audio_device: Option<String>,
+    /// Control rate (Hz), up to 125.
+    #[arg(long, default_value_t = 50.0)]
+    pub rate: f64,
+    /// Time between the end of the ramp-in and the music's start (ms), for the audio to start.
+    #[arg(long, default_value_t = 0.0)]
+    pub start_delay_ms: f64,
+    /// Positive: servo lag, poses are commanded this far ahead of the music. Negative: audio
+    /// lag the device does not report, the song starts this much early (ms).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub latency_ms: f64,
+    /// Calibration file (default: the per-robot file `calibrate` writes, if present).
+    #[arg(long)]
+    pub calibration: Option<PathBuf>,
+    /// Stop when a servo reports more than this (°C).
+    #[arg(long, default_value_t = 70.0)]
+    pub max_temp: f64,
+    /// Wait this long for a status packet beyond its wire time (ms). USB adapters need
+    /// their latency timer at 1 ms for the default.
+    #[arg(long, default_value_t = 5)]
+    pub timeout_ms: u64,
+}
