@@ -4,8 +4,8 @@
 
 use crate::config::ModelConfig;
 use crate::genre::GenreTable;
-use crate::GcDanceError;
 use crate::model::SeqModel;
+use crate::GcDanceError;
 use candle_core::{DType, Device, Tensor};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -78,11 +78,12 @@ impl Checkpoint {
                         path: path.to_path_buf(),
                         msg: e.to_string(),
                     })?;
-                let table =
-                    GenreTable::new(width, data).map_err(|source| GcDanceError::CheckpointGenre {
+                let table = GenreTable::new(width, data).map_err(|source| {
+                    GcDanceError::CheckpointGenre {
                         path: path.to_path_buf(),
                         source: Box::new(source),
-                    })?;
+                    }
+                })?;
                 Some(table)
             }
             None => None,

@@ -107,10 +107,12 @@ pub enum GcDanceError {
         #[source]
         source: Box<GcDanceError>,
     },
-    #[error("{checkpoint} carries no genre-embedding table (official .pt checkpoints don't): pass \
+    #[error(
+        "{checkpoint} carries no genre-embedding table (official .pt checkpoints don't): pass \
              --genre-table FILE (16 × {width} CLIP text features of \"This is a {{genre}} type of \
              music.\", as .npy, .safetensors or .json), or bake one in with \
-             `dancebot convert {checkpoint} model.safetensors --genre-table FILE`")]
+             `dancebot convert {checkpoint} model.safetensors --genre-table FILE`"
+    )]
     NoGenreTableIn { checkpoint: PathBuf, width: usize },
     #[error("{checkpoint}: this model's Wav2CLIP width is {latent} (latent_dim), but Wav2CLIP gives {width}; drop --wav2clip")]
     Wav2ClipWidth {

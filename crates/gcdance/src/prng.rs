@@ -53,16 +53,14 @@ pub fn tensors_from_manifest(
     path: &Path,
     dev: &Device,
 ) -> Result<HashMap<String, Tensor>, GcDanceError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| GcDanceError::File {
-            path: path.to_path_buf(),
-            msg: e.to_string(),
-        })?;
-    let m: Manifest = serde_json::from_str(&text)
-        .map_err(|e| GcDanceError::File {
-            path: path.to_path_buf(),
-            msg: e.to_string(),
-        })?;
+    let text = std::fs::read_to_string(path).map_err(|e| GcDanceError::File {
+        path: path.to_path_buf(),
+        msg: e.to_string(),
+    })?;
+    let m: Manifest = serde_json::from_str(&text).map_err(|e| GcDanceError::File {
+        path: path.to_path_buf(),
+        msg: e.to_string(),
+    })?;
     let mut out = HashMap::new();
     for t in m.tensors.iter().filter(|t| t.kind == "param") {
         let n: usize = t.shape.iter().product();

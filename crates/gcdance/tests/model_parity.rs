@@ -1,7 +1,7 @@
 //! Parity of the candle SeqModel with the official PyTorch code (golden/model, README §4).
 
-use candle_core::Device;
 use crate::common::*;
+use candle_core::Device;
 use dancebot_gcdance::checkpoint::Checkpoint;
 use dancebot_gcdance::model::{Trace, GUIDANCE_WEIGHT};
 
@@ -53,11 +53,11 @@ fn small_model_matches_official_outputs_and_intermediates() {
         &npy_f32("model/small_out_uncond.npy"),
     );
     let d_g = max_abs_diff(
-        &guided(&m, &x, &cond, &t, &text, GUIDANCE_WEIGHT).unwrap(),
+        &guided(m, &x, &cond, &t, &text, GUIDANCE_WEIGHT).unwrap(),
         &npy_f32("model/small_out_guided.npy"),
     );
     let d_gs = max_abs_diff(
-        &guided_sequential(&m, &x, &cond, &t, &text, GUIDANCE_WEIGHT).unwrap(),
+        &guided_sequential(m, &x, &cond, &t, &text, GUIDANCE_WEIGHT).unwrap(),
         &npy_f32("model/small_out_guided.npy"),
     );
     println!("small outputs max abs diff: cond {d_cond:.2e} uncond {d_unc:.2e} guided {d_g:.2e} (sequential {d_gs:.2e})");
@@ -122,7 +122,7 @@ fn full_prng_model_matches_official_outputs() {
         &npy_f32("model/full_prng_out_uncond.npy"),
     );
     let d_g = max_abs_diff(
-        &guided(&m, &x, &cond, &t, &text, GUIDANCE_WEIGHT).unwrap(),
+        &guided(m, &x, &cond, &t, &text, GUIDANCE_WEIGHT).unwrap(),
         &npy_f32("model/full_prng_out_guided.npy"),
     );
     // The sampler's path: step-invariant memory prepared once (guided above uses
@@ -138,7 +138,7 @@ fn full_prng_model_matches_official_outputs() {
         &npy_f32("model/full_prng_out_uncond.npy"),
     );
     let d_gu = max_abs_diff(
-        &guided_uncached(&m, &x, &cond, &t, &text, GUIDANCE_WEIGHT).unwrap(),
+        &guided_uncached(m, &x, &cond, &t, &text, GUIDANCE_WEIGHT).unwrap(),
         &npy_f32("model/full_prng_out_guided.npy"),
     );
     println!("full outputs max abs diff: cond {d_cond:.2e} uncond {d_unc:.2e} guided {d_g:.2e}; prepared cond {d_pc:.2e} uncond {d_pu:.2e}; guided uncached {d_gu:.2e}");

@@ -74,7 +74,11 @@ mod tests {
     fn a_clean_dance_that_passed_its_check_passes() {
         let rt = clean_retarget();
         assert_eq!(
-            (rt.limit_violations, rt.speed_violations, rt.accel_violations),
+            (
+                rt.limit_violations,
+                rt.speed_violations,
+                rt.accel_violations
+            ),
             (0, 0, 0)
         );
         assert_eq!(rt.self_collision_frames, 0);
@@ -119,6 +123,9 @@ mod tests {
         rt.self_collision_frames = 0;
         rt.speed_violations = 2;
         let v = verdict(&rt, &check_report(false, &["x"]));
-        assert_eq!(v.failures, ["x", "2 servo-speed violations in the trajectory"]);
+        assert_eq!(
+            v.failures,
+            ["x", "2 servo-speed violations in the trajectory"]
+        );
     }
 }

@@ -1,6 +1,6 @@
 //! `dancebot check`: the built-in or MuJoCo check of a trajectory, with an optional preview.
-use anyhow::Context;
 use crate::args::CheckKind;
+use anyhow::Context;
 use clap::Args;
 use dancebot_retarget::{Robot, Trajectory};
 use dancebot_sim::{Backend, CheckOptions, Thresholds};

@@ -18,8 +18,8 @@
 use super::mtl::MtlState;
 use super::optim::Optimizer;
 use super::trainer::{DataCursor, Denoiser, RngState, TrainConfig, Trainer};
-use crate::GcDanceError;
 use crate::genre::{GenreTable, N_GENRES};
+use crate::GcDanceError;
 use candle_core::{Device, Tensor};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};

@@ -539,10 +539,11 @@ pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, GcDanceErr
     } else {
         let genres_json = dir.join("genres.json");
         let genres: HashMap<String, String> = if genres_json.exists() {
-            let text = std::fs::read_to_string(&genres_json).map_err(|source| GcDanceError::Io {
-                path: genres_json.clone(),
-                source,
-            })?;
+            let text =
+                std::fs::read_to_string(&genres_json).map_err(|source| GcDanceError::Io {
+                    path: genres_json.clone(),
+                    source,
+                })?;
             serde_json::from_str(&text).map_err(|e| {
                 data_err(
                     &genres_json,

@@ -12,13 +12,13 @@
 //! [`crate::model::dropout`]), and the data order is a pure function of (seed, epoch), so a resumed
 //! run repeats the uninterrupted one bit for bit on CPU.
 
-use crate::model::dropout;
 use super::ema::{Ema, EMA_DECAY};
 use super::fk::SmplxFk;
 use super::losses::{diffusion_losses, EDGE_WEIGHTS};
 use super::mtl::{task_weights, Gram, MtlMethod, MtlState};
 use super::optim::{OptimConfig, Optimizer};
 use crate::diffusion::Schedule;
+use crate::model::dropout;
 use candle_core::{backprop::GradStore, DType, Device, Result, Tensor, Var};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
