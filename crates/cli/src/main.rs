@@ -2,6 +2,7 @@
 //!
 //! Exit codes: 0 ok, 1 error (bad arguments included), 2 a check failed.
 
+mod args;
 mod cmd;
 mod pipeline;
 

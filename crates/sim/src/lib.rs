@@ -21,6 +21,7 @@ pub mod mujoco;
 mod physics;
 mod preview;
 mod report;
+mod verdict;
 
 pub use builtin::check_builtin;
 pub use fingerprint::{fingerprint, fingerprint_json, NOT_RESULTS};
@@ -34,6 +35,7 @@ pub use preview::{
     Pose, RENDER_PY,
 };
 pub use report::{Backend, Report, Thresholds};
+pub use verdict::{verdict, Verdict};
 
 use mujoco::{LIB_ENV, MUJOCO_CORE_VERSION};
 use std::path::PathBuf;
