@@ -112,9 +112,10 @@ fn every_real_clip_on_both_robots_passes_both_checks() {
 /// of issue #15 (old report names mapped to the new ones: the same numbers under one name
 /// and unit each). A change meant to move no number must leave them all as they are; a
 /// change that moves numbers on purpose updates this table from the test's failure message
-/// and says why in its commit.
+/// and says why in its commit. Changed since: jesse_dance and A_test (Perfume) on op3, where
+/// the head is now kept clear of the torso (A_test had 82 frames with the head in the body).
 const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
-    ("jesse_dance.bvh", "op3", [0xef1346804d206812, 0x4410d41df99d5b43, 0x5044b52a1447b767, 0x4967432782a52080]),
+    ("jesse_dance.bvh", "op3", [0xf3ba3761631d4b60, 0xef917b372aaf2228, 0x4f542b84e587ce34, 0xdb03028d0016dd1b]),
     ("jesse_dance.bvh", "sts18", [0xe0c1e588d7b8597f, 0xa06bedb0bd167463, 0x007b5b26ab4f07c5, 0xea583d96fe6ea8d1]),
     ("cmu_1006_dance.bvh", "op3", [0xbbdd40144343a861, 0x794bf3115f56428c, 0x49cd6b8c523e2ddb, 0xf39c2bf40a9edad3]),
     ("cmu_1006_dance.bvh", "sts18", [0x693aeb25c06d076f, 0xc2753d1c3d81355a, 0x9393086608594a44, 0xcabed2ad74c7dcb7]),
@@ -128,7 +129,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
     ("amp_humanoid_dance.npy", "sts18", [0x998baa8a770758b7, 0xd684b0ad214bfabd, 0x8200642844e37555, 0xd588a045e15b0ae7]),
     ("Tristan.bvh", "op3", [0x9387f819d99902d4, 0x20e19ca8439ca79f, 0x237a92cc3db37fa4, 0xc28debc09203a4d5]),
     ("Tristan.bvh", "sts18", [0xac171742e65b299d, 0x15f8836029f880d4, 0xa5fe6931c0cc6b15, 0x458776511377a2b8]),
-    ("A_test.bvh", "op3", [0x9ea9a5d41f298e74, 0xef1f7aa594b667a1, 0x58c41d9bfa3a14ae, 0x8733aa2abc2ac409]),
+    ("A_test.bvh", "op3", [0x07e63cb935895855, 0x1cb78aab9ef6bf45, 0xda077b045d72a25f, 0x9e5874917ea64724]),
     ("A_test.bvh", "sts18", [0xb59697bc4654a010, 0xc2a59842c0696832, 0x1cb51237808228f1, 0x278b1adba58406ab]),
     ("hiplet_99.bvh", "op3", [0xa2e0c0b4a0e76daf, 0xc02d571a26325695, 0x73d737dd44560243, 0x336c6254304045e7]),
     ("hiplet_99.bvh", "sts18", [0x70a1db60150061bc, 0x4f3b83cb3e8b0f94, 0x6ba6d3760f485c1e, 0x2c9544e91ca021c0]),

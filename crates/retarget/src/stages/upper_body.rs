@@ -124,7 +124,7 @@ fn head_and_push(setup: &Setup, h: &[HFrame], reach_q: &mut [Vec<f64>], raw: &mu
                 &lim,
                 if t == 0 { 60 } else { 10 },
             );
-            // HEADCLEAR keep_head_clear(setup, &mut q);
+            keep_head_clear(setup, &mut q);
         }
         reach_q[t].copy_from_slice(&q);
         push_arms_clear(setup, &Isometry3::identity(), &mut q, 0.006);
