@@ -9,8 +9,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 use std::sync::Arc;
 
-mod support;
-use support::{scratch, shared, text};
+use crate::support::{scratch, shared, text};
 
 const OUTPUTS: [&str; 8] = [
     "motion.pkl",
@@ -114,14 +113,21 @@ fn demo_dance_passes_builtin_check_on_both_robots() {
         .iter_mut()
         .map(|(robot, [t, r])| {
             if let Some(rt) = r["retarget"].as_object_mut() {
-                for k in ["com_margin_mm_min", "zmp_margin_mm_min", "link_distance_mm_min"] {
+                for k in [
+                    "com_margin_mm_min",
+                    "zmp_margin_mm_min",
+                    "link_distance_mm_min",
+                ] {
                     rt.remove(k);
                 }
             }
             (*robot, [fingerprint_json(t), fingerprint_json(r)])
         })
         .collect();
-    assert_eq!(now, DEMO_FINGERPRINTS, "trajectory.json, report.json of the popping demo");
+    assert_eq!(
+        now, DEMO_FINGERPRINTS,
+        "trajectory.json, report.json of the popping demo"
+    );
 }
 
 /// (robot, [trajectory.json, report.json]) fingerprints of the popping demo.

@@ -1,4 +1,4 @@
-//! Helpers shared by the binary's end-to-end tests (tests/e2e.rs, crates/cli/tests/train.rs).
+//! Helpers shared by the binary's end-to-end tests (e2e.rs, train.rs).
 
 use std::path::{Path, PathBuf};
 use std::process::Output;

@@ -54,12 +54,12 @@ mod trajectory;
 pub use check::{check, zmp_margins};
 pub use error::RetargetError;
 pub use options::RetargetOptions;
+pub use parts::{Foot, JointSpec, SafeStop};
 pub use proportions::Proportions;
 pub use report::{
     AttenuatedSpan, AttenuationCauses, Breakdown, CheckFigures, JointBreakdown, LowerBodyLimits,
     RetargetReport, StageError,
 };
-pub use parts::{Foot, JointSpec, SafeStop};
 pub use robot::{shipped_robots, Robot};
 pub use servo::{BusKind, Rating, ServoModel, SERVO_TABLE};
 pub use solve::{retarget, Retargeted};

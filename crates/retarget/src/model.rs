@@ -481,12 +481,15 @@ fn link_of(l: &urdf_rs::Link, path: &Path) -> Result<Link, RetargetError> {
     })
 }
 
+/// A movable joint's unit axis (`None` for a fixed joint).
+type Axis = Option<Unit<Vector3<f64>>>;
+
 /// A URDF joint's kind and, for a movable one, its unit axis.
 fn kind_of(
     j: &urdf_rs::Joint,
     path: &Path,
     field: &str,
-) -> Result<(JointKind, Option<Unit<Vector3<f64>>>), RetargetError> {
+) -> Result<(JointKind, Axis), RetargetError> {
     match j.joint_type {
         ref t @ (urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous) => {
             let a = Vector3::from(j.axis.xyz.0);

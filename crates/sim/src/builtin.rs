@@ -24,10 +24,13 @@ const SUPPORT_HEIGHT_M: f64 = 0.005;
 /// Model link index of each foot.
 fn foot_links(robot: &Robot) -> Result<[usize; 2], SimError> {
     let foot = |s: usize| {
-        robot.model.link(&robot.feet[s].link).ok_or_else(|| SimError::Model {
-            what: robot.urdf_path.display().to_string(),
-            problem: format!("foot link {:?} is not in the URDF", robot.feet[s].link),
-        })
+        robot
+            .model
+            .link(&robot.feet[s].link)
+            .ok_or_else(|| SimError::Model {
+                what: robot.urdf_path.display().to_string(),
+                problem: format!("foot link {:?} is not in the URDF", robot.feet[s].link),
+            })
     };
     Ok([foot(0)?, foot(1)?])
 }

@@ -75,6 +75,9 @@ mod tests {
         assert_ne!(fingerprint_json(&a), fingerprint_json(&c));
         let d = serde_json::json!({"x": 0.1, "y": [2.5, 1]});
         assert_ne!(fingerprint_json(&a), fingerprint_json(&d));
-        assert_eq!(fingerprint(&[0.1, 0.2]), fingerprint_json(&serde_json::json!([0.1, 0.2])));
+        assert_eq!(
+            fingerprint(&[0.1, 0.2]),
+            fingerprint_json(&serde_json::json!([0.1, 0.2]))
+        );
     }
 }

@@ -26,9 +26,7 @@ mod verdict;
 pub use builtin::check_builtin;
 pub use fingerprint::{fingerprint, fingerprint_json, NOT_RESULTS};
 pub use interp::{frame_at, sample_into};
-pub use mjcf::{
-    robot_mjcf, servo_dynamics, MjcfOptions, RobotMjcf, ServoDynamics, SCENE_XML,
-};
+pub use mjcf::{robot_mjcf, servo_dynamics, MjcfOptions, RobotMjcf, ServoDynamics, SCENE_XML};
 pub use physics::{check_mujoco, run_mujoco, CheckOptions, Recording};
 pub use preview::{
     trajectory_poses, write_mujoco_gif, write_side_by_side_gif, write_stick_gif, write_timeline,

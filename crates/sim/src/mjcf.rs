@@ -336,8 +336,7 @@ fn write_inertial(ctx: &mut Ctx, link: &Link, ind: &str) {
 /// happens exactly on the profile's sole rectangle) and sites at its centre and corners.
 fn write_sole(ctx: &mut Ctx, link_name: &str, s: usize, ind: &str) {
     let c = ctx.robot.sole_corners(&Isometry3::identity(), s);
-    let center =
-        Point3::from((c[0].coords + c[1].coords + c[2].coords + c[3].coords) / 4.0);
+    let center = Point3::from((c[0].coords + c[1].coords + c[2].coords + c[3].coords) / 4.0);
     let ex = (c[0] - c[3]).normalize();
     let ey = (c[0] - c[1]).normalize();
     let mut ez = ex.cross(&ey).normalize();

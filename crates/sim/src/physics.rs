@@ -214,7 +214,7 @@ pub fn run_mujoco(
             // Keep simulating for the picture only; figures stop at the fall.
             continue;
         }
-        fig.track(&m, &qpos, &target, &sim.actuator_force());
+        fig.track(&m, &qpos, &target, sim.actuator_force());
         fig.self_contacts(&mut sim, &bodies, t_after, &mut report);
         let stance = traj.stance[frame_at(traj, t_after.min(end_s))];
         fig.slip(&mut sim, sole_c, stance);
@@ -222,7 +222,7 @@ pub fn run_mujoco(
 
     report.fell = Some(fell_at.is_some());
     report.fell_at_s = fell_at;
-    fig.into_report(&mut report);
+    fig.write_into(&mut report);
     let simulated = (fig.ticks as f64 * tick_s).max(tick_s);
     report.realtime_factor = simulated / wall.elapsed().as_secs_f64().max(1e-9);
     report.judge();
@@ -357,7 +357,7 @@ impl Figures {
         }
     }
 
-    fn into_report(&self, report: &mut Report) {
+    fn write_into(&self, report: &mut Report) {
         report.max_tilt_deg = Some(self.max_tilt);
         report.foot_slip_mm_max = self.slip_max * 1000.0;
         report.tracking_error_deg_mean = Some(if self.err_n > 0 {
@@ -366,8 +366,7 @@ impl Figures {
             0.0
         });
         report.tracking_error_deg_max = Some(self.err_max);
-        report.torque_saturation_fraction =
-            Some(self.sat_ticks as f64 / self.ticks.max(1) as f64);
+        report.torque_saturation_fraction = Some(self.sat_ticks as f64 / self.ticks.max(1) as f64);
     }
 }
 

@@ -473,7 +473,10 @@ fn robot_tree(robot: &Robot) -> Vec<(usize, usize)> {
     let m = &robot.model;
     let mut joints: Vec<_> = m.joints.iter().collect();
     joints.sort_by_key(|j| j.urdf_index);
-    joints.iter().map(|j| (j.child_link, j.parent_link)).collect()
+    joints
+        .iter()
+        .map(|j| (j.child_link, j.parent_link))
+        .collect()
 }
 
 /// The MuJoCo offscreen renderer script (`sim/render.py`), run with the venv's Python.

@@ -6,8 +6,9 @@ use dancebot_sim::mujoco::Mujoco;
 /// MuJoCo, set up the project's way if it is missing; a test that needs it fails (never
 /// passes silently) when it cannot be had.
 pub fn mujoco() -> Mujoco {
-    dancebot_sim::mujoco::load_or_setup()
-        .unwrap_or_else(|e| panic!("this test runs the MuJoCo check and MuJoCo could not be set up: {e}"))
+    dancebot_sim::mujoco::load_or_setup().unwrap_or_else(|e| {
+        panic!("this test runs the MuJoCo check and MuJoCo could not be set up: {e}")
+    })
 }
 
 /// A trajectory with both feet planted: frame 0 stands with the lowest sole corner on the

@@ -1,7 +1,7 @@
 use crate::common::mujoco;
+use crate::common::rest;
 use dancebot_retarget::Robot;
 use dancebot_sim::mujoco::Simulation;
-use crate::common::rest;
 use dancebot_sim::{check_mujoco, robot_mjcf, CheckOptions, MjcfOptions};
 
 #[test]

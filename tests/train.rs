@@ -10,9 +10,7 @@ use dancebot_gcdance::train::session::parse_device;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
-#[path = "../../../tests/support/mod.rs"]
-mod support;
-use support::{scratch, shared, text};
+use crate::support::{scratch, shared, text};
 
 /// `<dir>/Hiphop/jesse_dance.{bvh,ogg}`, `<dir>/Choreography/cmu_1006_dance_ballet.{bvh,ogg}`
 /// as symlinks into shared/ (nothing is copied).
