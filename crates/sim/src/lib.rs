@@ -2,8 +2,14 @@
 //!
 //! Owns the built-in kinematic/quasi-static check ([`check_builtin`]), the MuJoCo physics
 //! check ([`check_mujoco`]; libmujoco loaded at run time, see [`mujoco`]), the shared
-//! [`Report`] with its configurable [`Thresholds`], the MJCF generated from a robot
-//! ([`robot_mjcf`]), and the preview plot and animation ([`write_preview`]).
+//! [`Report`] with its configurable [`Thresholds`], the dance gate that folds the retarget
+//! report's hard constraints into a check's ([`verdict`]), the MJCF generated from a robot
+//! ([`robot_mjcf`]), the preview plot and animation ([`write_preview`]), and exact
+//! fingerprints of results for the bit-identity tests ([`fingerprint`]).
+//!
+//! Everything about the robot comes from [`dancebot_retarget::Robot`] (its parsed URDF in
+//! `Robot::model`, its mass model and kinematics): this crate never reads a URDF file, so a
+//! robot built from strings runs every check. One error type, [`SimError`].
 //!
 //! ```
 //! use dancebot_sim::{Backend, Report, Thresholds};
