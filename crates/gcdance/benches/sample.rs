@@ -19,6 +19,13 @@ use dancebot_gcdance::model::SeqModel;
 use dancebot_gcdance::sample::{sample, Method, SampleOptions};
 use std::time::Instant;
 
+// The reference guided forwards (uncached one 2B batch: what the sampler's cached memory,
+// `SeqModel::prepare_guided`, saves; two passes as the official code: what batching buys)
+// are the parity tests' own.
+#[path = "../tests/common/mod.rs"]
+mod common;
+use common::{guided_sequential, guided_uncached};
+
 /// Multiply-add FLOPs (2 per MAC) of one forward pass for batch 1 (matmuls only; the
 /// element-wise work is a few percent).
 fn forward_flops(c: &ModelConfig) -> f64 {
@@ -48,45 +55,6 @@ fn forward_flops(c: &ModelConfig) -> f64 {
         + mm(l, d, STFT_WIDTH as f64)
         + dec(HAND_FEATS as f64, (BODY_FEATS + COND_HAND_WIDTH) as f64)
         + mm(l, COND_HAND_WIDTH as f64, c.cond_feature_dim as f64)
-}
-
-/// The guided step through the plain (uncached) forward pass, one 2B batch: what the
-/// sampler's cached memory ([`SeqModel::prepare_guided`]) saves.
-fn guided_forward_uncached(
-    model: &SeqModel,
-    x: &Tensor,
-    cond: &Tensor,
-    t: &[i64],
-    text: &Tensor,
-    w: f64,
-) -> candle_core::Result<Tensor> {
-    let b = x.dim(0)?;
-    let x2 = Tensor::cat(&[x, x], 0)?;
-    let c2 = Tensor::cat(&[cond, cond], 0)?;
-    let txt2 = Tensor::cat(&[text, text], 0)?;
-    let t2: Vec<i64> = t.iter().chain(t.iter()).copied().collect();
-    let mut keep = vec![0f32; b];
-    keep.extend(std::iter::repeat_n(1f32, b));
-    let keep = Tensor::from_vec(keep, 2 * b, x.device())?;
-    let out = model.forward_masked(&x2, &c2, &t2, &txt2, &keep, &keep, None)?;
-    let u = out.narrow(0, 0, b)?;
-    let c = out.narrow(0, b, b)?;
-    &u + ((c - &u)? * w)?
-}
-
-/// The same guidance as two separate passes (what the official code does): what batching
-/// the two halves buys.
-fn guided_forward_sequential(
-    model: &SeqModel,
-    x: &Tensor,
-    cond: &Tensor,
-    t: &[i64],
-    text: &Tensor,
-    w: f64,
-) -> candle_core::Result<Tensor> {
-    let u = model.forward(x, cond, t, text, false)?;
-    let c = model.forward(x, cond, t, text, true)?;
-    &u + ((c - &u)? * w)?
 }
 
 /// `/proc/loadavg`'s 1/5/15-minute figures: timings on a shared VM depend on them.
@@ -198,7 +166,7 @@ fn main() {
         model.guided_forward(&x, &t, &prep, 2.7).unwrap();
     });
     let su = best_of(3, || {
-        guided_forward_uncached(&model, &x, &cond, &t, &text, 2.7).unwrap();
+        guided_uncached(&model, &x, &cond, &t, &text, 2.7).unwrap();
     });
     println!(
         "guided step, batched: with the step-invariant memory cached {:.3} s vs recomputed every step {:.3} s -> x{:.2}",
@@ -224,7 +192,7 @@ fn main() {
         sp / sb
     );
     let ss = best_of(3, || {
-        guided_forward_sequential(&model, &x, &cond, &t, &text, 2.7).unwrap();
+        guided_sequential(&model, &x, &cond, &t, &text, 2.7).unwrap();
     });
     println!(
         "guided step: batched cond+uncond {:.3} s ({:.1} GFLOP/s) vs two passes {:.3} s -> batching x{:.2}",

@@ -4,7 +4,7 @@
 
 use crate::fit::rig_to_motion;
 use crate::frame319::FRAME_DIM;
-use crate::load::FileKind;
+use crate::kind::FileKind;
 use crate::pickle::{self, Value};
 use crate::rig::{Rig, RigClip, RigOptions};
 use crate::rotation::{axis_angle_to_matrix, matrix_to_axis_angle, rotation_6d_to_matrix};

@@ -39,6 +39,7 @@ pub mod formats;
 pub mod frame319;
 pub mod genre;
 mod info;
+mod kind;
 mod load;
 pub mod metrics;
 pub mod pickle;
