@@ -34,6 +34,20 @@ fn report(dir: &Path) -> serde_json::Value {
     json(dir, "report.json")
 }
 
+/// Runs `cmd`, retrying while exec says the file is busy: a freshly copied binary can be
+/// held open for a moment by a child another test thread forked while it was written.
+fn run_retrying_busy(cmd: &mut Command) -> Output {
+    for _ in 0..50 {
+        match cmd.output() {
+            Err(e) if e.kind() == std::io::ErrorKind::ExecutableFileBusy => {
+                std::thread::sleep(std::time::Duration::from_millis(100))
+            }
+            other => return other.expect("run the copied dancebot"),
+        }
+    }
+    panic!("the copied dancebot stayed busy for 5 s")
+}
+
 fn json(dir: &Path, file: &str) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join(file)).unwrap()).unwrap()
 }
@@ -200,31 +214,35 @@ fn an_installed_binary_dances_a_real_song_through_mujoco_from_any_folder() {
     let home = scratch("installed");
     let bin = home.join("bin/dancebot");
     std::fs::create_dir_all(bin.parent().unwrap()).unwrap();
-    std::fs::copy(env!("CARGO_BIN_EXE_dancebot"), &bin).unwrap();
+    // A hard link where it can be (no file open for writing that a test thread forking at
+    // the same moment could inherit, which makes exec fail with "text file busy").
+    if std::fs::hard_link(env!("CARGO_BIN_EXE_dancebot"), &bin).is_err() {
+        std::fs::copy(env!("CARGO_BIN_EXE_dancebot"), &bin).unwrap();
+    }
     let dir = home.join("elsewhere");
     std::fs::create_dir_all(&dir).unwrap();
     let song = shared().join("data/music/librosa_data/sorohanro_-_solo-trumpet-06.ogg");
     let song = song.to_str().unwrap();
     for robot in ["op3", "sts18"] {
-        let o = Command::new(&bin)
-            .env(dancebot_sim::mujoco::LIB_ENV, mj.path())
-            .current_dir(&dir)
-            .args([
-                "dance",
-                "--music",
-                song,
-                "--genre",
-                "jazz",
-                "--robot",
-                robot,
-                "--check",
-                "mujoco",
-                "--out",
-                robot,
-                "--no-animation",
-            ])
-            .output()
-            .expect("run the copied dancebot");
+        let o = run_retrying_busy(
+            Command::new(&bin)
+                .env(dancebot_sim::mujoco::LIB_ENV, mj.path())
+                .current_dir(&dir)
+                .args([
+                    "dance",
+                    "--music",
+                    song,
+                    "--genre",
+                    "jazz",
+                    "--robot",
+                    robot,
+                    "--check",
+                    "mujoco",
+                    "--out",
+                    robot,
+                    "--no-animation",
+                ]),
+        );
         assert!(o.status.success(), "{robot}: {}", text(&o));
         let r = report(&dir.join(robot));
         assert_eq!(r["check"]["backend"], "mujoco");
