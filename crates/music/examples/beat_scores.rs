@@ -3,7 +3,7 @@
 //! beats (golden 10-s excerpts at 15 360 Hz, and the full-file reference at 22 050 Hz),
 //! and tempo errors.
 //!
-//! `cargo run --release -p dancebot-music --example measure`
+//! `cargo run --release -p dancebot-music --example beat_scores`
 
 use dancebot_music::*;
 use std::path::{Path, PathBuf};
