@@ -281,241 +281,312 @@ impl<'a> Machine<'a> {
     fn run(&mut self) -> Result<Value, String> {
         loop {
             let op = self.u8()?;
-            match op {
-                0x80 => {
-                    let proto = self.u8()?;
-                    if proto > 5 {
-                        return Err(format!("unsupported pickle protocol {proto}"));
-                    }
-                }
-                0x95 => {
-                    self.u64()?;
-                }
-                b'.' => return self.pop(),
-                b'(' => self.stack.push(Slot::Mark),
-                b'0' => {
-                    self.stack.pop().ok_or("stack underflow")?;
-                }
-                b'1' => {
-                    self.pop_mark()?;
-                }
-                b'2' => {
-                    let v = match self.stack.last() {
-                        Some(Slot::V(v)) => v.clone(),
-                        _ => return Err("DUP with an empty stack".into()),
-                    };
-                    self.push(v)?;
-                }
-                b'N' => self.push(Value::None)?,
-                0x88 => self.push(Value::Bool(true))?,
-                0x89 => self.push(Value::Bool(false))?,
-                b'J' => {
-                    let v = self.u32()? as i32;
-                    self.push(Value::Int(i64::from(v)))?
-                }
-                b'K' => {
-                    let v = self.u8()?;
-                    self.push(Value::Int(i64::from(v)))?
-                }
-                b'M' => {
-                    let b = self.take(2)?;
-                    self.push(Value::Int(i64::from(u16::from_le_bytes([b[0], b[1]]))))?
-                }
-                0x8a | 0x8b => {
-                    let n = if op == 0x8a {
-                        usize::from(self.u8()?)
-                    } else {
-                        self.u32()? as usize
-                    };
-                    if n > 8 {
-                        return Err(format!("integer of {n} bytes is too large"));
-                    }
-                    let b = self.take(n)?;
-                    let mut buf = if b.last().is_some_and(|&x| x & 0x80 != 0) {
-                        [0xffu8; 8]
-                    } else {
-                        [0u8; 8]
-                    };
-                    buf[..n].copy_from_slice(b);
-                    self.push(Value::Int(i64::from_le_bytes(buf)))?
-                }
-                b'I' | b'L' => {
-                    let s = self.line()?.trim_end_matches('L');
-                    let v = match s {
-                        "00" => Value::Bool(false),
-                        "01" => Value::Bool(true),
-                        _ => Value::Int(s.parse().map_err(|_| format!("bad integer {s:?}"))?),
-                    };
-                    self.push(v)?
-                }
-                b'G' => {
-                    let b = self.take(8)?;
-                    self.push(Value::Float(f64::from_be_bytes(
-                        b.try_into().map_err(|_| "truncated")?,
-                    )))?
-                }
-                b'F' => {
-                    let s = self.line()?;
-                    self.push(Value::Float(
-                        s.parse().map_err(|_| format!("bad float {s:?}"))?,
-                    ))?
-                }
-                0x8c | b'X' | 0x8d => {
-                    let n = match op {
-                        0x8c => usize::from(self.u8()?),
-                        b'X' => self.u32()? as usize,
-                        _ => usize::try_from(self.u64()?).map_err(|_| "string too long")?,
-                    };
-                    let b = self.take(n)?;
-                    let s = std::str::from_utf8(b).map_err(|_| "string is not UTF-8")?;
-                    self.push(Value::Str(s.to_string()))?
-                }
-                b'V' => {
-                    let s = self.line()?.to_string();
-                    self.push(Value::Str(s))?
-                }
-                b'C' | b'B' | 0x8e | 0x96 | b'U' | b'T' => {
-                    let n = match op {
-                        b'C' | b'U' => usize::from(self.u8()?),
-                        b'B' | b'T' => self.u32()? as usize,
-                        _ => usize::try_from(self.u64()?).map_err(|_| "bytes too long")?,
-                    };
-                    let b = self.take(n)?.to_vec();
-                    // Python 2 str (U/T): numpy array payloads; keep bytes, decode if text.
-                    let v = if matches!(op, b'U' | b'T') {
-                        match String::from_utf8(b.clone()) {
-                            Ok(s) if s.chars().all(|c| !c.is_control()) => Value::Str(s),
-                            _ => Value::Bytes(b),
-                        }
-                    } else {
-                        Value::Bytes(b)
-                    };
-                    self.push(v)?
-                }
-                b'}' => self.push(Value::Dict(Vec::new()))?,
-                b']' => self.push(Value::List(Vec::new()))?,
-                b')' => self.push(Value::Tuple(Vec::new()))?,
-                b't' => {
-                    let items = self.pop_mark()?;
-                    self.push(Value::Tuple(items))?
-                }
-                b'l' => {
-                    let items = self.pop_mark()?;
-                    self.push(Value::List(items))?
-                }
-                b'd' => {
-                    let items = self.pop_mark()?;
-                    self.push(pairs_to_dict(items)?)?
-                }
-                0x85..=0x87 => {
-                    let n = usize::from(op - 0x84);
-                    let mut items = Vec::with_capacity(n);
-                    for _ in 0..n {
-                        items.push(self.pop()?);
-                    }
-                    items.reverse();
-                    self.push(Value::Tuple(items))?
-                }
-                b'a' => {
-                    let v = self.pop()?;
-                    match self.top_mut()? {
-                        Value::List(l) => l.push(v),
-                        other => return Err(format!("APPEND to a {}", other.type_name())),
-                    }
-                }
-                b'e' => {
-                    let items = self.pop_mark()?;
-                    match self.top_mut()? {
-                        Value::List(l) => l.extend(items),
-                        other => return Err(format!("APPENDS to a {}", other.type_name())),
-                    }
-                }
-                b's' => {
-                    let v = self.pop()?;
-                    let k = self.pop()?;
-                    match self.top_mut()? {
-                        Value::Dict(d) => d.push((k, v)),
-                        other => return Err(format!("SETITEM on a {}", other.type_name())),
-                    }
-                }
-                b'u' => {
-                    let items = self.pop_mark()?;
-                    let Value::Dict(new) = pairs_to_dict(items)? else {
-                        return Err("SETITEMS".into());
-                    };
-                    match self.top_mut()? {
-                        Value::Dict(d) => d.extend(new),
-                        other => return Err(format!("SETITEMS on a {}", other.type_name())),
-                    }
-                }
-                b'q' => {
-                    let i = u32::from(self.u8()?);
-                    self.memo_put(i)?
-                }
-                b'r' => {
-                    let i = self.u32()?;
-                    self.memo_put(i)?
-                }
-                b'p' => {
-                    let s = self.line()?;
-                    let i = s.parse().map_err(|_| format!("bad PUT index {s:?}"))?;
-                    self.memo_put(i)?
-                }
-                0x94 => {
-                    let i = u32::try_from(self.memo.len()).map_err(|_| "memo too large")?;
-                    self.memo_put(i)?
-                }
-                b'h' => {
-                    let i = u32::from(self.u8()?);
-                    self.memo_get(i)?
-                }
-                b'j' => {
-                    let i = self.u32()?;
-                    self.memo_get(i)?
-                }
-                b'g' => {
-                    let s = self.line()?;
-                    let i = s.parse().map_err(|_| format!("bad GET index {s:?}"))?;
-                    self.memo_get(i)?
-                }
-                b'c' => {
-                    let module = self.line()?.to_string();
-                    let name = self.line()?.to_string();
-                    self.global(&module, &name)?
-                }
-                0x93 => {
-                    let name = self.pop()?;
-                    let module = self.pop()?;
-                    match (module, name) {
-                        (Value::Str(m), Value::Str(n)) => self.global(&m, &n)?,
-                        _ => return Err("STACK_GLOBAL needs two strings".into()),
-                    }
-                }
-                b'R' => {
-                    let args = self.pop()?;
-                    let f = self.pop()?;
-                    let v = reduce(f, args)?;
-                    self.push(v)?
-                }
-                b'b' => {
-                    let state = self.pop()?;
-                    let obj = self.pop()?;
-                    let v = build(obj, state)?;
-                    self.push(v)?
-                }
-                0x81 | 0x92 | b'i' | b'o' | b'P' | b'Q' | 0x82..=0x84 => {
-                    return Err(format!(
-                        "refused opcode 0x{op:02x} (builds arbitrary objects)"
-                    ))
-                }
-                _ => {
-                    return Err(format!(
-                        "unknown or unsupported opcode 0x{op:02x} at offset {}",
-                        self.pos - 1
-                    ))
+            // STOP is the only opcode that ends the loop, so it stays here; every other
+            // opcode is dispatched by group.
+            if op == b'.' {
+                return self.pop();
+            }
+            self.step(op)?;
+        }
+    }
+
+    /// Dispatches one opcode (other than STOP) to the method for its group. Opcodes
+    /// that would build arbitrary objects, and unknown ones, are refused here.
+    fn step(&mut self, op: u8) -> Result<(), String> {
+        match op {
+            0x80 | 0x95 | b'(' | b'0' | b'1' | b'2' => self.framing_op(op),
+            b'N' | 0x88 | 0x89 | b'J' | b'K' | b'M' | 0x8a | 0x8b | b'I' | b'L' | b'G' | b'F' => {
+                self.number_op(op)
+            }
+            0x8c | b'X' | 0x8d | b'V' | b'C' | b'B' | 0x8e | 0x96 | b'U' | b'T' => self.text_op(op),
+            b'}' | b']' | b')' | b't' | b'l' | b'd' | 0x85..=0x87 => self.container_op(op),
+            b'a' | b'e' | b's' | b'u' => self.append_op(op),
+            b'q' | b'r' | b'p' | 0x94 | b'h' | b'j' | b'g' => self.memo_op(op),
+            b'c' | 0x93 | b'R' | b'b' => self.object_op(op),
+            0x81 | 0x92 | b'i' | b'o' | b'P' | b'Q' | 0x82..=0x84 => Err(format!(
+                "refused opcode 0x{op:02x} (builds arbitrary objects)"
+            )),
+            _ => Err(format!(
+                "unknown or unsupported opcode 0x{op:02x} at offset {}",
+                self.pos - 1
+            )),
+        }
+    }
+
+    /// Protocol header, frame and stack-manipulation opcodes (MARK, POP, POP_MARK, DUP).
+    fn framing_op(&mut self, op: u8) -> Result<(), String> {
+        match op {
+            0x80 => {
+                let proto = self.u8()?;
+                if proto > 5 {
+                    return Err(format!("unsupported pickle protocol {proto}"));
                 }
             }
+            0x95 => {
+                self.u64()?;
+            }
+            b'(' => self.stack.push(Slot::Mark),
+            b'0' => {
+                self.stack.pop().ok_or("stack underflow")?;
+            }
+            b'1' => {
+                self.pop_mark()?;
+            }
+            b'2' => {
+                let v = match self.stack.last() {
+                    Some(Slot::V(v)) => v.clone(),
+                    _ => return Err("DUP with an empty stack".into()),
+                };
+                self.push(v)?;
+            }
+            _ => unreachable!("opcode 0x{op:02x} is not a framing opcode"),
         }
+        Ok(())
+    }
+
+    /// Opcodes that push None, a bool, an integer or a float.
+    fn number_op(&mut self, op: u8) -> Result<(), String> {
+        match op {
+            b'N' => self.push(Value::None)?,
+            0x88 => self.push(Value::Bool(true))?,
+            0x89 => self.push(Value::Bool(false))?,
+            b'J' => {
+                let v = self.u32()? as i32;
+                self.push(Value::Int(i64::from(v)))?
+            }
+            b'K' => {
+                let v = self.u8()?;
+                self.push(Value::Int(i64::from(v)))?
+            }
+            b'M' => {
+                let b = self.take(2)?;
+                self.push(Value::Int(i64::from(u16::from_le_bytes([b[0], b[1]]))))?
+            }
+            0x8a | 0x8b => {
+                let n = if op == 0x8a {
+                    usize::from(self.u8()?)
+                } else {
+                    self.u32()? as usize
+                };
+                if n > 8 {
+                    return Err(format!("integer of {n} bytes is too large"));
+                }
+                let b = self.take(n)?;
+                let mut buf = if b.last().is_some_and(|&x| x & 0x80 != 0) {
+                    [0xffu8; 8]
+                } else {
+                    [0u8; 8]
+                };
+                buf[..n].copy_from_slice(b);
+                self.push(Value::Int(i64::from_le_bytes(buf)))?
+            }
+            b'I' | b'L' => {
+                let s = self.line()?.trim_end_matches('L');
+                let v = match s {
+                    "00" => Value::Bool(false),
+                    "01" => Value::Bool(true),
+                    _ => Value::Int(s.parse().map_err(|_| format!("bad integer {s:?}"))?),
+                };
+                self.push(v)?
+            }
+            b'G' => {
+                let b = self.take(8)?;
+                self.push(Value::Float(f64::from_be_bytes(
+                    b.try_into().map_err(|_| "truncated")?,
+                )))?
+            }
+            b'F' => {
+                let s = self.line()?;
+                self.push(Value::Float(
+                    s.parse().map_err(|_| format!("bad float {s:?}"))?,
+                ))?
+            }
+            _ => unreachable!("opcode 0x{op:02x} is not a number opcode"),
+        }
+        Ok(())
+    }
+
+    /// Opcodes that push a string or a byte string.
+    fn text_op(&mut self, op: u8) -> Result<(), String> {
+        match op {
+            0x8c | b'X' | 0x8d => {
+                let n = match op {
+                    0x8c => usize::from(self.u8()?),
+                    b'X' => self.u32()? as usize,
+                    _ => usize::try_from(self.u64()?).map_err(|_| "string too long")?,
+                };
+                let b = self.take(n)?;
+                let s = std::str::from_utf8(b).map_err(|_| "string is not UTF-8")?;
+                self.push(Value::Str(s.to_string()))?
+            }
+            b'V' => {
+                let s = self.line()?.to_string();
+                self.push(Value::Str(s))?
+            }
+            b'C' | b'B' | 0x8e | 0x96 | b'U' | b'T' => {
+                let n = match op {
+                    b'C' | b'U' => usize::from(self.u8()?),
+                    b'B' | b'T' => self.u32()? as usize,
+                    _ => usize::try_from(self.u64()?).map_err(|_| "bytes too long")?,
+                };
+                let b = self.take(n)?.to_vec();
+                // Python 2 str (U/T): numpy array payloads; keep bytes, decode if text.
+                let v = if matches!(op, b'U' | b'T') {
+                    match String::from_utf8(b.clone()) {
+                        Ok(s) if s.chars().all(|c| !c.is_control()) => Value::Str(s),
+                        _ => Value::Bytes(b),
+                    }
+                } else {
+                    Value::Bytes(b)
+                };
+                self.push(v)?
+            }
+            _ => unreachable!("opcode 0x{op:02x} is not a text opcode"),
+        }
+        Ok(())
+    }
+
+    /// Opcodes that push a new dict, list or tuple (empty, from a MARK, or of 1-3 items).
+    fn container_op(&mut self, op: u8) -> Result<(), String> {
+        match op {
+            b'}' => self.push(Value::Dict(Vec::new()))?,
+            b']' => self.push(Value::List(Vec::new()))?,
+            b')' => self.push(Value::Tuple(Vec::new()))?,
+            b't' => {
+                let items = self.pop_mark()?;
+                self.push(Value::Tuple(items))?
+            }
+            b'l' => {
+                let items = self.pop_mark()?;
+                self.push(Value::List(items))?
+            }
+            b'd' => {
+                let items = self.pop_mark()?;
+                self.push(pairs_to_dict(items)?)?
+            }
+            0x85..=0x87 => {
+                let n = usize::from(op - 0x84);
+                let mut items = Vec::with_capacity(n);
+                for _ in 0..n {
+                    items.push(self.pop()?);
+                }
+                items.reverse();
+                self.push(Value::Tuple(items))?
+            }
+            _ => unreachable!("opcode 0x{op:02x} is not a container opcode"),
+        }
+        Ok(())
+    }
+
+    /// Opcodes that add items to the list or dict on top of the stack.
+    fn append_op(&mut self, op: u8) -> Result<(), String> {
+        match op {
+            b'a' => {
+                let v = self.pop()?;
+                match self.top_mut()? {
+                    Value::List(l) => l.push(v),
+                    other => return Err(format!("APPEND to a {}", other.type_name())),
+                }
+            }
+            b'e' => {
+                let items = self.pop_mark()?;
+                match self.top_mut()? {
+                    Value::List(l) => l.extend(items),
+                    other => return Err(format!("APPENDS to a {}", other.type_name())),
+                }
+            }
+            b's' => {
+                let v = self.pop()?;
+                let k = self.pop()?;
+                match self.top_mut()? {
+                    Value::Dict(d) => d.push((k, v)),
+                    other => return Err(format!("SETITEM on a {}", other.type_name())),
+                }
+            }
+            b'u' => {
+                let items = self.pop_mark()?;
+                let Value::Dict(new) = pairs_to_dict(items)? else {
+                    return Err("SETITEMS".into());
+                };
+                match self.top_mut()? {
+                    Value::Dict(d) => d.extend(new),
+                    other => return Err(format!("SETITEMS on a {}", other.type_name())),
+                }
+            }
+            _ => unreachable!("opcode 0x{op:02x} is not an append opcode"),
+        }
+        Ok(())
+    }
+
+    /// Memo PUT and GET opcodes, in their text, 1-byte, 4-byte and MEMOIZE forms.
+    fn memo_op(&mut self, op: u8) -> Result<(), String> {
+        match op {
+            b'q' => {
+                let i = u32::from(self.u8()?);
+                self.memo_put(i)?
+            }
+            b'r' => {
+                let i = self.u32()?;
+                self.memo_put(i)?
+            }
+            b'p' => {
+                let s = self.line()?;
+                let i = s.parse().map_err(|_| format!("bad PUT index {s:?}"))?;
+                self.memo_put(i)?
+            }
+            0x94 => {
+                let i = u32::try_from(self.memo.len()).map_err(|_| "memo too large")?;
+                self.memo_put(i)?
+            }
+            b'h' => {
+                let i = u32::from(self.u8()?);
+                self.memo_get(i)?
+            }
+            b'j' => {
+                let i = self.u32()?;
+                self.memo_get(i)?
+            }
+            b'g' => {
+                let s = self.line()?;
+                let i = s.parse().map_err(|_| format!("bad GET index {s:?}"))?;
+                self.memo_get(i)?
+            }
+            _ => unreachable!("opcode 0x{op:02x} is not a memo opcode"),
+        }
+        Ok(())
+    }
+
+    /// GLOBAL, STACK_GLOBAL, REDUCE and BUILD: only allow-listed globals get here.
+    fn object_op(&mut self, op: u8) -> Result<(), String> {
+        match op {
+            b'c' => {
+                let module = self.line()?.to_string();
+                let name = self.line()?.to_string();
+                self.global(&module, &name)?
+            }
+            0x93 => {
+                let name = self.pop()?;
+                let module = self.pop()?;
+                match (module, name) {
+                    (Value::Str(m), Value::Str(n)) => self.global(&m, &n)?,
+                    _ => return Err("STACK_GLOBAL needs two strings".into()),
+                }
+            }
+            b'R' => {
+                let args = self.pop()?;
+                let f = self.pop()?;
+                let v = reduce(f, args)?;
+                self.push(v)?
+            }
+            b'b' => {
+                let state = self.pop()?;
+                let obj = self.pop()?;
+                let v = build(obj, state)?;
+                self.push(v)?
+            }
+            _ => unreachable!("opcode 0x{op:02x} is not an object opcode"),
+        }
+        Ok(())
     }
 }
 
