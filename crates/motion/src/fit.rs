@@ -9,12 +9,14 @@
 
 use crate::bvh::{Bvh, NonRootTranslation};
 use crate::fk::fk_frame;
-use crate::rig::{calibrate, path_down, Calibration, KeyJoint, RigClip, RigOptions, RigReport};
+use crate::rig::{
+    calibrate, path_down, Calibration, KeyJoint, Rig, RigClip, RigOptions, RigReport,
+};
 use crate::rotation::{matrix_to_axis_angle, rotation_between, slerp};
 use crate::segments::view_from_yup_smplx;
-use crate::skeleton::{smplx_rest_joints_f64, N_BODY, SMPLX_PARENTS};
+use crate::skeleton::{smplx_rest_joints_f64, N_BODY, N_SMPLX, SMPLX_PARENTS};
 use crate::{Motion, MotionError, MotionFormat, N_JOINTS};
-use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use std::path::Path;
 
 /// Per-bone direction error of a fit, degrees, over all frames.
@@ -38,7 +40,7 @@ pub struct FitReport {
 }
 
 /// SMPL-X bones whose direction is matched (parent joint, child joint, source roles).
-fn matched_bones(cal: &Calibration) -> Vec<(usize, usize, KeyJoint, KeyJoint)> {
+fn matched_bones(cal: &Calibration) -> Vec<Bone> {
     use KeyJoint::*;
     let mut v = vec![
         (1, 4, LeftHip, LeftKnee),
@@ -67,64 +69,114 @@ fn matched_bones(cal: &Calibration) -> Vec<(usize, usize, KeyJoint, KeyJoint)> {
     v
 }
 
-/// Fits SMPL-X to a rig clip.
-pub fn rig_to_motion(
-    clip: &RigClip,
-    opts: &RigOptions,
-    format: MotionFormat,
-    what: &str,
-) -> Result<(Motion, FitReport), MotionError> {
+/// Bone list entry: SMPL-X parent joint, SMPL-X child joint, and the source roles whose
+/// positions give the bone's direction.
+type Bone = (usize, usize, KeyJoint, KeyJoint);
+
+/// The source joint in a role the calibration always resolves.
+fn required(cal: &Calibration, k: KeyJoint) -> usize {
+    cal.role(k).expect("required roles are resolved")
+}
+
+/// Source joints standing in for SMPL-X spine1/spine2 and the collars; `None` where the
+/// source has no joint there (the fit then slerps between its neighbours).
+struct StandIns {
+    spine1: Option<usize>,
+    spine2: Option<usize>,
+    lcollar: Option<usize>,
+    rcollar: Option<usize>,
+}
+
+impl StandIns {
+    fn find(rig: &Rig, cal: &Calibration) -> Self {
+        use KeyJoint::*;
+        let req = |k: KeyJoint| required(cal, k);
+        let spine_path = path_down(rig, req(Pelvis), req(Chest)).unwrap_or_default();
+        let inner: Vec<usize> = spine_path
+            .iter()
+            .copied()
+            .filter(|&j| j != req(Pelvis) && j != req(Chest))
+            .collect();
+        let pick = |f: f64| -> Option<usize> {
+            (!inner.is_empty())
+                .then(|| inner[((f * inner.len() as f64) as usize).min(inner.len() - 1)])
+        };
+        let collar = |shoulder: KeyJoint| -> Option<usize> {
+            let p = path_down(rig, req(Chest), req(shoulder))?;
+            (p.len() >= 3).then(|| p[p.len() - 2])
+        };
+        StandIns {
+            spine1: pick(0.0),
+            spine2: pick(0.67),
+            lcollar: collar(LeftShoulder),
+            rcollar: collar(RightShoulder),
+        }
+    }
+}
+
+/// Bones the fit does not swing: they show how the source's proportions differ from
+/// SMPL-X (hip width, spine and collar geometry), reported, not minimised.
+fn reported_bones(cal: &Calibration) -> Vec<Bone> {
     use KeyJoint::*;
-    let bad = |problem: String| MotionError::Invalid {
-        what: what.to_string(),
-        problem,
-    };
-    let cal = calibrate(clip, opts).map_err(bad)?;
-    let rig = &clip.rig;
-    let req = |k: KeyJoint| cal.role(k).expect("required roles are resolved");
-    // Source joints standing in for spine1/spine2 and the collars.
-    let spine_path = path_down(rig, req(Pelvis), req(Chest)).unwrap_or_default();
-    let inner: Vec<usize> = spine_path
-        .iter()
-        .copied()
-        .filter(|&j| j != req(Pelvis) && j != req(Chest))
-        .collect();
-    let pick = |f: f64| -> Option<usize> {
-        (!inner.is_empty()).then(|| inner[((f * inner.len() as f64) as usize).min(inner.len() - 1)])
-    };
-    let (spine1, spine2) = (pick(0.0), pick(0.67));
-    let collar = |shoulder: KeyJoint| -> Option<usize> {
-        let p = path_down(rig, req(Chest), req(shoulder))?;
-        (p.len() >= 3).then(|| p[p.len() - 2])
-    };
-    let (lcollar, rcollar) = (collar(LeftShoulder), collar(RightShoulder));
-    let bones = matched_bones(&cal);
+    let mut extra = vec![
+        (0, 9, Pelvis, Chest),
+        (0, 1, Pelvis, LeftHip),
+        (0, 2, Pelvis, RightHip),
+        (9, 16, Chest, LeftShoulder),
+        (9, 17, Chest, RightShoulder),
+    ];
+    if cal.role(Neck).is_none() {
+        extra.push((9, 15, Chest, Head));
+    }
+    extra
+}
 
-    let c = view_from_yup_smplx();
-    let cq = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(c));
-    let rest = smplx_rest_joints_f64();
-    let rest_v: Vec<Vector3<f64>> = rest.iter().map(|j| c * Vector3::from(*j)).collect();
-    // Source metres → SMPL-X size, so the legs have SMPL-X length.
-    let to_smplx = 1.0 / cal.body_ratio;
+/// One clip's fit: the calibration, the stand-ins and the frame change between the view
+/// frame (z up) the source is read in and SMPL-X's y-up frame.
+struct Fit<'a> {
+    clip: &'a RigClip,
+    cal: &'a Calibration,
+    stand_ins: StandIns,
+    bones: Vec<Bone>,
+    /// SMPL-X y-up → view frame, as a matrix and as a quaternion.
+    view: Matrix3<f64>,
+    view_q: UnitQuaternion<f64>,
+    rest: [[f64; 3]; N_SMPLX],
+    /// SMPL-X rest joints in the view frame.
+    rest_v: Vec<Vector3<f64>>,
+}
 
-    let mut poses = Vec::with_capacity(clip.positions.len());
-    let mut trans = Vec::with_capacity(clip.positions.len());
-    let mut floor = f64::INFINITY;
-    let mut pelvis_view = Vec::with_capacity(clip.positions.len());
-    for t in 0..clip.positions.len() {
+impl Fit<'_> {
+    fn req(&self, k: KeyJoint) -> usize {
+        required(self.cal, k)
+    }
+
+    /// Frame `t`'s SMPL-X body rotations in the view frame, world (not parent-relative):
+    /// each joint takes its source role's rotation, then matched bones are swung onto the
+    /// source directions.
+    fn global_rotations(&self, t: usize) -> [UnitQuaternion<f64>; N_BODY] {
+        use KeyJoint::*;
+        let (cal, clip, rest_v) = (self.cal, self.clip, &self.rest_v);
+        let req = |k: KeyJoint| self.req(k);
         let r = |j: usize| cal.rot(clip, t, j);
         let p = |j: usize| cal.pos(clip, t, j);
         let mut g = [UnitQuaternion::identity(); N_BODY];
         let chest = r(req(Chest));
         let pelvis = r(req(Pelvis));
         g[0] = pelvis;
-        g[3] = spine1.map_or_else(|| slerp(&pelvis, &chest, 1.0 / 3.0), r);
-        g[6] = spine2.map_or_else(|| slerp(&pelvis, &chest, 2.0 / 3.0), r);
+        g[3] = self
+            .stand_ins
+            .spine1
+            .map_or_else(|| slerp(&pelvis, &chest, 1.0 / 3.0), r);
+        g[6] = self
+            .stand_ins
+            .spine2
+            .map_or_else(|| slerp(&pelvis, &chest, 2.0 / 3.0), r);
         g[9] = chest;
         g[15] = r(req(Head));
         g[12] = cal.role(Neck).map_or_else(|| slerp(&chest, &g[15], 0.5), r);
-        g[13] = lcollar.map_or(chest, r);
-        g[14] = rcollar.map_or(chest, r);
+        g[13] = self.stand_ins.lcollar.map_or(chest, r);
+        g[14] = self.stand_ins.rcollar.map_or(chest, r);
         for (k, role) in [
             (16, LeftShoulder),
             (17, RightShoulder),
@@ -144,7 +196,7 @@ pub fn rig_to_motion(
         g[10] = cal.role(LeftToe).map_or(g[7], r);
         g[11] = cal.role(RightToe).map_or(g[8], r);
         // Swing each matched bone onto the source direction.
-        for &(a, b, ka, kb) in &bones {
+        for &(a, b, ka, kb) in &self.bones {
             let want = p(req(kb)) - p(req(ka));
             if want.norm() < 1e-9 {
                 continue;
@@ -160,6 +212,12 @@ pub fn rig_to_motion(
                 g[a] = rotation_between(&have, &want) * g[a];
             }
         }
+        g
+    }
+
+    /// World view-frame rotations → parent-relative SMPL-X axis-angles (y-up frame).
+    fn local_pose(&self, g: &[UnitQuaternion<f64>; N_BODY]) -> [[f64; 3]; N_JOINTS] {
+        let cq = self.view_q;
         let mut pose = [[0.0; 3]; N_JOINTS];
         for k in 0..N_BODY {
             let global = g[k];
@@ -172,21 +230,112 @@ pub fn rig_to_motion(
             let aa = matrix_to_axis_angle(local_yup.to_rotation_matrix().matrix());
             pose[k] = [aa.x, aa.y, aa.z];
         }
-        poses.push(pose);
-        let pv = p(req(Pelvis)) * to_smplx;
-        for foot in [LeftAnkle, RightAnkle] {
-            floor = floor.min(p(req(foot)).z * to_smplx);
+        pose
+    }
+
+    /// Poses and root translations of every frame.
+    fn poses_and_trans(&self) -> (Vec<[[f64; 3]; N_JOINTS]>, Vec<[f64; 3]>) {
+        use KeyJoint::*;
+        let (cal, clip) = (self.cal, self.clip);
+        // Source metres → SMPL-X size, so the legs have SMPL-X length.
+        let to_smplx = 1.0 / cal.body_ratio;
+        let mut poses = Vec::with_capacity(clip.positions.len());
+        let mut trans = Vec::with_capacity(clip.positions.len());
+        let mut floor = f64::INFINITY;
+        let mut pelvis_view = Vec::with_capacity(clip.positions.len());
+        for t in 0..clip.positions.len() {
+            let p = |j: usize| cal.pos(clip, t, j);
+            let g = self.global_rotations(t);
+            poses.push(self.local_pose(&g));
+            let pv = p(self.req(Pelvis)) * to_smplx;
+            for foot in [LeftAnkle, RightAnkle] {
+                floor = floor.min(p(self.req(foot)).z * to_smplx);
+            }
+            pelvis_view.push(pv);
         }
-        pelvis_view.push(pv);
+        // Floor at y = 0: the lowest ankle of the clip stands at a standing ankle's height.
+        const ANKLE_HEIGHT_M: f64 = 0.08;
+        let rest = &self.rest;
+        for pv in pelvis_view {
+            let mut v = pv;
+            v.z -= floor - ANKLE_HEIGHT_M;
+            let yup = self.view.transpose() * v;
+            trans.push([yup.x - rest[0][0], yup.y - rest[0][1], yup.z - rest[0][2]]);
+        }
+        (poses, trans)
     }
-    // Floor at y = 0: the lowest ankle of the clip stands at a standing ankle's height.
-    const ANKLE_HEIGHT_M: f64 = 0.08;
-    for pv in pelvis_view {
-        let mut v = pv;
-        v.z -= floor - ANKLE_HEIGHT_M;
-        let yup = c.transpose() * v;
-        trans.push([yup.x - rest[0][0], yup.y - rest[0][1], yup.z - rest[0][2]]);
+
+    /// Per-bone direction error (sum and max over frames, degrees), SMPL-X FK against
+    /// the source.
+    fn direction_errors(&self, motion: &Motion, bones: &[Bone]) -> Vec<(f64, f64)> {
+        let (cal, clip) = (self.cal, self.clip);
+        let mut errs: Vec<(f64, f64)> = vec![(0.0, 0.0); bones.len()];
+        for (t, (pose, tr)) in motion.poses.iter().zip(&motion.trans).enumerate() {
+            let f = fk_frame(pose, tr);
+            for (i, &(a, b, ka, kb)) in bones.iter().enumerate() {
+                let have = self.view * (f.positions[b] - f.positions[a]);
+                let want = cal.pos(clip, t, self.req(kb)) - cal.pos(clip, t, self.req(ka));
+                let ang = have.angle(&want).to_degrees();
+                errs[i].0 += ang;
+                errs[i].1 = errs[i].1.max(ang);
+            }
+        }
+        errs
     }
+
+    /// The fit report: matched bones first, then the reported-only ones.
+    fn report(self, motion: &Motion) -> FitReport {
+        let mut errs = self.direction_errors(motion, &self.bones);
+        let extra = reported_bones(self.cal);
+        let extra_errs = self.direction_errors(motion, &extra);
+        let n_matched = self.bones.len();
+        let bones: Vec<_> = self.bones.into_iter().chain(extra).collect();
+        errs.extend(extra_errs);
+        let n = motion.len().max(1) as f64;
+        let names = crate::skeleton::SMPLX_NAMES;
+        FitReport {
+            source: self.cal.report(&self.clip.rig),
+            bones: bones
+                .iter()
+                .zip(errs)
+                .enumerate()
+                .map(|(i, (&(a, b, _, _), (sum, max)))| BoneError {
+                    bone: (a, b),
+                    matched: i < n_matched,
+                    name: format!("{}-{}", names[a], names[b]),
+                    mean_deg: sum / n,
+                    max_deg: max,
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Fits SMPL-X to a rig clip.
+pub fn rig_to_motion(
+    clip: &RigClip,
+    opts: &RigOptions,
+    format: MotionFormat,
+    what: &str,
+) -> Result<(Motion, FitReport), MotionError> {
+    let bad = |problem: String| MotionError::Invalid {
+        what: what.to_string(),
+        problem,
+    };
+    let cal = calibrate(clip, opts).map_err(bad)?;
+    let view = view_from_yup_smplx();
+    let rest = smplx_rest_joints_f64();
+    let fit = Fit {
+        clip,
+        cal: &cal,
+        stand_ins: StandIns::find(&clip.rig, &cal),
+        bones: matched_bones(&cal),
+        view,
+        view_q: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(view)),
+        rest,
+        rest_v: rest.iter().map(|j| view * Vector3::from(*j)).collect(),
+    };
+    let (poses, trans) = fit.poses_and_trans();
     let motion = Motion {
         fps: clip.fps,
         poses,
@@ -195,61 +344,7 @@ pub fn rig_to_motion(
         format,
     };
     motion.validate(what)?;
-    // Per-bone direction error, SMPL-X FK against the source.
-    let mut errs: Vec<(f64, f64)> = vec![(0.0, 0.0); bones.len()];
-    for (t, (pose, tr)) in motion.poses.iter().zip(&motion.trans).enumerate() {
-        let f = fk_frame(pose, tr);
-        for (i, &(a, b, ka, kb)) in bones.iter().enumerate() {
-            let have = c * (f.positions[b] - f.positions[a]);
-            let want = cal.pos(clip, t, req(kb)) - cal.pos(clip, t, req(ka));
-            let ang = have.angle(&want).to_degrees();
-            errs[i].0 += ang;
-            errs[i].1 = errs[i].1.max(ang);
-        }
-    }
-    // Bones the fit does not swing: they show how the source's proportions differ from
-    // SMPL-X (hip width, spine and collar geometry), reported, not minimised.
-    let mut extra = vec![
-        (0, 9, Pelvis, Chest),
-        (0, 1, Pelvis, LeftHip),
-        (0, 2, Pelvis, RightHip),
-        (9, 16, Chest, LeftShoulder),
-        (9, 17, Chest, RightShoulder),
-    ];
-    if cal.role(Neck).is_none() {
-        extra.push((9, 15, Chest, Head));
-    }
-    let mut extra_errs: Vec<(f64, f64)> = vec![(0.0, 0.0); extra.len()];
-    for (t, (pose, tr)) in motion.poses.iter().zip(&motion.trans).enumerate() {
-        let f = fk_frame(pose, tr);
-        for (i, &(a, b, ka, kb)) in extra.iter().enumerate() {
-            let have = c * (f.positions[b] - f.positions[a]);
-            let want = cal.pos(clip, t, req(kb)) - cal.pos(clip, t, req(ka));
-            let ang = have.angle(&want).to_degrees();
-            extra_errs[i].0 += ang;
-            extra_errs[i].1 = extra_errs[i].1.max(ang);
-        }
-    }
-    let n_matched = bones.len();
-    let bones: Vec<_> = bones.into_iter().chain(extra).collect();
-    errs.extend(extra_errs);
-    let n = motion.len().max(1) as f64;
-    let names = crate::skeleton::SMPLX_NAMES;
-    let report = FitReport {
-        source: cal.report(rig),
-        bones: bones
-            .iter()
-            .zip(errs)
-            .enumerate()
-            .map(|(i, (&(a, b, _, _), (sum, max)))| BoneError {
-                bone: (a, b),
-                matched: i < n_matched,
-                name: format!("{}-{}", names[a], names[b]),
-                mean_deg: sum / n,
-                max_deg: max,
-            })
-            .collect(),
-    };
+    let report = fit.report(&motion);
     Ok((motion, report))
 }
 
