@@ -433,30 +433,86 @@ pub fn aist_genre(name: &str) -> Option<Genre> {
     })
 }
 
-/// Loads any supported layout (see the module doc).
-pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, GcDanceError> {
-    if !dir.is_dir() {
-        return Err(data_err(dir, "not a folder"));
+/// A motion file's stem (the clip name and the key into label files).
+fn file_stem_string(p: &Path) -> String {
+    p.file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_default()
+}
+
+/// `genres.json` (`{"stem": "Jazz", ...}`) of a plain folder, or an empty map without one.
+fn read_genres_json(dir: &Path) -> Result<HashMap<String, String>, GcDanceError> {
+    let genres_json = dir.join("genres.json");
+    if !genres_json.exists() {
+        return Ok(HashMap::new());
     }
-    let cache = opts.cache_dir.as_deref();
-    let mut clips = Vec::new();
-    let (mut missing_w2c, mut missing_music) = (0, 0);
-    let mut push = |name: String,
-                    path: &Path,
-                    genre: Genre,
-                    w2c: Option<(usize, Vec<f32>)>,
-                    stft: Option<(usize, Vec<f32>)>|
-     -> Result<(), GcDanceError> {
-        let (t, motion) = motion_frames(path, cache)?;
+    let text = std::fs::read_to_string(&genres_json).map_err(|source| GcDanceError::Io {
+        path: genres_json.clone(),
+        source,
+    })?;
+    serde_json::from_str(&text).map_err(|e| {
+        data_err(
+            &genres_json,
+            format!("expected {{\"file stem\": \"genre\"}}: {e}"),
+        )
+    })
+}
+
+/// A plain folder's motion files: its own, then those of one level of genre-named
+/// subfolders (hidden ones skipped), each sorted.
+fn folder_motion_files(dir: &Path) -> Result<Vec<PathBuf>, GcDanceError> {
+    let mut files = sorted_files(dir, &MOTION_EXT)?;
+    let mut subdirs: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|source| GcDanceError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.is_dir()
+                && !p
+                    .file_name()
+                    .is_some_and(|n| n.to_string_lossy().starts_with('.'))
+        })
+        .collect();
+    subdirs.sort();
+    for s in subdirs {
+        files.extend(sorted_files(&s, &MOTION_EXT)?);
+    }
+    Ok(files)
+}
+
+/// Collects clips from one layout, counting those without Wav2CLIP or any music.
+struct ClipLoader<'a> {
+    opts: &'a DatasetOptions,
+    cache: Option<&'a Path>,
+    clips: Vec<Clip>,
+    missing_w2c: usize,
+    missing_music: usize,
+}
+
+impl ClipLoader<'_> {
+    /// Converts one motion file and adds it with its music condition, cut to the shortest
+    /// of motion and music.
+    fn push(
+        &mut self,
+        name: String,
+        path: &Path,
+        genre: Genre,
+        w2c: Option<(usize, Vec<f32>)>,
+        stft: Option<(usize, Vec<f32>)>,
+    ) -> Result<(), GcDanceError> {
+        let opts = self.opts;
+        let (t, motion) = motion_frames(path, self.cache)?;
         let mut frames = t;
         for f in [&w2c, &stft].into_iter().flatten() {
             frames = frames.min(f.0);
         }
         if w2c.is_none() {
-            missing_w2c += 1;
+            self.missing_w2c += 1;
         }
         if w2c.is_none() && stft.is_none() {
-            missing_music += 1;
+            self.missing_music += 1;
         }
         if let Some((n, v)) = &w2c {
             if v.len() != n * opts.cond_dim.saturating_sub(STFT_DIM) {
@@ -470,7 +526,7 @@ pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, GcDanceErr
             }
         }
         let cond = assemble_cond(frames, opts.cond_dim, w2c.as_ref(), stft.as_ref());
-        clips.push(Clip {
+        self.clips.push(Clip {
             name,
             motion: motion[..frames * NFEATS].to_vec(),
             cond,
@@ -478,13 +534,11 @@ pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, GcDanceErr
             frames,
         });
         Ok(())
-    };
+    }
 
-    let finedance_motion = ["motion_fea319", "motion"]
-        .iter()
-        .map(|d| dir.join(d))
-        .find(|d| d.is_dir());
-    if let Some(mdir) = finedance_motion.filter(|_| !dir.join("motions").is_dir()) {
+    /// FineDance: motion `.npy` files in `mdir`, genres from `dance_lable_data.json`,
+    /// precomputed Wav2CLIP/STFT features or audio.
+    fn load_finedance(&mut self, dir: &Path, mdir: &Path) -> Result<(), GcDanceError> {
         let labels_path = [
             dir.join("dance_lable_data.json"),
             dir.join("../dance_lable_data.json"),
@@ -500,11 +554,8 @@ pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, GcDanceErr
                 ))
             }
         };
-        for p in sorted_files(&mdir, &["npy"])? {
-            let stem = p
-                .file_stem()
-                .map(|s| s.to_string_lossy().to_string())
-                .unwrap_or_default();
+        for p in sorted_files(mdir, &["npy"])? {
+            let stem = file_stem_string(&p);
             let genre = *labels.get(&stem).ok_or_else(|| {
                 data_err(&p, format!("song {stem} is not in dance_lable_data.json"))
             })?;
@@ -515,68 +566,37 @@ pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, GcDanceErr
             let stft = match dir.join("stft").join(format!("{stem}.npy")) {
                 s if s.exists() => Some(read_npy_2d(&s).map(|(r, _, v)| (r, v))?),
                 _ => match find_with_stem(&dir.join("music_wav"), &stem, &AUDIO_EXT) {
-                    Some(a) => Some(audio_stft(&a, cache)?),
+                    Some(a) => Some(audio_stft(&a, self.cache)?),
                     None => None,
                 },
             };
-            push(stem, &p, genre, w2c, stft)?;
+            self.push(stem, &p, genre, w2c, stft)?;
         }
-    } else if dir.join("motions").is_dir() {
+        Ok(())
+    }
+
+    /// AIST++: `motions/*.pkl`, genre from the `gXX` code, audio `wav/<music id>.*`.
+    fn load_aist(&mut self, dir: &Path) -> Result<(), GcDanceError> {
         for p in sorted_files(&dir.join("motions"), &["pkl"])? {
-            let stem = p
-                .file_stem()
-                .map(|s| s.to_string_lossy().to_string())
-                .unwrap_or_default();
+            let stem = file_stem_string(&p);
             let genre = aist_genre(&stem)
                 .ok_or_else(|| data_err(&p, "AIST++ name without a known gXX genre code"))?;
             let music_id = stem.split('_').find(|s| s.starts_with('m')).unwrap_or("");
             let stft = match find_with_stem(&dir.join("wav"), music_id, &AUDIO_EXT) {
-                Some(a) => Some(audio_stft(&a, cache)?),
+                Some(a) => Some(audio_stft(&a, self.cache)?),
                 None => None,
             };
-            push(stem, &p, genre, None, stft)?;
+            self.push(stem, &p, genre, None, stft)?;
         }
-    } else {
-        let genres_json = dir.join("genres.json");
-        let genres: HashMap<String, String> = if genres_json.exists() {
-            let text =
-                std::fs::read_to_string(&genres_json).map_err(|source| GcDanceError::Io {
-                    path: genres_json.clone(),
-                    source,
-                })?;
-            serde_json::from_str(&text).map_err(|e| {
-                data_err(
-                    &genres_json,
-                    format!("expected {{\"file stem\": \"genre\"}}: {e}"),
-                )
-            })?
-        } else {
-            HashMap::new()
-        };
-        let mut files = sorted_files(dir, &MOTION_EXT)?;
-        // one level of genre-named subfolders
-        let mut subdirs: Vec<PathBuf> = std::fs::read_dir(dir)
-            .map_err(|source| GcDanceError::Io {
-                path: dir.to_path_buf(),
-                source,
-            })?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| {
-                p.is_dir()
-                    && !p
-                        .file_name()
-                        .is_some_and(|n| n.to_string_lossy().starts_with('.'))
-            })
-            .collect();
-        subdirs.sort();
-        for s in subdirs {
-            files.extend(sorted_files(&s, &MOTION_EXT)?);
-        }
-        for p in files {
-            let stem = p
-                .file_stem()
-                .map(|s| s.to_string_lossy().to_string())
-                .unwrap_or_default();
+        Ok(())
+    }
+
+    /// Any folder of motion files: genre from `genres.json` or the parent folder's name,
+    /// music from an audio file with the same stem.
+    fn load_folder(&mut self, dir: &Path) -> Result<(), GcDanceError> {
+        let genres = read_genres_json(dir)?;
+        for p in folder_motion_files(dir)? {
+            let stem = file_stem_string(&p);
             let folder = p
                 .parent()
                 .and_then(|d| d.file_name())
@@ -590,18 +610,44 @@ pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, GcDanceErr
                 .parent()
                 .and_then(|d| find_with_stem(d, &stem, &AUDIO_EXT));
             let stft = match audio {
-                Some(a) => Some(audio_stft(&a, cache)?),
+                Some(a) => Some(audio_stft(&a, self.cache)?),
                 None => None,
             };
-            push(stem, &p, genre, None, stft)?;
+            self.push(stem, &p, genre, None, stft)?;
         }
+        Ok(())
     }
-    if clips.is_empty() {
+}
+
+/// Loads any supported layout (see the module doc).
+pub fn load_dir(dir: &Path, opts: &DatasetOptions) -> Result<Dataset, GcDanceError> {
+    if !dir.is_dir() {
+        return Err(data_err(dir, "not a folder"));
+    }
+    let mut loader = ClipLoader {
+        opts,
+        cache: opts.cache_dir.as_deref(),
+        clips: Vec::new(),
+        missing_w2c: 0,
+        missing_music: 0,
+    };
+    let finedance_motion = ["motion_fea319", "motion"]
+        .iter()
+        .map(|d| dir.join(d))
+        .find(|d| d.is_dir());
+    if let Some(mdir) = finedance_motion.filter(|_| !dir.join("motions").is_dir()) {
+        loader.load_finedance(dir, &mdir)?;
+    } else if dir.join("motions").is_dir() {
+        loader.load_aist(dir)?;
+    } else {
+        loader.load_folder(dir)?;
+    }
+    if loader.clips.is_empty() {
         return Err(data_err(dir, "no motion files found"));
     }
-    let mut ds = Dataset::from_clips(clips, opts);
-    ds.missing_wav2clip = missing_w2c;
-    ds.missing_music = missing_music;
+    let mut ds = Dataset::from_clips(loader.clips, opts);
+    ds.missing_wav2clip = loader.missing_w2c;
+    ds.missing_music = loader.missing_music;
     if ds.is_empty() {
         return Err(data_err(
             dir,
