@@ -264,24 +264,23 @@ fn gaussian_smooth(x: &[f64], sigma: f64) -> Vec<f64> {
         .collect()
 }
 
-/// Renders `n_frames` frames at 30 fps.
-pub fn render(
-    rhythm: &Rhythm,
-    keys: &[Key],
-    style: &Style,
-    n_frames: usize,
-    generator: &str,
-) -> Motion {
-    let rest = smplx_rest_joints_f64().map(Vector3::from);
-    let legs = [Leg::new(LEFT_LEG), Leg::new(RIGHT_LEG)];
-    let fps = dancebot_motion::GCDANCE_FPS;
-    let mut poses = Vec::with_capacity(n_frames);
-    let mut trans = Vec::with_capacity(n_frames);
-    let mut contacts = Vec::with_capacity(n_frames);
-    let hands = hand_rotations(style.finger_curl);
+/// What every frame of one render shares: the beat clock, the keys, the style, the legs'
+/// IK, the SMPL-X rest joints and the finger pose.
+struct Renderer<'a> {
+    rhythm: &'a Rhythm,
+    keys: &'a [Key],
+    style: &'a Style,
+    legs: [Leg; 2],
+    rest: [Vector3<f64>; N_SMPLX],
+    hands: [Rotation3<f64>; 30],
+}
 
-    let mut states: Vec<FrameState> = Vec::with_capacity(n_frames);
-    for f in 0..n_frames {
+impl Renderer<'_> {
+    /// Frame `f`'s plan before the pelvis path is smoothed: the eased upper body, the
+    /// feet, the ankle targets, the pelvis's wanted position and rotation.
+    fn plan_frame(&self, f: usize, fps: f64) -> FrameState {
+        let (rhythm, keys, style, legs, rest) =
+            (self.rhythm, self.keys, self.style, &self.legs, &self.rest);
         let u = rhythm
             .beat_at(f as f64 / fps)
             .clamp(keys[0].beat, keys[keys.len() - 1].beat);
@@ -332,7 +331,7 @@ pub fn render(
         // Knees bend at most this far below standing: deeper pliés force the ankles
         // past a human's dorsiflexion.
         let y_want = rest[0].y - (style.stance_drop + up.drop + bounce).min(MAX_DROP);
-        states.push(FrameState {
+        FrameState {
             up,
             lf,
             rf,
@@ -341,8 +340,97 @@ pub fn render(
             prot,
             pxz: [px, pz],
             y_want,
-        });
+        }
     }
+
+    /// The pelvis at its smoothed horizontal position, as high as wanted but eased
+    /// under the legs' reach.
+    fn pelvis_position(&self, st: &FrameState, px: f64, pz: f64) -> Vector3<f64> {
+        let y_reach = self
+            .legs
+            .iter()
+            .zip(&st.ank)
+            .map(|(leg, t)| leg.max_pelvis_y((px, pz), &st.prot, t))
+            .fold(f64::INFINITY, f64::min);
+        let py = smooth_min(st.y_want, y_reach - 0.005, REACH_SOFTNESS);
+        Vector3::new(px, py, pz)
+    }
+
+    /// Local rotations with the pelvis and the legs solved by IK; the rest at identity.
+    fn lower_body(&self, st: &FrameState, pelvis: &Vector3<f64>) -> [Rotation3<f64>; N_JOINTS] {
+        let (facing, prot, ank) = (st.facing, st.prot, &st.ank);
+        let mut local = [Rotation3::identity(); N_JOINTS];
+        local[0] = prot;
+        for (leg, (ft, target)) in self
+            .legs
+            .iter()
+            .zip([(&st.lf.foot, &ank[0]), (&st.rf.foot, &ank[1])])
+        {
+            let knee_dir = ry(0.5 * (facing + ft.yaw)) * Vector3::z();
+            let sol = leg.solve(pelvis, &prot, target, &ry(ft.yaw), &knee_dir);
+            local[leg.joints.hip] = sol.hip;
+            local[leg.joints.knee] = sol.knee;
+            local[leg.joints.ankle] = relaxed_ankle(
+                leg,
+                &prot,
+                &sol,
+                target,
+                ft.lift,
+                self.rest[leg.joints.foot].y,
+            );
+        }
+        local
+    }
+
+    /// Speed governor: where a sharp hit would move some joint faster than a dancer can
+    /// (arm swings at fast tempi), the upper body eases toward the pose instead of
+    /// snapping to it. The legs are left alone, so the feet stay planted. Returns the
+    /// upper body used and the world joints, for the next frame.
+    fn govern_speed(
+        &self,
+        local: &mut [Rotation3<f64>; N_JOINTS],
+        mut up: Pose,
+        t: &[f64; 3],
+        prev: Option<&(Pose, [Vector3<f64>; N_SMPLX])>,
+    ) -> (Pose, [Vector3<f64>; N_SMPLX]) {
+        let mut joints = world_joints(local, t);
+        if let Some((pu, pj)) = prev {
+            for _ in 0..4 {
+                let step = max_step(&joints, pj);
+                if step <= MAX_JOINT_STEP_M {
+                    break;
+                }
+                up = pu.lerp_upper(&up, 0.97 * MAX_JOINT_STEP_M / step);
+                set_upper_body(local, &up, &self.hands);
+                joints = world_joints(local, t);
+            }
+        }
+        (up, joints)
+    }
+}
+
+/// Renders `n_frames` frames at 30 fps.
+pub fn render(
+    rhythm: &Rhythm,
+    keys: &[Key],
+    style: &Style,
+    n_frames: usize,
+    generator: &str,
+) -> Motion {
+    let renderer = Renderer {
+        rhythm,
+        keys,
+        style,
+        legs: [Leg::new(LEFT_LEG), Leg::new(RIGHT_LEG)],
+        rest: smplx_rest_joints_f64().map(Vector3::from),
+        hands: hand_rotations(style.finger_curl),
+    };
+    let fps = dancebot_motion::GCDANCE_FPS;
+    let mut poses = Vec::with_capacity(n_frames);
+    let mut trans = Vec::with_capacity(n_frames);
+    let mut contacts = Vec::with_capacity(n_frames);
+
+    let states: Vec<FrameState> = (0..n_frames).map(|f| renderer.plan_frame(f, fps)).collect();
 
     // The weight shift can turn quickly where a move change splits a beat into two
     // steps; a light low-pass of the pelvis's horizontal path keeps it human. The legs
@@ -355,60 +443,14 @@ pub fn render(
         &states.iter().map(|s| s.pxz[1]).collect::<Vec<_>>(),
         PELVIS_SMOOTH_FRAMES,
     );
-    let mut prev_up: Option<Pose> = None;
-    let mut prev_joints: Option<[Vector3<f64>; N_SMPLX]> = None;
+    let mut prev: Option<(Pose, [Vector3<f64>; N_SMPLX])> = None;
     for (st, (px, pz)) in states.iter().zip(xs.into_iter().zip(zs)) {
-        let FrameState {
-            up,
-            lf,
-            rf,
-            ank,
-            facing,
-            prot,
-            y_want,
-            ..
-        } = st;
-        let (facing, prot, y_want) = (*facing, *prot, *y_want);
-        let y_reach = legs
-            .iter()
-            .zip(ank)
-            .map(|(leg, t)| leg.max_pelvis_y((px, pz), &prot, t))
-            .fold(f64::INFINITY, f64::min);
-        let py = smooth_min(y_want, y_reach - 0.005, REACH_SOFTNESS);
-        let pelvis = Vector3::new(px, py, pz);
-
-        let mut local = [Rotation3::identity(); N_JOINTS];
-        local[0] = prot;
-        for (leg, (ft, target)) in legs.iter().zip([(&lf.foot, &ank[0]), (&rf.foot, &ank[1])]) {
-            let knee_dir = ry(0.5 * (facing + ft.yaw)) * Vector3::z();
-            let sol = leg.solve(&pelvis, &prot, target, &ry(ft.yaw), &knee_dir);
-            local[leg.joints.hip] = sol.hip;
-            local[leg.joints.knee] = sol.knee;
-            local[leg.joints.ankle] =
-                relaxed_ankle(leg, &prot, &sol, target, ft.lift, rest[leg.joints.foot].y);
-        }
-        set_upper_body(&mut local, up, &hands);
-        let t = pelvis - rest[0];
+        let pelvis = renderer.pelvis_position(st, px, pz);
+        let mut local = renderer.lower_body(st, &pelvis);
+        set_upper_body(&mut local, &st.up, &renderer.hands);
+        let t = pelvis - renderer.rest[0];
         let t = [t.x, t.y, t.z];
-
-        // Speed governor: where a sharp hit would move some joint faster than a dancer
-        // can (arm swings at fast tempi), the upper body eases toward the pose instead
-        // of snapping to it. The legs are left alone, so the feet stay planted.
-        let mut up = *up;
-        let mut joints = world_joints(&local, &t);
-        if let (Some(pu), Some(pj)) = (&prev_up, &prev_joints) {
-            for _ in 0..4 {
-                let step = max_step(&joints, pj);
-                if step <= MAX_JOINT_STEP_M {
-                    break;
-                }
-                up = pu.lerp_upper(&up, 0.97 * MAX_JOINT_STEP_M / step);
-                set_upper_body(&mut local, &up, &hands);
-                joints = world_joints(&local, &t);
-            }
-        }
-        prev_up = Some(up);
-        prev_joints = Some(joints);
+        prev = Some(renderer.govern_speed(&mut local, st.up, &t, prev.as_ref()));
 
         poses.push(local.map(|r| {
             let v = r.scaled_axis();
@@ -416,8 +458,8 @@ pub fn render(
         }));
         trans.push(t);
         let (cl, cr) = (
-            f32::from(u8::from(lf.planted)),
-            f32::from(u8::from(rf.planted)),
+            f32::from(u8::from(st.lf.planted)),
+            f32::from(u8::from(st.rf.planted)),
         );
         contacts.push([cl, cr, cl, cr]);
     }
