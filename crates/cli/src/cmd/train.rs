@@ -88,81 +88,19 @@ pub fn run(args: TrainArgs, json: bool) -> anyhow::Result<ExitCode> {
         // read once, when candle starts its thread pool (no candle work has run yet)
         std::env::set_var("CANDLE_NUM_THREADS", n.to_string());
     }
-    let model = match args.model.as_str() {
-        "official" => dancebot_gcdance::config::ModelConfig::official(),
-        "small" => small_model_config(),
-        "tiny" => tiny_model_config(),
-        path => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading model config {path}"))?;
-            dancebot_gcdance::config::ModelConfig::from_json(&text)
-                .with_context(|| format!("model config {path}"))?
-        }
-    };
-    let mut optimizer = OptimConfig::for_kind(args.optimizer);
-    if let Some(lr) = args.lr {
-        optimizer.lr = lr;
-    }
-    let resume = match (&args.resume_from, args.resume) {
-        (Some(p), _) => Some(p.clone()),
-        (None, true) => Some(
-            latest_checkpoint(&args.out)
-                .with_context(|| format!("--resume: no checkpoint in {}", args.out.display()))?,
-        ),
-        (None, false) => None,
-    };
-    let opts = SessionOptions {
-        data: args.data.clone(),
-        out: args.out.clone(),
-        train: TrainConfig {
-            mtl: args.mtl,
-            optimizer,
-            batch_size: args.batch_size,
-            seed: args.seed,
-            ..TrainConfig::default()
-        },
-        model,
-        total_steps: args.steps,
-        checkpoint_every: args.checkpoint_every,
-        resume,
-        genre_table: args.genre_table.clone(),
-        cache: args.cache.clone(),
-    };
+    let model = model_config(&args.model)?;
+    let opts = session_options(&args, model)?;
     let dev = parse_device(&args.device)?;
     let mut session = prepare(&opts, &dev)
         .with_context(|| format!("preparing training on {}", args.data.display()))?;
     if !json {
-        eprintln!(
-            "{} windows from {} clips ({} without Wav2CLIP features, {} without music); model {} parameters; mtl {}; {}",
-            session.data.len(),
-            session.data.clips.len(),
-            session.data.missing_wav2clip,
-            session.data.missing_music,
-            session.model.parameter_count(),
-            session.trainer.cfg.mtl,
-            match &session.resumed_from {
-                Some(p) => format!("resumed from {} at step {}", p.display(), session.trainer.step),
-                None => "fresh start".into(),
-            }
-        );
+        print_session(&session);
     }
 
     let stop = Arc::new(AtomicBool::new(false));
     spawn_ctrl_c(stop.clone());
 
-    let bar = if json {
-        indicatif::ProgressBar::hidden()
-    } else {
-        indicatif::ProgressBar::new(opts.total_steps)
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} {per_sec} {msg}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    bar.set_position(session.trainer.step);
+    let bar = progress_bar(json, opts.total_steps, session.trainer.step);
     let table = session.table.clone();
     let text = move |g| table.row(g).to_vec();
     let names = ["simple", "vel", "fk", "foot", "cls"];
@@ -230,8 +168,101 @@ pub fn run(args: TrainArgs, json: bool) -> anyhow::Result<ExitCode> {
     if let Some(e) = log_err {
         return Err(e).with_context(|| format!("writing {}", log_path.display()));
     }
+    print_summary(&summary, json)?;
+    let _ = stop.load(Ordering::SeqCst);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The model configuration `--model` names: a preset, or a JSON file.
+fn model_config(name: &str) -> anyhow::Result<dancebot_gcdance::config::ModelConfig> {
+    Ok(match name {
+        "official" => dancebot_gcdance::config::ModelConfig::official(),
+        "small" => small_model_config(),
+        "tiny" => tiny_model_config(),
+        path => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading model config {path}"))?;
+            dancebot_gcdance::config::ModelConfig::from_json(&text)
+                .with_context(|| format!("model config {path}"))?
+        }
+    })
+}
+
+/// Session options from the arguments; `--resume` without a checkpoint is an error.
+fn session_options(
+    args: &TrainArgs,
+    model: dancebot_gcdance::config::ModelConfig,
+) -> anyhow::Result<SessionOptions> {
+    let mut optimizer = OptimConfig::for_kind(args.optimizer);
+    if let Some(lr) = args.lr {
+        optimizer.lr = lr;
+    }
+    let resume = match (&args.resume_from, args.resume) {
+        (Some(p), _) => Some(p.clone()),
+        (None, true) => Some(
+            latest_checkpoint(&args.out)
+                .with_context(|| format!("--resume: no checkpoint in {}", args.out.display()))?,
+        ),
+        (None, false) => None,
+    };
+    Ok(SessionOptions {
+        data: args.data.clone(),
+        out: args.out.clone(),
+        train: TrainConfig {
+            mtl: args.mtl,
+            optimizer,
+            batch_size: args.batch_size,
+            seed: args.seed,
+            ..TrainConfig::default()
+        },
+        model,
+        total_steps: args.steps,
+        checkpoint_every: args.checkpoint_every,
+        resume,
+        genre_table: args.genre_table.clone(),
+        cache: args.cache.clone(),
+    })
+}
+
+/// One line on what is about to be trained.
+fn print_session(session: &dancebot_gcdance::train::session::Session) {
+    eprintln!(
+        "{} windows from {} clips ({} without Wav2CLIP features, {} without music); model {} parameters; mtl {}; {}",
+        session.data.len(),
+        session.data.clips.len(),
+        session.data.missing_wav2clip,
+        session.data.missing_music,
+        session.model.parameter_count(),
+        session.trainer.cfg.mtl,
+        match &session.resumed_from {
+            Some(p) => format!("resumed from {} at step {}", p.display(), session.trainer.step),
+            None => "fresh start".into(),
+        }
+    );
+}
+
+/// The progress bar (hidden under `--json`), at the step training starts from.
+fn progress_bar(hidden: bool, total_steps: u64, position: u64) -> indicatif::ProgressBar {
+    let bar = if hidden {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(total_steps)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} {per_sec} {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar.set_position(position);
+    bar
+}
+
+/// The run's outcome: the summary as JSON, or one line.
+fn print_summary(summary: &dancebot_gcdance::train::RunSummary, json: bool) -> anyhow::Result<()> {
     if json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        println!("{}", serde_json::to_string_pretty(summary)?);
     } else {
         let how = match summary.stop {
             StopReason::Finished => "finished",
@@ -243,8 +274,7 @@ pub fn run(args: TrainArgs, json: bool) -> anyhow::Result<ExitCode> {
             summary.last_checkpoint.display()
         );
     }
-    let _ = stop.load(Ordering::SeqCst);
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }
 
 /// Sets `stop` on the first Ctrl-C (the loop then checkpoints and returns); a second
