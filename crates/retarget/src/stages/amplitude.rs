@@ -20,25 +20,25 @@ pub(crate) struct Amplitude {
 
 pub(crate) fn reduce(setup: &Setup, clip: &Clip, raw: &[Vec<f64>]) -> Amplitude {
     let n = clip.n;
-    let b = setup.bounds();
+    let bounds = setup.bounds();
     let mut out = raw.to_vec();
     let mut upper_alpha: Vec<(String, Vec<f64>)> = Vec::new();
     let mut chains_upper: Vec<(String, Vec<usize>)> = vec![
         ("left arm".into(), setup.arms[0].dofs.clone()),
         ("right arm".into(), setup.arms[1].dofs.clone()),
     ];
-    if let Some((p, _)) = &setup.head {
-        chains_upper.push(("head".into(), p.dofs.clone()));
+    if let Some((head, _)) = &setup.head {
+        chains_upper.push(("head".into(), head.dofs.clone()));
     }
     let mut dip_log = DipLog::new(n, setup.robot.joints.len());
     for (name, dofs) in &chains_upper {
         let mut chain_alpha = vec![f64::INFINITY; n];
         for &d in dofs {
-            let a = attenuate_chain(
+            let dof_alpha = attenuate_chain(
                 raw,
                 &mut out,
                 &[d],
-                &b,
+                &bounds,
                 0.3 * clip.fps,
                 clip.frames(0.25).max(2),
                 HEADROOM,
@@ -46,7 +46,7 @@ pub(crate) fn reduce(setup: &Setup, clip: &Clip, raw: &[Vec<f64>]) -> Amplitude 
                 &mut dip_log,
             );
             for t in 0..n {
-                chain_alpha[t] = chain_alpha[t].min(a[t]);
+                chain_alpha[t] = chain_alpha[t].min(dof_alpha[t]);
             }
         }
         if dofs.is_empty() {

@@ -14,13 +14,13 @@ use crate::tracking::{dir_error, human_dirs, limb_dirs};
 pub(crate) fn breakdown(
     robot: &Robot,
     setup: &Setup,
-    h: &[HFrame],
+    human: &[HFrame],
     upper: [&Vec<Vec<f64>>; 5],
     whole: [&Vec<Vec<f64>>; 3],
     attenuated_by: AttenuationCauses,
     log: &DipLog,
 ) -> Breakdown {
-    let n = h.len().min(whole[2].len());
+    let n = human.len().min(whole[2].len());
     let is_leg = |d: usize| setup.is_leg_dof(d);
     let combine = |up: &Vec<Vec<f64>>, legs: &Vec<Vec<f64>>| -> Vec<Vec<f64>> {
         (0..n)
@@ -38,7 +38,7 @@ pub(crate) fn breakdown(
         ("safety net", whole[1].clone()),
         ("final", whole[2].clone()),
     ];
-    let hd: Vec<_> = (0..n).map(|t| human_dirs(&h[t])).collect();
+    let human_limb_dirs: Vec<_> = (0..n).map(|t| human_dirs(&human[t])).collect();
     let dirs: Vec<Vec<_>> = stages_q
         .iter()
         .map(|(_, q)| (0..n).map(|t| limb_dirs(robot, &q[t])).collect())
@@ -46,21 +46,24 @@ pub(crate) fn breakdown(
     let stages = stages_q
         .iter()
         .zip(&dirs)
-        .map(|((name, _), d)| {
-            let a = dir_error(d, &hd, 0..4);
-            let l = dir_error(d, &hd, 4..8);
+        .map(|((name, _), stage_dirs)| {
+            let arms = dir_error(stage_dirs, &human_limb_dirs, 0..4);
+            let legs = dir_error(stage_dirs, &human_limb_dirs, 4..8);
             StageError {
                 stage: name.to_string(),
-                arms_deg_mean: a.0,
-                arms_deg_max: a.1,
-                legs_deg_mean: l.0,
-                legs_deg_max: l.1,
+                arms_deg_mean: arms.0,
+                arms_deg_max: arms.1,
+                legs_deg_mean: legs.0,
+                legs_deg_max: legs.1,
             }
         })
         .collect();
-    let vs = dir_error(&dirs[4], &dirs[0], 0..8);
-    let rms = |a: &Vec<Vec<f64>>, b: &Vec<Vec<f64>>, d: usize| {
-        ((0..n).map(|t| (a[t][d] - b[t][d]).powi(2)).sum::<f64>() / n.max(1) as f64)
+    let vs_reachable = dir_error(&dirs[4], &dirs[0], 0..8);
+    let rms = |after: &Vec<Vec<f64>>, before: &Vec<Vec<f64>>, d: usize| {
+        ((0..n)
+            .map(|t| (after[t][d] - before[t][d]).powi(2))
+            .sum::<f64>()
+            / n.max(1) as f64)
             .sqrt()
             .to_degrees()
     };
@@ -68,8 +71,8 @@ pub(crate) fn breakdown(
         .joints
         .iter()
         .enumerate()
-        .map(|(d, j)| JointBreakdown {
-            joint: j.name.clone(),
+        .map(|(d, joint)| JointBreakdown {
+            joint: joint.name.clone(),
             collision_push_deg: rms(&stages_q[1].1, &stages_q[0].1, d),
             amplitude_reduction_deg: rms(&stages_q[2].1, &stages_q[1].1, d),
             safety_net_deg: rms(&stages_q[3].1, whole[0], d),
@@ -79,8 +82,8 @@ pub(crate) fn breakdown(
         .collect();
     Breakdown {
         stages,
-        vs_reachable_deg_mean: vs.0,
-        vs_reachable_deg_max: vs.1,
+        vs_reachable_deg_mean: vs_reachable.0,
+        vs_reachable_deg_max: vs_reachable.1,
         attenuated_by,
         // Filled in by the caller, which has the amplitude factors.
         upper_amplitude_mean: 1.0,

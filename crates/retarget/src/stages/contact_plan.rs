@@ -20,39 +20,47 @@ pub(crate) struct ContactPlan {
     pub pelvis_h: Vec<f64>,
 }
 
-fn unit2(a: f64) -> Vector2<f64> {
-    Vector2::new(a.cos(), a.sin())
+fn unit2(angle: f64) -> Vector2<f64> {
+    Vector2::new(angle.cos(), angle.sin())
 }
 
-pub(crate) fn plan(clip: &Clip, o: &RetargetOptions) -> ContactPlan {
-    let (h, fps) = (&clip.h, clip.fps);
+pub(crate) fn plan(clip: &Clip, opts: &RetargetOptions) -> ContactPlan {
+    let (human, fps) = (&clip.human, clip.fps);
     let knobs = PlanKnobs {
-        min_swing: clip.frames(o.min_swing_s).max(1),
-        min_stance: clip.frames(o.min_stance_s),
-        lead: clip.frames(o.weight_shift_s + o.dwell_s).max(1),
-        lag: clip.frames(o.weight_shift_s + o.dwell_s).max(1),
-        dwell: clip.frames(o.dwell_s),
+        min_swing: clip.frames(opts.min_swing_s).max(1),
+        min_stance: clip.frames(opts.min_stance_s),
+        lead: clip.frames(opts.weight_shift_s + opts.dwell_s).max(1),
+        lag: clip.frames(opts.weight_shift_s + opts.dwell_s).max(1),
+        dwell: clip.frames(opts.dwell_s),
     };
-    let mut swings: Vec<Swing> = plan::detect_swings(h, &knobs);
+    let mut swings: Vec<Swing> = plan::detect_swings(human, &knobs);
     let detected_steps = swings.len();
-    if !o.steps {
+    if !opts.steps {
         swings.clear();
     }
     let psi_h: Vec<f64> = {
-        let c: Vec<f64> = h
+        let cos_sum: Vec<f64> = human
             .iter()
-            .map(|f| (unit2(f.foot_yaw[0]) + unit2(f.foot_yaw[1])).x)
+            .map(|frame| (unit2(frame.foot_yaw[0]) + unit2(frame.foot_yaw[1])).x)
             .collect();
-        let s: Vec<f64> = h
+        let sin_sum: Vec<f64> = human
             .iter()
-            .map(|f| (unit2(f.foot_yaw[0]) + unit2(f.foot_yaw[1])).y)
+            .map(|frame| (unit2(frame.foot_yaw[0]) + unit2(frame.foot_yaw[1])).y)
             .collect();
-        let (c, s) = (plan::smooth(&c, 0.3 * fps), plan::smooth(&s, 0.3 * fps));
-        c.iter().zip(&s).map(|(c, s)| s.atan2(*c)).collect()
+        let (cos_sum, sin_sum) = (
+            plan::smooth(&cos_sum, 0.3 * fps),
+            plan::smooth(&sin_sum, 0.3 * fps),
+        );
+        cos_sum
+            .iter()
+            .zip(&sin_sum)
+            .map(|(cos, sin)| sin.atan2(*cos))
+            .collect()
     };
     let pelvis_h: Vec<f64> = plan::smooth(
-        &h.iter()
-            .map(|f| f.pelvis.z - clip.hm.ground_z)
+        &human
+            .iter()
+            .map(|frame| frame.pelvis.z - clip.measures.ground_z)
             .collect::<Vec<_>>(),
         0.05 * fps,
     );

@@ -75,16 +75,16 @@ struct Passes {
 pub(crate) fn solve(
     setup: &Setup,
     clip: &Clip,
-    o: &RetargetOptions,
-    cp: &ContactPlan,
+    opts: &RetargetOptions,
+    contacts: &ContactPlan,
     out: &[Vec<f64>],
 ) -> LowerBody {
     let n = clip.n;
     let win = clip.frames(0.3).max(2);
-    let mut swings = cp.swings.clone();
+    let mut swings = contacts.swings.clone();
     let mut req_lower = clip.ramp.clone();
     let mut alpha = smooth_alpha(&req_lower, win);
-    let mut st = Passes {
+    let mut state = Passes {
         legs_q: vec![setup.stance.q_nominal.clone(); n],
         bases: vec![Isometry3::identity(); n],
         leg_res: vec![ik::Residual::default(); n],
@@ -92,47 +92,63 @@ pub(crate) fn solve(
     };
     let mut plan_out = None;
     let mut first_reasons = LowerBodyLimits::default();
-    let mut legs_reach = st.legs_q.clone();
+    let mut legs_reach = state.legs_q.clone();
     let mut passes = 0;
     for iter in 0..24 {
-        let p = build_plan(setup, clip, cp, &swings, &alpha);
-        let targets = base_targets(setup, clip, o, cp, &p, &alpha, &st.offsets);
-        let mut r = solve_pass(setup, o, &p, &targets, out, &mut st);
+        let foot_plan = build_plan(setup, clip, contacts, &swings, &alpha);
+        let targets = base_targets(
+            setup,
+            clip,
+            opts,
+            contacts,
+            &foot_plan,
+            &alpha,
+            &state.offsets,
+        );
+        let mut result = solve_pass(setup, opts, &foot_plan, &targets, out, &mut state);
         // Dynamic balance: the COM's acceleration moves the zero-moment point; where it
         // leaves the (planned) support polygon the amplitude comes down there.
-        for (t, z) in zmp_margins(&r.coms, &targets.polys, clip.fps)
+        for (t, zmp) in zmp_margins(&result.coms, &targets.polys, clip.fps)
             .iter()
             .enumerate()
         {
-            if *z < o.zmp_margin_m {
-                r.bad[t] = true;
-                r.reasons.zmp += 1;
+            if *zmp < opts.zmp_margin_m {
+                result.bad[t] = true;
+                result.reasons.zmp += 1;
             }
         }
         // The COM sits `offset` from the base; follow its slow part next pass.
-        st.offsets = smooth_vec2(&r.actual, (0.06 * clip.fps).max(0.5));
-        check_leg_speeds(setup, &st.legs_q, &mut r);
-        plan_out = Some(p);
+        state.offsets = smooth_vec2(&result.actual, (0.06 * clip.fps).max(0.5));
+        check_leg_speeds(setup, &state.legs_q, &mut result);
+        plan_out = Some(foot_plan);
         if iter == 1 {
-            first_reasons = r.reasons;
-            legs_reach = st.legs_q.clone();
+            first_reasons = result.reasons;
+            legs_reach = state.legs_q.clone();
         }
         passes = iter + 1;
-        if !r.bad.iter().any(|&x| x) && iter >= 1 {
+        if !result.bad.iter().any(|&is_bad| is_bad) && iter >= 1 {
             break;
         }
         if iter == 0 {
             // The first pass only measures where the COM sits relative to the base.
             continue;
         }
-        reduce(&mut req_lower, &mut swings, &alpha, &r.bad, iter, cp, win);
+        reduce(
+            &mut req_lower,
+            &mut swings,
+            &alpha,
+            &result.bad,
+            iter,
+            contacts,
+            win,
+        );
         alpha = smooth_alpha(&req_lower, win);
     }
     LowerBody {
-        legs_q: st.legs_q,
-        bases: st.bases,
+        legs_q: state.legs_q,
+        bases: state.bases,
         plan: plan_out.expect("at least one pass ran"),
-        leg_res: st.leg_res,
+        leg_res: state.leg_res,
         first_reasons,
         legs_reach,
         passes,
@@ -144,27 +160,27 @@ pub(crate) fn solve(
 fn build_plan(
     setup: &Setup,
     clip: &Clip,
-    cp: &ContactPlan,
+    contacts: &ContactPlan,
     swings: &[Swing],
     alpha: &[f64],
 ) -> Plan {
-    let hm = &clip.hm;
+    let measures = &clip.measures;
     plan::build(
-        &clip.h,
+        &clip.human,
         swings,
         &StepKnobs {
             nominal: setup.stance.nominal_feet,
             leg_scale: clip.leg_scale,
             robot_leg: setup.robot.proportions.leg_length_m,
-            human_hip_width: hm.hip_width,
-            human_ankle_height: hm.ankle_height,
-            human_ground: hm.ground_z,
+            human_hip_width: measures.hip_width,
+            human_ankle_height: measures.ankle_height,
+            human_ground: measures.ground_z,
             has_yaw: setup.has_yaw,
             alpha,
             smooth_sigma_frames: (0.06 * clip.fps).max(1.0),
-            lead: cp.knobs.lead,
-            lag: cp.knobs.lag,
-            dwell: cp.knobs.dwell,
+            lead: contacts.knobs.lead,
+            lag: contacts.knobs.lag,
+            dwell: contacts.knobs.dwell,
         },
     )
 }
@@ -174,9 +190,9 @@ fn build_plan(
 fn base_targets(
     setup: &Setup,
     clip: &Clip,
-    o: &RetargetOptions,
-    cp: &ContactPlan,
-    p: &Plan,
+    opts: &RetargetOptions,
+    contacts: &ContactPlan,
+    foot_plan: &Plan,
     alpha: &[f64],
     offsets: &[Vector2<f64>],
 ) -> BaseTargets {
@@ -184,25 +200,26 @@ fn base_targets(
         rots,
         polys,
         targets,
-    } = com_targets(setup, clip, o, cp, p, alpha);
+    } = com_targets(setup, clip, opts, contacts, foot_plan, alpha);
     let n = clip.n;
     let leg_len = setup.robot.proportions.leg_length_m;
     let mut xys = Vec::with_capacity(n);
     let mut zs = Vec::with_capacity(n);
     for t in 0..n {
-        let a = alpha[t];
+        let alpha_t = alpha[t];
         let rot = rots[t];
-        let drop = (clip.hm.stand_pelvis_height - cp.pelvis_h[t]).max(0.0) * clip.leg_scale;
+        let drop =
+            (clip.measures.stand_pelvis_height - contacts.pelvis_h[t]).max(0.0) * clip.leg_scale;
         let mut z =
-            (setup.stance.z_nominal - a * drop).max(setup.stance.z_straight - 0.35 * leg_len);
+            (setup.stance.z_nominal - alpha_t * drop).max(setup.stance.z_straight - 0.35 * leg_len);
         let xy = targets[t].coords + offsets[t];
         // Keep both legs within reach: cap the base height over each foot's ankle.
         for s in 0..2 {
-            let foot = setup.foot_link_pose(s, &p.feet[t][s]);
+            let foot = setup.foot_link_pose(s, &foot_plan.feet[t][s]);
             let ankle = foot * setup.ankle_in_foot[s];
             let hip = rot * setup.hip0[s];
-            let d = Vector2::new(xy.x + hip.x - ankle.x, xy.y + hip.y - ankle.y).norm();
-            z = z.min(ankle.z - hip.z + (setup.reach[s].powi(2) - d * d).max(0.0).sqrt());
+            let dist = Vector2::new(xy.x + hip.x - ankle.x, xy.y + hip.y - ankle.y).norm();
+            z = z.min(ankle.z - hip.z + (setup.reach[s].powi(2) - dist * dist).max(0.0).sqrt());
         }
         xys.push(xy);
         zs.push(z);
@@ -225,12 +242,12 @@ fn base_targets(
 fn com_targets(
     setup: &Setup,
     clip: &Clip,
-    o: &RetargetOptions,
-    cp: &ContactPlan,
-    p: &Plan,
+    opts: &RetargetOptions,
+    contacts: &ContactPlan,
+    foot_plan: &Plan,
     alpha: &[f64],
 ) -> ComTargets {
-    let (h, n, fps) = (&clip.h, clip.n, clip.fps);
+    let (human, n, fps) = (&clip.human, clip.n, clip.fps);
     let mut rots = Vec::with_capacity(n);
     let mut polys = Vec::with_capacity(n);
     let mut targets = Vec::with_capacity(n);
@@ -240,46 +257,53 @@ fn com_targets(
     let mut sway_x = Vec::with_capacity(n);
     let mut sway_y = Vec::with_capacity(n);
     for t in 0..n {
-        let sway_h = Rotation2::new(-cp.psi_h[t]) * (h[t].pelvis.xy() - p.human_support[t]);
-        let mut sway = Rotation2::new(p.heading[t]) * sway_h * clip.leg_scale;
+        let sway_h = Rotation2::new(-contacts.psi_h[t])
+            * (human[t].pelvis.xy() - foot_plan.human_support[t]);
+        let mut sway = Rotation2::new(foot_plan.heading[t]) * sway_h * clip.leg_scale;
         let cap = 0.5 * setup.robot.proportions.leg_length_m;
         if sway.norm() > cap {
             sway *= cap / sway.norm();
         }
-        let sway = sway * (o.sway_gain * alpha[t] * p.sway_weight[t]);
+        let sway = sway * (opts.sway_gain * alpha[t] * foot_plan.sway_weight[t]);
         sway_x.push(sway.x);
         sway_y.push(sway.y);
     }
-    let sigma = (o.sway_smoothing_s * fps).max(0.5);
+    let sigma = (opts.sway_smoothing_s * fps).max(0.5);
     let (sway_x, sway_y) = (plan::smooth(&sway_x, sigma), plan::smooth(&sway_y, sigma));
     for t in 0..n {
-        let a = alpha[t];
-        let rot = base_rotation(&h[t].torso, cp.psi_h[t], p.heading[t], a, setup.has_yaw);
-        let poly = support_polygon(setup, &p.feet[t], p.stance[t]);
+        let alpha_t = alpha[t];
+        let rot = base_rotation(
+            &human[t].torso,
+            contacts.psi_h[t],
+            foot_plan.heading[t],
+            alpha_t,
+            setup.has_yaw,
+        );
+        let poly = support_polygon(setup, &foot_plan.feet[t], foot_plan.stance[t]);
         let sway = Vector2::new(sway_x[t], sway_y[t]);
         // The target keeps well inside the feet (`sway_margin_m`), the hard COM margin
         // is what the check enforces.
-        let margin = o.sway_margin_m.max(o.com_margin_m + 0.003);
-        let com_target = project_inside(&poly, &(p.support[t] + sway), margin);
+        let margin = opts.sway_margin_m.max(opts.com_margin_m + 0.003);
+        let com_target = project_inside(&poly, &(foot_plan.support[t] + sway), margin);
         rots.push(rot);
         polys.push(poly);
         targets.push(com_target);
     }
     // Projection leaves kinks where the target slides along the margin: smooth them out
     // (a short window), then put the target back inside the hard margin.
-    let tx = plan::smooth(
-        &targets.iter().map(|p| p.x).collect::<Vec<_>>(),
+    let target_x = plan::smooth(
+        &targets.iter().map(|target| target.x).collect::<Vec<_>>(),
         sigma / 2.0,
     );
-    let ty = plan::smooth(
-        &targets.iter().map(|p| p.y).collect::<Vec<_>>(),
+    let target_y = plan::smooth(
+        &targets.iter().map(|target| target.y).collect::<Vec<_>>(),
         sigma / 2.0,
     );
     for t in 0..n {
         targets[t] = project_inside(
             &polys[t],
-            &Point2::new(tx[t], ty[t]),
-            o.com_margin_m + 0.003,
+            &Point2::new(target_x[t], target_y[t]),
+            opts.com_margin_m + 0.003,
         );
     }
     ComTargets {
@@ -293,29 +317,29 @@ fn com_targets(
 /// out of reach, off balance or in leg collision.
 fn solve_pass(
     setup: &Setup,
-    o: &RetargetOptions,
-    p: &Plan,
+    opts: &RetargetOptions,
+    foot_plan: &Plan,
     targets: &BaseTargets,
     out: &[Vec<f64>],
-    st: &mut Passes,
+    state: &mut Passes,
 ) -> PassResult {
     let robot = setup.robot;
     let n = out.len();
-    let nj = robot.joints.len();
+    let joint_count = robot.joints.len();
     let mut q = out[0].clone();
-    for (i, v) in setup.stance.q_nominal.iter().enumerate() {
+    for (i, nominal) in setup.stance.q_nominal.iter().enumerate() {
         if setup.is_leg_dof(i) {
-            q[i] = *v;
+            q[i] = *nominal;
         }
     }
-    let mut r = PassResult {
+    let mut result = PassResult {
         bad: vec![false; n],
         reasons: LowerBodyLimits::default(),
         actual: vec![Vector2::zeros(); n],
         coms: Vec::with_capacity(n),
     };
     for t in 0..n {
-        for i in 0..nj {
+        for i in 0..joint_count {
             if !setup.is_leg_dof(i) {
                 q[i] = out[t][i];
             }
@@ -329,51 +353,53 @@ fn solve_pass(
             res[s] = setup.solve_leg(
                 s,
                 &base,
-                &p.feet[t][s],
+                &foot_plan.feet[t][s],
                 &mut q,
                 if t == 0 { 80 } else { 20 },
             );
         }
         let poses = robot.model.fk(&base, &q);
         let com = robot.model.com(&poses);
-        r.actual[t] = base.translation.vector.xy() - com.xy().coords;
-        r.coms.push(com);
+        result.actual[t] = base.translation.vector.xy() - com.xy().coords;
+        result.coms.push(com);
         let margin = signed_distance(&targets.polys[t], &com.xy());
-        st.leg_res[t] = ik::Residual {
+        state.leg_res[t] = ik::Residual {
             pos_m: res[0].pos_m.max(res[1].pos_m),
             rot_rad: res[0].rot_rad.max(res[1].rot_rad),
         };
-        if st.leg_res[t].pos_m > 1e-3 || st.leg_res[t].rot_rad > 0.02 {
-            r.bad[t] = true;
-            r.reasons.reach += 1;
+        if state.leg_res[t].pos_m > 1e-3 || state.leg_res[t].rot_rad > 0.02 {
+            result.bad[t] = true;
+            result.reasons.reach += 1;
         }
-        if margin < o.com_margin_m - 5e-4 {
-            r.bad[t] = true;
-            r.reasons.balance += 1;
+        if margin < opts.com_margin_m - 5e-4 {
+            result.bad[t] = true;
+            result.reasons.balance += 1;
         }
-        let collisions = leg_collisions(setup, &poses, o.min_link_distance_m);
+        let collisions = leg_collisions(setup, &poses, opts.min_link_distance_m);
         if collisions > 0 {
-            r.bad[t] = true;
-            r.reasons.leg_collision += collisions;
+            result.bad[t] = true;
+            result.reasons.leg_collision += collisions;
         }
-        st.legs_q[t].copy_from_slice(&q);
-        st.bases[t] = base;
+        state.legs_q[t].copy_from_slice(&q);
+        state.bases[t] = base;
     }
-    r
+    result
 }
 
 /// Capsule pairs closer than `min_distance` of a leg against the other leg or the
 /// torso/head (arms move out of the way later, so arm pairs are theirs to fix).
 fn leg_collisions(setup: &Setup, poses: &[Isometry3<f64>], min_distance: f64) -> usize {
-    let Some(c) = &setup.collider else { return 0 };
-    let at = c.at(poses);
-    let arm = |l: usize| setup.arm_links[0][l] || setup.arm_links[1][l];
+    let Some(collider) = &setup.collider else {
+        return 0;
+    };
+    let at = collider.at(poses);
+    let arm = |link: usize| setup.arm_links[0][link] || setup.arm_links[1][link];
     let mut count = 0;
-    for &(i, j) in &c.pairs {
-        let (li, lj) = (c.caps[i].link, c.caps[j].link);
-        if (setup.leg_links[li] || setup.leg_links[lj])
-            && !arm(li)
-            && !arm(lj)
+    for &(i, j) in &collider.pairs {
+        let (link_i, link_j) = (collider.caps[i].link, collider.caps[j].link);
+        if (setup.leg_links[link_i] || setup.leg_links[link_j])
+            && !arm(link_i)
+            && !arm(link_j)
             && at.distance_below(i, j, min_distance).is_some()
         {
             count += 1;
@@ -384,8 +410,8 @@ fn leg_collisions(setup: &Setup, poses: &[Isometry3<f64>], min_distance: f64) ->
 
 /// Marks frames (and the frame before) where a leg joint's speed or acceleration is over
 /// the headroom.
-fn check_leg_speeds(setup: &Setup, legs_q: &[Vec<f64>], r: &mut PassResult) {
-    let b = setup.bounds();
+fn check_leg_speeds(setup: &Setup, legs_q: &[Vec<f64>], result: &mut PassResult) {
+    let bounds = setup.bounds();
     let leg_dofs: Vec<usize> = setup.legs()[0]
         .dofs
         .iter()
@@ -393,10 +419,10 @@ fn check_leg_speeds(setup: &Setup, legs_q: &[Vec<f64>], r: &mut PassResult) {
         .copied()
         .collect();
     for t in 0..legs_q.len() {
-        if ratio_at(legs_q, &leg_dofs, &b, t) > HEADROOM {
-            r.bad[t] = true;
-            r.bad[t.saturating_sub(1)] = true;
-            r.reasons.speed_accel += 1;
+        if ratio_at(legs_q, &leg_dofs, &bounds, t) > HEADROOM {
+            result.bad[t] = true;
+            result.bad[t.saturating_sub(1)] = true;
+            result.reasons.speed_accel += 1;
         }
     }
 }
@@ -410,16 +436,16 @@ fn reduce(
     alpha: &[f64],
     bad: &[bool],
     iter: usize,
-    cp: &ContactPlan,
+    contacts: &ContactPlan,
     win: usize,
 ) {
-    let knobs = &cp.knobs;
+    let knobs = &contacts.knobs;
     let mut cancel = Vec::new();
     for t in (0..bad.len()).filter(|&t| bad[t]) {
         if alpha[t] < 0.05 {
             if let Some(k) = swings
                 .iter()
-                .position(|s| t + knobs.lead >= s.start && t <= s.end + knobs.lag)
+                .position(|swing| t + knobs.lead >= swing.start && t <= swing.end + knobs.lag)
             {
                 cancel.push(k);
             }
@@ -429,8 +455,8 @@ fn reduce(
         if late {
             let reach = knobs.lead + win;
             let mut hit = false;
-            for (k, s) in swings.iter().enumerate() {
-                if t + reach >= s.start && t <= s.end + reach {
+            for (k, swing) in swings.iter().enumerate() {
+                if t + reach >= swing.start && t <= swing.end + reach {
                     cancel.push(k);
                     hit = true;
                 }
@@ -438,7 +464,7 @@ fn reduce(
             // Far from any step, the stance itself (where the last step put the foot)
             // is the problem: undo that step.
             if !hit {
-                if let Some(k) = swings.iter().rposition(|s| s.end < t) {
+                if let Some(k) = swings.iter().rposition(|swing| swing.end < t) {
                     cancel.push(k);
                 }
             }
@@ -465,16 +491,18 @@ fn support_polygon(setup: &Setup, feet: &[FootPose; 2], stance: [bool; 2]) -> Ve
             continue;
         }
         let sole = &setup.robot.chains.feet[s];
-        let r = Rotation2::new(feet[s].yaw);
-        for (a, b) in [(1.0, 1.0), (1.0, -1.0), (-1.0, -1.0), (-1.0, 1.0)] {
-            pts.push(feet[s].xy + r * Vector2::new(a * sole.half_length, b * sole.half_width));
+        let rot = Rotation2::new(feet[s].yaw);
+        for (along, across) in [(1.0, 1.0), (1.0, -1.0), (-1.0, -1.0), (-1.0, 1.0)] {
+            pts.push(
+                feet[s].xy + rot * Vector2::new(along * sole.half_length, across * sole.half_width),
+            );
         }
     }
     convex_hull(&pts)
 }
 
-fn rz(a: f64) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), a)
+fn rz(angle: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), angle)
 }
 
 /// Robot base orientation: the human torso relative to the human's feet heading, scaled
@@ -487,28 +515,28 @@ fn base_rotation(
     has_yaw: bool,
 ) -> UnitQuaternion<f64> {
     let rel = rz(-psi_h) * torso;
-    let z = rel * Vector3::z();
-    let tilt = UnitQuaternion::rotation_between(&Vector3::z(), &z).unwrap_or_default();
+    let up = rel * Vector3::z();
+    let tilt = UnitQuaternion::rotation_between(&Vector3::z(), &up).unwrap_or_default();
     let yaw_part = tilt.inverse() * rel;
     let yaw = yaw_part.scaled_axis().z;
-    let mut sa = tilt.scaled_axis() * alpha;
-    let ang = sa.norm();
+    let mut tilt_axis = tilt.scaled_axis() * alpha;
+    let ang = tilt_axis.norm();
     if ang > 0.2 {
-        sa *= 0.2 / ang;
+        tilt_axis *= 0.2 / ang;
     }
     let yaw = if has_yaw {
         (yaw * alpha).clamp(-0.4, 0.4)
     } else {
         0.0
     };
-    rz(psi_r) * UnitQuaternion::from_scaled_axis(sa) * rz(yaw)
+    rz(psi_r) * UnitQuaternion::from_scaled_axis(tilt_axis) * rz(yaw)
 }
 
-fn smooth_vec2(v: &[Vector2<f64>], sigma: f64) -> Vec<Vector2<f64>> {
-    let x = plan::smooth(&v.iter().map(|p| p.x).collect::<Vec<_>>(), sigma);
-    let y = plan::smooth(&v.iter().map(|p| p.y).collect::<Vec<_>>(), sigma);
-    x.into_iter()
-        .zip(y)
-        .map(|(a, b)| Vector2::new(a, b))
+fn smooth_vec2(vecs: &[Vector2<f64>], sigma: f64) -> Vec<Vector2<f64>> {
+    let xs = plan::smooth(&vecs.iter().map(|vec| vec.x).collect::<Vec<_>>(), sigma);
+    let ys = plan::smooth(&vecs.iter().map(|vec| vec.y).collect::<Vec<_>>(), sigma);
+    xs.into_iter()
+        .zip(ys)
+        .map(|(x, y)| Vector2::new(x, y))
         .collect()
 }

@@ -37,8 +37,8 @@ pub(crate) const NOTABLE: f64 = 0.02;
 /// The human clip at the robot's frame rate, and what every stage derives from it.
 pub(crate) struct Clip {
     /// Human features per output frame (resampled, low-passed).
-    pub h: Vec<HFrame>,
-    pub hm: HMeasures,
+    pub human: Vec<HFrame>,
+    pub measures: HMeasures,
     /// Output frames and frame rate.
     pub n: usize,
     pub fps: f64,
@@ -50,23 +50,23 @@ pub(crate) struct Clip {
 }
 
 impl Clip {
-    pub fn new(h: Vec<HFrame>, hm: HMeasures, fps: f64, robot_leg_m: f64) -> Clip {
-        let n = h.len();
-        let leg_scale = robot_leg_m / hm.leg_length;
+    pub fn new(human: Vec<HFrame>, measures: HMeasures, fps: f64, robot_leg_m: f64) -> Clip {
+        let n = human.len();
+        let leg_scale = robot_leg_m / measures.leg_length;
         let fade = ((0.5 * fps).round() as usize).max(1);
         let ramp: Vec<f64> = (0..n)
             .map(|t| {
-                let e = t.min(n - 1 - t) as f64 / fade as f64;
-                if e >= 1.0 {
+                let edge = t.min(n - 1 - t) as f64 / fade as f64;
+                if edge >= 1.0 {
                     1.0
                 } else {
-                    0.5 - 0.5 * (std::f64::consts::PI * e).cos()
+                    0.5 - 0.5 * (std::f64::consts::PI * edge).cos()
                 }
             })
             .collect();
         Clip {
-            h,
-            hm,
+            human,
+            measures,
             n,
             fps,
             leg_scale,
@@ -75,7 +75,7 @@ impl Clip {
     }
 
     /// A duration in whole output frames.
-    pub fn frames(&self, s: f64) -> usize {
-        (s * self.fps).round() as usize
+    pub fn frames(&self, secs: f64) -> usize {
+        (secs * self.fps).round() as usize
     }
 }

@@ -42,7 +42,7 @@ pub(crate) fn finish(
     let mut trajectory = trajectory(robot, clip, o, st.lower, st.pushed.qs, &att.spans);
     let figures = check(&trajectory, robot, o);
     trajectory.com_margin_m = figures.com_margin_per_frame.clone();
-    let tracking = tracking_error(&trajectory, robot, &clip.h);
+    let tracking = tracking_error(&trajectory, robot, &clip.human);
     let (sum, cnt) = (0..n)
         .filter(|&t| clip.ramp[t] >= 1.0)
         .flat_map(|t| st.amplitude.upper_alpha.iter().map(move |(_, a)| a[t]))
@@ -52,7 +52,7 @@ pub(crate) fn finish(
         ..breakdown(
             robot,
             setup,
-            &clip.h,
+            &clip.human,
             [
                 &st.upper.reach_q,
                 &st.upper.raw,
@@ -69,7 +69,7 @@ pub(crate) fn finish(
             &st.amplitude.dip_log,
         )
     };
-    let pfc_human = pfc_human(&clip.h, fps);
+    let pfc_human = pfc_human(&clip.human, fps);
     let pfc_robot = pfc_robot(&trajectory, robot, clip.leg_scale);
     let report = RetargetReport {
         robot: robot.name.clone(),

@@ -27,8 +27,8 @@ pub(crate) fn solve(setup: &Setup, clip: &Clip) -> UpperBody {
     // warm start stays on whatever branch the past left it on; the backward pass comes
     // from the other side).
     let passes: [Pass; 2] = [
-        arm_pass(setup, &clip.h, false),
-        arm_pass(setup, &clip.h, true),
+        arm_pass(setup, &clip.human, false),
+        arm_pass(setup, &clip.human, true),
     ];
     let mut reach_q = vec![setup.stance.q_nominal.clone(); n];
     for s in 0..2 {
@@ -40,7 +40,7 @@ pub(crate) fn solve(setup: &Setup, clip: &Clip) -> UpperBody {
         }
     }
     let mut raw = vec![setup.stance.q_nominal.clone(); n];
-    head_and_push(setup, &clip.h, &mut reach_q, &mut raw);
+    head_and_push(setup, &clip.human, &mut reach_q, &mut raw);
     UpperBody { reach_q, raw }
 }
 
