@@ -25,12 +25,12 @@ pub(crate) struct Pushed {
 
 /// Push rounds over the assembled (and netted) trajectory; keeps the round with the
 /// fewest frames too close.
-pub(crate) fn push_rounds(setup: &Setup, clip: &Clip, a: &Assembled) -> Pushed {
-    let b = setup.bounds();
-    let mut qs = a.netted.clone();
+pub(crate) fn push_rounds(setup: &Setup, clip: &Clip, assembled: &Assembled) -> Pushed {
+    let bounds = setup.bounds();
+    let mut qs = assembled.netted.clone();
     // The best result so far (fewest frames too close), kept in case a later round only
     // makes it worse.
-    let mut best = (close_frames(setup, &qs), qs.clone(), a.net_frames);
+    let mut best = (close_frames(setup, &qs), qs.clone(), assembled.net_frames);
     for round in 0..16 {
         if best.0 == 0 {
             break;
@@ -45,7 +45,7 @@ pub(crate) fn push_rounds(setup: &Setup, clip: &Clip, a: &Assembled) -> Pushed {
             );
         }
         let moved = spread_pushes(setup, clip, &mut qs, &pushed);
-        let net_frames = safety_net(&mut qs, &b);
+        let net_frames = safety_net(&mut qs, &bounds);
         let close = close_frames(setup, &qs);
         if close < best.0 {
             best = (close, qs.clone(), net_frames);
@@ -72,7 +72,7 @@ fn spread_pushes(setup: &Setup, clip: &Clip, qs: &mut [Vec<f64>], pushed: &[Vec<
     let mut moved = false;
     for &d in &arm_dofs {
         let delta: Vec<f64> = (0..n).map(|t| pushed[t][d] - qs[t][d]).collect();
-        if delta.iter().all(|v| v.abs() < 1e-6) {
+        if delta.iter().all(|change| change.abs() < 1e-6) {
             continue;
         }
         moved = true;
@@ -81,7 +81,13 @@ fn spread_pushes(setup: &Setup, clip: &Clip, qs: &mut [Vec<f64>], pushed: &[Vec<
                 delta[t.saturating_sub(spread)..(t + spread + 1).min(n)]
                     .iter()
                     .cloned()
-                    .fold(0.0, |a: f64, v| if v.abs() > a.abs() { v } else { a })
+                    .fold(0.0, |largest: f64, change| {
+                        if change.abs() > largest.abs() {
+                            change
+                        } else {
+                            largest
+                        }
+                    })
             })
             .collect();
         let smooth = plan::smooth(&widest, spread as f64 / 2.0);
@@ -95,71 +101,78 @@ fn spread_pushes(setup: &Setup, clip: &Clip, qs: &mut [Vec<f64>], pushed: &[Vec<
 /// Moves arm joints so every arm capsule keeps the minimum distance from the rest of the
 /// body (a few small IK steps on the closest point).
 pub(crate) fn push_arms_clear(setup: &Setup, base: &Isometry3<f64>, q: &mut [f64], extra_m: f64) {
-    let Some(col) = &setup.collider else { return };
-    let m = &setup.robot.model;
-    let lim = Limits {
+    let Some(collider) = &setup.collider else {
+        return;
+    };
+    let model = &setup.robot.model;
+    let limits = Limits {
         lo: &setup.stance.lo,
         hi: &setup.stance.hi,
         active_set: true,
     };
     let want = setup.min_distance + extra_m;
     for _ in 0..12 {
-        let poses = m.fk(base, q);
-        let at = col.at(&poses);
+        let poses = model.fk(base, q);
+        let at = collider.at(&poses);
         let mut worst: Option<(f64, usize, usize, usize)> = None;
-        for &(i, j) in &col.pairs {
-            let (li, lj) = (col.caps[i].link, col.caps[j].link);
+        for &(i, j) in &collider.pairs {
+            let (link_i, link_j) = (collider.caps[i].link, collider.caps[j].link);
             for s in 0..2 {
-                let (arm_cap, other) = if setup.arm_links[s][li] && !setup.arm_links[s][lj] {
+                let (arm_cap, other) = if setup.arm_links[s][link_i] && !setup.arm_links[s][link_j]
+                {
                     (i, j)
-                } else if setup.arm_links[s][lj] && !setup.arm_links[s][li] {
+                } else if setup.arm_links[s][link_j] && !setup.arm_links[s][link_i] {
                     (j, i)
                 } else {
                     continue;
                 };
-                let below = worst.map_or(want, |w| w.0);
-                if let Some(d) = at.distance_below(arm_cap, other, below) {
-                    worst = Some((d, s, arm_cap, other));
+                let below = worst.map_or(want, |found| found.0);
+                if let Some(dist) = at.distance_below(arm_cap, other, below) {
+                    worst = Some((dist, s, arm_cap, other));
                 }
             }
         }
-        let Some((d, s, ac, oc)) = worst else { return };
-        let (_, pa, po) = collide::distance(&col.caps[ac], &col.caps[oc], &poses);
-        let mut nrm = pa - po;
-        if nrm.norm() < 1e-9 {
-            nrm = Vector3::y() * if s == 0 { 1.0 } else { -1.0 };
-        }
-        let nrm = nrm.normalize();
-        let link = col.caps[ac].link;
-        let Some(at) = setup.arms[s].index_of_link(m, link) else {
+        let Some((dist, s, arm_cap, other_cap)) = worst else {
             return;
         };
-        let target_w = pa + nrm * (want - d + 0.002);
+        let (_, on_arm, on_other) =
+            collide::distance(&collider.caps[arm_cap], &collider.caps[other_cap], &poses);
+        let mut normal = on_arm - on_other;
+        if normal.norm() < 1e-9 {
+            normal = Vector3::y() * if s == 0 { 1.0 } else { -1.0 };
+        }
+        let normal = normal.normalize();
+        let link = collider.caps[arm_cap].link;
+        let Some(at) = setup.arms[s].index_of_link(model, link) else {
+            return;
+        };
+        let target_w = on_arm + normal * (want - dist + 0.002);
         let link_pose = poses[link];
-        let offset = link_pose.inverse() * pa;
+        let offset = link_pose.inverse() * on_arm;
         let target = base.inverse() * target_w;
         let goal = Goal::Point {
             at,
             offset: offset.coords,
             pos: target,
         };
-        ik::solve(m, &setup.arms[s], &goal, q, &lim, 4);
+        ik::solve(model, &setup.arms[s], &goal, q, &limits, 4);
     }
 }
 
 /// How many frames have an arm capsule closer to the body than the minimum distance.
 fn close_frames(setup: &Setup, qs: &[Vec<f64>]) -> usize {
-    let Some(col) = &setup.collider else {
+    let Some(collider) = &setup.collider else {
         return 0;
     };
     qs.iter()
         .filter(|q| {
             let poses = setup.robot.model.fk(&Isometry3::identity(), q);
-            let at = col.at(&poses);
-            col.pairs.iter().any(|&(i, j)| {
-                let (li, lj) = (col.caps[i].link, col.caps[j].link);
-                let arm = |l: usize| setup.arm_links[0][l] || setup.arm_links[1][l];
-                (arm(li) || arm(lj)) && at.distance_below(i, j, setup.min_distance).is_some()
+            let at = collider.at(&poses);
+            collider.pairs.iter().any(|&(i, j)| {
+                let (link_i, link_j) = (collider.caps[i].link, collider.caps[j].link);
+                let arm = |link: usize| setup.arm_links[0][link] || setup.arm_links[1][link];
+                (arm(link_i) || arm(link_j))
+                    && at.distance_below(i, j, setup.min_distance).is_some()
             })
         })
         .count()
@@ -170,24 +183,24 @@ fn close_frames(setup: &Setup, qs: &[Vec<f64>]) -> usize {
 /// afterwards, but nothing else moves a head that nods into the body (the Perfume clip
 /// did on op3). Bisection on the fraction kept; the nominal head is clear.
 pub(crate) fn keep_head_clear(setup: &Setup, q: &mut [f64]) {
-    let (Some(col), Some((path, _))) = (&setup.collider, &setup.head) else {
+    let (Some(collider), Some((path, _))) = (&setup.collider, &setup.head) else {
         return;
     };
-    let m = &setup.robot.model;
-    let mut head_link = vec![false; m.links.len()];
+    let model = &setup.robot.model;
+    let mut head_link = vec![false; model.links.len()];
     for &j in &path.joints {
-        head_link[m.joints[j].child_link] = true;
+        head_link[model.joints[j].child_link] = true;
     }
-    let arm = |l: usize| setup.arm_links[0][l] || setup.arm_links[1][l];
+    let arm = |link: usize| setup.arm_links[0][link] || setup.arm_links[1][link];
     let want = setup.min_distance + 0.001;
     let clear = |q: &[f64]| {
-        let poses = m.fk(&Isometry3::identity(), q);
-        let at = col.at(&poses);
-        !col.pairs.iter().any(|&(i, j)| {
-            let (li, lj) = (col.caps[i].link, col.caps[j].link);
-            head_link[li] != head_link[lj]
-                && !arm(li)
-                && !arm(lj)
+        let poses = model.fk(&Isometry3::identity(), q);
+        let at = collider.at(&poses);
+        !collider.pairs.iter().any(|&(i, j)| {
+            let (link_i, link_j) = (collider.caps[i].link, collider.caps[j].link);
+            head_link[link_i] != head_link[link_j]
+                && !arm(link_i)
+                && !arm(link_j)
                 && at.distance_below(i, j, want).is_some()
         })
     };

@@ -33,47 +33,62 @@ pub(crate) struct StageOutputs<'a> {
 pub(crate) fn finish(
     setup: &Setup,
     clip: &Clip,
-    o: &RetargetOptions,
-    st: StageOutputs,
+    opts: &RetargetOptions,
+    outputs: StageOutputs,
 ) -> (Trajectory, RetargetReport) {
     let robot = setup.robot;
     let (n, fps) = (clip.n, clip.fps);
-    let att = attenuation(clip, st.amplitude, &st.lower.alpha);
-    let mut trajectory = trajectory(robot, clip, o, st.lower, st.pushed.qs, &att.spans);
-    let figures = check(&trajectory, robot, o);
+    let att = attenuation(clip, outputs.amplitude, &outputs.lower.alpha);
+    let mut trajectory = trajectory(
+        robot,
+        clip,
+        opts,
+        outputs.lower,
+        outputs.pushed.qs,
+        &att.spans,
+    );
+    let figures = check(&trajectory, robot, opts);
     trajectory.com_margin_m = figures.com_margin_per_frame.clone();
     let tracking = tracking_error(&trajectory, robot, &clip.human);
-    let (sum, cnt) = (0..n)
+    let (sum, count) = (0..n)
         .filter(|&t| clip.ramp[t] >= 1.0)
-        .flat_map(|t| st.amplitude.upper_alpha.iter().map(move |(_, a)| a[t]))
-        .fold((0.0, 0usize), |(s, c), a| (s + a, c + 1));
+        .flat_map(|t| {
+            outputs
+                .amplitude
+                .upper_alpha
+                .iter()
+                .map(move |(_, alpha)| alpha[t])
+        })
+        .fold((0.0, 0usize), |(total, frames), alpha| {
+            (total + alpha, frames + 1)
+        });
     let breakdown = crate::report::Breakdown {
-        upper_amplitude_mean: if cnt > 0 { sum / cnt as f64 } else { 1.0 },
+        upper_amplitude_mean: if count > 0 { sum / count as f64 } else { 1.0 },
         ..breakdown(
             robot,
             setup,
             &clip.human,
             [
-                &st.upper.reach_q,
-                &st.upper.raw,
-                &st.amplitude.out,
-                &st.lower.legs_reach,
-                &st.lower.legs_q,
+                &outputs.upper.reach_q,
+                &outputs.upper.raw,
+                &outputs.amplitude.out,
+                &outputs.lower.legs_reach,
+                &outputs.lower.legs_q,
             ],
             [
-                &st.assembled.assembled,
-                &st.assembled.netted,
+                &outputs.assembled.assembled,
+                &outputs.assembled.netted,
                 &trajectory.angles,
             ],
             att.causes,
-            &st.amplitude.dip_log,
+            &outputs.amplitude.dip_log,
         )
     };
     let pfc_human = pfc_human(&clip.human, fps);
     let pfc_robot = pfc_robot(&trajectory, robot, clip.leg_scale);
     let report = RetargetReport {
         robot: robot.name.clone(),
-        source: o.source.clone(),
+        source: opts.source.clone(),
         frames: n,
         fps,
         duration_s: n as f64 / fps,
@@ -82,16 +97,16 @@ pub(crate) fn finish(
         tracking_error_deg_max: tracking.1,
         attenuated_frames: att.frames,
         attenuated_spans: att.spans,
-        steps_detected: st.contacts.detected_steps,
-        steps_kept: st.lower.swings.len(),
-        safety_net_frames: st.pushed.net_frames,
-        leg_ik_error_mm_max: (st.lower.leg_res.iter())
-            .map(|r| r.pos_m * 1000.0)
+        steps_detected: outputs.contacts.detected_steps,
+        steps_kept: outputs.lower.swings.len(),
+        safety_net_frames: outputs.pushed.net_frames,
+        leg_ik_error_mm_max: (outputs.lower.leg_res.iter())
+            .map(|residual| residual.pos_m * 1000.0)
             .fold(0.0, f64::max),
         pfc_human,
         pfc_robot,
-        lower_body_limits: st.lower.first_reasons,
-        lower_body_passes: st.lower.passes,
+        lower_body_limits: outputs.lower.first_reasons,
+        lower_body_passes: outputs.lower.passes,
         breakdown,
     };
     (trajectory, report)
@@ -110,21 +125,25 @@ fn attenuation(clip: &Clip, amp: &Amplitude, alpha: &[f64]) -> Attenuation {
     let upper_alpha = &amp.upper_alpha;
     let dip_log = &amp.dip_log;
     let mut spans = Vec::new();
-    for (name, a) in upper_alpha
+    for (name, chain_alpha) in upper_alpha
         .iter()
         .chain(std::iter::once(&("lower body".to_string(), alpha.to_vec())))
     {
-        spans.extend(spans_of(name, a, ramp, clip.fps));
+        spans.extend(spans_of(name, chain_alpha, ramp, clip.fps));
     }
     // Reduction of the fast component by at least 2 % counts; less is noise.
     let reduced_by = |t: usize| {
         upper_alpha
             .iter()
-            .map(|(_, a)| ramp[t] - a[t])
+            .map(|(_, chain_alpha)| ramp[t] - chain_alpha[t])
             .fold(ramp[t] - alpha[t], f64::max)
     };
     let frames = (0..n).filter(|&t| reduced_by(t) >= NOTABLE).count();
-    let upper_reduced = |t: usize| upper_alpha.iter().any(|(_, a)| ramp[t] - a[t] >= NOTABLE);
+    let upper_reduced = |t: usize| {
+        upper_alpha
+            .iter()
+            .any(|(_, chain_alpha)| ramp[t] - chain_alpha[t] >= NOTABLE)
+    };
     let causes = AttenuationCauses {
         speed: (0..n)
             .filter(|&t| upper_reduced(t) && dip_log.speed[t])
@@ -148,22 +167,22 @@ fn attenuation(clip: &Clip, amp: &Amplitude, alpha: &[f64]) -> Attenuation {
 }
 
 /// Spans where the amplitude is below the start/end fade (the fade itself is not counted).
-fn spans_of(part: &str, a: &[f64], ramp: &[f64], fps: f64) -> Vec<AttenuatedSpan> {
+fn spans_of(part: &str, alpha: &[f64], ramp: &[f64], fps: f64) -> Vec<AttenuatedSpan> {
     let mut out = Vec::new();
     let mut t = 0;
-    while t < a.len() {
-        if ramp[t] - a[t] >= NOTABLE {
-            let s = t;
+    while t < alpha.len() {
+        if ramp[t] - alpha[t] >= NOTABLE {
+            let first = t;
             let mut lowest: f64 = 1.0;
-            while t < a.len() && ramp[t] - a[t] >= NOTABLE {
-                lowest = lowest.min(a[t]);
+            while t < alpha.len() && ramp[t] - alpha[t] >= NOTABLE {
+                lowest = lowest.min(alpha[t]);
                 t += 1;
             }
             out.push(AttenuatedSpan {
                 part: part.to_string(),
-                start: s,
+                start: first,
                 end: t - 1,
-                start_s: s as f64 / fps,
+                start_s: first as f64 / fps,
                 end_s: (t - 1) as f64 / fps,
                 min_amplitude: lowest,
             });
@@ -178,7 +197,7 @@ fn spans_of(part: &str, a: &[f64], ramp: &[f64], fps: f64) -> Vec<AttenuatedSpan
 fn trajectory(
     robot: &Robot,
     clip: &Clip,
-    o: &RetargetOptions,
+    opts: &RetargetOptions,
     lower: &LowerBody,
     qs: Vec<Vec<f64>>,
     spans: &[AttenuatedSpan],
@@ -189,55 +208,58 @@ fn trajectory(
         joint_names: robot.joint_names(),
         fps,
         angles: qs,
-        base_position: bases.iter().map(|b| b.translation.vector.into()).collect(),
+        base_position: bases
+            .iter()
+            .map(|base| base.translation.vector.into())
+            .collect(),
         base_orientation: bases
             .iter()
-            .map(|b| {
-                let q = b.rotation.quaternion();
-                [q.w, q.i, q.j, q.k]
+            .map(|base| {
+                let quat = base.rotation.quaternion();
+                [quat.w, quat.i, quat.j, quat.k]
             })
             .collect(),
         stance: lower.plan.stance.clone(),
         com_margin_m: vec![0.0; n],
-        beats: beat_frames(o, n, fps),
+        beats: beat_frames(opts, n, fps),
         provenance: Provenance {
-            source: o.source.clone(),
+            source: opts.source.clone(),
             robot: robot.name.clone(),
             generator: format!("dancebot-retarget {}", env!("CARGO_PKG_VERSION")),
-            notes: notes(robot, o, clip.leg_scale, spans),
+            notes: notes(robot, opts, clip.leg_scale, spans),
         },
     }
 }
 
 /// The beat times as frame indices inside the clip, sorted, without repeats.
-fn beat_frames(o: &RetargetOptions, n: usize, fps: f64) -> Vec<usize> {
-    let mut v: Vec<usize> = o
+fn beat_frames(opts: &RetargetOptions, n: usize, fps: f64) -> Vec<usize> {
+    let mut beats: Vec<usize> = opts
         .beats_s
         .iter()
-        .map(|&s| (s * fps).round() as usize)
-        .filter(|&f| f < n)
+        .map(|&secs| (secs * fps).round() as usize)
+        .filter(|&frame| frame < n)
         .collect();
-    v.sort();
-    v.dedup();
-    v
+    beats.sort();
+    beats.dedup();
+    beats
 }
 
 /// The provenance notes: the options used, then the attenuated spans.
 fn notes(
     robot: &Robot,
-    o: &RetargetOptions,
+    opts: &RetargetOptions,
     leg_scale: f64,
     spans: &[AttenuatedSpan],
 ) -> Vec<String> {
-    let fps = o.fps;
+    let fps = opts.fps;
     let mut notes = vec![format!(
         "fps {fps}, limit margin {} rad, speed {}x no-load at {} V, accel {}x table, COM margin {} m, ZMP margin {} m, self-collision {} ({} m), leg scale {leg_scale:.3}",
-        o.limit_margin_rad, o.speed_fraction, robot.supply_voltage_v, o.accel_fraction, o.com_margin_m, o.zmp_margin_m, o.self_collision, o.min_link_distance_m
+        opts.limit_margin_rad, opts.speed_fraction, robot.supply_voltage_v, opts.accel_fraction, opts.com_margin_m, opts.zmp_margin_m, opts.self_collision, opts.min_link_distance_m
     )];
-    for s in spans {
+    for span in spans {
         notes.push(format!(
             "{}: frames {}..={} ({:.2}-{:.2} s) amplitude down to {:.2}",
-            s.part, s.start, s.end, s.start_s, s.end_s, s.min_amplitude
+            span.part, span.start, span.end, span.start_s, span.end_s, span.min_amplitude
         ));
     }
     notes

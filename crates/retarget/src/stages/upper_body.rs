@@ -53,19 +53,19 @@ fn limits<'a>(setup: &'a Setup) -> Limits<'a> {
 }
 
 /// Elbow and hand targets of arm `s` from the human's arm directions.
-fn arm_goal(setup: &Setup, h: &HFrame, s: usize) -> Goal {
-    let e = setup.shoulder0[s] + h.arm[s][0] * setup.upper_len[s];
-    let w = e + h.arm[s][1] * setup.fore_len[s];
+fn arm_goal(setup: &Setup, frame: &HFrame, s: usize) -> Goal {
+    let elbow = setup.shoulder0[s] + frame.arm[s][0] * setup.upper_len[s];
+    let hand = elbow + frame.arm[s][1] * setup.fore_len[s];
     Goal::Points {
-        a: (setup.elbow_at[s], e),
-        b: (setup.hand_at[s], w),
+        a: (setup.elbow_at[s], elbow),
+        b: (setup.hand_at[s], hand),
     }
 }
 
 /// Both arms' IK through the clip, forwards or backwards, each frame warm-started from the
 /// one before it.
-fn arm_pass(setup: &Setup, h: &[HFrame], backwards: bool) -> Pass {
-    let n = h.len();
+fn arm_pass(setup: &Setup, human: &[HFrame], backwards: bool) -> Pass {
+    let n = human.len();
     let model = &setup.robot.model;
     let lim = limits(setup);
     let mut q = setup.stance.q_nominal.clone();
@@ -76,49 +76,53 @@ fn arm_pass(setup: &Setup, h: &[HFrame], backwards: bool) -> Pass {
     };
     let mut rows = vec![(Vec::new(), [0.0; 2]); n];
     for (i, &t) in order.iter().enumerate() {
-        let mut r = [0.0; 2];
+        let mut residuals = [0.0; 2];
         for s in 0..2 {
             let iters = if i == 0 { 60 } else { 12 };
-            let goal = arm_goal(setup, &h[t], s);
-            r[s] = solve_arm(setup, s, &goal, &mut q, &lim, iters, i == 0).pos_m;
+            let goal = arm_goal(setup, &human[t], s);
+            residuals[s] = solve_arm(setup, s, &goal, &mut q, &lim, iters, i == 0).pos_m;
             // Once more with the hand target taken from where the elbow actually got to
             // (its direction from there as the human's forearm): an upper arm the
             // robot cannot point exactly then does not also bend the forearm off its
             // direction, which is what the tracking is judged on. (Measured: arms'
             // reachable error on the op3 demo 23.4 -> 20.9 deg.)
-            let el = ik::frame_at(model, &setup.arms[s], &q, setup.elbow_at[s]) * Point3::origin();
-            if let Goal::Points { a, .. } = goal {
+            let elbow =
+                ik::frame_at(model, &setup.arms[s], &q, setup.elbow_at[s]) * Point3::origin();
+            if let Goal::Points { a: elbow_goal, .. } = goal {
                 let goal = Goal::Points {
-                    a,
-                    b: (setup.hand_at[s], el + h[t].arm[s][1] * setup.fore_len[s]),
+                    a: elbow_goal,
+                    b: (
+                        setup.hand_at[s],
+                        elbow + human[t].arm[s][1] * setup.fore_len[s],
+                    ),
                 };
-                r[s] = ik::solve(model, &setup.arms[s], &goal, &mut q, &lim, 8).pos_m;
+                residuals[s] = ik::solve(model, &setup.arms[s], &goal, &mut q, &lim, 8).pos_m;
             }
         }
-        rows[t] = (q.clone(), r);
+        rows[t] = (q.clone(), residuals);
     }
     rows
 }
 
 /// Per frame: the picked arm angles, the head's orientation IK (into `reach_q`), then the
 /// arms pushed clear of the body (into `raw`).
-fn head_and_push(setup: &Setup, h: &[HFrame], reach_q: &mut [Vec<f64>], raw: &mut [Vec<f64>]) {
+fn head_and_push(setup: &Setup, human: &[HFrame], reach_q: &mut [Vec<f64>], raw: &mut [Vec<f64>]) {
     let lim = limits(setup);
     let mut q = setup.stance.q_nominal.clone();
-    for t in 0..h.len() {
+    for t in 0..human.len() {
         for s in 0..2 {
             for &d in &setup.arms[s].dofs {
                 q[d] = reach_q[t][d];
             }
         }
-        if let Some((p, at)) = &setup.head {
+        if let Some((head_chain, at)) = &setup.head {
             let goal = Goal::Orientation {
                 at: *at,
-                rot: h[t].head_in_torso * setup.head_rot0,
+                rot: human[t].head_in_torso * setup.head_rot0,
             };
             ik::solve(
                 &setup.robot.model,
-                p,
+                head_chain,
                 &goal,
                 &mut q,
                 &lim,
@@ -186,34 +190,34 @@ fn solve_arm(
     iters: usize,
     first: bool,
 ) -> ik::Residual {
-    let m = &setup.robot.model;
+    let model = &setup.robot.model;
     let chain = &setup.arms[s];
-    let mut best = ik::solve(m, chain, goal, q, lim, iters);
+    let mut best = ik::solve(model, chain, goal, q, lim, iters);
     if !first || best.pos_m <= 0.01 {
         return best;
     }
     let dofs = &chain.dofs;
-    let k = dofs.len().min(4);
+    let seeded = dofs.len().min(4);
     let mut trial = q.to_vec();
     let mut found: Option<Vec<f64>> = None;
-    for code in 0..(1usize << k) {
+    for code in 0..(1usize << seeded) {
         for (i, &d) in dofs.iter().enumerate() {
-            let f = if i < k && code & (1 << i) != 0 {
+            let fraction = if i < seeded && code & (1 << i) != 0 {
                 0.75
             } else {
                 0.25
             };
-            trial[d] = setup.stance.lo[d] + f * (setup.stance.hi[d] - setup.stance.lo[d]);
+            trial[d] = setup.stance.lo[d] + fraction * (setup.stance.hi[d] - setup.stance.lo[d]);
         }
-        let r = ik::solve(m, chain, goal, &mut trial, lim, 24);
-        if r.pos_m < 0.7 * best.pos_m && best.pos_m - r.pos_m > 0.003 {
-            best = r;
+        let residual = ik::solve(model, chain, goal, &mut trial, lim, 24);
+        if residual.pos_m < 0.7 * best.pos_m && best.pos_m - residual.pos_m > 0.003 {
+            best = residual;
             found = Some(dofs.iter().map(|&d| trial[d]).collect());
         }
     }
-    if let Some(v) = found {
+    if let Some(seed) = found {
         for (i, &d) in dofs.iter().enumerate() {
-            q[d] = v[i];
+            q[d] = seed[i];
         }
     }
     best
@@ -228,7 +232,7 @@ mod tests {
     fn pass(q: &[f64], res: &[f64]) -> Pass {
         q.iter()
             .zip(res)
-            .map(|(&q, &r)| (vec![q], [r, 0.0]))
+            .map(|(&q, &residual)| (vec![q], [residual, 0.0]))
             .collect()
     }
 
@@ -236,16 +240,16 @@ mod tests {
     fn passes_switch_only_where_they_agree() {
         // Forwards is stuck (residual 1) until frame 6; backwards is good (0) but far from
         // forwards except at frame 3. The pick may only change pass at frame 3 → 4.
-        let fw = pass(&[0.0; 8], &[0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0]);
-        let bw = pass(
+        let forwards = pass(&[0.0; 8], &[0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0]);
+        let backwards = pass(
             &[1.0, 1.0, 1.0, 0.01, 1.0, 1.0, 1.0, 1.0],
             &[1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0],
         );
-        let pick = pick_passes(&[fw.clone(), bw.clone()], 0, &[0]);
+        let pick = pick_passes(&[forwards.clone(), backwards.clone()], 0, &[0]);
         assert_eq!(pick, vec![0, 0, 0, 0, 1, 1, 1, 1]);
         // Nowhere close: no switch at all, the cheaper whole pass wins.
-        let bw_far = pass(&[1.0; 8], &[0.6; 8]);
-        let pick = pick_passes(&[fw, bw_far], 0, &[0]);
+        let backwards_far = pass(&[1.0; 8], &[0.6; 8]);
+        let pick = pick_passes(&[forwards, backwards_far], 0, &[0]);
         assert!(pick.iter().all(|&k| k == pick[0]), "{pick:?}");
         assert_eq!(pick[0], 0, "forwards costs 4, backwards 4.8");
     }
