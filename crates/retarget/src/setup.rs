@@ -41,49 +41,62 @@ pub(crate) struct Setup<'r> {
 }
 
 impl<'r> Setup<'r> {
-    pub fn new(robot: &'r Robot, o: &RetargetOptions) -> Result<Setup<'r>, RetargetError> {
-        let m = &robot.model;
-        let c = &robot.chains;
+    pub fn new(robot: &'r Robot, opts: &RetargetOptions) -> Result<Setup<'r>, RetargetError> {
+        let model = &robot.model;
+        let chains = &robot.chains;
         let paths = LimbPaths::new(robot)?;
-        let stance = Stance::new(robot, &paths, o.limit_margin_rad, o.crouch);
+        let stance = Stance::new(robot, &paths, opts.limit_margin_rad, opts.crouch);
         let n = robot.joints.len();
         let (v_noload, a_stall) = torque_model(robot);
         let vmax = (robot.joints.iter())
-            .map(|j| j.servo.speed_at(robot.supply_voltage_v) * o.speed_fraction)
+            .map(|joint| joint.servo.speed_at(robot.supply_voltage_v) * opts.speed_fraction)
             .collect();
         let amax = (robot.joints.iter())
-            .map(|j| j.servo.max_accel_rad_s2 * o.accel_fraction)
+            .map(|joint| joint.servo.max_accel_rad_s2 * opts.accel_fraction)
             .collect();
         let q0 = vec![0.0; n];
-        let poses0 = m.fk(&Isometry3::identity(), &q0);
+        let poses0 = model.fk(&Isometry3::identity(), &q0);
         let legs = &paths.legs;
-        let has_yaw = legs.iter().all(|p| {
+        let has_yaw = legs.iter().all(|leg| {
             p.joints.iter().any(|&j| {
-                let jj = &m.joints[j];
-                jj.axis
-                    .map(|a| (poses0[jj.child_link].rotation * a.into_inner()).z.abs() > 0.9)
+                let joint = &model.joints[j];
+                joint
+                    .axis
+                    .map(|axis| {
+                        (poses0[joint.child_link].rotation * axis.into_inner())
+                            .z
+                            .abs()
+                            > 0.9
+                    })
                     .unwrap_or(false)
             })
         });
-        let hand0 = [0, 1].map(|s| poses0[c.arms[s].end_link] * Point3::origin());
+        let hand0 = [0, 1].map(|s| poses0[chains.arms[s].end_link] * Point3::origin());
         let head_rot0 = (paths.head.as_ref())
-            .map(|(p, a)| ik::frame_at(m, p, &q0, *a).rotation)
+            .map(|(head, at)| ik::frame_at(model, head, &q0, *at).rotation)
             .unwrap_or_default();
-        let mut leg_links = vec![false; m.links.len()];
-        for p in legs {
-            for &j in &p.joints {
-                leg_links[m.joints[j].child_link] = true;
+        let mut leg_links = vec![false; model.links.len()];
+        for leg in legs {
+            for &j in &leg.joints {
+                leg_links[model.joints[j].child_link] = true;
             }
         }
-        let mut arm_links = [vec![false; m.links.len()], vec![false; m.links.len()]];
-        for (s, p) in paths.arms.iter().enumerate() {
-            for &j in &p.joints {
-                arm_links[s][m.joints[j].child_link] = true;
+        let mut arm_links = [
+            vec![false; model.links.len()],
+            vec![false; model.links.len()],
+        ];
+        for (s, arm) in paths.arms.iter().enumerate() {
+            for &j in &arm.joints {
+                arm_links[s][model.joints[j].child_link] = true;
             }
         }
-        let collider = o.self_collision.then(|| {
-            let [p0, pn] = stance.pose_samples(m);
-            collide::robot_collider(robot, &[&p0, &pn], o.min_link_distance_m)
+        let collider = opts.self_collision.then(|| {
+            let [zero_poses, nominal_poses] = stance.pose_samples(model);
+            collide::robot_collider(
+                robot,
+                &[&zero_poses, &nominal_poses],
+                opts.min_link_distance_m,
+            )
         });
         Ok(Setup {
             robot,
@@ -96,20 +109,21 @@ impl<'r> Setup<'r> {
             amax,
             v_noload,
             a_stall,
-            torque_budget: o.torque_budget,
-            dt: 1.0 / o.fps,
-            hip0: [c.legs[0].hip0, c.legs[1].hip0],
-            ankle_in_foot: [0, 1].map(|s| poses0[c.legs[s].end_link].inverse() * c.legs[s].end0),
-            reach: [0, 1].map(|s| 0.97 * (c.legs[s].end0 - c.legs[s].hip0).norm()),
+            torque_budget: opts.torque_budget,
+            dt: 1.0 / opts.fps,
+            hip0: [chains.legs[0].hip0, chains.legs[1].hip0],
+            ankle_in_foot: [0, 1]
+                .map(|s| poses0[chains.legs[s].end_link].inverse() * chains.legs[s].end0),
+            reach: [0, 1].map(|s| 0.97 * (chains.legs[s].end0 - chains.legs[s].hip0).norm()),
             has_yaw,
-            shoulder0: [c.arms[0].root0, c.arms[1].root0],
-            upper_len: [0, 1].map(|s| (c.arms[s].mid0 - c.arms[s].root0).norm()),
-            fore_len: [0, 1].map(|s| (hand0[s] - c.arms[s].mid0).norm()),
+            shoulder0: [chains.arms[0].root0, chains.arms[1].root0],
+            upper_len: [0, 1].map(|s| (chains.arms[s].mid0 - chains.arms[s].root0).norm()),
+            fore_len: [0, 1].map(|s| (hand0[s] - chains.arms[s].mid0).norm()),
             head_rot0,
             collider,
             leg_links,
             arm_links,
-            min_distance: o.min_link_distance_m,
+            min_distance: opts.min_link_distance_m,
         })
     }
 
@@ -123,22 +137,22 @@ impl<'r> Setup<'r> {
         self.stance.legs[0].dofs.contains(&d) || self.stance.legs[1].dofs.contains(&d)
     }
 
-    /// Pose of foot `s`'s link for a sole placed at `f`.
-    pub fn foot_link_pose(&self, s: usize, f: &FootPose) -> Isometry3<f64> {
-        self.stance.foot_link_pose(s, f)
+    /// Pose of foot `s`'s link for a sole placed at `foot`.
+    pub fn foot_link_pose(&self, s: usize, foot: &FootPose) -> Isometry3<f64> {
+        self.stance.foot_link_pose(s, foot)
     }
 
-    /// Solves leg `s` (in `q`) for its sole flat at `f` with the base at `base`.
+    /// Solves leg `s` (in `q`) for its sole flat at `foot` with the base at `base`.
     pub fn solve_leg(
         &self,
         s: usize,
         base: &Isometry3<f64>,
-        f: &FootPose,
+        foot: &FootPose,
         q: &mut [f64],
         iters: usize,
     ) -> ik::Residual {
         self.stance
-            .solve_leg(&self.robot.model, s, base, f, q, iters)
+            .solve_leg(&self.robot.model, s, base, foot, q, iters)
     }
 
     /// The joint bounds the filters enforce.
