@@ -26,54 +26,56 @@ pub(crate) struct LimbPaths {
 impl LimbPaths {
     /// Errors where a chain is longer than the IK supports (legs, then arms, then head).
     pub fn new(robot: &Robot) -> Result<LimbPaths, RetargetError> {
-        let m = &robot.model;
-        let c = &robot.chains;
-        let too_long = |p: &ChainPath, chain: &'static str| {
-            if p.joints.len() > 16 || p.dofs.len() > MAX_DOF {
+        let model = &robot.model;
+        let chains = &robot.chains;
+        let too_long = |path: &ChainPath, chain: &'static str| {
+            if path.joints.len() > 16 || path.dofs.len() > MAX_DOF {
                 Err(RetargetError::ChainTooLong {
                     path: robot.profile_path.clone(),
                     chain,
-                    joints: p.joints.len(),
-                    movable: p.dofs.len(),
+                    joints: path.joints.len(),
+                    movable: path.dofs.len(),
                 })
             } else {
                 Ok(())
             }
         };
         let legs = [
-            ChainPath::to_link(m, c.legs[0].end_link),
-            ChainPath::to_link(m, c.legs[1].end_link),
+            ChainPath::to_link(model, chains.legs[0].end_link),
+            ChainPath::to_link(model, chains.legs[1].end_link),
         ];
         let arms = [
-            ChainPath::to_link(m, c.arms[0].end_link),
-            ChainPath::to_link(m, c.arms[1].end_link),
+            ChainPath::to_link(model, chains.arms[0].end_link),
+            ChainPath::to_link(model, chains.arms[1].end_link),
         ];
-        for p in legs.iter().chain(arms.iter()) {
-            too_long(p, "limb")?;
+        for path in legs.iter().chain(arms.iter()) {
+            too_long(path, "limb")?;
         }
-        let at =
-            |p: &ChainPath, link: usize| p.index_of_link(m, link).unwrap_or(p.joints.len() - 1);
+        let at = |path: &ChainPath, link: usize| {
+            path.index_of_link(model, link)
+                .unwrap_or(path.joints.len() - 1)
+        };
         let foot_at = [
-            at(&legs[0], c.legs[0].end_link),
-            at(&legs[1], c.legs[1].end_link),
+            at(&legs[0], chains.legs[0].end_link),
+            at(&legs[1], chains.legs[1].end_link),
         ];
         let hand_at = [
-            at(&arms[0], c.arms[0].end_link),
-            at(&arms[1], c.arms[1].end_link),
+            at(&arms[0], chains.arms[0].end_link),
+            at(&arms[1], chains.arms[1].end_link),
         ];
         let elbow_at = [0, 1].map(|s| {
             arms[s]
                 .joints
                 .iter()
-                .position(|&j| j == c.arms[s].mid_joint)
+                .position(|&j| j == chains.arms[s].mid_joint)
                 .unwrap_or(0)
         });
-        let head = match &c.head {
+        let head = match &chains.head {
             Some((dofs, link)) if !dofs.is_empty() => {
-                let p = ChainPath::to_link(m, *link);
-                too_long(&p, "head")?;
-                let a = at(&p, *link);
-                Some((p, a))
+                let path = ChainPath::to_link(model, *link);
+                too_long(&path, "head")?;
+                let head_at = at(&path, *link);
+                Some((path, head_at))
             }
             _ => None,
         };
@@ -107,21 +109,21 @@ pub(crate) struct Stance {
 
 impl Stance {
     pub fn new(robot: &Robot, paths: &LimbPaths, limit_margin_rad: f64, crouch: f64) -> Stance {
-        let m = &robot.model;
-        let c = &robot.chains;
+        let model = &robot.model;
+        let chains = &robot.chains;
         let n = robot.joints.len();
         let mut lo = vec![0.0; n];
         let mut hi = vec![0.0; n];
-        for (i, j) in robot.joints.iter().enumerate() {
-            let (l, u) = j.limits_rad;
-            let mg = limit_margin_rad.min((u - l) / 4.0);
-            lo[i] = l + mg;
-            hi[i] = u - mg;
+        for (i, joint) in robot.joints.iter().enumerate() {
+            let (lower, upper) = joint.limits_rad;
+            let margin = limit_margin_rad.min((upper - lower) / 4.0);
+            lo[i] = lower + margin;
+            hi[i] = upper - margin;
         }
         let q0 = vec![0.0; n];
-        let poses0 = m.fk(&Isometry3::identity(), &q0);
-        let sole_to_link = [0, 1].map(|s| c.feet[s].link_from_sole.inverse());
-        let sole0 = [0, 1].map(|s| poses0[c.feet[s].link] * c.feet[s].link_from_sole);
+        let poses0 = model.fk(&Isometry3::identity(), &q0);
+        let sole_to_link = [0, 1].map(|s| chains.feet[s].link_from_sole.inverse());
+        let sole0 = [0, 1].map(|s| poses0[chains.feet[s].link] * chains.feet[s].link_from_sole);
         let z_straight = -(sole0[0].translation.z + sole0[1].translation.z) / 2.0;
         let z_nominal = z_straight - crouch * robot.proportions.leg_length_m;
         let nominal_feet = [0, 1].map(|s| FootPose {
@@ -142,12 +144,12 @@ impl Stance {
         };
         // Rest pose as the seed, then the legs solved for the crouched base.
         let mut q = robot.rest_pose.clone();
-        for (i, v) in q.iter_mut().enumerate() {
-            *v = v.clamp(stance.lo[i], stance.hi[i]);
+        for (i, angle) in q.iter_mut().enumerate() {
+            *angle = angle.clamp(stance.lo[i], stance.hi[i]);
         }
         let base = stance.nominal_base();
         for s in 0..2 {
-            stance.solve_leg(m, s, &base, &nominal_feet[s], &mut q, 200);
+            stance.solve_leg(model, s, &base, &nominal_feet[s], &mut q, 200);
         }
         stance.q_nominal = q;
         stance
@@ -171,31 +173,31 @@ impl Stance {
         ]
     }
 
-    /// Pose of foot `s`'s link for a sole placed at `f`.
-    pub fn foot_link_pose(&self, s: usize, f: &FootPose) -> Isometry3<f64> {
+    /// Pose of foot `s`'s link for a sole placed at `foot`.
+    pub fn foot_link_pose(&self, s: usize, foot: &FootPose) -> Isometry3<f64> {
         let sole = Isometry3::from_parts(
-            Translation3::new(f.xy.x, f.xy.y, f.z),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), f.yaw),
+            Translation3::new(foot.xy.x, foot.xy.y, foot.z),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), foot.yaw),
         );
         sole * self.sole_to_link[s]
     }
 
-    /// Solves leg `s` (in `q`) for its sole flat at `f` with the base at `base`.
+    /// Solves leg `s` (in `q`) for its sole flat at `foot` with the base at `base`.
     pub fn solve_leg(
         &self,
         model: &Model,
         s: usize,
         base: &Isometry3<f64>,
-        f: &FootPose,
+        foot: &FootPose,
         q: &mut [f64],
         iters: usize,
     ) -> ik::Residual {
-        let t = base.inverse() * self.foot_link_pose(s, f);
+        let target = base.inverse() * self.foot_link_pose(s, foot);
         let goal = Goal::Pose {
             at: self.foot_at[s],
             offset: Vector3::zeros(),
-            pos: Point3::from(t.translation.vector),
-            rot: t.rotation,
+            pos: Point3::from(target.translation.vector),
+            rot: target.rotation,
             rot_scale_m: 0.05,
         };
         ik::solve(
