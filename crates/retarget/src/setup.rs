@@ -58,7 +58,7 @@ impl<'r> Setup<'r> {
         let poses0 = model.fk(&Isometry3::identity(), &q0);
         let legs = &paths.legs;
         let has_yaw = legs.iter().all(|leg| {
-            p.joints.iter().any(|&j| {
+            leg.joints.iter().any(|&j| {
                 let joint = &model.joints[j];
                 joint
                     .axis
