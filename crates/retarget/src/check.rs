@@ -12,11 +12,11 @@ use crate::trajectory::Trajectory;
 use nalgebra::{Point2, Point3};
 
 /// Checks a trajectory against the robot: limits, speeds, accelerations (bounds from
-/// `o`), planted feet (slip, flatness), ground penetration, COM margin, self-collision.
+/// `opts`), planted feet (slip, flatness), ground penetration, COM margin, self-collision.
 /// The trajectory's joint columns must be the robot's joints in profile order.
-pub fn check(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> CheckFigures {
-    let joints = joint_figures(t, robot, o);
-    let poses = pose_figures(t, robot, o);
+pub fn check(traj: &Trajectory, robot: &Robot, opts: &RetargetOptions) -> CheckFigures {
+    let joints = joint_figures(traj, robot, opts);
+    let poses = pose_figures(traj, robot, opts);
     CheckFigures {
         joint_limit_violations: joints.limit_violations,
         speed_violations: joints.speed_violations,
@@ -63,76 +63,76 @@ struct JointFigures {
     torque_frames: usize,
 }
 
-fn joint_figures(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> JointFigures {
-    let n = t.frames();
-    let dt = 1.0 / t.fps;
-    let nj = robot.joints.len();
+fn joint_figures(traj: &Trajectory, robot: &Robot, opts: &RetargetOptions) -> JointFigures {
+    let n = traj.frames();
+    let dt = 1.0 / traj.fps;
+    let joint_count = robot.joints.len();
     let vmax: Vec<f64> = robot
         .joints
         .iter()
-        .map(|j| j.servo.speed_at(robot.supply_voltage_v) * o.speed_fraction)
+        .map(|joint| joint.servo.speed_at(robot.supply_voltage_v) * opts.speed_fraction)
         .collect();
     let amax: Vec<f64> = robot
         .joints
         .iter()
-        .map(|j| j.servo.max_accel_rad_s2 * o.accel_fraction)
+        .map(|joint| joint.servo.max_accel_rad_s2 * opts.accel_fraction)
         .collect();
-    let (mut lv, mut sv, mut av) = (0, 0, 0);
-    let (mut sr, mut ar): (f64, f64) = (0.0, 0.0);
-    let (v0, a0) = torque_model(robot);
-    let (mut tmax, mut tframes): (f64, usize) = (0.0, 0);
+    let (mut limit_violations, mut speed_violations, mut accel_violations) = (0, 0, 0);
+    let (mut speed_fraction_max, mut accel_fraction_max): (f64, f64) = (0.0, 0.0);
+    let (v_noload, a_stall) = torque_model(robot);
+    let (mut torque_fraction_max, mut torque_frames): (f64, usize) = (0.0, 0);
     for i in 0..n {
         let mut over = false;
-        for j in 0..nj.min(t.angles[i].len()) {
-            let (l, u) = robot.joints[j].limits_rad;
-            let x = t.angles[i][j];
-            if x < l - 1e-9 || x > u + 1e-9 {
-                lv += 1;
+        for j in 0..joint_count.min(traj.angles[i].len()) {
+            let (lower, upper) = robot.joints[j].limits_rad;
+            let q = traj.angles[i][j];
+            if q < lower - 1e-9 || q > upper + 1e-9 {
+                limit_violations += 1;
             }
             if i >= 1 {
-                let r = (x - t.angles[i - 1][j]).abs() / dt / vmax[j];
-                sr = sr.max(r);
-                if r > 1.0 + 1e-6 {
-                    sv += 1;
+                let ratio = (q - traj.angles[i - 1][j]).abs() / dt / vmax[j];
+                speed_fraction_max = speed_fraction_max.max(ratio);
+                if ratio > 1.0 + 1e-6 {
+                    speed_violations += 1;
                 }
             }
             if i >= 1 && i + 1 < n {
-                let a = (t.angles[i + 1][j] - 2.0 * x + t.angles[i - 1][j]).abs() / (dt * dt);
-                let r = a / amax[j];
-                ar = ar.max(r);
-                if r > 1.0 + 1e-6 {
-                    av += 1;
+                let a = (traj.angles[i + 1][j] - 2.0 * q + traj.angles[i - 1][j]).abs() / (dt * dt);
+                let ratio = a / amax[j];
+                accel_fraction_max = accel_fraction_max.max(ratio);
+                if ratio > 1.0 + 1e-6 {
+                    accel_violations += 1;
                 }
-                let v = (t.angles[i + 1][j] - t.angles[i - 1][j]) / (2.0 * dt);
-                let f = torque_fraction(v, a, v0[j], a0[j]);
-                tmax = tmax.max(f);
-                over |= o.torque_budget > 0.0 && f > o.torque_budget + 1e-6;
+                let v = (traj.angles[i + 1][j] - traj.angles[i - 1][j]) / (2.0 * dt);
+                let torque = torque_fraction(v, a, v_noload[j], a_stall[j]);
+                torque_fraction_max = torque_fraction_max.max(torque);
+                over |= opts.torque_budget > 0.0 && torque > opts.torque_budget + 1e-6;
             }
         }
-        tframes += over as usize;
+        torque_frames += over as usize;
     }
     JointFigures {
-        limit_violations: lv,
-        speed_violations: sv,
-        accel_violations: av,
-        speed_fraction_max: sr,
-        accel_fraction_max: ar,
-        torque_fraction_max: tmax,
-        torque_frames: tframes,
+        limit_violations,
+        speed_violations,
+        accel_violations,
+        speed_fraction_max,
+        accel_fraction_max,
+        torque_fraction_max,
+        torque_frames,
     }
 }
 
 /// The collider the check uses: the robot's capsules, pairs touching in the zero pose or
-/// the nominal stance (from `o`'s limit margin and crouch) left out; `None` where the
+/// the nominal stance (from `opts`'s limit margin and crouch) left out; `None` where the
 /// robot's chains are too long for the IK that finds the nominal stance.
-fn check_collider(robot: &Robot, o: &RetargetOptions) -> Option<Collider> {
+fn check_collider(robot: &Robot, opts: &RetargetOptions) -> Option<Collider> {
     let paths = LimbPaths::new(robot).ok()?;
-    let stance = Stance::new(robot, &paths, o.limit_margin_rad, o.crouch);
-    let [p0, pn] = stance.pose_samples(&robot.model);
+    let stance = Stance::new(robot, &paths, opts.limit_margin_rad, opts.crouch);
+    let [zero_poses, nominal_poses] = stance.pose_samples(&robot.model);
     Some(collide::robot_collider(
         robot,
-        &[&p0, &pn],
-        o.min_link_distance_m,
+        &[&zero_poses, &nominal_poses],
+        opts.min_link_distance_m,
     ))
 }
 
@@ -148,12 +148,12 @@ struct PoseFigures {
     closest_links: Option<(String, String)>,
 }
 
-fn pose_figures(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> PoseFigures {
-    let m = &robot.model;
-    let c = &robot.chains;
-    let n = t.frames();
-    let collider = check_collider(robot, o);
-    let mut f = PoseFigures {
+fn pose_figures(traj: &Trajectory, robot: &Robot, opts: &RetargetOptions) -> PoseFigures {
+    let model = &robot.model;
+    let chains = &robot.chains;
+    let n = traj.frames();
+    let collider = check_collider(robot, opts);
+    let mut figures = PoseFigures {
         slip_mm: 0.0,
         penetration_mm: 0.0,
         flat_mm: 0.0,
@@ -167,26 +167,29 @@ fn pose_figures(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> PoseFigur
     let mut coms = Vec::with_capacity(n);
     let mut hulls = Vec::with_capacity(n);
     for i in 0..n {
-        let poses = m.fk(&t.base_pose(i), &t.angles[i]);
+        let poses = model.fk(&traj.base_pose(i), &traj.angles[i]);
         let corners = [
-            c.feet[0].corners(&poses[c.feet[0].link]),
-            c.feet[1].corners(&poses[c.feet[1].link]),
+            chains.feet[0].corners(&poses[chains.feet[0].link]),
+            chains.feet[1].corners(&poses[chains.feet[1].link]),
         ];
         let low = lowest_point(robot, &poses, &corners);
-        f.penetration_mm = f.penetration_mm.max(-low * 1000.0);
+        figures.penetration_mm = figures.penetration_mm.max(-low * 1000.0);
         let mut pts = Vec::new();
         for s in 0..2 {
-            if t.stance[i][s] {
-                for p in &corners[s] {
-                    f.flat_mm = f.flat_mm.max(p.z.abs() * 1000.0);
-                    pts.push(Point2::new(p.x, p.y));
+            if traj.stance[i][s] {
+                for corner in &corners[s] {
+                    figures.flat_mm = figures.flat_mm.max(corner.z.abs() * 1000.0);
+                    pts.push(Point2::new(corner.x, corner.y));
                 }
                 match &anchor[s] {
-                    Some(a) => {
-                        for (p, q) in corners[s].iter().zip(a) {
-                            f.slip_mm = f
-                                .slip_mm
-                                .max(((p.x - q.x).powi(2) + (p.y - q.y).powi(2)).sqrt() * 1000.0);
+                    Some(anchored) => {
+                        for (corner, anchored_corner) in corners[s].iter().zip(anchored) {
+                            figures.slip_mm = figures.slip_mm.max(
+                                ((corner.x - anchored_corner.x).powi(2)
+                                    + (corner.y - anchored_corner.y).powi(2))
+                                .sqrt()
+                                    * 1000.0,
+                            );
                         }
                     }
                     None => anchor[s] = Some(corners[s]),
@@ -195,30 +198,31 @@ fn pose_figures(t: &Trajectory, robot: &Robot, o: &RetargetOptions) -> PoseFigur
                 anchor[s] = None;
             }
         }
-        let com = m.com(&poses);
+        let com = model.com(&poses);
         let hull = convex_hull(&pts);
-        f.com_margins
+        figures
+            .com_margins
             .push(signed_distance(&hull, &Point2::new(com.x, com.y)).max(-1.0));
         coms.push(com);
         hulls.push(hull);
-        if let Some(col) = &collider {
-            let (d, pair) = col.min_distance(&poses);
-            if d < f.min_distance_m {
-                f.min_distance_m = d;
-                f.closest_links = pair.map(|(i, j)| {
+        if let Some(collider) = &collider {
+            let (dist, pair) = collider.min_distance(&poses);
+            if dist < figures.min_distance_m {
+                figures.min_distance_m = dist;
+                figures.closest_links = pair.map(|(i, j)| {
                     (
-                        m.links[col.caps[i].link].name.clone(),
-                        m.links[col.caps[j].link].name.clone(),
+                        model.links[collider.caps[i].link].name.clone(),
+                        model.links[collider.caps[j].link].name.clone(),
                     )
                 });
             }
-            if d < o.min_link_distance_m - 1e-4 {
-                f.collision_frames += 1;
+            if dist < opts.min_link_distance_m - 1e-4 {
+                figures.collision_frames += 1;
             }
         }
     }
-    f.zmp_margins = zmp_margins(&coms, &hulls, t.fps);
-    f
+    figures.zmp_margins = zmp_margins(&coms, &hulls, traj.fps);
+    figures
 }
 
 /// Height of the lowest sole corner or link capsule point (not counting the feet's own
@@ -228,23 +232,23 @@ fn lowest_point(
     poses: &[nalgebra::Isometry3<f64>],
     corners: &[[Point3<f64>; 4]; 2],
 ) -> f64 {
-    let m = &robot.model;
-    let c = &robot.chains;
-    let foot_links = [c.feet[0].link, c.feet[1].link];
+    let model = &robot.model;
+    let chains = &robot.chains;
+    let foot_links = [chains.feet[0].link, chains.feet[1].link];
     let mut low = f64::INFINITY;
     for s in 0..2 {
-        for p in &corners[s] {
-            low = low.min(p.z);
+        for corner in &corners[s] {
+            low = low.min(corner.z);
         }
     }
-    for (li, l) in m.links.iter().enumerate() {
-        if foot_links.contains(&li) {
+    for (i, link) in model.links.iter().enumerate() {
+        if foot_links.contains(&i) {
             continue;
         }
-        for cap in &l.capsules {
+        for cap in &link.capsules {
             low = low
-                .min((poses[li] * cap.a).z - cap.radius)
-                .min((poses[li] * cap.b).z - cap.radius);
+                .min((poses[i] * cap.a).z - cap.radius)
+                .min((poses[i] * cap.b).z - cap.radius);
         }
     }
     low
@@ -262,12 +266,12 @@ pub(crate) fn zmp_half_width(fps: f64) -> usize {
 /// The same model as `dancebot-sim`'s built-in check.
 pub fn zmp_margins(com: &[Point3<f64>], support: &[Vec<Point2<f64>>], fps: f64) -> Vec<f64> {
     let n = com.len().min(support.len());
-    let k = zmp_half_width(fps);
-    let h = k as f64 / fps;
+    let half = zmp_half_width(fps);
+    let h = half as f64 / fps;
     (0..n)
         .map(|i| {
-            let acc = if i >= k && i + k < n {
-                (com[i + k].coords - 2.0 * com[i].coords + com[i - k].coords) / (h * h)
+            let acc = if i >= half && i + half < n {
+                (com[i + half].coords - 2.0 * com[i].coords + com[i - half].coords) / (h * h)
             } else {
                 nalgebra::Vector3::zeros()
             };
