@@ -55,32 +55,32 @@ pub struct Retargeted {
 pub fn retarget(
     view: &SegmentView,
     robot: &Robot,
-    o: &RetargetOptions,
+    opts: &RetargetOptions,
 ) -> Result<Retargeted, RetargetError> {
-    let what = if o.source.is_empty() {
+    let what = if opts.source.is_empty() {
         "motion".to_string()
     } else {
-        o.source.clone()
+        opts.source.clone()
     };
-    o.validate()?;
+    opts.validate()?;
     human::validate(view, &what)?;
-    let setup = Setup::new(robot, o)?;
+    let setup = Setup::new(robot, opts)?;
     let clip = Clip::new(
-        human::resample(view, o.fps, o.smoothing_s),
+        human::resample(view, opts.fps, opts.smoothing_s),
         human::measure(view),
-        o.fps,
+        opts.fps,
         robot.proportions.leg_length_m,
     );
     let upper = upper_body::solve(&setup, &clip);
     let amplitude = amplitude::reduce(&setup, &clip, &upper.raw);
-    let contacts = contact_plan::plan(&clip, o);
-    let lower = lower_body::solve(&setup, &clip, o, &contacts, &amplitude.out);
+    let contacts = contact_plan::plan(&clip, opts);
+    let lower = lower_body::solve(&setup, &clip, opts, &contacts, &amplitude.out);
     let assembled = assemble::assemble(&setup, &amplitude.out, &lower.legs_q);
     let pushed = collision_push::push_rounds(&setup, &clip, &assembled);
     let (trajectory, report) = report::finish(
         &setup,
         &clip,
-        o,
+        opts,
         StageOutputs {
             upper: &upper,
             amplitude: &amplitude,
