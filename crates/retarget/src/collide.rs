@@ -25,26 +25,26 @@ pub(crate) struct Collider {
 impl Collider {
     pub fn new(model: &Model, poses: &[&[Isometry3<f64>]], min_dist: f64) -> Collider {
         let mut caps = Vec::new();
-        for (li, l) in model.links.iter().enumerate() {
-            for c in &l.capsules {
+        for (link_id, link) in model.links.iter().enumerate() {
+            for capsule in &link.capsules {
                 caps.push(LinkCapsule {
-                    link: li,
-                    a: c.a,
-                    b: c.b,
-                    radius: c.radius,
+                    link: link_id,
+                    a: capsule.a,
+                    b: capsule.b,
+                    radius: capsule.radius,
                 });
             }
         }
         let mut pairs = Vec::new();
         for i in 0..caps.len() {
             for j in i + 1..caps.len() {
-                let (a, b) = (caps[i].link, caps[j].link);
-                if a == b || model.tree_distance(a, b) <= 1 {
+                let (link_a, link_b) = (caps[i].link, caps[j].link);
+                if link_a == link_b || model.tree_distance(link_a, link_b) <= 1 {
                     continue;
                 }
                 let touching = poses
                     .iter()
-                    .any(|p| distance(&caps[i], &caps[j], p).0 < min_dist);
+                    .any(|sample| distance(&caps[i], &caps[j], sample).0 < min_dist);
                 if !touching {
                     pairs.push((i, j));
                 }
@@ -58,8 +58,8 @@ impl Collider {
         let at = self.at(poses);
         let mut best = (f64::INFINITY, None);
         for &(i, j) in &self.pairs {
-            if let Some(d) = at.distance_below(i, j, best.0) {
-                best = (d, Some((i, j)));
+            if let Some(dist) = at.distance_below(i, j, best.0) {
+                best = (dist, Some((i, j)));
             }
         }
         best
@@ -73,7 +73,7 @@ impl Collider {
             centres: self
                 .caps
                 .iter()
-                .map(|c| poses[c.link] * c.centre())
+                .map(|cap| poses[cap.link] * cap.centre())
                 .collect(),
         }
     }
@@ -102,14 +102,15 @@ impl Posed<'_> {
     /// far apart. The collision checks ask "closer than d?" for hundreds of pairs per
     /// frame and most pairs are far apart, so the bound answers most of them.
     pub fn distance_below(&self, i: usize, j: usize, below: f64) -> Option<f64> {
-        let (a, b) = (&self.caps[i], &self.caps[j]);
-        let gap =
-            (self.centres[i] - self.centres[j]).norm() - a.bounding_radius() - b.bounding_radius();
+        let (cap_i, cap_j) = (&self.caps[i], &self.caps[j]);
+        let gap = (self.centres[i] - self.centres[j]).norm()
+            - cap_i.bounding_radius()
+            - cap_j.bounding_radius();
         if gap >= below {
             return None;
         }
-        let d = distance(a, b, self.poses).0;
-        (d < below).then_some(d)
+        let dist = distance(cap_i, cap_j, self.poses).0;
+        (dist < below).then_some(dist)
     }
 }
 
@@ -127,14 +128,19 @@ impl LinkCapsule {
 /// Surface distance between two capsules at link poses `poses`, with the closest points
 /// on their axes (world).
 pub(crate) fn distance(
-    a: &LinkCapsule,
-    b: &LinkCapsule,
+    cap_a: &LinkCapsule,
+    cap_b: &LinkCapsule,
     poses: &[Isometry3<f64>],
 ) -> (f64, Point3<f64>, Point3<f64>) {
-    let pa = poses[a.link];
-    let pb = poses[b.link];
-    let (d, ca, cb) = segment_distance(&(pa * a.a), &(pa * a.b), &(pb * b.a), &(pb * b.b));
-    (d - a.radius - b.radius, ca, cb)
+    let pose_a = poses[cap_a.link];
+    let pose_b = poses[cap_b.link];
+    let (dist, closest_a, closest_b) = segment_distance(
+        &(pose_a * cap_a.a),
+        &(pose_a * cap_a.b),
+        &(pose_b * cap_b.a),
+        &(pose_b * cap_b.b),
+    );
+    (dist - cap_a.radius - cap_b.radius, closest_a, closest_b)
 }
 
 #[cfg(test)]
@@ -156,7 +162,7 @@ mod tests {
     #[test]
     fn distance_below_agrees_with_the_exact_distance() {
         let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut r = move || {
+        let mut random = move || {
             seed ^= seed << 13;
             seed ^= seed >> 7;
             seed ^= seed << 17;
@@ -164,29 +170,39 @@ mod tests {
         };
         let (mut hits, mut misses) = (0, 0);
         for _ in 0..20_000 {
-            let a = cap(0, [r(), r(), r()], [r(), r(), r()], 0.1 * r().abs());
-            let b = cap(1, [r(), r(), r()], [r(), r(), r()], 0.1 * r().abs());
+            let cap_a = cap(
+                0,
+                [random(), random(), random()],
+                [random(), random(), random()],
+                0.1 * random().abs(),
+            );
+            let cap_b = cap(
+                1,
+                [random(), random(), random()],
+                [random(), random(), random()],
+                0.1 * random().abs(),
+            );
             let poses: Vec<Isometry3<f64>> = (0..2)
                 .map(|_| {
                     Isometry3::from_parts(
-                        Translation3::new(r(), r(), r()),
+                        Translation3::new(random(), random(), random()),
                         UnitQuaternion::from_scaled_axis(Vector3::new(
-                            3.0 * r(),
-                            3.0 * r(),
-                            3.0 * r(),
+                            3.0 * random(),
+                            3.0 * random(),
+                            3.0 * random(),
                         )),
                     )
                 })
                 .collect();
-            let below = r().abs();
-            let exact = distance(&a, &b, &poses).0;
-            let col = Collider {
-                caps: vec![a, b],
+            let below = random().abs();
+            let exact = distance(&cap_a, &cap_b, &poses).0;
+            let collider = Collider {
+                caps: vec![cap_a, cap_b],
                 pairs: vec![(0, 1)],
             };
-            match col.at(&poses).distance_below(0, 1, below) {
-                Some(d) => {
-                    assert_eq!(d, exact);
+            match collider.at(&poses).distance_below(0, 1, below) {
+                Some(dist) => {
+                    assert_eq!(dist, exact);
                     assert!(exact < below);
                     hits += 1;
                 }
