@@ -35,10 +35,10 @@ pub(crate) fn torque_model(robot: &Robot) -> (Vec<f64>, Vec<f64>) {
     robot
         .joints
         .iter()
-        .map(|j| {
+        .map(|joint| {
             (
-                j.servo.speed_at(robot.supply_voltage_v),
-                2.0 * j.servo.max_accel_rad_s2,
+                joint.servo.speed_at(robot.supply_voltage_v),
+                2.0 * joint.servo.max_accel_rad_s2,
             )
         })
         .unzip()
@@ -47,25 +47,25 @@ pub(crate) fn torque_model(robot: &Robot) -> (Vec<f64>, Vec<f64>) {
 /// Lowers `alpha` to at most `to` at frame `t`, rising back to its old value with a
 /// raised-cosine over `w` frames either side (bounded slope, so amplitude changes stay
 /// slow themselves).
-pub(crate) fn dip(alpha: &mut [f64], t: usize, to: f64, w: usize) {
+pub(crate) fn dip(alpha: &mut [f64], t: usize, to: f64, width: usize) {
     let n = alpha.len();
-    let w = w.max(1);
-    let lo = t.saturating_sub(w);
-    let hi = (t + w).min(n - 1);
-    for (i, a) in alpha.iter_mut().enumerate().take(hi + 1).skip(lo) {
-        let s = (i as f64 - t as f64).abs() / w as f64;
-        let taper = 0.5 - 0.5 * (std::f64::consts::PI * s).cos();
-        let v = to + (1.0 - to) * taper;
-        if v < *a {
-            *a = v;
+    let width = width.max(1);
+    let lo = t.saturating_sub(width);
+    let hi = (t + width).min(n - 1);
+    for (i, amp) in alpha.iter_mut().enumerate().take(hi + 1).skip(lo) {
+        let dist = (i as f64 - t as f64).abs() / width as f64;
+        let taper = 0.5 - 0.5 * (std::f64::consts::PI * dist).cos();
+        let dipped = to + (1.0 - to) * taper;
+        if dipped < *amp {
+            *amp = dipped;
         }
     }
 }
 
 /// Worst ratio of speed and acceleration to their bounds at frame `t` over `dofs`
 /// (speed from t-1→t, acceleration centred on t).
-pub(crate) fn ratio_at(x: &[Vec<f64>], dofs: &[usize], b: &Bounds, t: usize) -> f64 {
-    worst_at(x, dofs, b, t).ratio
+pub(crate) fn ratio_at(qs: &[Vec<f64>], dofs: &[usize], bounds: &Bounds, t: usize) -> f64 {
+    worst_at(qs, dofs, bounds, t).ratio
 }
 
 /// Which bound a ratio is against.
@@ -85,39 +85,35 @@ pub(crate) struct Worst {
     pub bound: Bound,
 }
 
-pub(crate) fn worst_at(x: &[Vec<f64>], dofs: &[usize], b: &Bounds, t: usize) -> Worst {
-    let mut w = Worst::default();
-    let mut see = |r: f64, dof: usize, bound: Bound| {
-        if r > w.ratio {
-            w = Worst {
-                ratio: r,
-                dof,
-                bound,
-            };
+pub(crate) fn worst_at(qs: &[Vec<f64>], dofs: &[usize], bounds: &Bounds, t: usize) -> Worst {
+    let mut worst = Worst::default();
+    let mut see = |ratio: f64, dof: usize, bound: Bound| {
+        if ratio > worst.ratio {
+            worst = Worst { ratio, dof, bound };
         }
     };
     for &d in dofs {
         // The clip starts from rest (as the player and the safety net assume).
-        if t == 0 && x.len() > 1 {
-            let a = (x[1][d] - x[0][d]).abs() / (b.dt * b.dt);
-            see(a / b.amax[d], d, Bound::Accel);
+        if t == 0 && qs.len() > 1 {
+            let a = (qs[1][d] - qs[0][d]).abs() / (bounds.dt * bounds.dt);
+            see(a / bounds.amax[d], d, Bound::Accel);
         }
         if t >= 1 {
-            let v = (x[t][d] - x[t - 1][d]).abs() / b.dt;
-            see(v / b.vmax[d], d, Bound::Speed);
+            let v = (qs[t][d] - qs[t - 1][d]).abs() / bounds.dt;
+            see(v / bounds.vmax[d], d, Bound::Speed);
         }
-        if t >= 1 && t + 1 < x.len() {
-            let a = (x[t + 1][d] - 2.0 * x[t][d] + x[t - 1][d]).abs() / (b.dt * b.dt);
-            see(a / b.amax[d], d, Bound::Accel);
-            if b.torque_budget > 0.0 && d < b.v_noload.len() && d < b.a_stall.len() {
+        if t >= 1 && t + 1 < qs.len() {
+            let a = (qs[t + 1][d] - 2.0 * qs[t][d] + qs[t - 1][d]).abs() / (bounds.dt * bounds.dt);
+            see(a / bounds.amax[d], d, Bound::Accel);
+            if bounds.torque_budget > 0.0 && d < bounds.v_noload.len() && d < bounds.a_stall.len() {
                 // Centred speed, as the acceleration.
-                let v = (x[t + 1][d] - x[t - 1][d]) / (2.0 * b.dt);
-                let f = torque_fraction(v, a, b.v_noload[d], b.a_stall[d]);
-                see(f / b.torque_budget, d, Bound::Torque);
+                let v = (qs[t + 1][d] - qs[t - 1][d]) / (2.0 * bounds.dt);
+                let torque = torque_fraction(v, a, bounds.v_noload[d], bounds.a_stall[d]);
+                see(torque / bounds.torque_budget, d, Bound::Torque);
             }
         }
     }
-    w
+    worst
 }
 
 /// Amplitude reduction of one chain around a slow baseline: `x = m + α (raw − m)` with
@@ -130,7 +126,7 @@ pub(crate) fn attenuate_chain(
     raw: &[Vec<f64>],
     out: &mut [Vec<f64>],
     dofs: &[usize],
-    b: &Bounds,
+    bounds: &Bounds,
     baseline_sigma: f64,
     window: usize,
     headroom: f64,
@@ -142,7 +138,7 @@ pub(crate) fn attenuate_chain(
         .iter()
         .map(|&d| {
             crate::plan::baseline(
-                &raw.iter().map(|r| r[d]).collect::<Vec<_>>(),
+                &raw.iter().map(|row| row[d]).collect::<Vec<_>>(),
                 baseline_sigma,
             )
         })
@@ -159,7 +155,7 @@ pub(crate) fn attenuate_chain(
         }
     }
     let hopeless: Vec<bool> = (0..n)
-        .map(|t| ratio_at(&flat, dofs, b, t) > 0.8 * headroom)
+        .map(|t| ratio_at(&flat, dofs, bounds, t) > 0.8 * headroom)
         .collect();
     let mut req = init.to_vec();
     let mut alpha = smooth_alpha(&req, window);
@@ -171,17 +167,17 @@ pub(crate) fn attenuate_chain(
         }
         let mut worst = Vec::new();
         for t in 0..n {
-            let w = worst_at(out, dofs, b, t);
-            if w.ratio > headroom && !hopeless[t] {
-                worst.push((t, w.ratio));
-                log.note(t, &w, window);
+            let frame_worst = worst_at(out, dofs, bounds, t);
+            if frame_worst.ratio > headroom && !hopeless[t] {
+                worst.push((t, frame_worst.ratio));
+                log.note(t, &frame_worst, window);
             }
         }
         if worst.is_empty() {
             break;
         }
-        for (t, r) in worst {
-            let to = (alpha[t] * (headroom / r).min(0.85)).max(0.0);
+        for (t, ratio) in worst {
+            let to = (alpha[t] * (headroom / ratio).min(0.85)).max(0.0);
             let to = if to < 0.02 { 0.0 } else { to };
             dip(&mut req, t, to, window);
         }
@@ -210,83 +206,89 @@ impl DipLog {
         }
     }
 
-    fn note(&mut self, t: usize, w: &Worst, window: usize) {
+    fn note(&mut self, t: usize, worst: &Worst, window: usize) {
         let n = self.speed.len();
         if n == 0 {
             return;
         }
-        let marks = match w.bound {
+        let marks = match worst.bound {
             Bound::Speed => &mut self.speed,
             Bound::Accel => &mut self.accel,
             Bound::Torque => &mut self.torque,
         };
-        for m in &mut marks[t.saturating_sub(window)..(t + window + 1).min(n)] {
-            *m = true;
+        for mark in &mut marks[t.saturating_sub(window)..(t + window + 1).min(n)] {
+            *mark = true;
         }
-        if let Some(c) = self.offender.get_mut(w.dof) {
-            *c += 1;
+        if let Some(count) = self.offender.get_mut(worst.dof) {
+            *count += 1;
         }
     }
 }
 
 /// Erosion over `window / 2` then a Gaussian of `window / 6`: ≤ the input, smooth.
 pub(crate) fn smooth_alpha(req: &[f64], window: usize) -> Vec<f64> {
-    let e = crate::plan::sliding_min(req, (window / 2).max(1));
-    crate::plan::smooth(&e, (window as f64 / 6.0).max(0.5))
+    let eroded = crate::plan::sliding_min(req, (window / 2).max(1));
+    crate::plan::smooth(&eroded, (window as f64 / 6.0).max(0.5))
 }
 
 /// The safety net: replays every joint through a tracker whose speed, acceleration and
 /// position are bounded, braking early for targets and limits. Where the input already
 /// obeys the bounds it passes through unchanged. Starts at rest on the first frame.
 /// Returns the number of frames it changed.
-pub(crate) fn safety_net(x: &mut [Vec<f64>], b: &Bounds) -> usize {
-    let n = x.len();
+pub(crate) fn safety_net(qs: &mut [Vec<f64>], bounds: &Bounds) -> usize {
+    let n = qs.len();
     if n == 0 {
         return 0;
     }
-    let j = x[0].len();
+    let joints = qs[0].len();
     let mut changed = vec![false; n];
-    for d in 0..j {
-        let (lo, hi, vm, am, dt) = (b.lo[d], b.hi[d], b.vmax[d], b.amax[d], b.dt);
-        let mut pos = x[0][d].clamp(lo, hi);
-        if (pos - x[0][d]).abs() > 1e-12 {
+    for d in 0..joints {
+        let (lo, hi, vmax, amax, dt) = (
+            bounds.lo[d],
+            bounds.hi[d],
+            bounds.vmax[d],
+            bounds.amax[d],
+            bounds.dt,
+        );
+        let mut pos = qs[0][d].clamp(lo, hi);
+        if (pos - qs[0][d]).abs() > 1e-12 {
             changed[0] = true;
         }
-        x[0][d] = pos;
+        qs[0][d] = pos;
         let mut vel = 0.0;
         // Fastest speed for this step from which a stop still ends within `room`:
         // v·dt + v²/(2a) ≤ room. The bound is conservative for the discrete stop, and
         // slowing by a·dt from a speed that met it meets it again one frame later, so the
         // accelerations below never have to break it and the position never needs clamping.
         let brake = |room: f64| {
-            let h = am * dt;
-            (-h + (h * h + 2.0 * am * room.max(0.0)).sqrt()).max(0.0)
+            let h = amax * dt;
+            (-h + (h * h + 2.0 * amax * room.max(0.0)).sqrt()).max(0.0)
         };
         for t in 1..n {
-            let target = x[t][d];
-            let e = target - pos;
-            let mut v = (e / dt).clamp(-vm, vm);
+            let target = qs[t][d];
+            let gap = target - pos;
+            let mut v = (gap / dt).clamp(-vmax, vmax);
             // Chasing a target it cannot reach this frame: no faster than a stop at the
             // target allows, so it does not overshoot. (A reachable target passes as is.)
-            if (v - vel).abs() > am * dt || (e / dt).abs() > vm {
-                let stop = brake(e.abs());
+            if (v - vel).abs() > amax * dt || (gap / dt).abs() > vmax {
+                let stop = brake(gap.abs());
                 if v.abs() > stop {
                     v = v.signum() * stop;
                 }
             }
             // Brake for the joint limits.
             v = v.clamp(-brake(pos - lo), brake(hi - pos));
-            v = v.clamp(vel - am * dt, vel + am * dt).clamp(-vm, vm);
+            v = v.clamp(vel - amax * dt, vel + amax * dt).clamp(-vmax, vmax);
             let next = (pos + v * dt).clamp(lo, hi);
             vel = (next - pos) / dt;
             pos = next;
             if (pos - target).abs() > 1e-12 {
                 changed[t] = true;
             }
-            x[t][d] = pos;
+            qs[t][d] = pos;
         }
     }
-    changed.iter().filter(|&&c| c).count()
+    changed.iter().filter(|&&hit| hit).count()
 }
 
 #[cfg(test)]
@@ -312,7 +314,7 @@ mod tests {
     fn attenuate_one(
         raw: &[Vec<f64>],
         out: &mut [Vec<f64>],
-        b: &Bounds,
+        bounds: &Bounds,
         baseline_sigma: f64,
         log: &mut DipLog,
     ) -> Vec<f64> {
@@ -321,7 +323,7 @@ mod tests {
             raw,
             out,
             &[0],
-            b,
+            bounds,
             baseline_sigma,
             12,
             0.97,
@@ -333,7 +335,7 @@ mod tests {
     #[test]
     fn safety_net_bounds_a_step_and_passes_slow_motion_through() {
         let n = 200;
-        let mut x: Vec<Vec<f64>> = (0..n)
+        let mut qs: Vec<Vec<f64>> = (0..n)
             .map(|t| {
                 vec![
                     if t < 50 { 0.0 } else { 1.0 },
@@ -341,8 +343,8 @@ mod tests {
                 ]
             })
             .collect();
-        let orig = x.clone();
-        let b = Bounds {
+        let orig = qs.clone();
+        let bounds = Bounds {
             lo: &[-1.0, -1.0],
             hi: &[0.9, 1.0],
             vmax: &[3.0, 3.0],
@@ -352,22 +354,22 @@ mod tests {
             a_stall: &[],
             torque_budget: 0.0,
         };
-        safety_net(&mut x, &b);
+        safety_net(&mut qs, &bounds);
         for t in 1..n {
             for d in 0..2 {
-                assert!((x[t][d] - x[t - 1][d]).abs() / 0.02 <= 3.0 + 1e-9);
+                assert!((qs[t][d] - qs[t - 1][d]).abs() / 0.02 <= 3.0 + 1e-9);
                 if t + 1 < n {
                     assert!(
-                        (x[t + 1][d] - 2.0 * x[t][d] + x[t - 1][d]).abs() / 4e-4 <= 30.0 + 1e-6
+                        (qs[t + 1][d] - 2.0 * qs[t][d] + qs[t - 1][d]).abs() / 4e-4 <= 30.0 + 1e-6
                     );
                 }
-                assert!(x[t][d] >= -1.0 && x[t][d] <= [0.9, 1.0][d]);
+                assert!(qs[t][d] >= -1.0 && qs[t][d] <= [0.9, 1.0][d]);
             }
         }
         // Settles at the (limit-clamped) target, and the slow sine is untouched.
-        assert!((x[n - 1][0] - 0.9).abs() < 1e-9);
+        assert!((qs[n - 1][0] - 0.9).abs() < 1e-9);
         for t in 0..n {
-            assert!((x[t][1] - orig[t][1]).abs() < 1e-12);
+            assert!((qs[t][1] - orig[t][1]).abs() < 1e-12);
         }
     }
 
@@ -381,23 +383,23 @@ mod tests {
             .map(|t| vec![(t as f64 * dt * 3.0 * std::f64::consts::TAU).sin()])
             .collect();
         let mut out = raw.clone();
-        let b = one_joint(dt);
+        let bounds = one_joint(dt);
         let mut log = DipLog::new(n, 1);
-        let alpha = attenuate_one(&raw, &mut out, &b, 12.5, &mut log);
-        assert!(alpha.iter().all(|a| (0.0..=1.0).contains(a)));
+        let alpha = attenuate_one(&raw, &mut out, &bounds, 12.5, &mut log);
+        assert!(alpha.iter().all(|amp| (0.0..=1.0).contains(amp)));
         for t in 1..n - 1 {
             assert!(
-                ratio_at(&out, &[0], &b, t) <= 0.97 + 1e-9,
+                ratio_at(&out, &[0], &bounds, t) <= 0.97 + 1e-9,
                 "t={t} r={} a={:?}",
-                ratio_at(&out, &[0], &b, t),
+                ratio_at(&out, &[0], &bounds, t),
                 &alpha[..12]
             );
         }
         for t in 20..n - 20 {
             if raw[t][0].signum() != raw[t + 1][0].signum() {
-                let (a, c) = (out[t][0], out[t + 1][0]);
+                let (now, next) = (out[t][0], out[t + 1][0]);
                 assert!(
-                    a.signum() != c.signum() || a.abs() < 0.05 || c.abs() < 0.05,
+                    now.signum() != next.signum() || now.abs() < 0.05 || next.abs() < 0.05,
                     "t={t}"
                 );
             }
@@ -413,40 +415,40 @@ mod tests {
         let fast = |t: usize| 0.4 * (t as f64 * dt * 3.0 * std::f64::consts::TAU).sin();
         let raw: Vec<Vec<f64>> = (0..n).map(|t| vec![slow(t) + fast(t)]).collect();
         let mut out = raw.clone();
-        let b = one_joint(dt);
+        let bounds = one_joint(dt);
         let mut log = DipLog::new(n, 1);
-        attenuate_one(&raw, &mut out, &b, 15.0, &mut log);
+        attenuate_one(&raw, &mut out, &bounds, 15.0, &mut log);
         // The low-passed (σ 0.5 s) output follows the low-passed input: the posture.
-        let lp = |x: &[f64]| crate::plan::smooth(x, 25.0);
-        let (lr, lo) = (
-            lp(&raw.iter().map(|r| r[0]).collect::<Vec<_>>()),
-            lp(&out.iter().map(|r| r[0]).collect::<Vec<_>>()),
+        let low_pass = |signal: &[f64]| crate::plan::smooth(signal, 25.0);
+        let (raw_low, out_low) = (
+            low_pass(&raw.iter().map(|row| row[0]).collect::<Vec<_>>()),
+            low_pass(&out.iter().map(|row| row[0]).collect::<Vec<_>>()),
         );
         for t in 50..n - 50 {
             assert!(
-                (lr[t] - lo[t]).abs() < 0.08,
+                (raw_low[t] - out_low[t]).abs() < 0.08,
                 "t={t}: {} vs {}",
-                lr[t],
-                lo[t]
+                raw_low[t],
+                out_low[t]
             );
         }
         // The fast part (high-passed at σ 0.1 s, which keeps 83 % of a 3 Hz wave and none
         // of the sweep) is reduced to about what the acceleration allows (0.085 rad), not
         // erased.
-        let high = |x: &[Vec<f64>]| {
-            let v: Vec<f64> = x.iter().map(|r| r[0]).collect();
-            let s = crate::plan::smooth(&v, 5.0);
-            (50..n - 50).fold(0.0f64, |a, t| a.max((v[t] - s[t]).abs()))
+        let high = |qs: &[Vec<f64>]| {
+            let signal: Vec<f64> = qs.iter().map(|row| row[0]).collect();
+            let smoothed = crate::plan::smooth(&signal, 5.0);
+            (50..n - 50).fold(0.0f64, |peak, t| peak.max((signal[t] - smoothed[t]).abs()))
         };
         assert!(high(&raw) > 0.3, "{}", high(&raw));
         let amp = high(&out);
         assert!(amp < 0.12 && amp > 0.02, "fast amplitude {amp}");
         assert!(
-            log.accel.iter().any(|&a| a),
+            log.accel.iter().any(|&hit| hit),
             "the acceleration bound asked for it"
         );
         for t in 1..n - 1 {
-            assert!(ratio_at(&out, &[0], &b, t) <= 0.97 + 1e-9, "t={t}");
+            assert!(ratio_at(&out, &[0], &bounds, t) <= 0.97 + 1e-9, "t={t}");
         }
     }
 
@@ -459,40 +461,40 @@ mod tests {
         let raw: Vec<Vec<f64>> = (0..n)
             .map(|t| vec![0.55 * (t as f64 * dt * std::f64::consts::TAU).sin()])
             .collect();
-        let (v0, a0) = (3.8, 40.0);
-        let mut b = Bounds {
+        let (v_noload, a_stall) = (3.8, 40.0);
+        let mut bounds = Bounds {
             lo: &[-2.0],
             hi: &[2.0],
             vmax: &[3.6],
             amax: &[40.0],
             dt,
-            v_noload: &[v0],
-            a_stall: &[a0],
+            v_noload: &[v_noload],
+            a_stall: &[a_stall],
             torque_budget: 0.0,
         };
-        let worst = |x: &[Vec<f64>]| {
+        let worst = |qs: &[Vec<f64>]| {
             (1..n - 1)
                 .map(|t| {
-                    let v = (x[t + 1][0] - x[t - 1][0]) / (2.0 * dt);
-                    let a = (x[t + 1][0] - 2.0 * x[t][0] + x[t - 1][0]) / (dt * dt);
-                    torque_fraction(v, a, v0, a0)
+                    let v = (qs[t + 1][0] - qs[t - 1][0]) / (2.0 * dt);
+                    let a = (qs[t + 1][0] - 2.0 * qs[t][0] + qs[t - 1][0]) / (dt * dt);
+                    torque_fraction(v, a, v_noload, a_stall)
                 })
                 .fold(0.0, f64::max)
         };
         let mut out = raw.clone();
         let mut log = DipLog::new(n, 1);
-        attenuate_one(&raw, &mut out, &b, 15.0, &mut log);
+        attenuate_one(&raw, &mut out, &bounds, 15.0, &mut log);
         assert!(
             worst(&out) > 1.0,
             "without a budget nothing holds it: {}",
             worst(&out)
         );
-        b.torque_budget = 0.9;
+        bounds.torque_budget = 0.9;
         let mut out = raw.clone();
         let mut log = DipLog::new(n, 1);
-        attenuate_one(&raw, &mut out, &b, 15.0, &mut log);
+        attenuate_one(&raw, &mut out, &bounds, 15.0, &mut log);
         assert!(worst(&out) <= 0.9 * 0.97 + 1e-6, "{}", worst(&out));
-        assert!(log.torque.iter().any(|&x| x));
+        assert!(log.torque.iter().any(|&hit| hit));
     }
 }
 
@@ -501,19 +503,22 @@ mod props {
     use super::*;
     use proptest::prelude::*;
 
-    fn bounds_ok(x: &[Vec<f64>], b: &Bounds) -> Result<(), String> {
-        for t in 0..x.len() {
-            for d in 0..x[t].len() {
-                if x[t][d] < b.lo[d] - 1e-12 || x[t][d] > b.hi[d] + 1e-12 {
-                    return Err(format!("t={t} d={d} position {}", x[t][d]));
+    fn bounds_ok(qs: &[Vec<f64>], bounds: &Bounds) -> Result<(), String> {
+        for t in 0..qs.len() {
+            for d in 0..qs[t].len() {
+                if qs[t][d] < bounds.lo[d] - 1e-12 || qs[t][d] > bounds.hi[d] + 1e-12 {
+                    return Err(format!("t={t} d={d} position {}", qs[t][d]));
                 }
-                if t >= 1 && (x[t][d] - x[t - 1][d]).abs() / b.dt > b.vmax[d] * (1.0 + 1e-9) {
+                if t >= 1
+                    && (qs[t][d] - qs[t - 1][d]).abs() / bounds.dt > bounds.vmax[d] * (1.0 + 1e-9)
+                {
                     return Err(format!("t={t} d={d} speed"));
                 }
-                if t >= 1 && t + 1 < x.len() {
-                    let a = (x[t + 1][d] - 2.0 * x[t][d] + x[t - 1][d]).abs() / (b.dt * b.dt);
-                    if a > b.amax[d] * (1.0 + 1e-6) {
-                        return Err(format!("t={t} d={d} accel {a} > {}", b.amax[d]));
+                if t >= 1 && t + 1 < qs.len() {
+                    let a = (qs[t + 1][d] - 2.0 * qs[t][d] + qs[t - 1][d]).abs()
+                        / (bounds.dt * bounds.dt);
+                    if a > bounds.amax[d] * (1.0 + 1e-6) {
+                        return Err(format!("t={t} d={d} accel {a} > {}", bounds.amax[d]));
                     }
                 }
             }
@@ -531,10 +536,10 @@ mod props {
             vmax in 0.5f64..8.0, amax in 5.0f64..80.0, fps in 20.0f64..130.0, lo in -2.0f64..-0.1, span in 0.2f64..3.0,
         ) {
             let hi = lo + span;
-            let mut x = raw.clone();
-            let b = Bounds { lo: &[lo, lo], hi: &[hi, hi], vmax: &[vmax, vmax], amax: &[amax, amax], dt: 1.0 / fps, v_noload: &[], a_stall: &[], torque_budget: 0.0 };
-            safety_net(&mut x, &b);
-            prop_assert!(bounds_ok(&x, &b).is_ok(), "{:?}", bounds_ok(&x, &b));
+            let mut qs = raw.clone();
+            let bounds = Bounds { lo: &[lo, lo], hi: &[hi, hi], vmax: &[vmax, vmax], amax: &[amax, amax], dt: 1.0 / fps, v_noload: &[], a_stall: &[], torque_budget: 0.0 };
+            safety_net(&mut qs, &bounds);
+            prop_assert!(bounds_ok(&qs, &bounds).is_ok(), "{:?}", bounds_ok(&qs, &bounds));
         }
     }
 }
