@@ -29,35 +29,35 @@ pub(crate) struct PlanKnobs {
 
 /// Re-detects contacts for the robot: the robot never has both feet in the air, lifts a
 /// foot only for at least `min_swing` frames, and only with time to shift its weight.
-pub(crate) fn detect_swings(h: &[HFrame], k: &PlanKnobs) -> Vec<Swing> {
-    let n = h.len();
-    let mut c: Vec<[bool; 2]> = h
+pub(crate) fn detect_swings(human: &[HFrame], knobs: &PlanKnobs) -> Vec<Swing> {
+    let n = human.len();
+    let mut contact: Vec<[bool; 2]> = human
         .iter()
-        .map(|f| [f.contact[0] >= 0.5, f.contact[1] >= 0.5])
+        .map(|frame| [frame.contact[0] >= 0.5, frame.contact[1] >= 0.5])
         .collect();
     // Flight frames: the lower foot stays down.
-    for (t, ct) in c.iter_mut().enumerate() {
-        if !ct[0] && !ct[1] {
-            let lower = if h[t].ankle[0].z <= h[t].ankle[1].z {
+    for (t, frame_contact) in contact.iter_mut().enumerate() {
+        if !frame_contact[0] && !frame_contact[1] {
+            let lower = if human[t].ankle[0].z <= human[t].ankle[1].z {
                 0
             } else {
                 1
             };
-            ct[lower] = true;
+            frame_contact[lower] = true;
         }
     }
     let mut runs = Vec::new();
     for side in 0..2 {
         let mut t = 0;
         while t < n {
-            if !c[t][side] {
-                let s = t;
-                while t < n && !c[t][side] {
+            if !contact[t][side] {
+                let first = t;
+                while t < n && !contact[t][side] {
                     t += 1;
                 }
                 runs.push(Swing {
                     side,
-                    start: s,
+                    start: first,
                     end: t - 1,
                 });
             } else {
@@ -65,51 +65,58 @@ pub(crate) fn detect_swings(h: &[HFrame], k: &PlanKnobs) -> Vec<Swing> {
             }
         }
     }
-    runs.sort_by_key(|s| s.start);
+    runs.sort_by_key(|swing| swing.start);
     // Merge same-foot swings separated by a touch shorter than min_stance.
     let mut merged: Vec<Swing> = Vec::new();
-    for r in runs {
-        if let Some(last) = merged.iter_mut().rev().find(|m| m.side == r.side) {
-            if r.start <= last.end + k.min_stance
-                && !overlaps_other(&c, r.side, last.end + 1, r.start)
+    for run in runs {
+        if let Some(last) = merged
+            .iter_mut()
+            .rev()
+            .find(|earlier| earlier.side == run.side)
+        {
+            if run.start <= last.end + knobs.min_stance
+                && !overlaps_other(&contact, run.side, last.end + 1, run.start)
             {
-                last.end = r.end;
+                last.end = run.end;
                 continue;
             }
         }
-        merged.push(r);
+        merged.push(run);
     }
-    merged.sort_by_key(|s| s.start);
+    merged.sort_by_key(|swing| swing.start);
     let mut out: Vec<Swing> = Vec::new();
-    for s in merged {
-        if s.end + 1 - s.start < k.min_swing || s.start < k.lead || s.end + 1 + k.lag >= n {
+    for swing in merged {
+        if swing.end + 1 - swing.start < knobs.min_swing
+            || swing.start < knobs.lead
+            || swing.end + 1 + knobs.lag >= n
+        {
             continue;
         }
         if let Some(prev) = out.last() {
-            let gap = s.start as isize - prev.end as isize - 1;
+            let gap = swing.start as isize - prev.end as isize - 1;
             // Between lifts of opposite feet the weight goes straight from one stance foot
             // to the other: a dwell on each foot and one minimum-jerk ramp over twice the
             // mid-to-foot distance, which needs √2 times the single shift for the same
             // peak acceleration (the ZMP excursion is proportional to d/T²); where even
             // that moves the zero-moment point out of the feet, the solve's ZMP check
             // attenuates or cancels the step.
-            let need = if prev.side == s.side {
-                k.min_stance
+            let need = if prev.side == swing.side {
+                knobs.min_stance
             } else {
-                let shift = (k.lead + k.lag).saturating_sub(2 * k.dwell) as f64 / 2.0;
-                2 * k.dwell + (shift * std::f64::consts::SQRT_2).ceil() as usize
+                let shift = (knobs.lead + knobs.lag).saturating_sub(2 * knobs.dwell) as f64 / 2.0;
+                2 * knobs.dwell + (shift * std::f64::consts::SQRT_2).ceil() as usize
             };
             if gap < need as isize {
                 continue;
             }
         }
-        out.push(s);
+        out.push(swing);
     }
     out
 }
 
-fn overlaps_other(c: &[[bool; 2]], side: usize, a: usize, b: usize) -> bool {
-    (a..b.min(c.len())).any(|t| !c[t][1 - side])
+fn overlaps_other(contact: &[[bool; 2]], side: usize, from: usize, to: usize) -> bool {
+    (from..to.min(contact.len())).any(|t| !contact[t][1 - side])
 }
 
 /// A flat foot on the ground plane: sole centre (x, y), height of the sole, yaw.
@@ -151,27 +158,27 @@ pub(crate) struct StepKnobs<'a> {
     pub dwell: usize,
 }
 
-fn min_jerk(s: f64) -> f64 {
-    let s = s.clamp(0.0, 1.0);
-    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+fn min_jerk(phase: f64) -> f64 {
+    let phase = phase.clamp(0.0, 1.0);
+    phase * phase * phase * (10.0 - 15.0 * phase + 6.0 * phase * phase)
 }
 
-fn wrap(a: f64) -> f64 {
-    (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
+fn wrap(angle: f64) -> f64 {
+    (angle + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
 }
 
-pub(crate) fn build(h: &[HFrame], swings: &[Swing], k: &StepKnobs) -> Plan {
-    let (stance, feet) = place_feet(h, swings, k);
-    let (support, sway_weight, human_raw) = support_targets(h, swings, k, &feet);
-    let human_support = smooth_points(&human_raw, k.smooth_sigma_frames);
+pub(crate) fn build(human: &[HFrame], swings: &[Swing], knobs: &StepKnobs) -> Plan {
+    let (stance, feet) = place_feet(human, swings, knobs);
+    let (support, sway_weight, human_raw) = support_targets(human, swings, knobs, &feet);
+    let human_support = smooth_points(&human_raw, knobs.smooth_sigma_frames);
     let heading = feet
         .iter()
-        .map(|f| {
-            let v = Vector2::new(
-                f[0].yaw.cos() + f[1].yaw.cos(),
-                f[0].yaw.sin() + f[1].yaw.sin(),
+        .map(|pair| {
+            let dir = Vector2::new(
+                pair[0].yaw.cos() + pair[1].yaw.cos(),
+                pair[0].yaw.sin() + pair[1].yaw.sin(),
             );
-            v.y.atan2(v.x)
+            dir.y.atan2(dir.x)
         })
         .collect();
     Plan {
@@ -188,82 +195,90 @@ pub(crate) fn build(h: &[HFrame], swings: &[Swing], k: &StepKnobs) -> Plan {
 /// swing moves its foot on a minimum-jerk path (with a lift) to where the human put it
 /// relative to the other foot, scaled to the robot and by the amplitude.
 fn place_feet(
-    h: &[HFrame],
+    human: &[HFrame],
     swings: &[Swing],
-    k: &StepKnobs,
+    knobs: &StepKnobs,
 ) -> (Vec<[bool; 2]>, Vec<[FootPose; 2]>) {
-    let n = h.len();
+    let n = human.len();
     let mut stance = vec![[true, true]; n];
-    let mut feet = vec![k.nominal; n];
-    let mut cur = k.nominal;
+    let mut feet = vec![knobs.nominal; n];
+    let mut cur = knobs.nominal;
     let nominal_rel = |side: usize| -> Vector2<f64> {
         let other = 1 - side;
-        Rotation2::new(-k.nominal[other].yaw) * (k.nominal[side].xy - k.nominal[other].xy)
+        Rotation2::new(-knobs.nominal[other].yaw)
+            * (knobs.nominal[side].xy - knobs.nominal[other].xy)
     };
     let mut t = 0;
-    for sw in swings.iter().chain(std::iter::once(&Swing {
+    for swing in swings.iter().chain(std::iter::once(&Swing {
         side: 0,
         start: n,
         end: n,
     })) {
-        while t < sw.start.min(n) {
+        while t < swing.start.min(n) {
             feet[t] = cur;
             t += 1;
         }
-        if sw.start >= n {
+        if swing.start >= n {
             break;
         }
-        let (a, b) = (sw.side, 1 - sw.side);
-        let land = (sw.end + 1).min(n - 1);
-        let alpha = k.alpha[sw.start..=land].iter().cloned().fold(1.0, f64::min);
+        let (side, other) = (swing.side, 1 - swing.side);
+        let land = (swing.end + 1).min(n - 1);
+        let alpha = knobs.alpha[swing.start..=land]
+            .iter()
+            .cloned()
+            .fold(1.0, f64::min);
         // Where the human put this foot relative to the other one, scaled to the robot.
-        let hb = &h[land];
-        let rel_h = Rotation2::new(-hb.foot_yaw[b]) * (hb.ankle[a].xy() - hb.ankle[b].xy());
-        let side_sign = if a == 0 { 1.0 } else { -1.0 };
-        let rel_h0 = Vector2::new(0.0, side_sign * k.human_hip_width);
-        let r0 = nominal_rel(a);
-        let mut rel = r0 + (rel_h - rel_h0) * k.leg_scale;
-        rel.x = rel
-            .x
-            .clamp(r0.x - 0.2 * k.robot_leg, r0.x + 0.2 * k.robot_leg);
-        let lat =
-            (rel.y * side_sign).clamp(r0.y * side_sign, r0.y * side_sign + 0.15 * k.robot_leg);
+        let landing = &human[land];
+        let rel_h = Rotation2::new(-landing.foot_yaw[other])
+            * (landing.ankle[side].xy() - landing.ankle[other].xy());
+        let side_sign = if side == 0 { 1.0 } else { -1.0 };
+        let rel_h0 = Vector2::new(0.0, side_sign * knobs.human_hip_width);
+        let rel0 = nominal_rel(side);
+        let mut rel = rel0 + (rel_h - rel_h0) * knobs.leg_scale;
+        rel.x = rel.x.clamp(
+            rel0.x - 0.2 * knobs.robot_leg,
+            rel0.x + 0.2 * knobs.robot_leg,
+        );
+        let lat = (rel.y * side_sign).clamp(
+            rel0.y * side_sign,
+            rel0.y * side_sign + 0.15 * knobs.robot_leg,
+        );
         rel.y = lat * side_sign;
-        let rel = r0 + (rel - r0) * alpha;
-        let yaw_rel = if k.has_yaw {
-            wrap(hb.foot_yaw[a] - hb.foot_yaw[b]).clamp(-0.25, 0.25) * alpha
+        let rel = rel0 + (rel - rel0) * alpha;
+        let yaw_rel = if knobs.has_yaw {
+            wrap(landing.foot_yaw[side] - landing.foot_yaw[other]).clamp(-0.25, 0.25) * alpha
         } else {
             0.0
         };
-        let base = cur[b];
-        let p1 = FootPose {
+        let base = cur[other];
+        let to = FootPose {
             xy: base.xy + Rotation2::new(base.yaw) * rel,
             z: 0.0,
-            yaw: base.yaw + yaw_rel + (k.nominal[a].yaw - k.nominal[b].yaw),
+            yaw: base.yaw + yaw_rel + (knobs.nominal[side].yaw - knobs.nominal[other].yaw),
         };
-        let p0 = cur[a];
+        let from = cur[side];
         // Lift height: the human's ankle lift over its standing ankle height, scaled.
-        let lift = (sw.start..=sw.end)
-            .map(|i| h[i].ankle[a].z - k.human_ground - k.human_ankle_height)
+        let lift = (swing.start..=swing.end)
+            .map(|i| human[i].ankle[side].z - knobs.human_ground - knobs.human_ankle_height)
             .fold(0.0, f64::max)
-            * k.leg_scale;
-        let height = (lift * alpha).clamp(0.004, 0.15 * k.robot_leg);
-        let len = (land - sw.start + 1) as f64;
-        while t <= sw.end {
-            let s = (t + 1 - sw.start) as f64 / len;
-            let m = min_jerk(s);
-            let bump = 64.0 * s.powi(3) * (1.0 - s).powi(3);
-            let mut f = cur;
-            f[a] = FootPose {
-                xy: p0.xy + (p1.xy - p0.xy) * m,
+            * knobs.leg_scale;
+        let height = (lift * alpha).clamp(0.004, 0.15 * knobs.robot_leg);
+        let len = (land - swing.start + 1) as f64;
+        while t <= swing.end {
+            let phase = (t + 1 - swing.start) as f64 / len;
+            let ramp = min_jerk(phase);
+            let bump = 64.0 * phase.powi(3) * (1.0 - phase).powi(3);
+            let mut pose = cur;
+            pose[side] = FootPose {
+                xy: from.xy + (to.xy - from.xy) * ramp,
                 z: height * bump,
-                yaw: p0.yaw + wrap(p1.yaw - p0.yaw) * m,
+                yaw: from.yaw + wrap(to.yaw - from.yaw) * ramp,
             };
-            stance[t] = [a != 0, a != 1];
-            feet[t] = f;
+            stance[t] = [side != 0, side != 1];
+            feet[t] = pose;
             t += 1;
         }
-        cur[a] = p1;
+        cur[side] = to;
     }
     (stance, feet)
 }
@@ -271,19 +286,21 @@ fn place_feet(
 /// The support centre the COM follows and the sway weight per frame, with the human's
 /// support centre (unsmoothed) for the sway signal.
 fn support_targets(
-    h: &[HFrame],
+    human: &[HFrame],
     swings: &[Swing],
-    k: &StepKnobs,
+    knobs: &StepKnobs,
     feet: &[[FootPose; 2]],
 ) -> (Vec<Point2<f64>>, Vec<f64>, Vec<Point2<f64>>) {
-    let n = h.len();
+    let n = human.len();
     // Support targets: the stance foot during a swing, the middle of both feet away from
     // steps, and minimum-jerk transitions over the `lead` frames before a lift and the `lag`
     // frames after touch-down. (A smoothed step would be steepest right at its ends; the
     // minimum-jerk ramp bounds the COM acceleration, which is what moves the zero-moment
     // point, to 5.77·d/T² and ends at rest when the foot lifts.)
     let mut human_raw: Vec<Point2<f64>> = (0..n)
-        .map(|t| Point2::from((h[t].ankle[0].xy().coords + h[t].ankle[1].xy().coords) / 2.0))
+        .map(|t| {
+            Point2::from((human[t].ankle[0].xy().coords + human[t].ankle[1].xy().coords) / 2.0)
+        })
         .collect();
     // Held values: the middle of both feet (full sway) away from steps, the stance foot
     // (no sway) from `dwell` frames before a lift to `dwell` frames after touch-down, free
@@ -297,70 +314,70 @@ fn support_targets(
             ))
         })
         .collect();
-    for sw in swings {
-        let b = 1 - sw.side;
-        let lo = sw.start.saturating_sub(k.lead);
-        let hi = (sw.end + k.lag).min(n - 1);
+    for swing in swings {
+        let other = 1 - swing.side;
+        let lo = swing.start.saturating_sub(knobs.lead);
+        let hi = (swing.end + knobs.lag).min(n - 1);
         for t in lo..=hi {
-            human_raw[t] = h[t].ankle[b].xy();
+            human_raw[t] = human[t].ankle[other].xy();
             held[t] = None;
         }
     }
-    for sw in swings {
-        let b = 1 - sw.side;
-        let lo = sw.start.saturating_sub(k.dwell.min(k.lead));
-        let hi = (sw.end + k.dwell.min(k.lag)).min(n - 1);
+    for swing in swings {
+        let other = 1 - swing.side;
+        let lo = swing.start.saturating_sub(knobs.dwell.min(knobs.lead));
+        let hi = (swing.end + knobs.dwell.min(knobs.lag)).min(n - 1);
         for t in lo..=hi {
-            held[t] = Some((feet[t][b].xy, 0.0));
+            held[t] = Some((feet[t][other].xy, 0.0));
         }
     }
     let mut support: Vec<Point2<f64>> = Vec::with_capacity(n);
     let mut sway_weight: Vec<f64> = Vec::with_capacity(n);
     let mut t = 0;
     while t < n {
-        if let Some((p, w)) = held[t] {
-            support.push(p);
-            sway_weight.push(w);
+        if let Some((point, weight)) = held[t] {
+            support.push(point);
+            sway_weight.push(weight);
             t += 1;
             continue;
         }
-        let a = t;
+        let first = t;
         while t < n && held[t].is_none() {
             t += 1;
         }
         // Frames a..t are free: ramp from the last held value to the next one.
-        let from = if a > 0 { held[a - 1] } else { None };
+        let from = if first > 0 { held[first - 1] } else { None };
         let to = if t < n { held[t] } else { None };
         let (from, to) = match (from, to) {
-            (Some(f), Some(g)) => (f, g),
-            (Some(f), None) => (f, f),
-            (None, Some(g)) => (g, g),
+            (Some(before), Some(after)) => (before, after),
+            (Some(before), None) => (before, before),
+            (None, Some(after)) => (after, after),
             (None, None) => ((Point2::origin(), 1.0), (Point2::origin(), 1.0)),
         };
-        let len = (t - a + 1) as f64;
-        for i in a..t {
-            let m = min_jerk((i + 1 - a) as f64 / len);
-            support.push(from.0 + (to.0 - from.0) * m);
-            sway_weight.push(from.1 + (to.1 - from.1) * m);
+        let len = (t - first + 1) as f64;
+        for i in first..t {
+            let ramp = min_jerk((i + 1 - first) as f64 / len);
+            support.push(from.0 + (to.0 - from.0) * ramp);
+            sway_weight.push(from.1 + (to.1 - from.1) * ramp);
         }
     }
     (support, sway_weight, human_raw)
 }
 
-pub(crate) fn smooth_points(p: &[Point2<f64>], sigma: f64) -> Vec<Point2<f64>> {
-    let n = p.len();
+pub(crate) fn smooth_points(points: &[Point2<f64>], sigma: f64) -> Vec<Point2<f64>> {
+    let n = points.len();
     let half = (3.0 * sigma).ceil() as isize;
     (0..n)
         .map(|t| {
-            let mut s = Vector2::zeros();
-            let mut w = 0.0;
+            let mut sum = Vector2::zeros();
+            let mut weight_sum = 0.0;
             for d in -half..=half {
                 let i = (t as isize + d).clamp(0, n as isize - 1) as usize;
-                let wi = (-0.5 * (d as f64 / sigma).powi(2)).exp();
-                s += p[i].coords * wi;
-                w += wi;
+                let weight = (-0.5 * (d as f64 / sigma).powi(2)).exp();
+                sum += points[i].coords * weight;
+                weight_sum += weight;
             }
-            Point2::from(s / w)
+            Point2::from(sum / weight_sum)
         })
         .collect()
 }
@@ -368,63 +385,63 @@ pub(crate) fn smooth_points(p: &[Point2<f64>], sigma: f64) -> Vec<Point2<f64>> {
 /// Gaussian smoothing of a scalar signal; the window is cut at the clip's ends and
 /// renormalised, so every output is a weighted mean of inputs within 3σ (the base-height
 /// smoothing relies on that).
-pub(crate) fn smooth(x: &[f64], sigma: f64) -> Vec<f64> {
-    smooth_padded(x, sigma, None)
+pub(crate) fn smooth(signal: &[f64], sigma: f64) -> Vec<f64> {
+    smooth_padded(signal, sigma, None)
 }
 
 /// Slow baseline of a signal for amplitude reduction: Gaussian smoothing with the signal
 /// continued past each end by its mean over the last 2σ, so the baseline flattens out at
 /// the ends instead of following the raw signal's end slope.
-pub(crate) fn baseline(x: &[f64], sigma: f64) -> Vec<f64> {
-    let n = x.len();
-    let k = ((2.0 * sigma).ceil() as usize).clamp(1, n.max(1));
-    let head = x[..k.min(n)].iter().sum::<f64>() / k.min(n).max(1) as f64;
-    let tail = x[n.saturating_sub(k)..].iter().sum::<f64>() / k.min(n).max(1) as f64;
-    smooth_padded(x, sigma, Some((head, tail)))
+pub(crate) fn baseline(signal: &[f64], sigma: f64) -> Vec<f64> {
+    let n = signal.len();
+    let edge = ((2.0 * sigma).ceil() as usize).clamp(1, n.max(1));
+    let head = signal[..edge.min(n)].iter().sum::<f64>() / edge.min(n).max(1) as f64;
+    let tail = signal[n.saturating_sub(edge)..].iter().sum::<f64>() / edge.min(n).max(1) as f64;
+    smooth_padded(signal, sigma, Some((head, tail)))
 }
 
-fn smooth_padded(x: &[f64], sigma: f64, pad: Option<(f64, f64)>) -> Vec<f64> {
-    let n = x.len();
+fn smooth_padded(signal: &[f64], sigma: f64, pad: Option<(f64, f64)>) -> Vec<f64> {
+    let n = signal.len();
     if sigma <= 0.0 || n == 0 {
-        return x.to_vec();
+        return signal.to_vec();
     }
     let half = (3.0 * sigma).ceil() as isize;
-    let w: Vec<f64> = (-half..=half)
+    let weights: Vec<f64> = (-half..=half)
         .map(|d| (-0.5 * (d as f64 / sigma).powi(2)).exp())
         .collect();
     (0..n)
         .map(|t| {
-            let mut s = 0.0;
-            let mut ws = 0.0;
+            let mut sum = 0.0;
+            let mut weight_sum = 0.0;
             for (k, d) in (-half..=half).enumerate() {
                 let i = t as isize + d;
-                let v = if i < 0 {
+                let value = if i < 0 {
                     match pad {
-                        Some((h, _)) => h,
+                        Some((head, _)) => head,
                         None => continue,
                     }
                 } else if i >= n as isize {
                     match pad {
-                        Some((_, tl)) => tl,
+                        Some((_, tail)) => tail,
                         None => continue,
                     }
                 } else {
-                    x[i as usize]
+                    signal[i as usize]
                 };
-                s += v * w[k];
-                ws += w[k];
+                sum += value * weights[k];
+                weight_sum += weights[k];
             }
-            s / ws
+            sum / weight_sum
         })
         .collect()
 }
 
-/// Minimum over a window of `w` frames either side.
-pub(crate) fn sliding_min(x: &[f64], w: usize) -> Vec<f64> {
-    let n = x.len();
+/// Minimum over a window of `width` frames either side.
+pub(crate) fn sliding_min(signal: &[f64], width: usize) -> Vec<f64> {
+    let n = signal.len();
     (0..n)
         .map(|t| {
-            x[t.saturating_sub(w)..(t + w + 1).min(n)]
+            signal[t.saturating_sub(width)..(t + width + 1).min(n)]
                 .iter()
                 .cloned()
                 .fold(f64::INFINITY, f64::min)
