@@ -47,20 +47,20 @@ pub(crate) fn validate(view: &SegmentView, what: &str) -> Result<(), RetargetErr
             frames: view.frames.len(),
         });
     }
-    for (t, f) in view.frames.iter().enumerate() {
-        for (s, seg) in f.segments.iter().enumerate() {
-            let q = seg.rotation.quaternion();
+    for (t, frame) in view.frames.iter().enumerate() {
+        for (i, seg) in frame.segments.iter().enumerate() {
+            let quat = seg.rotation.quaternion();
             let ok = seg
                 .start
                 .iter()
                 .chain(seg.end.iter())
-                .chain(q.coords.iter())
-                .all(|v| v.is_finite());
+                .chain(quat.coords.iter())
+                .all(|value| value.is_finite());
             if !ok {
                 return Err(RetargetError::MotionNotFinite {
                     what: what.to_string(),
                     frame: t,
-                    segment: dancebot_motion::SEGMENTS[s],
+                    segment: dancebot_motion::SEGMENTS[i],
                 });
             }
         }
@@ -68,38 +68,39 @@ pub(crate) fn validate(view: &SegmentView, what: &str) -> Result<(), RetargetErr
     Ok(())
 }
 
-fn dir(a: &Point3<f64>, b: &Point3<f64>) -> Vector3<f64> {
-    let d = b - a;
-    let n = d.norm();
-    if n > 1e-9 {
-        d / n
+fn dir(from: &Point3<f64>, to: &Point3<f64>) -> Vector3<f64> {
+    let delta = to - from;
+    let length = delta.norm();
+    if length > 1e-9 {
+        delta / length
     } else {
         -Vector3::z()
     }
 }
 
-fn yaw_of(q: &UnitQuaternion<f64>) -> f64 {
-    let x = q * Vector3::x();
-    x.y.atan2(x.x)
+fn yaw_of(rot: &UnitQuaternion<f64>) -> f64 {
+    let forward = rot * Vector3::x();
+    forward.y.atan2(forward.x)
 }
 
 /// Features of every input frame.
 fn raw_features(view: &SegmentView) -> Vec<HFrame> {
     view.frames
         .iter()
-        .map(|f| {
-            let g = |s: Segment| f.get(s);
-            let pelvis_rot = g(Segment::Pelvis).rotation;
-            let chest_rot = g(Segment::Chest).rotation;
+        .map(|frame| {
+            let segment_of = |segment: Segment| frame.get(segment);
+            let pelvis_rot = segment_of(Segment::Pelvis).rotation;
+            let chest_rot = segment_of(Segment::Chest).rotation;
             let torso = pelvis_rot
                 .try_slerp(&chest_rot, 0.5, 1e-9)
                 .unwrap_or(pelvis_rot);
             let inv = torso.inverse();
-            let local = |s: Segment| inv * dir(&g(s).start, &g(s).end);
+            let local =
+                |segment: Segment| inv * dir(&segment_of(segment).start, &segment_of(segment).end);
             HFrame {
-                pelvis: g(Segment::Pelvis).start,
+                pelvis: segment_of(Segment::Pelvis).start,
                 torso,
-                head_in_torso: inv * g(Segment::Head).rotation,
+                head_in_torso: inv * segment_of(Segment::Head).rotation,
                 arm: [
                     [local(Segment::LeftUpperArm), local(Segment::LeftLowerArm)],
                     [local(Segment::RightUpperArm), local(Segment::RightLowerArm)],
@@ -108,39 +109,45 @@ fn raw_features(view: &SegmentView) -> Vec<HFrame> {
                     [local(Segment::LeftThigh), local(Segment::LeftShin)],
                     [local(Segment::RightThigh), local(Segment::RightShin)],
                 ],
-                ankle: [g(Segment::LeftFoot).start, g(Segment::RightFoot).start],
-                toe: [g(Segment::LeftFoot).end, g(Segment::RightFoot).end],
-                foot_yaw: [
-                    yaw_of(&g(Segment::LeftFoot).rotation),
-                    yaw_of(&g(Segment::RightFoot).rotation),
+                ankle: [
+                    segment_of(Segment::LeftFoot).start,
+                    segment_of(Segment::RightFoot).start,
                 ],
-                contact: [f.contact[0] as u8 as f64, f.contact[1] as u8 as f64],
+                toe: [
+                    segment_of(Segment::LeftFoot).end,
+                    segment_of(Segment::RightFoot).end,
+                ],
+                foot_yaw: [
+                    yaw_of(&segment_of(Segment::LeftFoot).rotation),
+                    yaw_of(&segment_of(Segment::RightFoot).rotation),
+                ],
+                contact: [frame.contact[0] as u8 as f64, frame.contact[1] as u8 as f64],
             }
         })
         .collect()
 }
 
-fn percentile(mut v: Vec<f64>, p: f64) -> f64 {
-    if v.is_empty() {
+fn percentile(mut values: Vec<f64>, fraction: f64) -> f64 {
+    if values.is_empty() {
         return 0.0;
     }
-    v.sort_by(f64::total_cmp);
-    let i = ((v.len() - 1) as f64 * p).round() as usize;
-    v[i.min(v.len() - 1)]
+    values.sort_by(f64::total_cmp);
+    let i = ((values.len() - 1) as f64 * fraction).round() as usize;
+    values[i.min(values.len() - 1)]
 }
 
 pub(crate) fn measure(view: &SegmentView) -> HMeasures {
     let mut lows = Vec::new();
     let mut all_lows = Vec::new();
-    for f in &view.frames {
+    for frame in &view.frames {
         for (side, seg) in [Segment::LeftFoot, Segment::RightFoot]
             .into_iter()
             .enumerate()
         {
-            let p = f.get(seg);
-            let low = p.start.z.min(p.end.z);
+            let foot = frame.get(seg);
+            let low = foot.start.z.min(foot.end.z);
             all_lows.push(low);
-            if f.contact[side] {
+            if frame.contact[side] {
                 lows.push(low);
             }
         }
@@ -151,13 +158,13 @@ pub(crate) fn measure(view: &SegmentView) -> HMeasures {
         percentile(all_lows, 0.02)
     };
     let mut ankle = Vec::new();
-    for f in &view.frames {
+    for frame in &view.frames {
         for (side, seg) in [Segment::LeftFoot, Segment::RightFoot]
             .into_iter()
             .enumerate()
         {
-            if f.contact[side] {
-                ankle.push(f.get(seg).start.z - ground_z);
+            if frame.contact[side] {
+                ankle.push(frame.get(seg).start.z - ground_z);
             }
         }
     }
@@ -166,11 +173,11 @@ pub(crate) fn measure(view: &SegmentView) -> HMeasures {
     } else {
         percentile(ankle, 0.5).max(0.0)
     };
-    let len = |s: Segment| {
+    let len = |segment: Segment| {
         percentile(
             view.frames
                 .iter()
-                .map(|f| (f.get(s).end - f.get(s).start).norm())
+                .map(|frame| (frame.get(segment).end - frame.get(segment).start).norm())
                 .collect(),
             0.5,
         )
@@ -184,14 +191,16 @@ pub(crate) fn measure(view: &SegmentView) -> HMeasures {
     let stand = percentile(
         view.frames
             .iter()
-            .map(|f| f.get(Segment::Pelvis).start.z - ground_z)
+            .map(|frame| frame.get(Segment::Pelvis).start.z - ground_z)
             .collect(),
         0.9,
     );
     let hip_width = percentile(
         view.frames
             .iter()
-            .map(|f| (f.get(Segment::LeftThigh).start - f.get(Segment::RightThigh).start).norm())
+            .map(|frame| {
+                (frame.get(Segment::LeftThigh).start - frame.get(Segment::RightThigh).start).norm()
+            })
             .collect(),
         0.5,
     );
@@ -214,64 +223,76 @@ pub(crate) fn resample(view: &SegmentView, fps: f64, sigma_s: f64) -> Vec<HFrame
     let sigma = (sigma_s * view.fps).max(0.7);
     let half = (3.0 * sigma).ceil() as isize;
     (0..n_out)
-        .map(|k| {
-            let c = k as f64 / fps * view.fps;
-            let ci = c.round() as isize;
-            let lo = (ci - half).max(0) as usize;
-            let hi = ((ci + half) as usize).min(n_in - 1);
-            let mut wsum = 0.0;
+        .map(|t| {
+            let centre = t as f64 / fps * view.fps;
+            let nearest = centre.round() as isize;
+            let lo = (nearest - half).max(0) as usize;
+            let hi = ((nearest + half) as usize).min(n_in - 1);
+            let mut weight_sum = 0.0;
             let mut pelvis = Vector3::zeros();
             let mut ankle = [Vector3::zeros(); 2];
             let mut toe = [Vector3::zeros(); 2];
             let mut arm = [[Vector3::zeros(); 2]; 2];
             let mut leg = [[Vector3::zeros(); 2]; 2];
             let mut contact = [0.0; 2];
-            let mut qt = nalgebra::Vector4::zeros();
-            let mut qh = nalgebra::Vector4::zeros();
+            let mut torso_sum = nalgebra::Vector4::zeros();
+            let mut head_sum = nalgebra::Vector4::zeros();
             let mut yaw = [nalgebra::Vector2::zeros(); 2];
-            let ref_t = raw[ci.clamp(0, n_in as isize - 1) as usize].torso.coords;
-            let ref_h = raw[ci.clamp(0, n_in as isize - 1) as usize]
+            let ref_torso = raw[nearest.clamp(0, n_in as isize - 1) as usize]
+                .torso
+                .coords;
+            let ref_head = raw[nearest.clamp(0, n_in as isize - 1) as usize]
                 .head_in_torso
                 .coords;
-            for (i, f) in raw.iter().enumerate().take(hi + 1).skip(lo) {
-                let w = (-0.5 * ((i as f64 - c) / sigma).powi(2)).exp();
-                wsum += w;
-                pelvis += f.pelvis.coords * w;
+            for (i, frame) in raw.iter().enumerate().take(hi + 1).skip(lo) {
+                let weight = (-0.5 * ((i as f64 - centre) / sigma).powi(2)).exp();
+                weight_sum += weight;
+                pelvis += frame.pelvis.coords * weight;
                 for s in 0..2 {
-                    ankle[s] += f.ankle[s].coords * w;
-                    toe[s] += f.toe[s].coords * w;
+                    ankle[s] += frame.ankle[s].coords * weight;
+                    toe[s] += frame.toe[s].coords * weight;
                     for k in 0..2 {
-                        arm[s][k] += f.arm[s][k] * w;
-                        leg[s][k] += f.leg[s][k] * w;
+                        arm[s][k] += frame.arm[s][k] * weight;
+                        leg[s][k] += frame.leg[s][k] * weight;
                     }
-                    contact[s] += f.contact[s] * w;
-                    yaw[s] += nalgebra::Vector2::new(f.foot_yaw[s].cos(), f.foot_yaw[s].sin()) * w;
+                    contact[s] += frame.contact[s] * weight;
+                    yaw[s] +=
+                        nalgebra::Vector2::new(frame.foot_yaw[s].cos(), frame.foot_yaw[s].sin())
+                            * weight;
                 }
                 // Quaternion average with signs aligned to the window centre (q and -q are
                 // the same rotation; flipped signs in the data must not cancel).
-                let a = f.torso.coords;
-                qt += if a.dot(&ref_t) < 0.0 { -a } else { a } * w;
-                let b = f.head_in_torso.coords;
-                qh += if b.dot(&ref_h) < 0.0 { -b } else { b } * w;
+                let torso = frame.torso.coords;
+                torso_sum += if torso.dot(&ref_torso) < 0.0 {
+                    -torso
+                } else {
+                    torso
+                } * weight;
+                let head = frame.head_in_torso.coords;
+                head_sum += if head.dot(&ref_head) < 0.0 {
+                    -head
+                } else {
+                    head
+                } * weight;
             }
-            let unit = |v: Vector3<f64>| {
-                if v.norm() > 1e-9 {
-                    v.normalize()
+            let unit = |vec: Vector3<f64>| {
+                if vec.norm() > 1e-9 {
+                    vec.normalize()
                 } else {
                     -Vector3::z()
                 }
             };
-            let quat = |v: nalgebra::Vector4<f64>| {
-                if v.norm() > 1e-12 {
-                    UnitQuaternion::from_quaternion(nalgebra::Quaternion::from(v))
+            let quat = |sum: nalgebra::Vector4<f64>| {
+                if sum.norm() > 1e-12 {
+                    UnitQuaternion::from_quaternion(nalgebra::Quaternion::from(sum))
                 } else {
                     UnitQuaternion::identity()
                 }
             };
             HFrame {
-                pelvis: Point3::from(pelvis / wsum),
-                torso: quat(qt),
-                head_in_torso: quat(qh),
+                pelvis: Point3::from(pelvis / weight_sum),
+                torso: quat(torso_sum),
+                head_in_torso: quat(head_sum),
                 arm: [
                     [unit(arm[0][0]), unit(arm[0][1])],
                     [unit(arm[1][0]), unit(arm[1][1])],
@@ -280,10 +301,16 @@ pub(crate) fn resample(view: &SegmentView, fps: f64, sigma_s: f64) -> Vec<HFrame
                     [unit(leg[0][0]), unit(leg[0][1])],
                     [unit(leg[1][0]), unit(leg[1][1])],
                 ],
-                ankle: [Point3::from(ankle[0] / wsum), Point3::from(ankle[1] / wsum)],
-                toe: [Point3::from(toe[0] / wsum), Point3::from(toe[1] / wsum)],
+                ankle: [
+                    Point3::from(ankle[0] / weight_sum),
+                    Point3::from(ankle[1] / weight_sum),
+                ],
+                toe: [
+                    Point3::from(toe[0] / weight_sum),
+                    Point3::from(toe[1] / weight_sum),
+                ],
                 foot_yaw: [yaw[0].y.atan2(yaw[0].x), yaw[1].y.atan2(yaw[1].x)],
-                contact: [contact[0] / wsum, contact[1] / wsum],
+                contact: [contact[0] / weight_sum, contact[1] / weight_sum],
             }
         })
         .collect()
