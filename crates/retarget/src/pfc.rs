@@ -9,16 +9,16 @@ use dancebot_motion::metrics::{pfc, resample_points, PfcFrame};
 use nalgebra::Point3;
 
 /// PFC of the (resampled, low-passed) human input at `fps`.
-pub(crate) fn pfc_human(h: &[HFrame], fps: f64) -> f64 {
-    let pts: Vec<PfcFrame> = h
+pub(crate) fn pfc_human(human: &[HFrame], fps: f64) -> f64 {
+    let pts: Vec<PfcFrame> = human
         .iter()
-        .map(|f| {
+        .map(|frame| {
             [
-                f.pelvis.coords,
-                f.ankle[0].coords,
-                f.toe[0].coords,
-                f.ankle[1].coords,
-                f.toe[1].coords,
+                frame.pelvis.coords,
+                frame.ankle[0].coords,
+                frame.toe[0].coords,
+                frame.ankle[1].coords,
+                frame.toe[1].coords,
             ]
         })
         .collect();
@@ -28,25 +28,31 @@ pub(crate) fn pfc_human(h: &[HFrame], fps: f64) -> f64 {
 /// PFC of the robot trajectory: base as root, ankle and sole front per foot, positions
 /// divided by the leg-length ratio so the robot is judged at human size (foot speeds would
 /// otherwise shrink with the robot and flatter it).
-pub(crate) fn pfc_robot(t: &Trajectory, robot: &Robot, leg_scale: f64) -> f64 {
-    let m = &robot.model;
-    let c = &robot.chains;
-    let k = 1.0 / leg_scale;
-    let pts: Vec<PfcFrame> = (0..t.frames())
+pub(crate) fn pfc_robot(traj: &Trajectory, robot: &Robot, leg_scale: f64) -> f64 {
+    let model = &robot.model;
+    let chains = &robot.chains;
+    let to_human = 1.0 / leg_scale;
+    let pts: Vec<PfcFrame> = (0..traj.frames())
         .map(|i| {
-            let base = t.base_pose(i);
-            let poses = m.fk(&base, &t.angles[i]);
+            let base = traj.base_pose(i);
+            let poses = model.fk(&base, &traj.angles[i]);
             let foot = |s: usize| {
-                let ankle = poses[c.feet[s].link] * Point3::origin();
-                let toe = poses[c.feet[s].link]
-                    * c.feet[s].link_from_sole
-                    * Point3::new(c.feet[s].half_length, 0.0, 0.0);
-                (ankle.coords * k, toe.coords * k)
+                let ankle = poses[chains.feet[s].link] * Point3::origin();
+                let toe = poses[chains.feet[s].link]
+                    * chains.feet[s].link_from_sole
+                    * Point3::new(chains.feet[s].half_length, 0.0, 0.0);
+                (ankle.coords * to_human, toe.coords * to_human)
             };
-            let (la, lt) = foot(0);
-            let (ra, rt) = foot(1);
-            [base.translation.vector * k, la, lt, ra, rt]
+            let (left_ankle, left_toe) = foot(0);
+            let (right_ankle, right_toe) = foot(1);
+            [
+                base.translation.vector * to_human,
+                left_ankle,
+                left_toe,
+                right_ankle,
+                right_toe,
+            ]
         })
         .collect();
-    pfc(&resample_points(&pts, t.fps), 2)
+    pfc(&resample_points(&pts, traj.fps), 2)
 }
