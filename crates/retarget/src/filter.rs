@@ -45,7 +45,7 @@ pub(crate) fn torque_model(robot: &Robot) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// Lowers `alpha` to at most `to` at frame `t`, rising back to its old value with a
-/// raised-cosine over `w` frames either side (bounded slope, so amplitude changes stay
+/// raised-cosine over `width` frames either side (bounded slope, so amplitude changes stay
 /// slow themselves).
 pub(crate) fn dip(alpha: &mut [f64], t: usize, to: f64, width: usize) {
     let n = alpha.len();

@@ -313,7 +313,7 @@ fn com_targets(
     }
 }
 
-/// Solves the legs for every frame of one pass (into `st`) and marks the frames that are
+/// Solves the legs for every frame of one pass (into `state`) and marks the frames that are
 /// out of reach, off balance or in leg collision.
 fn solve_pass(
     setup: &Setup,
