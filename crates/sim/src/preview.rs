@@ -137,84 +137,113 @@ where
         &[1.0],
         false,
     )?;
+    draw_com_margin(&panels[2], traj, &times, &beats, t_end)?;
+    draw_stance(&panels[3], traj, &beats, t_end)?;
+    root.present().map_err(|x| x.to_string())?;
+    Ok(())
+}
+
+fn err<E: std::fmt::Display>(x: E) -> String {
+    x.to_string()
+}
+
+/// The centre-of-mass margin panel (mm, zero line red, beats grey).
+fn draw_com_margin<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    traj: &Trajectory,
+    times: &[f64],
+    beats: &[f64],
+    t_end: f64,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
     let margin: Vec<Vec<f64>> = traj.com_margin_m.iter().map(|m| vec![m * 1000.0]).collect();
     let (mlo, mhi) = margin
         .iter()
         .flatten()
         .fold((0.0f64, 1.0f64), |(a, b), v| (a.min(*v), b.max(*v)));
-    {
-        let mut c = ChartBuilder::on(&panels[2])
-            .caption(
-                "centre-of-mass margin inside the support polygon (mm)",
-                ("sans-serif", 16),
-            )
-            .margin(6)
-            .x_label_area_size(24)
-            .y_label_area_size(48)
-            .build_cartesian_2d(0.0..t_end, (mlo - 2.0)..(mhi + 2.0))
-            .map_err(e)?;
-        c.configure_mesh().disable_mesh().draw().map_err(e)?;
-        for &b in &beats {
-            c.draw_series(LineSeries::new(
-                [(b, mlo - 2.0), (b, mhi + 2.0)],
-                RGBColor(200, 200, 200),
-            ))
-            .map_err(e)?;
-        }
+    let mut c = ChartBuilder::on(area)
+        .caption(
+            "centre-of-mass margin inside the support polygon (mm)",
+            ("sans-serif", 16),
+        )
+        .margin(6)
+        .x_label_area_size(24)
+        .y_label_area_size(48)
+        .build_cartesian_2d(0.0..t_end, (mlo - 2.0)..(mhi + 2.0))
+        .map_err(err)?;
+    c.configure_mesh().disable_mesh().draw().map_err(err)?;
+    for &b in beats {
         c.draw_series(LineSeries::new(
-            [(0.0, 0.0), (t_end, 0.0)],
-            RED.stroke_width(2),
+            [(b, mlo - 2.0), (b, mhi + 2.0)],
+            RGBColor(200, 200, 200),
         ))
-        .map_err(e)?;
-        c.draw_series(LineSeries::new(
-            times.iter().zip(&margin).map(|(t, m)| (*t, m[0])),
-            BLUE.stroke_width(2),
-        ))
-        .map_err(e)?;
+        .map_err(err)?;
     }
-    {
-        let mut c = ChartBuilder::on(&panels[3])
-            .caption(
-                "stance (left lower row, right upper row) and beats",
-                ("sans-serif", 16),
-            )
-            .margin(6)
-            .x_label_area_size(24)
-            .y_label_area_size(48)
-            .build_cartesian_2d(0.0..t_end, 0.0..2.0)
-            .map_err(e)?;
-        c.configure_mesh()
-            .disable_mesh()
-            .y_labels(0)
-            .x_desc("t (s)")
-            .draw()
-            .map_err(e)?;
-        let dt = 1.0 / traj.fps;
-        for s in 0..2 {
-            let col = if s == 0 {
-                RGBColor(60, 120, 200)
-            } else {
-                RGBColor(220, 120, 40)
-            };
-            let y0 = s as f64 + 0.1;
-            c.draw_series(
-                traj.stance
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, st)| st[s])
-                    .map(|(i, _)| {
-                        let t = i as f64 * dt;
-                        Rectangle::new([(t, y0), (t + dt, y0 + 0.8)], col.filled())
-                    }),
-            )
-            .map_err(e)?;
-        }
-        for &b in &beats {
-            c.draw_series(LineSeries::new([(b, 0.0), (b, 2.0)], BLACK.stroke_width(2)))
-                .map_err(e)?;
-        }
+    c.draw_series(LineSeries::new(
+        [(0.0, 0.0), (t_end, 0.0)],
+        RED.stroke_width(2),
+    ))
+    .map_err(err)?;
+    c.draw_series(LineSeries::new(
+        times.iter().zip(&margin).map(|(t, m)| (*t, m[0])),
+        BLUE.stroke_width(2),
+    ))
+    .map_err(err)?;
+    Ok(())
+}
+
+/// The stance panel (left foot lower row, right foot upper row) with the beats.
+fn draw_stance<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    traj: &Trajectory,
+    beats: &[f64],
+    t_end: f64,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let mut c = ChartBuilder::on(area)
+        .caption(
+            "stance (left lower row, right upper row) and beats",
+            ("sans-serif", 16),
+        )
+        .margin(6)
+        .x_label_area_size(24)
+        .y_label_area_size(48)
+        .build_cartesian_2d(0.0..t_end, 0.0..2.0)
+        .map_err(err)?;
+    c.configure_mesh()
+        .disable_mesh()
+        .y_labels(0)
+        .x_desc("t (s)")
+        .draw()
+        .map_err(err)?;
+    let dt = 1.0 / traj.fps;
+    for s in 0..2 {
+        let col = if s == 0 {
+            RGBColor(60, 120, 200)
+        } else {
+            RGBColor(220, 120, 40)
+        };
+        let y0 = s as f64 + 0.1;
+        c.draw_series(
+            traj.stance
+                .iter()
+                .enumerate()
+                .filter(|(_, st)| st[s])
+                .map(|(i, _)| {
+                    let t = i as f64 * dt;
+                    Rectangle::new([(t, y0), (t + dt, y0 + 0.8)], col.filled())
+                }),
+        )
+        .map_err(err)?;
     }
-    root.present().map_err(|x| x.to_string())?;
+    for &b in beats {
+        c.draw_series(LineSeries::new([(b, 0.0), (b, 2.0)], BLACK.stroke_width(2)))
+            .map_err(err)?;
+    }
     Ok(())
 }
 
