@@ -69,6 +69,8 @@ pub struct Robot {
     /// capsules), joints and the tree. Every stage reads the robot from here.
     pub model: Model,
     pub(crate) chains: Chains,
+    /// Per model joint: which links hang below it (for the gravity torques, per frame).
+    below: Vec<Vec<bool>>,
 }
 
 #[derive(Deserialize)]
@@ -283,6 +285,11 @@ impl Robot {
             torso: p.links.torso,
             proportions,
             urdf_text: xml.into(),
+            below: model
+                .joints
+                .iter()
+                .map(|j| model.subtree(j.child_link))
+                .collect(),
             model,
             chains,
         })
@@ -332,11 +339,10 @@ impl Robot {
         let feet = [0, 1].map(|s| self.chains.feet[s].link);
         let n_stance = stance.iter().filter(|&&s| s).count();
         let mut out = vec![0.0; self.joints.len()];
-        for j in m.joints.iter() {
+        for (j, below) in m.joints.iter().zip(&self.below) {
             let (Some(d), Some(axis_local)) = (j.dof, j.axis) else {
                 continue;
             };
-            let below = m.subtree(j.child_link);
             let carries_foot = (0..2).any(|s| stance[s] && below[feet[s]]);
             let pose = &poses[j.child_link];
             let origin = pose.translation.vector;

@@ -5,6 +5,7 @@ use crate::collide::{self, Collider};
 use crate::error::RetargetError;
 use crate::filter::{torque_model, Bounds};
 use crate::ik::{self, ChainPath};
+use crate::model::Model;
 use crate::options::RetargetOptions;
 use crate::plan::FootPose;
 use crate::robot::Robot;
@@ -37,6 +38,8 @@ pub(crate) struct Setup<'r> {
     pub collider: Option<Collider>,
     pub leg_links: Vec<bool>,
     pub arm_links: [Vec<bool>; 2],
+    /// Links the head chain moves.
+    pub head_links: Vec<bool>,
     pub min_distance: f64,
 }
 
@@ -75,21 +78,10 @@ impl<'r> Setup<'r> {
         let head_rot0 = (paths.head.as_ref())
             .map(|(head, at)| ik::frame_at(model, head, &q0, *at).rotation)
             .unwrap_or_default();
-        let mut leg_links = vec![false; model.links.len()];
-        for leg in legs {
-            for &j in &leg.joints {
-                leg_links[model.joints[j].child_link] = true;
-            }
-        }
-        let mut arm_links = [
-            vec![false; model.links.len()],
-            vec![false; model.links.len()],
-        ];
-        for (s, arm) in paths.arms.iter().enumerate() {
-            for &j in &arm.joints {
-                arm_links[s][model.joints[j].child_link] = true;
-            }
-        }
+        let leg_links = links_moved_by(model, legs.iter().flat_map(|leg| &leg.joints));
+        let arm_links = [0, 1].map(|s| links_moved_by(model, &paths.arms[s].joints));
+        let head_links =
+            links_moved_by(model, paths.head.iter().flat_map(|(head, _)| &head.joints));
         let collider = opts.self_collision.then(|| {
             let [zero_poses, nominal_poses] = stance.pose_samples(model);
             collide::robot_collider(
@@ -123,6 +115,7 @@ impl<'r> Setup<'r> {
             collider,
             leg_links,
             arm_links,
+            head_links,
             min_distance: opts.min_link_distance_m,
         })
     }
@@ -168,4 +161,13 @@ impl<'r> Setup<'r> {
             torque_budget: self.torque_budget,
         }
     }
+}
+
+/// `out[l]`: link `l` is the child of one of `joints` (model joint indices).
+fn links_moved_by<'a>(model: &Model, joints: impl IntoIterator<Item = &'a usize>) -> Vec<bool> {
+    let mut out = vec![false; model.links.len()];
+    for &j in joints {
+        out[model.joints[j].child_link] = true;
+    }
+    out
 }

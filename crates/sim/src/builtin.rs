@@ -9,9 +9,7 @@
 use dancebot_retarget::geometry::{convex_hull, signed_distance};
 use std::time::Instant;
 
-use dancebot_retarget::external::nalgebra::{
-    Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector3,
-};
+use dancebot_retarget::external::nalgebra::{Point2, Point3, Vector3};
 use dancebot_retarget::{RetargetOptions, Robot, Trajectory};
 
 use crate::physics::check_columns;
@@ -33,15 +31,6 @@ fn foot_links(robot: &Robot) -> Result<[usize; 2], SimError> {
             })
     };
     Ok([foot(0)?, foot(1)?])
-}
-
-fn base_pose(traj: &Trajectory, i: usize) -> Isometry3<f64> {
-    let p = traj.base_position[i];
-    let q = traj.base_orientation[i];
-    let rot = UnitQuaternion::from_quaternion(
-        dancebot_retarget::external::nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]),
-    );
-    Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rot)
 }
 
 /// Run the built-in check.
@@ -106,12 +95,12 @@ pub fn check_builtin(
     // Cart-table ZMP from the COM path; accelerations over ±40 ms so frame noise does not
     // pass for dynamics.
     let com: Vec<Point3<f64>> = (0..n)
-        .map(|i| robot.com(&base_pose(traj, i), &traj.angles[i]))
+        .map(|i| robot.com(&traj.base_pose(i), &traj.angles[i]))
         .collect();
     let k = ((0.04 * traj.fps).round() as usize).max(1);
     let h = k as f64 / traj.fps;
     for i in 0..n {
-        let base = base_pose(traj, i);
+        let base = traj.base_pose(i);
         let poses = robot.fk(&base, &traj.angles[i]);
         let up = base.rotation * Vector3::z();
         tilt_max = tilt_max.max(up.z.clamp(-1.0, 1.0).acos().to_degrees());

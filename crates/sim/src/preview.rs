@@ -2,9 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use dancebot_retarget::external::nalgebra::{
-    Isometry3, Point3, Quaternion, Translation3, UnitQuaternion,
-};
+use dancebot_retarget::external::nalgebra::{Isometry3, Point3};
 use dancebot_retarget::{Robot, Trajectory};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -278,15 +276,7 @@ pub type Pose = (Isometry3<f64>, Vec<f64>);
 /// The trajectory's own poses (kinematic: what the retargeter planned).
 pub fn trajectory_poses(traj: &Trajectory) -> Vec<Pose> {
     (0..traj.frames())
-        .map(|i| {
-            let p = traj.base_position[i];
-            let q = traj.base_orientation[i];
-            let rot = UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]));
-            (
-                Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rot),
-                traj.angles[i].clone(),
-            )
-        })
+        .map(|i| (traj.base_pose(i), traj.angles[i].clone()))
         .collect()
 }
 

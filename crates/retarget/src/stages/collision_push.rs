@@ -187,10 +187,7 @@ pub(crate) fn keep_head_clear(setup: &Setup, q: &mut [f64]) {
         return;
     };
     let model = &setup.robot.model;
-    let mut head_link = vec![false; model.links.len()];
-    for &j in &path.joints {
-        head_link[model.joints[j].child_link] = true;
-    }
+    let head_link = &setup.head_links;
     let arm = |link: usize| setup.arm_links[0][link] || setup.arm_links[1][link];
     let want = setup.min_distance + 0.001;
     let clear = |q: &[f64]| {
