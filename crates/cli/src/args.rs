@@ -100,6 +100,31 @@ impl CheckKind {
 }
 
 /// How the servos play a trajectory (`play`, and `dance --port`).
+/// Whether the robot copies the dance's steps (default: the robot decides).
+#[derive(Args, Debug, Clone, Copy)]
+pub struct StepArgs {
+    /// Let the robot lift its feet where the dance steps, even without an IMU. By default
+    /// robots whose profile has an [imu] step (the balance stabilizer holds single support
+    /// in the MuJoCo check and on the servos) and the others keep both feet planted; the
+    /// retarget report's steps_policy says which and why.
+    #[arg(long, conflicts_with = "no_stepping")]
+    pub stepping: bool,
+    /// Keep both feet planted, whatever the robot.
+    #[arg(long)]
+    pub no_stepping: bool,
+}
+
+impl StepArgs {
+    /// `Some(true)` / `Some(false)` when asked for, `None` to let the robot decide.
+    pub fn choice(&self) -> Option<bool> {
+        match (self.stepping, self.no_stepping) {
+            (true, _) => Some(true),
+            (_, true) => Some(false),
+            _ => None,
+        }
+    }
+}
+
 #[derive(Args, Debug, Clone)]
 pub struct PlayerArgs {
     /// Play the music with this command instead; `{}` is replaced by the music file

@@ -23,12 +23,15 @@
 //! ```
 
 // Layers, each module using only those above it:
-// error, geometry, servo, model, parts, proportions, robot: the robot model;
+// error, geometry, servo, model, parts, proportions, balance (gains, IMU, stabilizer), robot:
+//   the robot model;
+// preview (ZMP preview control);
 // trajectory, human, plan, filter, ik: data and numerics;
 // options, collide, stance, tracking, pfc: options, self-collision, the nominal stance,
 //   tracking and contact figures;
 // report (the report types), check (the physical check of a trajectory);
 // setup (the solver's view of the robot), stages (the solve's stages), solve (the driver).
+pub mod balance;
 mod check;
 mod collide;
 mod error;
@@ -41,6 +44,7 @@ mod options;
 mod parts;
 mod pfc;
 mod plan;
+pub mod preview;
 mod proportions;
 mod report;
 mod robot;
@@ -62,7 +66,7 @@ pub use report::{
     RetargetReport, StageError,
 };
 pub use robot::{shipped_robots, Robot};
-pub use servo::{BusKind, Rating, ServoModel, SERVO_TABLE};
+pub use servo::{servo_dynamics, BusKind, Rating, ServoDynamics, ServoModel, SERVO_TABLE};
 pub use solve::{retarget, Retargeted};
 pub use trajectory::{Provenance, Trajectory};
 

@@ -35,14 +35,14 @@ pub struct RetargetOptions {
     pub smoothing_s: f64,
     /// Nominal knee bend: the base sits this fraction of the leg length below straight legs.
     pub crouch: f64,
-    /// Copy the human's steps (single-support phases). Off by default: replayed open loop
-    /// on position servos (MuJoCo with the servos' identified gains), the robot lags a
-    /// weight shift by ~0.1 s, overshoots it, and in single support tips over the stance
-    /// foot's edge or lets it creep (issue 7's clip runs: 11 of 12 fell, every fall in the
-    /// first single-support phase). With both feet planted the robot follows the human's
-    /// sway, squats and turns of the upper body. A player with balance feedback can turn
-    /// this on.
-    pub steps: bool,
+    /// Copy the human's steps (single-support phases). `None` (the default) lets the robot
+    /// decide: on when its profile has an IMU, because then the balance stabilizer runs in
+    /// the loop (MuJoCo check and player) and holds single support; off without one,
+    /// because replayed open loop on position servos the robot lags a weight shift by
+    /// ~0.1 s, overshoots it and tips over the stance foot's edge (issue 7's clip runs: 11
+    /// of 12 fell, every fall in the first single-support phase). The report says which
+    /// and why ([`crate::RetargetReport::steps_policy`]).
+    pub steps: Option<bool>,
     /// Shortest foot lift the robot copies (s); shorter ones keep the foot planted.
     pub min_swing_s: f64,
     /// Shortest touch between two lifts of the same foot (s).
@@ -78,7 +78,7 @@ impl Default for RetargetOptions {
             min_link_distance_m: 0.01,
             smoothing_s: 0.04,
             crouch: 0.08,
-            steps: false,
+            steps: None,
             min_swing_s: 0.25,
             min_stance_s: 0.2,
             weight_shift_s: 1.0,
@@ -93,6 +93,17 @@ impl Default for RetargetOptions {
 }
 
 impl RetargetOptions {
+    /// Whether `robot` copies steps under these options, and why (for the report).
+    pub fn steps_for(&self, robot: &crate::Robot) -> (bool, String) {
+        match (self.steps, &robot.imu) {
+            (Some(true), Some(_)) => (true, "on (asked for; the stabilizer balances in the loop)".into()),
+            (Some(true), None) => (true, format!("on (asked for; {} has no IMU, so nothing balances single support in the loop)", robot.name)),
+            (Some(false), _) => (false, "off (asked for: both feet stay planted)".into()),
+            (None, Some(_)) => (true, format!("on ({} has an IMU: the stabilizer balances single support in the loop)", robot.name)),
+            (None, None) => (false, format!("off ({} has no [imu] in its profile: without balance feedback single support tips the robot over, so both feet stay planted)", robot.name)),
+        }
+    }
+
     pub(crate) fn validate(&self) -> Result<(), RetargetError> {
         let check = |option: &'static str, v: f64, lo: f64, hi: f64| {
             if v.is_finite() && v >= lo && v <= hi {

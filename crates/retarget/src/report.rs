@@ -40,6 +40,8 @@ pub struct RetargetReport {
     /// Foot lifts found in the human contacts (after hysteresis) and kept on the robot.
     pub steps_detected: usize,
     pub steps_kept: usize,
+    /// Whether steps were copied and why (the robot's IMU, or the options).
+    pub steps_policy: String,
     /// Frames the final safety net had to change (0 when the solve alone met the bounds).
     pub safety_net_frames: usize,
     pub leg_ik_error_mm_max: f64,

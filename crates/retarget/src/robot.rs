@@ -1,11 +1,12 @@
 //! [`Robot`]: a URDF plus a short TOML profile, validated at load so a `Robot` that exists
 //! is known good. Proportions are measured from the URDF at the zero pose, never typed in.
 
+use crate::balance::{BalanceGains, BalanceToml, ImuSpec, ImuToml};
 use crate::error::RetargetError;
 use crate::model::Model;
 use crate::parts::{Foot, JointSpec, SafeStop};
 use crate::proportions::{measure, Chains, Proportions};
-use crate::servo::{BusKind, ServoModel};
+use crate::servo::{servo_dynamics, BusKind, ServoModel};
 use nalgebra::{Isometry3, Point3, Vector3};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -68,6 +69,10 @@ pub struct Robot {
     /// The whole parsed URDF: links (masses, inertias, visual and collision shapes,
     /// capsules), joints and the tree. Every stage reads the robot from here.
     pub model: Model,
+    /// The IMU the profile declares; without one the robot keeps both feet planted.
+    pub imu: Option<ImuSpec>,
+    /// The balance stabilizer's gains: the profile's `[balance]` over derived defaults.
+    pub balance: BalanceGains,
     pub(crate) chains: Chains,
     /// Per model joint: which links hang below it (for the gravity torques, per frame).
     below: Vec<Vec<bool>>,
@@ -89,6 +94,9 @@ struct ProfileToml {
     #[serde(default)]
     rest_pose: std::collections::BTreeMap<String, f64>,
     joints: Vec<JointToml>,
+    imu: Option<ImuToml>,
+    #[serde(default)]
+    balance: BalanceToml,
 }
 
 #[derive(Deserialize)]
@@ -268,6 +276,26 @@ impl Robot {
         let chains = Chains::build(&model, torso, [lf, rf], [lh, rh], head, &feet)
             .map_err(|problem| perr("links".into(), problem))?;
         let proportions = measure(&model, &chains);
+        let imu = match &p.imu {
+            Some(t) => {
+                let spec = t.spec(&p.links.torso).map_err(|(f, m)| perr(f, m))?;
+                link_field("imu.link", &spec.link).map_err(|_| {
+                    perr(
+                        "imu.link".into(),
+                        format!(
+                            "unknown link {:?} (not in {})",
+                            spec.link,
+                            urdf_path.display()
+                        ),
+                    )
+                })?;
+                Some(spec)
+            }
+            None => None,
+        };
+        let balance = default_gains(&model, &chains, &joints, &rest_pose, p.supply_voltage)
+            .with_profile(&p.balance)
+            .map_err(|(f, m)| perr(f, m))?;
         Ok(Robot {
             name: p.name,
             description: p.description,
@@ -291,6 +319,8 @@ impl Robot {
                 .map(|j| model.subtree(j.child_link))
                 .collect(),
             model,
+            imu,
+            balance,
             chains,
         })
     }
@@ -538,4 +568,33 @@ fn rest_pose_of(
         let _ = i;
     }
     Ok(rest_pose)
+}
+
+/// Default stabilizer gains from the robot's mass, its COM height over the soles at the
+/// rest pose and its ankle servo's stiffness.
+fn default_gains(
+    model: &Model,
+    chains: &Chains,
+    joints: &[JointSpec],
+    rest_pose: &[f64],
+    supply_voltage_v: f64,
+) -> BalanceGains {
+    let poses = model.fk(&Isometry3::identity(), rest_pose);
+    let com = model.com(&poses);
+    let sole_z = (0..2)
+        .map(|s| {
+            (poses[chains.legs[s].end_link] * chains.feet[s].link_from_sole)
+                .translation
+                .z
+        })
+        .sum::<f64>()
+        / 2.0;
+    let ankle = chains.legs[0].dofs.last().copied().unwrap_or(0);
+    let dynamics = servo_dynamics(joints[ankle].servo, supply_voltage_v);
+    BalanceGains::derive(
+        model.total_mass_kg,
+        com.z - sole_z,
+        dynamics.kp,
+        dynamics.damping,
+    )
 }

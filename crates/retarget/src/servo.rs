@@ -290,6 +290,52 @@ impl ServoModel {
     }
 }
 
+/// A position servo's closed-loop dynamics, in MuJoCo's terms: what the MuJoCo check
+/// simulates and what the balance stabilizer's default gains are derived from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ServoDynamics {
+    /// Position gain (N·m/rad).
+    pub kp: f64,
+    /// Joint damping (N·m·s/rad), armature (kg·m²), friction loss (N·m).
+    pub damping: f64,
+    pub armature: f64,
+    pub frictionloss: f64,
+    /// Force limit: the stall torque at the supply voltage (N·m).
+    pub force_limit_nm: f64,
+}
+
+/// Identified references: Menagerie's OP3 for the XM430-W350 (kp 21.1, damping 1.084,
+/// armature 0.045, frictionloss 0.03) and Open Duck Mini v2's sysid for the STS3215 (kp
+/// 13.37, damping 0.56, armature 0.027, frictionloss 0.068); anchors-robotics.md §5/§4b.
+/// Other servos scale the closest reference by stall torque (bigger gearbox, bigger motor).
+pub fn servo_dynamics(servo: &ServoModel, supply_voltage_v: f64) -> ServoDynamics {
+    const XM430: (f64, f64, f64, f64, f64) = (21.1, 1.084, 0.045, 0.03, 3.8);
+    const STS3215: (f64, f64, f64, f64, f64) = (13.37, 0.56, 0.027, 0.068, 1.91);
+    let name = servo.name.to_ascii_uppercase();
+    let (kp, damping, armature, friction, ref_torque) = if name.starts_with("XM430") {
+        XM430
+    } else if name.starts_with("STS3215") {
+        STS3215
+    } else if name.starts_with('X') {
+        XM430
+    } else {
+        STS3215
+    };
+    let torque = servo.torque_at(supply_voltage_v);
+    let scale = if name.starts_with("XM430") || name.starts_with("STS3215") {
+        1.0
+    } else {
+        torque / ref_torque
+    };
+    ServoDynamics {
+        kp: kp * scale,
+        damping: damping * scale,
+        armature: armature * scale,
+        frictionloss: friction * scale,
+        force_limit_nm: torque,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

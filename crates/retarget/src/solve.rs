@@ -12,10 +12,11 @@
 //!    exceeded;
 //! 3. the robot's contact plan (human contacts re-detected with hysteresis), step
 //!    placements scaled by the leg-length ratio, swing paths, weight-shift targets with a
-//!    rest over the stance foot either side of a lift (steps are opt-in,
-//!    [`RetargetOptions::steps`]; by default both feet stay planted and the COM follows the
-//!    human's sway, low-passed, scaled and kept well inside the feet, which is what an
-//!    open-loop servo robot survives in MuJoCo);
+//!    rest over the stance foot either side of a lift (steps are on for robots with an IMU,
+//!    whose stabilizer holds single support, [`RetargetOptions::steps_for`]; without one
+//!    both feet stay planted and the COM follows the human's sway, low-passed, scaled and
+//!    kept well inside the feet, which is what an open-loop servo robot survives);
+//!    the COM path comes from the ZMP reference by preview control ([`crate::preview`]);
 //! 4. lower body: base pose from the human pelvis (scaled), the centre of mass moved over
 //!    the support polygon by shifting the base, legs solved so planted soles stay flat and
 //!    fixed; where a frame is infeasible (reach, balance, speed, acceleration, leg
@@ -73,7 +74,8 @@ pub fn retarget(
     );
     let upper = upper_body::solve(&setup, &clip);
     let amplitude = amplitude::reduce(&setup, &clip, &upper.raw);
-    let contacts = contact_plan::plan(&clip, opts);
+    let (steps, steps_policy) = opts.steps_for(robot);
+    let contacts = contact_plan::plan(&clip, opts, steps);
     let lower = lower_body::solve(&setup, &clip, opts, &contacts, &amplitude.out);
     let assembled = assemble::assemble(&setup, &amplitude.out, &lower.legs_q);
     let pushed = collision_push::push_rounds(&setup, &clip, &assembled);
@@ -90,5 +92,7 @@ pub fn retarget(
             pushed,
         },
     );
+    let mut report = report;
+    report.steps_policy = steps_policy;
     Ok(Retargeted { trajectory, report })
 }

@@ -31,7 +31,7 @@ fn main() {
         o.min_swing_s = v;
     }
     if let Some(v) = env("STEPS") {
-        o.steps = v > 0.0;
+        o.steps = Some(v > 0.0);
     }
     if let Some(v) = env("GAIN") {
         o.sway_gain = v;

@@ -21,6 +21,7 @@
 
 mod builtin;
 mod fingerprint;
+mod imu;
 mod interp;
 mod mjcf;
 pub mod mujoco;
@@ -30,10 +31,12 @@ mod report;
 mod verdict;
 
 pub use builtin::check_builtin;
+pub use dancebot_retarget::{servo_dynamics, ServoDynamics};
 pub use fingerprint::{fingerprint, fingerprint_json, NOT_RESULTS};
+pub use imu::ImuNoise;
 pub use interp::{frame_at, sample_into};
-pub use mjcf::{robot_mjcf, servo_dynamics, MjcfOptions, RobotMjcf, ServoDynamics, SCENE_XML};
-pub use physics::{check_mujoco, run_mujoco, CheckOptions, Recording};
+pub use mjcf::{robot_mjcf, MjcfOptions, RobotMjcf, SCENE_XML};
+pub use physics::{check_mujoco, run_mujoco, CheckOptions, Push, Recording};
 pub use preview::{
     trajectory_poses, write_mujoco_gif, write_side_by_side_gif, write_stick_gif, write_timeline,
     Pose, RENDER_PY,

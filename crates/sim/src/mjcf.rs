@@ -8,7 +8,7 @@
 use std::fmt::Write as _;
 
 use dancebot_retarget::model::{Geometry, JointKind, Link, Model, Origin};
-use dancebot_retarget::{Robot, ServoModel};
+use dancebot_retarget::{servo_dynamics, Robot, ServoDynamics};
 use nalgebra::{Isometry3, Point3, UnitQuaternion};
 
 use crate::SimError;
@@ -26,6 +26,12 @@ pub struct MjcfOptions {
     /// Links this many joints apart or closer never collide with each other (1 = parent and
     /// child only, MuJoCo's own rule; 2 also skips the tiny links of a hip or ankle cluster).
     pub adjacent_links: usize,
+    /// Model mismatch for robustness runs: every link's mass and inertia times this.
+    pub mass_scale: f64,
+    /// Every servo's position gain times this (the servos' P gain off its identified value).
+    pub servo_gain_scale: f64,
+    /// Sliding friction of the floor and the soles (MuJoCo takes the larger of the two).
+    pub floor_friction: f64,
 }
 
 impl Default for MjcfOptions {
@@ -34,52 +40,10 @@ impl Default for MjcfOptions {
             timestep_s: 0.002,
             sole_thickness_m: 0.004,
             adjacent_links: 2,
+            mass_scale: 1.0,
+            servo_gain_scale: 1.0,
+            floor_friction: 1.0,
         }
-    }
-}
-
-/// Actuator and joint dynamics for one servo, in MuJoCo's terms.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ServoDynamics {
-    /// Position gain (N·m/rad).
-    pub kp: f64,
-    /// Joint damping (N·m·s/rad), armature (kg·m²), friction loss (N·m).
-    pub damping: f64,
-    pub armature: f64,
-    pub frictionloss: f64,
-    /// Force limit: the stall torque at the supply voltage (N·m).
-    pub force_limit_nm: f64,
-}
-
-/// Identified references: Menagerie's OP3 for the XM430-W350 (kp 21.1, damping 1.084,
-/// armature 0.045, frictionloss 0.03) and Open Duck Mini v2's sysid for the STS3215 (kp
-/// 13.37, damping 0.56, armature 0.027, frictionloss 0.068); anchors-robotics.md §5/§4b.
-/// Other servos scale the closest reference by stall torque (bigger gearbox, bigger motor).
-pub fn servo_dynamics(servo: &ServoModel, supply_voltage_v: f64) -> ServoDynamics {
-    const XM430: (f64, f64, f64, f64, f64) = (21.1, 1.084, 0.045, 0.03, 3.8);
-    const STS3215: (f64, f64, f64, f64, f64) = (13.37, 0.56, 0.027, 0.068, 1.91);
-    let name = servo.name.to_ascii_uppercase();
-    let (kp, damping, armature, friction, ref_torque) = if name.starts_with("XM430") {
-        XM430
-    } else if name.starts_with("STS3215") {
-        STS3215
-    } else if name.starts_with('X') {
-        XM430
-    } else {
-        STS3215
-    };
-    let torque = servo.torque_at(supply_voltage_v);
-    let scale = if name.starts_with("XM430") || name.starts_with("STS3215") {
-        1.0
-    } else {
-        torque / ref_torque
-    };
-    ServoDynamics {
-        kp: kp * scale,
-        damping: damping * scale,
-        armature: armature * scale,
-        frictionloss: friction * scale,
-        force_limit_nm: torque,
     }
 }
 
@@ -138,7 +102,11 @@ pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimErr
     let dynamics: Vec<ServoDynamics> = robot
         .joints
         .iter()
-        .map(|j| servo_dynamics(j.servo, robot.supply_voltage_v))
+        .map(|j| {
+            let mut dy = servo_dynamics(j.servo, robot.supply_voltage_v);
+            dy.kp *= opts.servo_gain_scale;
+            dy
+        })
         .collect();
 
     // Parent link of every link, for the adjacency rule.
@@ -234,13 +202,31 @@ pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimErr
     }
 
     let robot_xml = format!(
-        "  <default>\n    <default class=\"link\"><geom contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"0.8 0.02 0.001\" rgba=\"0.55 0.6 0.7 1\"/></default>\n    <default class=\"sole\"><geom contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"1.0 0.02 0.001\" rgba=\"0.2 0.2 0.25 1\"/></default>\n  </default>\n  <worldbody>\n{track}\n{body}  </worldbody>\n  <contact>\n{excludes}  </contact>\n  <actuator>\n{actuators}  </actuator>\n"
+        "  <default>\n    <default class=\"link\"><geom contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"0.8 0.02 0.001\" rgba=\"0.55 0.6 0.7 1\"/></default>\n    <default class=\"sole\"><geom contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"{} 0.02 0.001\" rgba=\"0.2 0.2 0.25 1\"/></default>\n  </default>\n  <worldbody>\n{track}\n{body}  </worldbody>\n  <contact>\n{excludes}  </contact>\n  <actuator>\n{actuators}  </actuator>\n",
+        sole_friction(opts.floor_friction)
     );
     let header = format!(
         "  <compiler angle=\"radian\" inertiafromgeom=\"false\" boundmass=\"0.001\" boundinertia=\"1e-7\"/>\n  <option timestep=\"{}\" integrator=\"implicitfast\"/>\n",
         f(opts.timestep_s)
     );
-    let xml = splice_scene(SCENE_XML, &robot.name, &header, &robot_xml)?;
+    let mut xml = splice_scene(SCENE_XML, &robot.name, &header, &robot_xml)?;
+    if opts.floor_friction != 1.0 {
+        // MuJoCo uses the larger friction of the two geoms in contact: lower both.
+        let floor = r#"material="grid" friction="1.0 0.02 0.001""#;
+        if !xml.contains(floor) {
+            return Err(SimError::Model {
+                what: "sim/scene.xml".into(),
+                problem: "the floor geom's friction is not the expected \"1.0 0.02 0.001\"".into(),
+            });
+        }
+        xml = xml.replace(
+            floor,
+            &format!(
+                r#"material="grid" friction="{} 0.02 0.001""#,
+                f(opts.floor_friction)
+            ),
+        );
+    }
     for (s, sites) in sole_sites.iter().enumerate() {
         if sites[0].is_empty() {
             return Err(SimError::Model {
@@ -309,14 +295,24 @@ fn write_link(
 }
 
 /// The link's `<inertial>` (nothing for a massless link).
+/// The sole's friction text: "1.0" as always written at the default, else the value.
+fn sole_friction(mu: f64) -> String {
+    if mu == 1.0 {
+        "1.0".into()
+    } else {
+        f(mu)
+    }
+}
+
 fn write_inertial(ctx: &mut Ctx, link: &Link, ind: &str) {
-    let m = link.inertial.mass_kg;
+    let scale = ctx.opts.mass_scale;
+    let m = link.inertial.mass_kg * scale;
     if m > 0.0 {
         // MJCF takes fullinertia only without an orientation: rotate the tensor into
         // the body frame (R I Rᵀ).
         let o = &link.inertial.origin;
         let r = o.rotation().to_rotation_matrix();
-        let b = r.matrix() * link.inertial.inertia * r.matrix().transpose();
+        let b = r.matrix() * link.inertial.inertia * r.matrix().transpose() * scale;
         let _ = writeln!(
             ctx.out,
             r#"{ind}  <inertial pos="{}" mass="{}" fullinertia="{} {} {} {} {} {}"/>"#,

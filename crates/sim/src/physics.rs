@@ -6,6 +6,9 @@ use std::time::Instant;
 
 use dancebot_retarget::{Robot, Trajectory};
 
+use dancebot_retarget::balance::{Reference, Stabilizer};
+
+use crate::imu::{ImuNoise, SimImu};
 use crate::interp::{frame_at, sample_into};
 use crate::mjcf::{robot_mjcf, MjcfOptions, RobotMjcf};
 use crate::mujoco::{Contact, Mujoco, Simulation};
@@ -25,17 +28,40 @@ pub struct CheckOptions {
     pub record_fps: f64,
     /// Stop at the first fall (true) or simulate the whole clip (benchmarks, previews).
     pub stop_on_fall: bool,
+    /// Run the balance stabilizer in the loop (robots whose profile has an IMU); off for
+    /// the open-loop ablation.
+    pub stabilizer: bool,
+    /// Noise and bias of the simulated IMU.
+    pub imu_noise: ImuNoise,
+    /// Latency added to the profile's IMU latency (s), for robustness runs.
+    pub extra_latency_s: f64,
+    /// Pushes on the robot during the dance.
+    pub pushes: Vec<Push>,
+}
+
+/// A push: at `at_s` into the dance, the whole robot's velocity changes by `dv_m_s`
+/// (horizontal, world frame), as an impulse of total mass × Δv on it would do (the
+/// torso carries most of the mass; the joints' velocities are left as they are).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Push {
+    pub at_s: f64,
+    pub dv_m_s: [f64; 2],
 }
 
 impl Default for CheckOptions {
     fn default() -> Self {
         CheckOptions {
             thresholds: Thresholds::default(),
-            control_rate_hz: 100.0,
+            // The OP3's 8 ms cycle: the rate the stabilizer runs at on the real robot.
+            control_rate_hz: 125.0,
             settle_s: 1.0,
             mjcf: MjcfOptions::default(),
             record_fps: 0.0,
             stop_on_fall: true,
+            stabilizer: true,
+            imu_noise: ImuNoise::default(),
+            extra_latency_s: 0.0,
+            pushes: Vec::new(),
         }
     }
 }
@@ -178,6 +204,12 @@ pub fn run_mujoco(
 
     let mut target = vec![0.0; nj];
     let mut fig = Figures::default();
+    let mut balance = Balance::start(robot, opts, tick_s)?;
+    report.stabilizer = balance.is_some();
+    let mut qvel = vec![0.0; sim.nv];
+    let mut pushes: Vec<Push> = opts.pushes.clone();
+    pushes.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
+    let mut pushes = pushes.into_iter().peekable();
     let mut fell_at = None;
     let end_s = (traj.frames() - 1) as f64 / traj.fps;
     let n_ticks = (end_s / tick_s).floor() as usize + 1;
@@ -187,6 +219,15 @@ pub fn run_mujoco(
     for k in 0..n_ticks {
         let t_s = k as f64 * tick_s;
         sample_into(traj, t_s, &mut target);
+        if let Some(b) = &mut balance {
+            b.cycle(&mut sim, &qpos, &mut qvel, traj, t_s, &mut target);
+        }
+        while let Some(push) = pushes.next_if(|p| p.at_s <= t_s) {
+            sim.qvel_into(&mut qvel);
+            qvel[0] += push.dv_m_s[0];
+            qvel[1] += push.dv_m_s[1];
+            sim.set_qvel(&qvel);
+        }
         sim.set_ctrl(&target);
         for _ in 0..steps_per_tick {
             sim.step();
@@ -222,11 +263,82 @@ pub fn run_mujoco(
 
     report.fell = Some(fell_at.is_some());
     report.fell_at_s = fell_at;
+    if let Some(b) = &balance {
+        b.write_into(&mut report);
+    }
     fig.write_into(&mut report);
     let simulated = (fig.ticks as f64 * tick_s).max(tick_s);
     report.realtime_factor = simulated / wall.elapsed().as_secs_f64().max(1e-9);
     report.judge();
     Ok((report, rec))
+}
+
+/// The stabilizer in the loop and the IMU it reads.
+struct Balance {
+    stabilizer: Stabilizer,
+    imu: SimImu,
+    correction_max: f64,
+    clamped: usize,
+    fall_detected_at: Option<f64>,
+}
+
+impl Balance {
+    fn start(robot: &Robot, opts: &CheckOptions, tick_s: f64) -> Result<Option<Balance>, SimError> {
+        let Some(spec) = robot.imu.as_ref().filter(|_| opts.stabilizer) else {
+            return Ok(None);
+        };
+        if spec.link != robot.base_link() {
+            return Err(SimError::Mismatch {
+                robot: robot.name.clone(),
+                problem: format!(
+                    "the simulated IMU sits on the root link {:?}, the profile puts it on {:?}",
+                    robot.base_link(),
+                    spec.link
+                ),
+            });
+        }
+        let stabilizer = Stabilizer::new(robot, 1.0 / tick_s).map_err(|e| SimError::Mismatch {
+            robot: robot.name.clone(),
+            problem: e.to_string(),
+        })?;
+        Ok(Some(Balance {
+            stabilizer,
+            imu: SimImu::new(spec, &opts.imu_noise, tick_s, opts.extra_latency_s),
+            correction_max: 0.0,
+            clamped: 0,
+            fall_detected_at: None,
+        }))
+    }
+
+    /// One control cycle: read the IMU from the state the last tick left, correct the
+    /// plan's goals in `target`.
+    fn cycle(
+        &mut self,
+        sim: &mut Simulation,
+        qpos: &[f64],
+        qvel: &mut [f64],
+        traj: &Trajectory,
+        t_s: f64,
+        target: &mut [f64],
+    ) {
+        sim.qvel_into(qvel);
+        let sample = self.imu.sense(qpos, qvel);
+        let reference = Reference::at(traj, t_s);
+        let step = self.stabilizer.update(Some(&sample), &reference, target);
+        self.correction_max = self
+            .correction_max
+            .max(step.correction[0].hypot(step.correction[1]));
+        self.clamped += step.clamped;
+        if step.fallen && self.fall_detected_at.is_none() {
+            self.fall_detected_at = Some(t_s);
+        }
+    }
+
+    fn write_into(&self, report: &mut Report) {
+        report.balance_correction_deg_max = Some(self.correction_max.to_degrees());
+        report.balance_clamped_goals = Some(self.clamped);
+        report.balance_fall_detected_at_s = self.fall_detected_at;
+    }
 }
 
 /// Which robot body each geom belongs to, for telling self-contacts apart.

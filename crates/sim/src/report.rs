@@ -119,6 +119,19 @@ pub struct Report {
 
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mujoco_version: Option<String>,
+    /// MuJoCo: whether the balance stabilizer ran in the loop (the profile has an IMU and
+    /// it was not switched off).
+    #[serde(skip_serializing_if = "std::ops::Not::not", default)]
+    pub stabilizer: bool,
+    /// Largest torso correction the stabilizer commanded (deg).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub balance_correction_deg_max: Option<f64>,
+    /// Goals the stabilizer held at a joint limit or the servo speed (joint-cycles).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub balance_clamped_goals: Option<usize>,
+    /// When the stabilizer saw the tilt pass its fall angle (the player's safe stop).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub balance_fall_detected_at_s: Option<f64>,
     pub thresholds: Thresholds,
 }
 
@@ -158,6 +171,10 @@ impl Report {
             gravity_torque_fraction_max: None,
             worst_joints: Vec::new(),
             mujoco_version: None,
+            stabilizer: false,
+            balance_correction_deg_max: None,
+            balance_clamped_goals: None,
+            balance_fall_detected_at_s: None,
             thresholds: thresholds.clone(),
         }
     }

@@ -52,11 +52,8 @@ pub struct DanceArgs {
     /// Skip the animations (dance.gif, side_by_side.gif); the plots are still written.
     #[arg(long)]
     pub no_animation: bool,
-    /// Let the robot lift its feet where the dance steps. Off by default: the feet stay
-    /// planted, because on position-controlled servos without balance feedback single-support
-    /// phases tip over in the MuJoCo check (sim/README.md).
-    #[arg(long)]
-    pub stepping: bool,
+    #[command(flatten)]
+    pub steps: crate::args::StepArgs,
 }
 
 /// Everything one run produced, for report.json and the summary.
@@ -85,8 +82,8 @@ pub struct Job<'a> {
     pub gen: &'a GenerateOptions,
     pub check: CheckKind,
     pub animation: bool,
-    /// Let the retargeted robot step (lift feet); see `DanceArgs::stepping`.
-    pub stepping: bool,
+    /// Whether the retargeted robot steps (`None`: the robot decides); see `StepArgs`.
+    pub stepping: Option<bool>,
 }
 
 /// Runs `job`, writing its files and report.json into `dir`; returns the summary and the
@@ -314,7 +311,7 @@ pub fn run(a: DanceArgs, json: bool) -> Result<ExitCode> {
         gen: &gen,
         check: a.check,
         animation: !a.no_animation,
-        stepping: a.stepping,
+        stepping: a.steps.choice(),
     };
     let pb = spinner(json);
     let result = with_output_dir(&a.out, |dir| run_job(&job, dir, &pb));

@@ -31,11 +31,8 @@ pub struct RetargetArgs {
     /// COM margin inside the support polygon (m).
     #[arg(long, default_value_t = 0.01)]
     com_margin: f64,
-    /// Let the robot lift its feet where the dance steps. Off by default: the feet stay
-    /// planted, because on position-controlled servos without balance feedback single-support
-    /// phases tip over in the MuJoCo check (sim/README.md).
-    #[arg(long)]
-    stepping: bool,
+    #[command(flatten)]
+    steps: crate::args::StepArgs,
 }
 
 pub fn run(a: RetargetArgs, json: bool) -> anyhow::Result<ExitCode> {
@@ -46,7 +43,7 @@ pub fn run(a: RetargetArgs, json: bool) -> anyhow::Result<ExitCode> {
         fps: a.fps,
         self_collision: !a.no_self_collision,
         com_margin_m: a.com_margin,
-        steps: a.stepping,
+        steps: a.steps.choice(),
         source: a.motion.display().to_string(),
         ..RetargetOptions::default()
     };

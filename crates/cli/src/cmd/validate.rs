@@ -141,7 +141,7 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                     gen: &gen,
                     check: a.check,
                     animation: false,
-                    stepping: false,
+                    stepping: None,
                 };
                 let t0 = std::time::Instant::now();
                 let row = match run_job(&job, &dir, &ProgressBar::hidden()) {

@@ -1,5 +1,5 @@
 //! The robot's contact plan inputs: the human's foot lifts re-detected with hysteresis
-//! (kept only where [`RetargetOptions::steps`] is on), the human's feet heading and pelvis
+//! (kept only where steps are on, [`RetargetOptions::steps_for`]), the human's feet heading and pelvis
 //! height over the ground, low-passed.
 
 use super::Clip;
@@ -24,7 +24,7 @@ fn unit2(angle: f64) -> Vector2<f64> {
     Vector2::new(angle.cos(), angle.sin())
 }
 
-pub(crate) fn plan(clip: &Clip, opts: &RetargetOptions) -> ContactPlan {
+pub(crate) fn plan(clip: &Clip, opts: &RetargetOptions, steps: bool) -> ContactPlan {
     let (human, fps) = (&clip.human, clip.fps);
     let knobs = PlanKnobs {
         min_swing: clip.frames(opts.min_swing_s).max(1),
@@ -35,7 +35,7 @@ pub(crate) fn plan(clip: &Clip, opts: &RetargetOptions) -> ContactPlan {
     };
     let mut swings: Vec<Swing> = plan::detect_swings(human, &knobs);
     let detected_steps = swings.len();
-    if !opts.steps {
+    if !steps {
         swings.clear();
     }
     let psi_h: Vec<f64> = {

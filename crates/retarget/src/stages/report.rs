@@ -99,6 +99,7 @@ pub(crate) fn finish(
         attenuated_spans: att.spans,
         steps_detected: outputs.contacts.detected_steps,
         steps_kept: outputs.lower.swings.len(),
+        steps_policy: String::new(),
         safety_net_frames: outputs.pushed.net_frames,
         leg_ik_error_mm_max: (outputs.lower.leg_res.iter())
             .map(|residual| residual.pos_m * 1000.0)

@@ -243,6 +243,13 @@ impl Simulation {
         unsafe { (self.api.get_state)(self.m, self.d, out.as_mut_ptr(), ffi::STATE_QPOS) };
     }
 
+    /// Read qvel without allocating (hot loop).
+    pub fn qvel_into(&self, out: &mut [f64]) {
+        assert_eq!(out.len(), self.nv);
+        // SAFETY: out has nv doubles.
+        unsafe { (self.api.get_state)(self.m, self.d, out.as_mut_ptr(), ffi::STATE_QVEL) };
+    }
+
     pub fn step(&mut self) {
         // SAFETY: valid model and data.
         unsafe { (self.api.step)(self.m, self.d) };
