@@ -36,7 +36,7 @@ pub use fingerprint::{fingerprint, fingerprint_json, NOT_RESULTS};
 pub use imu::ImuNoise;
 pub use interp::{frame_at, sample_into};
 pub use mjcf::{robot_mjcf, MjcfOptions, RobotMjcf, SCENE_XML};
-pub use physics::{check_mujoco, run_mujoco, CheckOptions, Push, Recording};
+pub use physics::{check_mujoco, run_mujoco, CheckOptions, Push, Recording, TraceRow};
 pub use preview::{
     trajectory_poses, write_mujoco_gif, write_side_by_side_gif, write_stick_gif, write_timeline,
     Pose, RENDER_PY,

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use dancebot_retarget::{Robot, Trajectory};
 
-use dancebot_retarget::balance::{Reference, Stabilizer};
+use dancebot_retarget::balance::{BalanceStep, Reference, Stabilizer};
 
 use crate::imu::{ImuNoise, SimImu};
 use crate::interp::{frame_at, sample_into};
@@ -37,6 +37,8 @@ pub struct CheckOptions {
     pub extra_latency_s: f64,
     /// Pushes on the robot during the dance.
     pub pushes: Vec<Push>,
+    /// Record a [`TraceRow`] per control tick in the [`Recording`].
+    pub trace: bool,
 }
 
 /// A push: at `at_s` into the dance, the whole robot's velocity changes by `dv_m_s`
@@ -62,6 +64,7 @@ impl Default for CheckOptions {
             imu_noise: ImuNoise::default(),
             extra_latency_s: 0.0,
             pushes: Vec::new(),
+            trace: false,
         }
     }
 }
@@ -74,6 +77,23 @@ pub struct Recording {
     pub qpos: Vec<Vec<f64>>,
     pub poses: Vec<crate::Pose>,
     pub xml: String,
+    /// Per control tick when [`CheckOptions::trace`] is on.
+    pub trace: Vec<TraceRow>,
+}
+
+/// One control tick of a traced run: what the stabilizer saw and did, and where the feet
+/// are against where their stance began.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct TraceRow {
+    pub t_s: f64,
+    pub stance: [bool; 2],
+    pub tilt_error_deg: [f64; 2],
+    pub rate_error_deg_s: [f64; 2],
+    pub correction_deg: [f64; 2],
+    /// Each stance foot's slip since its stance began (mm).
+    pub slip_mm: [f64; 2],
+    /// Root position minus the planned base position (mm, world x, y).
+    pub base_error_mm: [f64; 2],
 }
 
 /// Self-contact events listed by name in the report (the count covers them all).
@@ -219,9 +239,10 @@ pub fn run_mujoco(
     for k in 0..n_ticks {
         let t_s = k as f64 * tick_s;
         sample_into(traj, t_s, &mut target);
-        if let Some(b) = &mut balance {
-            b.cycle(&mut sim, &qpos, &mut qvel, traj, t_s, &mut target);
-        }
+        let step = match &mut balance {
+            Some(b) => b.cycle(&mut sim, &qpos, &mut qvel, traj, t_s, &mut target),
+            None => Default::default(),
+        };
         while let Some(push) = pushes.next_if(|p| p.at_s <= t_s) {
             sim.qvel_into(&mut qvel);
             qvel[0] += push.dv_m_s[0];
@@ -258,7 +279,23 @@ pub fn run_mujoco(
         fig.track(&m, &qpos, &target, sim.actuator_force());
         fig.self_contacts(&mut sim, &bodies, t_after, &mut report);
         let stance = traj.stance[frame_at(traj, t_after.min(end_s))];
-        fig.slip(&mut sim, sole_c, stance);
+        let slips = fig.slip(&mut sim, sole_c, stance);
+        if opts.trace {
+            let plan = traj.base_pose(frame_at(traj, t_after.min(end_s)));
+            let deg = |v: [f64; 2]| [v[0].to_degrees(), v[1].to_degrees()];
+            rec.trace.push(TraceRow {
+                t_s: t_after,
+                stance,
+                tilt_error_deg: deg(step.tilt_error),
+                rate_error_deg_s: deg(step.rate_error),
+                correction_deg: deg(step.correction),
+                slip_mm: slips.map(|v| v * 1000.0),
+                base_error_mm: [
+                    (qpos[0] - plan.translation.x) * 1000.0,
+                    (qpos[1] - plan.translation.y) * 1000.0,
+                ],
+            });
+        }
     }
 
     report.fell = Some(fell_at.is_some());
@@ -320,7 +357,7 @@ impl Balance {
         traj: &Trajectory,
         t_s: f64,
         target: &mut [f64],
-    ) {
+    ) -> BalanceStep {
         sim.qvel_into(qvel);
         let sample = self.imu.sense(qpos, qvel);
         let reference = Reference::at(traj, t_s);
@@ -332,6 +369,7 @@ impl Balance {
         if step.fallen && self.fall_detected_at.is_none() {
             self.fall_detected_at = Some(t_s);
         }
+        step
     }
 
     fn write_into(&self, report: &mut Report) {
@@ -451,7 +489,9 @@ impl Figures {
     }
 
     /// Slip of each stance foot's sole centre since its stance began.
-    fn slip(&mut self, sim: &mut Simulation, sole_c: [usize; 2], stance: [bool; 2]) {
+    /// Returns each foot's slip now (0 in swing).
+    fn slip(&mut self, sim: &mut Simulation, sole_c: [usize; 2], stance: [bool; 2]) -> [f64; 2] {
+        let mut now = [0.0; 2];
         for s in 0..2 {
             if !stance[s] {
                 self.anchor[s] = None;
@@ -461,12 +501,12 @@ impl Figures {
             match self.anchor[s] {
                 None => self.anchor[s] = Some([p[0], p[1]]),
                 Some(a) => {
-                    self.slip_max = self
-                        .slip_max
-                        .max(((p[0] - a[0]).powi(2) + (p[1] - a[1]).powi(2)).sqrt())
+                    now[s] = ((p[0] - a[0]).powi(2) + (p[1] - a[1]).powi(2)).sqrt();
+                    self.slip_max = self.slip_max.max(now[s]);
                 }
             }
         }
+        now
     }
 
     fn write_into(&self, report: &mut Report) {

@@ -12,6 +12,9 @@ pub struct BalanceGains {
     /// Torso rotation commanded per rad of ZMP error expressed as an angle over the COM
     /// height (the accelerometer's cart-table ZMP against the plan's).
     pub zmp_gain: f64,
+    /// Share of the servos' sag under the planned pose's gravity load that is fed forward
+    /// onto the goals (1 = all of it, at the identified servo stiffness; 0 = none).
+    pub compliance_gain: f64,
     /// Low-pass on the gyro, y = α·x + (1 − α)·y (the OP3's open_cr_module uses 0.4).
     pub gyro_lowpass: f64,
     /// Shares of the torso pitch correction taken by the ankle pitch and the knee, and of
@@ -54,6 +57,7 @@ pub struct BalanceToml {
     pub gyro_gain: Option<f64>,
     pub tilt_gain: Option<f64>,
     pub zmp_gain: Option<f64>,
+    pub compliance_gain: Option<f64>,
     pub gyro_lowpass: Option<f64>,
     pub ankle_pitch_share: Option<f64>,
     pub knee_share: Option<f64>,
@@ -92,6 +96,7 @@ impl BalanceGains {
             gyro_gain,
             tilt_gain: (k_grav / (2.0 * servo_kp)).clamp(0.0, 1.0),
             zmp_gain: 0.0,
+            compliance_gain: 1.0,
             gyro_lowpass: 0.4,
             ankle_pitch_share: 0.75,
             knee_share: 0.25,
@@ -139,6 +144,10 @@ impl BalanceGains {
             check("tilt_gain", t.tilt_gain, 0.0, 2.0)?,
         );
         set(&mut self.zmp_gain, check("zmp_gain", t.zmp_gain, 0.0, 2.0)?);
+        set(
+            &mut self.compliance_gain,
+            check("compliance_gain", t.compliance_gain, 0.0, 1.5)?,
+        );
         set(
             &mut self.gyro_lowpass,
             check("gyro_lowpass", t.gyro_lowpass, 0.01, 1.0)?,

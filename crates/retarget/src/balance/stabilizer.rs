@@ -42,7 +42,11 @@ impl Reference {
 pub struct BalanceStep {
     /// Measured tilt from vertical (rad).
     pub tilt: f64,
-    /// Torso rotation commanded (heading frame: roll about forward, pitch about left; rad).
+    /// Tilt against the plan and its (low-passed) rate, heading frame: roll about forward,
+    /// pitch about left (rad, rad/s).
+    pub tilt_error: [f64; 2],
+    pub rate_error: [f64; 2],
+    /// Torso rotation commanded (heading frame; rad).
     pub correction: [f64; 2],
     /// The tilt passed the fall angle (this cycle or before): stop.
     pub fallen: bool,
@@ -79,12 +83,27 @@ pub struct Stabilizer {
     /// Planned torso orientation and IMU-point velocity of the previous cycle.
     prev_plan: Option<(UnitQuaternion<f64>, Vector3<f64>, Option<Vector3<f64>>)>,
     fallen: bool,
+    /// Per profile joint: its servo's stiffness (N·m/rad) and which links hang below it.
+    stiffness: Vec<f64>,
+    below: Vec<Vec<bool>>,
+    /// Foot link and foot-from-sole transform per side.
+    soles: [(usize, Isometry3<f64>); 2],
+    /// The compliance feed-forward of the last cycle (rad, profile order).
+    feedforward: Vec<f64>,
 }
 
 /// Axis component a joint must have to count as a pitch or roll joint.
 const AXIS_MIN: f64 = 0.7;
 /// Time for a leg's share of the correction to fade in or out at lift-off / touch-down (s).
 const HANDOVER_S: f64 = 0.1;
+
+fn joint_of_dof(model: &Model, d: usize) -> usize {
+    model
+        .joints
+        .iter()
+        .position(|j| j.dof == Some(d))
+        .expect("every profile joint is a model joint")
+}
 
 fn yaw_of(q: &UnitQuaternion<f64>) -> f64 {
     let fwd = q * Vector3::x();
@@ -166,6 +185,16 @@ impl Stabilizer {
             prev_goals: None,
             prev_plan: None,
             fallen: false,
+            stiffness: robot
+                .joints
+                .iter()
+                .map(|j| crate::servo::servo_dynamics(j.servo, robot.supply_voltage_v).kp)
+                .collect(),
+            below: (0..n)
+                .map(|d| robot.model.subtree(robot.model.joints[joint_of_dof(&robot.model, d)].child_link))
+                .collect(),
+            soles: [0, 1].map(|s| (robot.chains.feet[s].link, robot.chains.feet[s].link_from_sole)),
+            feedforward: vec![0.0; n],
         })
     }
 
@@ -234,6 +263,8 @@ impl Stabilizer {
                 let omega = q * Vector3::from(sample.gyro) - plan_omega;
                 self.gyro_f += (heading * omega - self.gyro_f) * g.gyro_lowpass;
                 let tilt = heading * (q * planned.inverse()).scaled_axis();
+                step.tilt_error = [tilt.x, tilt.y];
+                step.rate_error = [self.gyro_f.x, self.gyro_f.y];
                 let acc = q * Vector3::from(sample.accel) - Vector3::new(0.0, 0.0, 9.81);
                 let acc_err = heading * (acc - plan_acc);
                 // A forward acceleration beyond the plan tips the body forward (positive
@@ -262,6 +293,10 @@ impl Stabilizer {
         step.correction = [self.correction.x, self.correction.y];
         step.fallen = self.fallen;
 
+        self.model.fk_into(&reference.base, goals, &mut self.poses);
+        if self.gains.compliance_gain > 0.0 {
+            self.compliance(reference.stance, goals);
+        }
         self.apply(reference, &heading, goals);
         step.clamped = self.bound(goals);
         step
@@ -308,6 +343,58 @@ impl Stabilizer {
         }
         for (d, offset) in offsets {
             goals[d] += offset;
+        }
+    }
+
+    /// Compliance feed-forward: a position servo of stiffness kp sags by τ/kp under a load
+    /// torque τ, so each goal is moved by the sag the planned pose's gravity load would
+    /// cause. The load on a joint is the weight of what hangs below it plus, on a leg, the
+    /// share of the robot's weight its foot carries: all of it in single support, in double
+    /// support split by where the COM sits between the feet, each foot's reaction placed so
+    /// that together they stand under the COM. Rate-limited like the feedback.
+    fn compliance(&mut self, stance: [bool; 2], goals: &mut [f64]) {
+        let gravity = Vector3::new(0.0, 0.0, -9.81);
+        let poses = &self.poses;
+        let com = self.model.com(poses);
+        let total = self.model.total_mass_kg;
+        let feet = self.soles.map(|(link, sole)| (poses[link] * sole).translation.vector);
+        let load = match stance {
+            [true, true] => {
+                let span = feet[0] - feet[1];
+                let along = ((com.coords - feet[1]).xy().dot(&span.xy()) / span.xy().norm_squared().max(1e-9)).clamp(0.0, 1.0);
+                [along, 1.0 - along]
+            }
+            [true, false] => [1.0, 0.0],
+            [false, true] => [0.0, 1.0],
+            [false, false] => [0.0, 0.0],
+        };
+        let centre = feet[0] * load[0] + feet[1] * load[1];
+        let shift = Vector3::new(com.x - centre.x, com.y - centre.y, 0.0);
+        let max_step = self.gains.max_rate * self.dt;
+        for d in 0..goals.len() {
+            let j = &self.model.joints[self.joint_of[d]];
+            let Some(axis_local) = j.axis else { continue };
+            let frame = poses[j.parent_link] * j.parent_from_joint;
+            let origin = frame.translation.vector;
+            let axis = frame.rotation * axis_local.into_inner();
+            let below = &self.below[d];
+            let mut tau = Vector3::zeros();
+            for (l, link) in self.model.links.iter().enumerate() {
+                if below[l] && link.mass_kg > 0.0 {
+                    let p = poses[l] * link.com_in_link;
+                    tau += (p.coords - origin).cross(&(gravity * link.mass_kg));
+                }
+            }
+            for s in 0..2 {
+                if load[s] > 0.0 && below[self.soles[s].0] {
+                    let cop = feet[s] + shift;
+                    tau -= (cop - origin).cross(&(gravity * (total * load[s])));
+                }
+            }
+            let want = -self.gains.compliance_gain * axis.dot(&tau) / self.stiffness[d].max(1e-6);
+            let ff = &mut self.feedforward[d];
+            *ff += (want - *ff).clamp(-max_step, max_step);
+            goals[d] += *ff;
         }
     }
 
