@@ -158,6 +158,11 @@ pub(crate) struct StepKnobs<'a> {
     pub dwell: usize,
 }
 
+/// How much wider than the nominal stance a step may land, per leg length: a wider foot
+/// has to be reached with the weight over the other one, which is where small robots run
+/// out of ankle and hip roll (0.15 made sts18 cancel most steps of the shared clips).
+const MAX_WIDENING: f64 = 0.06;
+
 fn min_jerk(phase: f64) -> f64 {
     let phase = phase.clamp(0.0, 1.0);
     phase * phase * phase * (10.0 - 15.0 * phase + 6.0 * phase * phase)
@@ -241,7 +246,7 @@ fn place_feet(
         );
         let lat = (rel.y * side_sign).clamp(
             rel0.y * side_sign,
-            rel0.y * side_sign + 0.15 * knobs.robot_leg,
+            rel0.y * side_sign + MAX_WIDENING * knobs.robot_leg,
         );
         rel.y = lat * side_sign;
         let rel = rel0 + (rel - rel0) * alpha;

@@ -49,8 +49,17 @@ fn main() {
             if let Some(v) = env("STEPS") {
                 o.steps = Some(v > 0.0);
             }
+            if let Some(v) = env("SHIFT") {
+                o.weight_shift_s = v;
+            }
+            if let Some(v) = env("DWELL") {
+                o.dwell_s = v;
+            }
             let out = retarget(&view, &robot, &o).unwrap();
             let rep = &out.report;
+            if std::env::var_os("WHY").is_some() {
+                println!("{name} {r} first-pass limits {:?}", rep.lower_body_limits);
+            }
             if std::env::var_os("TRACE").is_some() {
                 let opts = CheckOptions {
                     trace: true,

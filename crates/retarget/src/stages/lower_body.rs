@@ -12,11 +12,20 @@ use crate::geometry::{convex_hull, project_inside, signed_distance};
 use crate::ik;
 use crate::options::RetargetOptions;
 use crate::plan::{self, FootPose, Plan, StepKnobs, Swing};
+use crate::preview::PreviewControl;
 use crate::report::LowerBodyLimits;
 use crate::setup::Setup;
 use nalgebra::{
     Isometry3, Point2, Point3, Rotation2, Translation3, UnitQuaternion, Vector2, Vector3,
 };
+
+/// Preview horizon of the COM planner (the OP3 online walking module's 1.6 s).
+const PREVIEW_S: f64 = 1.6;
+
+/// How far a swinging foot may miss its planned pose (it is flat again on landing, where
+/// the planted-foot tolerance applies).
+const SWING_POS_TOL_M: f64 = 0.005;
+const SWING_ROT_TOL_RAD: f64 = 0.12;
 
 /// The lower body's solve.
 pub(crate) struct LowerBody {
@@ -299,10 +308,25 @@ fn com_targets(
         &targets.iter().map(|target| target.y).collect::<Vec<_>>(),
         sigma / 2.0,
     );
+    // That path is the ZMP reference: the COM comes from it by preview control, so it
+    // starts each weight shift before the reference does and the cart-table ZMP follows
+    // the reference inside the feet (the COM's own path is smoother than the ZMP's).
+    let preview = PreviewControl::new(1.0 / fps, setup.robot.balance.com_height_m, PREVIEW_S, 1.0, 1e-6);
+    let zmp_ref: Vec<Point2<f64>> = (0..n)
+        .map(|t| {
+            project_inside(
+                &polys[t],
+                &Point2::new(target_x[t], target_y[t]),
+                opts.com_margin_m + 0.003,
+            )
+        })
+        .collect();
+    let (com_x, _) = preview.plan(&zmp_ref.iter().map(|p| p.x).collect::<Vec<_>>());
+    let (com_y, _) = preview.plan(&zmp_ref.iter().map(|p| p.y).collect::<Vec<_>>());
     for t in 0..n {
         targets[t] = project_inside(
             &polys[t],
-            &Point2::new(target_x[t], target_y[t]),
+            &Point2::new(com_x[t], com_y[t]),
             opts.com_margin_m + 0.003,
         );
     }
@@ -367,7 +391,14 @@ fn solve_pass(
             pos_m: res[0].pos_m.max(res[1].pos_m),
             rot_rad: res[0].rot_rad.max(res[1].rot_rad),
         };
-        if state.leg_res[t].pos_m > 1e-3 || state.leg_res[t].rot_rad > 0.02 {
+        // A planted foot must sit exactly (1 mm, 0.02 rad); a swinging one clears the floor
+        // and only has to be flat again when it lands, so in the air it may miss by more.
+        let swing_tol = |side: usize| !foot_plan.stance[t][side];
+        let over = |side: usize| {
+            let (pos, rot) = if swing_tol(side) { (SWING_POS_TOL_M, SWING_ROT_TOL_RAD) } else { (1e-3, 0.02) };
+            res[side].pos_m > pos || res[side].rot_rad > rot
+        };
+        if over(0) || over(1) {
             result.bad[t] = true;
             result.reasons.reach += 1;
         }
@@ -453,14 +484,24 @@ fn reduce(
         let late = iter >= 6;
         let to = if late { 0.0 } else { alpha[t] * 0.55 };
         if late {
+            // Only the nearest step within reach is the problem: cancelling every step
+            // near a bad frame threw away most of a stepping dance for a few frames.
             let reach = knobs.lead + win;
-            let mut hit = false;
-            for (k, swing) in swings.iter().enumerate() {
-                if t + reach >= swing.start && t <= swing.end + reach {
-                    cancel.push(k);
-                    hit = true;
+            let distance = |swing: &Swing| {
+                if t < swing.start {
+                    swing.start - t
+                } else {
+                    t.saturating_sub(swing.end)
                 }
-            }
+            };
+            let nearest = swings
+                .iter()
+                .enumerate()
+                .filter(|(_, swing)| t + reach >= swing.start && t <= swing.end + reach)
+                .min_by_key(|(_, swing)| distance(swing))
+                .map(|(k, _)| k);
+            let hit = nearest.is_some();
+            cancel.extend(nearest);
             // Far from any step, the stance itself (where the last step put the foot)
             // is the problem: undo that step.
             if !hit {
