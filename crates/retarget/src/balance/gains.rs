@@ -95,7 +95,10 @@ impl BalanceGains {
         BalanceGains {
             gyro_gain,
             tilt_gain: (k_grav / (2.0 * servo_kp)).clamp(0.0, 1.0),
-            zmp_gain: 0.0,
+            // The accelerometer term reacts to the fast part of a tip the tilt term is slow
+            // to see; 0.3 took the worst stance slip of the shared clips from 5.1 to 4.4 mm
+            // on op3 (0.6–1.0 made sts18 worse).
+            zmp_gain: 0.3,
             compliance_gain: 1.0,
             gyro_lowpass: 0.4,
             ankle_pitch_share: 0.75,

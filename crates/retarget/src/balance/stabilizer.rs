@@ -94,6 +94,11 @@ pub struct Stabilizer {
 
 /// Axis component a joint must have to count as a pitch or roll joint.
 const AXIS_MIN: f64 = 0.7;
+/// In double support each foot is fed forward as carrying at least this share of the
+/// weight: a foot planned as unloaded (the COM already over the other one) is then pressed
+/// down instead of hovering on its hanging-leg compensation, where it skidded (3–5 mm of
+/// slip on the long shared clips, 1–2 mm with it).
+const DS_MIN_LOAD: f64 = 0.2;
 /// Time for a leg's share of the correction to fade in or out at lift-off / touch-down (s).
 const HANDOVER_S: f64 = 0.1;
 
@@ -361,7 +366,7 @@ impl Stabilizer {
         let load = match stance {
             [true, true] => {
                 let span = feet[0] - feet[1];
-                let along = ((com.coords - feet[1]).xy().dot(&span.xy()) / span.xy().norm_squared().max(1e-9)).clamp(0.0, 1.0);
+                let along = ((com.coords - feet[1]).xy().dot(&span.xy()) / span.xy().norm_squared().max(1e-9)).clamp(DS_MIN_LOAD, 1.0 - DS_MIN_LOAD);
                 [along, 1.0 - along]
             }
             [true, false] => [1.0, 0.0],
