@@ -374,9 +374,18 @@ fn print_summary(s: &DanceSummary, out: &Path) {
         "retarget:   limits {} / speed {} / accel {} violations, max speed {:.0} % of the allowed, slip {:.2} mm, COM margin {:.1} mm, self-collision frames {}, tracking {:.1}° mean / {:.1}° max, attenuated frames {}",
         r.figures.joint_limit_violations, r.figures.speed_violations, r.figures.accel_violations, r.figures.speed_fraction_max * 100.0, r.figures.foot_slip_mm_max, r.figures.com_margin_mm_min, r.figures.self_collision_frames, r.tracking_error_deg_mean, r.tracking_error_deg_max, r.attenuated_frames
     );
-    let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
     println!(
-        "check:      {:?}: {} — fell {}, tilt max {}°, slip {:.2} mm, torque saturated {}",
+        "steps:      {} of the dance's {} foot lifts kept; stepping {}",
+        r.steps_kept, r.steps_detected, r.steps_policy
+    );
+    let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
+    let balance = match c.balance_correction_deg_max {
+        Some(d) => format!(", stabilizer on (largest correction {d:.1}°)"),
+        None if c.backend == dancebot_sim::Backend::Mujoco => ", stabilizer off".to_string(),
+        None => String::new(),
+    };
+    println!(
+        "check:      {:?}: {} — fell {}, tilt max {}°, slip {:.2} mm, torque saturated {}{balance}",
         c.backend,
         if c.passed { "PASS" } else { "FAIL" },
         c.fell.map_or("-".into(), |f| f.to_string()),

@@ -56,6 +56,17 @@ pub struct Row {
     pub violations: usize,
     pub tracking_deg_mean: f64,
     pub tracking_deg_max: f64,
+    /// Foot lifts the robot kept of those the dance has.
+    pub steps_kept: usize,
+    pub steps_detected: usize,
+    /// Frames with amplitude reduced, of all frames.
+    pub attenuated_frames: usize,
+    pub frames: usize,
+    pub self_collision_frames: usize,
+    pub pfc_robot: f64,
+    pub pfc_human: f64,
+    /// Largest base tilt in the check (MuJoCo; NaN for the built-in check).
+    pub tilt_deg_max: f64,
     pub seconds: f64,
     /// Why the check failed (the report's failure lines); empty when it passed.
     pub failures: Vec<String>,
@@ -161,6 +172,14 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                             + s.retarget.figures.accel_violations,
                         tracking_deg_mean: s.retarget.tracking_error_deg_mean,
                         tracking_deg_max: s.retarget.tracking_error_deg_max,
+                        steps_kept: s.retarget.steps_kept,
+                        steps_detected: s.retarget.steps_detected,
+                        attenuated_frames: s.retarget.attenuated_frames,
+                        frames: s.retarget.frames,
+                        self_collision_frames: s.retarget.figures.self_collision_frames,
+                        pfc_robot: s.retarget.pfc_robot,
+                        pfc_human: s.retarget.pfc_human,
+                        tilt_deg_max: s.check.max_tilt_deg.unwrap_or(f64::NAN),
                         seconds: s.seconds,
                         failures: s.failures.clone(),
                         error: None,
@@ -181,6 +200,14 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                         violations: 0,
                         tracking_deg_mean: f64::NAN,
                         tracking_deg_max: f64::NAN,
+                        steps_kept: 0,
+                        steps_detected: 0,
+                        attenuated_frames: 0,
+                        frames: 0,
+                        self_collision_frames: 0,
+                        pfc_robot: f64::NAN,
+                        pfc_human: f64::NAN,
+                        tilt_deg_max: f64::NAN,
                         seconds: t0.elapsed().as_secs_f64(),
                         failures: Vec::new(),
                         error: Some(format!("{e:#}")),
@@ -230,11 +257,11 @@ fn sanitize(s: &str) -> String {
 }
 
 fn to_csv(rows: &[Row]) -> String {
-    let mut s = String::from("music,genre,robot,generator,passed,fell,slip_mm_max,violations,tracking_deg_mean,tracking_deg_max,seconds,failures,error\n");
+    let mut s = String::from("music,genre,robot,generator,passed,fell,slip_mm_max,violations,tracking_deg_mean,tracking_deg_max,steps_kept,steps_detected,attenuated_frames,frames,self_collision_frames,pfc_robot,pfc_human,tilt_deg_max,seconds,failures,error\n");
     for r in rows {
         let q = |v: &str| format!("\"{}\"", v.replace('"', "\"\""));
         s += &format!(
-            "{},{},{},{},{},{},{:.3},{},{:.3},{:.3},{:.2},{},{}\n",
+            "{},{},{},{},{},{},{:.3},{},{:.3},{:.3},{},{},{},{},{},{:.3e},{:.3e},{:.2},{:.2},{},{}\n",
             q(&r.music),
             q(&r.genre),
             q(&r.robot),
@@ -245,6 +272,14 @@ fn to_csv(rows: &[Row]) -> String {
             r.violations,
             r.tracking_deg_mean,
             r.tracking_deg_max,
+            r.steps_kept,
+            r.steps_detected,
+            r.attenuated_frames,
+            r.frames,
+            r.self_collision_frames,
+            r.pfc_robot,
+            r.pfc_human,
+            r.tilt_deg_max,
             r.seconds,
             q(&r.failures.join("; ")),
             q(r.error.as_deref().unwrap_or(""))
@@ -255,12 +290,12 @@ fn to_csv(rows: &[Row]) -> String {
 
 fn print_table(rows: &[Row]) {
     println!(
-        "{:<32} {:<12} {:<6} {:<6} {:>5} {:>8} {:>5} {:>15} {:>7}",
-        "music", "genre", "robot", "result", "fell", "slip mm", "viol", "track mean/max°", "time s"
+        "{:<32} {:<12} {:<6} {:<6} {:>5} {:>8} {:>5} {:>15} {:>7} {:>6} {:>6} {:>7}",
+        "music", "genre", "robot", "result", "fell", "slip mm", "viol", "track mean/max°", "steps", "att %", "tilt°", "time s"
     );
     for r in rows {
         println!(
-            "{:<32} {:<12} {:<6} {:<6} {:>5} {:>8.2} {:>5} {:>15} {:>7.1}",
+            "{:<32} {:<12} {:<6} {:<6} {:>5} {:>8.2} {:>5} {:>15} {:>7} {:>6.0} {:>6.1} {:>7.1}",
             short_name(&r.music, 32),
             r.genre,
             r.robot,
@@ -279,6 +314,9 @@ fn print_table(rows: &[Row]) {
             r.slip_mm_max,
             r.violations,
             format!("{:.1}/{:.1}", r.tracking_deg_mean, r.tracking_deg_max),
+            format!("{}/{}", r.steps_kept, r.steps_detected),
+            100.0 * r.attenuated_frames as f64 / r.frames.max(1) as f64,
+            r.tilt_deg_max,
             r.seconds
         );
         if let Some(e) = &r.error {
@@ -308,8 +346,11 @@ fn print_table(rows: &[Row]) {
         .collect();
     let mean = means.iter().sum::<f64>() / means.len().max(1) as f64;
     let time: f64 = rows.iter().map(|r| r.seconds).sum();
+    let kept: usize = rows.iter().map(|r| r.steps_kept).sum();
+    let lifts: usize = rows.iter().map(|r| r.steps_detected).sum();
+    let collisions: usize = rows.iter().map(|r| r.self_collision_frames).sum();
     println!(
-        "{} runs, {} failed, {falls} falls, max slip {slip:.2} mm, {viol} violations, tracking {mean:.1}° mean (worst frame {worst:.1}°), {time:.1} s",
+        "{} runs, {} failed, {falls} falls, max slip {slip:.2} mm, {viol} violations, {collisions} self-collision frames, steps kept {kept} of {lifts}, tracking {mean:.1}° mean (worst frame {worst:.1}°), {time:.1} s",
         rows.len(),
         failed
     );
