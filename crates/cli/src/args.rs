@@ -154,4 +154,8 @@ pub struct PlayerArgs {
     /// their latency timer at 1 ms for the default.
     #[arg(long, default_value_t = 5)]
     pub timeout_ms: u64,
+    /// Play the plan open-loop: do not read the IMU or run the balance stabilizer (on by
+    /// default when the profile has an IMU the player can read, e.g. the OP3's OpenCR).
+    #[arg(long)]
+    pub no_stabilizer: bool,
 }

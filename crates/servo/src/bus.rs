@@ -179,7 +179,12 @@ pub(crate) fn found_servo(protocol: Protocol, motor_id: u8, model_number: u16) -
     FoundServo {
         motor_id,
         model_number,
-        model: table::by_model(protocol, model_number).map(|t| t.name.to_string()),
+        model: table::by_model(protocol, model_number)
+            .map(|t| t.name.to_string())
+            .or_else(|| {
+                (protocol == Protocol::Dynamixel && model_number == crate::imu::OPENCR_MODEL_NUMBER)
+                    .then(|| "OpenCR".to_string())
+            }),
     }
 }
 

@@ -71,6 +71,10 @@ pub enum ServoError {
     },
     #[error("robot {robot}: {problem}")]
     Model { robot: String, problem: String },
+    /// The IMU is absent, not the board the profile names, or gave a reading that cannot
+    /// be trusted (non-finite values).
+    #[error("IMU: {0}")]
+    Imu(String),
     /// The servos on the bus are not the profile's (ids or model numbers).
     #[error("robot {robot}: refusing to play, the bus does not match the profile: {}", crate::preflight::describe(.problems))]
     Mismatch {
@@ -115,7 +119,7 @@ pub enum ServoError {
     #[error("emulator: {0}")]
     Emulator(String),
     /// A fault-injection spec that does not parse.
-    #[error("fault spec {spec:?}: {problem} (expected KIND[=VALUE][:ID][@SECONDS], KIND one of drop, corrupt, delay=MS, error=overload|overheat|voltage, overheat=CELSIUS, unplug)")]
+    #[error("fault spec {spec:?}: {problem} (expected KIND[=VALUE][:ID][@SECONDS], KIND one of drop, corrupt, delay=MS, error=overload|overheat|voltage, overheat=CELSIUS, unplug, tilt=DEGREES)")]
     FaultSpec { spec: String, problem: String },
 }
 

@@ -8,7 +8,9 @@
 //! [`emulator`] serves virtual servos on a pty with the same codecs. The [`Player`] owns
 //! time and safety, after [`preflight`] has checked the bus against the profile (ids, model
 //! numbers); [`calibration`] owns the per-robot zero offsets; [`audio`] starts the song in
-//! time with the dance (the sound card itself behind the `audio` feature).
+//! time with the dance (the sound card itself behind the `audio` feature); [`imu`] reads
+//! the IMU the player's balance stabilizer runs on (the OP3's OpenCR over the bus, or any
+//! [`ImuSource`]).
 //!
 //! ```
 //! use dancebot_servo::protocol::feetech;
@@ -27,6 +29,7 @@ mod dxl;
 pub mod emulator;
 mod error;
 mod feetech;
+pub mod imu;
 pub mod player;
 pub mod preflight;
 pub mod protocol;
@@ -39,5 +42,6 @@ pub use clock::{Clock, RealClock, VirtualClock};
 pub use dxl::DynamixelBus;
 pub use error::ServoError;
 pub use feetech::FeetechBus;
-pub use player::{PlayOptions, PlayReport, Player, StopCause};
+pub use imu::{ImuSource, OpenCrImu};
+pub use player::{BalanceReport, PlayOptions, PlayReport, Player, StopCause};
 pub use table::{ControlTable, HwFault, Protocol, ServoState};

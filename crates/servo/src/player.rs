@@ -4,14 +4,19 @@
 //! the servos on the bus against the profile (ids, model numbers), read present positions,
 //! torque on, ramp slowly (≥ 2 s) to the first frame, start the music clock, then one cycle
 //! per deadline: sample the 30 fps trajectory by linear interpolation at the cycle's
-//! scheduled time, clamp every goal to the joint limits, the speed limit and a max step,
-//! sync-write the goals, read the servos' state and watch it. A fault, the end of the
-//! dance or Ctrl-C leads to the profile's safe stop, logged with its cause.
+//! scheduled time, read the IMU and let the balance stabilizer correct the plan (robots
+//! with an IMU, not during the ramp), clamp every goal to the joint limits, the speed limit
+//! and a max step, sync-write the goals, read the servos' state and watch it. A fault, a
+//! fall, the end of the dance or Ctrl-C leads to the profile's safe stop, logged with its
+//! cause.
 
 use crate::bus::{cycle_bytes, wire_time, ServoBus};
 use crate::clock::Clock;
+use crate::imu::{ImuSource, OpenCrImu};
 use crate::table::{self, ControlTable, HwFault, Protocol};
 use crate::ServoError;
+use dancebot_retarget::balance::{ImuBoard, ImuSample, Reference, Stabilizer};
+use dancebot_retarget::external::nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use dancebot_retarget::{BusKind, JointSpec, Robot, SafeStop, Trajectory};
 use serde::Serialize;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -49,6 +54,10 @@ pub struct PlayOptions {
     /// Wait per absent id while scanning for servos the profile lacks (Feetech pings ids
     /// one by one: 253 ids × this at start-up).
     pub scan_timeout: Duration,
+    /// Run the balance stabilizer in every music cycle when there is an IMU to read: the
+    /// profile's OpenCR on the bus, or the [`ImuSource`] given to [`Player::with_imu`].
+    /// False plays the plan open-loop (and leaves the IMU read out of the bus budget).
+    pub stabilizer: bool,
 }
 
 impl Default for PlayOptions {
@@ -67,6 +76,7 @@ impl Default for PlayOptions {
             budget_fraction: 0.8,
             start_tolerance_rad: 0.05,
             scan_timeout: Duration::from_millis(5),
+            stabilizer: true,
         }
     }
 }
@@ -102,6 +112,16 @@ pub enum StopCause {
     /// The serial port failed (adapter unplugged).
     PortLost {
         detail: String,
+    },
+    /// The IMU's tilt from vertical passed the stabilizer's fall angle.
+    Fell {
+        tilt_deg: f64,
+    },
+    /// `cycles` consecutive music cycles without a good IMU reading (the stabilizer, and
+    /// with it the fall detection, was blind).
+    ImuLost {
+        cycles: u32,
+        last_error: String,
     },
 }
 
@@ -144,6 +164,18 @@ impl std::fmt::Display for StopCause {
                 write!(f, "servo {motor_id}: temperature {temperature_c:.0} °C over the {limit_c:.0} °C limit")
             }
             StopCause::PortLost { detail } => write!(f, "serial port lost: {detail}"),
+            StopCause::Fell { tilt_deg } => {
+                write!(
+                    f,
+                    "fell: the IMU is tilted {tilt_deg:.0}° from vertical, past the fall angle"
+                )
+            }
+            StopCause::ImuLost { cycles, last_error } => {
+                write!(
+                    f,
+                    "IMU: no good reading for {cycles} consecutive cycles ({last_error})"
+                )
+            }
         }
     }
 }
@@ -153,8 +185,11 @@ impl std::fmt::Display for StopCause {
 pub struct Budget {
     pub servos: usize,
     pub baud: u32,
+    /// Totals, the IMU read included.
     pub bytes_sent: usize,
     pub bytes_received: usize,
+    /// Bytes of the IMU read on the bus each cycle (both ways; 0 without one).
+    pub imu_bytes: usize,
     pub bus_ms: f64,
     pub period_ms: f64,
     /// Highest rate whose cycle fits within `budget_fraction` of the period.
@@ -163,9 +198,14 @@ pub struct Budget {
 
 impl std::fmt::Display for Budget {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let imu = if self.imu_bytes > 0 {
+            format!(" (IMU read {} of them)", self.imu_bytes)
+        } else {
+            String::new()
+        };
         write!(
             f,
-            "bus budget: {} servos at {} baud: {} bytes out + {} bytes in per cycle = {:.2} ms of a {:.2} ms cycle (max {:.0} Hz)",
+            "bus budget: {} servos at {} baud: {} bytes out + {} bytes in per cycle{imu} = {:.2} ms of a {:.2} ms cycle (max {:.0} Hz)",
             self.servos, self.baud, self.bytes_sent, self.bytes_received, self.bus_ms, self.period_ms, self.max_rate_hz
         )
     }
@@ -197,7 +237,29 @@ pub struct PlayReport {
     /// Goals changed by the limit, speed or step clamp during playback.
     pub clamped_goals: u64,
     pub retries: u64,
+    /// The stabilizer's run; `None` when it did not run (off, or no IMU to read).
+    pub balance: Option<BalanceReport>,
     pub events: Vec<Event>,
+}
+
+/// What the balance stabilizer did during the music cycles.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BalanceReport {
+    /// The IMU read ([`ImuSource::describe`]).
+    pub imu: String,
+    /// Good readings (at most one per music cycle).
+    pub reads: u64,
+    /// Failed reads, retries included: timeouts, garbled packets, non-finite values.
+    pub read_errors: u64,
+    /// Music cycles the stabilizer ran without a reading.
+    pub missed_cycles: u64,
+    /// Largest torso correction commanded (°) and largest tilt measured (°).
+    pub correction_max_deg: f64,
+    pub tilt_max_deg: f64,
+    /// The tilt taken as a fall (°).
+    pub fall_tilt_deg: f64,
+    /// Goals the stabilizer held at a joint limit or the servo speed.
+    pub clamped_goals: u64,
 }
 
 /// A joint as the player drives it.
@@ -245,9 +307,39 @@ fn groups(robot: &Robot) -> Result<Vec<(ControlTable, Vec<usize>)>, ServoError> 
     Ok(out)
 }
 
-/// Bytes and time per cycle for this robot at `rate_hz`.
+/// The IMU the profile puts on the servo bus (an OpenCR), if any.
+fn bus_imu(robot: &Robot) -> Option<OpenCrImu> {
+    match robot.imu.as_ref()?.board {
+        ImuBoard::OpenCr { id } => Some(OpenCrImu { id }),
+        ImuBoard::Host => None,
+    }
+}
+
+/// Bytes and time per cycle for this robot at `rate_hz`, with the read of the profile's
+/// OpenCR IMU when it has one (as a default [`PlayOptions`] plays).
 pub fn budget(robot: &Robot, rate_hz: f64, budget_fraction: f64) -> Result<Budget, ServoError> {
-    let (mut sent, mut recv) = (0, 0);
+    let imu = bus_imu(robot).map_or((0, 0), |i| i.bus_bytes());
+    budget_with_imu(robot, rate_hz, budget_fraction, imu)
+}
+
+/// The budget `opts` plays with: the profile's OpenCR read counts only with the stabilizer
+/// on.
+pub fn budget_for(robot: &Robot, opts: &PlayOptions) -> Result<Budget, ServoError> {
+    let imu = bus_imu(robot)
+        .filter(|_| opts.stabilizer)
+        .map_or((0, 0), |i| i.bus_bytes());
+    budget_with_imu(robot, opts.rate_hz, opts.budget_fraction, imu)
+}
+
+/// Bytes and time per cycle: the servos' goals and states plus `imu` = (sent, received)
+/// bytes of an IMU read on the same bus.
+pub fn budget_with_imu(
+    robot: &Robot,
+    rate_hz: f64,
+    budget_fraction: f64,
+    imu: (usize, usize),
+) -> Result<Budget, ServoError> {
+    let (mut sent, mut recv) = imu;
     for (t, idx) in groups(robot)? {
         let (s, r) = cycle_bytes(&t, idx.len());
         sent += s;
@@ -259,6 +351,7 @@ pub fn budget(robot: &Robot, rate_hz: f64, budget_fraction: f64) -> Result<Budge
         baud: robot.baud,
         bytes_sent: sent,
         bytes_received: recv,
+        imu_bytes: imu.0 + imu.1,
         bus_ms: bus_s * 1e3,
         period_ms: 1e3 / rate_hz,
         max_rate_hz: (budget_fraction / bus_s).min(MAX_RATE_HZ),
@@ -289,6 +382,42 @@ struct Monitor {
     failures: Vec<u32>,
 }
 
+/// `sample` with its orientation's heading replaced by the plan's: a board's yaw is relative
+/// to where it was switched on (the OpenCR's also drifts), while the stabilizer compares
+/// the orientation with the planned torso's; only the tilt is the board's to tell.
+fn with_plan_heading(mut sample: ImuSample, plan: &UnitQuaternion<f64>) -> ImuSample {
+    let yaw = |q: &UnitQuaternion<f64>| {
+        let fwd = q * Vector3::x();
+        fwd.y.atan2(fwd.x)
+    };
+    if let Some([w, x, y, z]) = sample.orientation {
+        let q = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
+        let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw(plan) - yaw(&q)) * q;
+        sample.orientation = Some([q.w, q.i, q.j, q.k]);
+    }
+    sample
+}
+
+/// A stabilizer for `robot`: its IMU must sit on the link whose pose the plan gives.
+fn start_stabilizer(robot: &Robot, rate_hz: f64) -> Result<Stabilizer, ServoError> {
+    if let Some(spec) = &robot.imu {
+        if spec.link != robot.base_link() {
+            return Err(ServoError::Model {
+                robot: robot.name.clone(),
+                problem: format!(
+                    "the stabilizer needs the IMU on the root link {:?}, the profile puts it on {:?}; turn the stabilizer off",
+                    robot.base_link(),
+                    spec.link
+                ),
+            });
+        }
+    }
+    Stabilizer::new(robot, rate_hz).map_err(|e| ServoError::Model {
+        robot: robot.name.clone(),
+        problem: format!("balance stabilizer: {e}"),
+    })
+}
+
 pub struct Player<'a> {
     bus: &'a mut dyn ServoBus,
     robot: &'a Robot,
@@ -306,6 +435,15 @@ pub struct Player<'a> {
     retries: u64,
     clamped: u64,
     events: Vec<Event>,
+    /// The balance loop: it runs when both are there.
+    stabilizer: Option<Stabilizer>,
+    imu: Option<Box<dyn ImuSource + 'a>>,
+    /// Why the stabilizer will not run, for the log.
+    balance_off: Option<String>,
+    /// (sent, received) bytes of the IMU read, in the budget.
+    imu_bytes: (usize, usize),
+    balance: Option<BalanceReport>,
+    imu_failures: u32,
 }
 
 impl<'a> Player<'a> {
@@ -384,16 +522,39 @@ impl<'a> Player<'a> {
                 speed_rad_s: robot.no_load_speed_rad_s(i) * opts.speed_fraction,
             });
         }
-        let b = budget(robot, opts.rate_hz, opts.budget_fraction)?;
-        if b.bus_ms > b.period_ms * opts.budget_fraction {
-            return Err(ServoError::OverBudget {
-                budget: b,
-                rate_hz: opts.rate_hz,
-                budget_fraction: opts.budget_fraction,
+        // The stabilizer reads the plan's torso pose and stance per frame.
+        let n_frames = traj.angles.len();
+        if opts.stabilizer
+            && (traj.base_position.len() != n_frames
+                || traj.base_orientation.len() != n_frames
+                || traj.stance.len() != n_frames)
+        {
+            return Err(ServoError::Trajectory {
+                robot: robot.name.clone(),
+                problem: "base poses or stance do not cover every frame (the stabilizer needs them; turn it off to play the joints alone)".into(),
             });
         }
+        let board = robot.imu.as_ref().map(|i| i.board);
+        let (stabilizer, imu, balance_off) = match (opts.stabilizer, board) {
+            (false, _) => (None, None, Some("off (PlayOptions::stabilizer)".to_string())),
+            (true, None) => (None, None, Some("off: the profile has no [imu]".to_string())),
+            (true, Some(ImuBoard::Host)) => (
+                None,
+                None,
+                Some(
+                    "off: the profile's IMU is read by the host and no ImuSource was given (Player::with_imu)"
+                        .to_string(),
+                ),
+            ),
+            (true, Some(ImuBoard::OpenCr { id })) => (
+                Some(start_stabilizer(robot, opts.rate_hz)?),
+                Some(Box::new(OpenCrImu { id }) as Box<dyn ImuSource + 'a>),
+                None,
+            ),
+        };
+        let imu_bytes = imu.as_ref().map_or((0, 0), |i| i.bus_bytes());
         let n = drives.len();
-        Ok(Self {
+        let player = Self {
             bus,
             robot,
             period: Duration::from_secs_f64(1.0 / opts.rate_hz),
@@ -409,7 +570,51 @@ impl<'a> Player<'a> {
             retries: 0,
             clamped: 0,
             events: Vec::new(),
-        })
+            stabilizer,
+            imu,
+            balance_off,
+            imu_bytes,
+            balance: None,
+            imu_failures: 0,
+        };
+        player.check_budget()?;
+        Ok(player)
+    }
+
+    /// Read `source` for the stabilizer instead of the profile's board: an IMU the host
+    /// reads (a Feetech robot's controller board), or another one on the bus. Its readings
+    /// must be in the root link's axes ([`ImuSource`]). Ignored while
+    /// [`PlayOptions::stabilizer`] is off. Refuses a source whose bus bytes do not fit the
+    /// cycle.
+    pub fn with_imu(mut self, source: Box<dyn ImuSource + 'a>) -> Result<Self, ServoError> {
+        if !self.opts.stabilizer {
+            return Ok(self);
+        }
+        if self.stabilizer.is_none() {
+            self.stabilizer = Some(start_stabilizer(self.robot, self.opts.rate_hz)?);
+        }
+        self.imu_bytes = source.bus_bytes();
+        self.imu = Some(source);
+        self.balance_off = None;
+        self.check_budget()?;
+        Ok(self)
+    }
+
+    fn check_budget(&self) -> Result<Budget, ServoError> {
+        let b = budget_with_imu(
+            self.robot,
+            self.opts.rate_hz,
+            self.opts.budget_fraction,
+            self.imu_bytes,
+        )?;
+        if b.bus_ms > b.period_ms * self.opts.budget_fraction {
+            return Err(ServoError::OverBudget {
+                budget: b,
+                rate_hz: self.opts.rate_hz,
+                budget_fraction: self.opts.budget_fraction,
+            });
+        }
+        Ok(b)
     }
 
     fn log(&mut self, text: String) {
@@ -637,8 +842,9 @@ impl<'a> Player<'a> {
         stop: &AtomicBool,
         on_music_start: &mut dyn FnMut(Duration),
     ) -> Result<PlayReport, ServoError> {
-        let b = budget(self.robot, self.opts.rate_hz, self.opts.budget_fraction)?;
+        let b = self.check_budget()?;
         self.preflight()?;
+        self.check_imu()?;
         let present = self.present_rad()?;
         for (i, d) in self.drives.iter().enumerate() {
             let (lo, hi) = d.spec.limits_rad;
@@ -656,6 +862,31 @@ impl<'a> Player<'a> {
         self.origin = self.clock.now();
         self.cycle = 0;
         self.log(format!("torque on; {b}"));
+        match (&self.imu, &self.stabilizer, &self.balance_off) {
+            (Some(imu), Some(st), _) => {
+                let text = format!(
+                    "stabilizer on: IMU {} read every music cycle; fall at {:.0}°",
+                    imu.describe(),
+                    st.gains().fall_tilt.to_degrees()
+                );
+                self.balance = Some(BalanceReport {
+                    imu: imu.describe(),
+                    reads: 0,
+                    read_errors: 0,
+                    missed_cycles: 0,
+                    correction_max_deg: 0.0,
+                    tilt_max_deg: 0.0,
+                    fall_tilt_deg: st.gains().fall_tilt.to_degrees(),
+                    clamped_goals: 0,
+                });
+                self.log(text);
+            }
+            (_, _, Some(why)) => {
+                let text = format!("stabilizer {why}");
+                self.log(text);
+            }
+            _ => {}
+        }
         let mut mon = Monitor {
             failures: vec![0; self.drives.len()],
         };
@@ -703,10 +934,16 @@ impl<'a> Player<'a> {
                 if t_music + lead >= duration {
                     break StopCause::Finished;
                 }
-                self.drives
+                let t_plan = (t_music + lead).max(lead);
+                let mut targets: Vec<f64> = self
+                    .drives
                     .iter()
-                    .map(|d| sample(traj, d.column, (t_music + lead).max(lead)))
-                    .collect()
+                    .map(|d| sample(traj, d.column, t_plan))
+                    .collect();
+                if let Some(c) = self.balance_cycle(traj, t_plan, &mut targets) {
+                    break c;
+                }
+                targets
             };
             // During the ramp the cosine profile already respects the slower ramp speed.
             if let Err(e) = self.send(&targets, steps, 1.0, music_start.is_some()) {
@@ -741,7 +978,109 @@ impl<'a> Player<'a> {
             jitter_s: [pct(0.5), pct(0.99), sorted.last().copied().unwrap_or(0.0)],
             clamped_goals: self.clamped,
             retries: self.retries,
+            balance: self.balance,
             events: self.events,
+        })
+    }
+
+    /// Before anything moves: the IMU the stabilizer will read is there.
+    fn check_imu(&mut self) -> Result<(), ServoError> {
+        let (Some(imu), Some(_)) = (self.imu.as_mut(), &self.stabilizer) else {
+            return Ok(());
+        };
+        match imu.check(&mut *self.bus) {
+            Ok(()) => Ok(()),
+            Err(e) if e.is_port() => Err(e),
+            Err(e) => {
+                let detail = match e {
+                    ServoError::Imu(m) => m,
+                    e => e.to_string(),
+                };
+                Err(ServoError::Imu(format!(
+                    "{detail}; refusing to play with the stabilizer on (turn it off to play without the IMU)"
+                )))
+            }
+        }
+    }
+
+    /// One music cycle of the balance loop: read the IMU (retried like a servo's status),
+    /// let the stabilizer correct `targets` (the plan at `t_plan`, profile order) and watch
+    /// for a fall. `Some(cause)` means stop now.
+    fn balance_cycle(
+        &mut self,
+        traj: &Trajectory,
+        t_plan: f64,
+        targets: &mut [f64],
+    ) -> Option<StopCause> {
+        let (Some(stabilizer), Some(imu), Some(report)) = (
+            self.stabilizer.as_mut(),
+            self.imu.as_mut(),
+            self.balance.as_mut(),
+        ) else {
+            return None;
+        };
+        let mut reading = None;
+        let mut last_error = None;
+        for attempt in 0..=self.opts.retries {
+            if attempt > 0 {
+                self.retries += 1;
+            }
+            match imu.read(&mut *self.bus) {
+                Ok(s) if s.is_finite() => {
+                    reading = Some(s);
+                    break;
+                }
+                Ok(s) => {
+                    report.read_errors += 1;
+                    last_error = Some(ServoError::Imu(format!("non-finite reading {s:?}")));
+                }
+                Err(e) if e.is_port() => {
+                    return Some(StopCause::PortLost {
+                        detail: e.to_string(),
+                    })
+                }
+                Err(e) => {
+                    report.read_errors += 1;
+                    last_error = Some(e);
+                }
+            }
+        }
+        let reference = Reference::at(traj, t_plan);
+        let reading = reading.map(|s| with_plan_heading(s, &reference.base.rotation));
+        let mut note = None;
+        match reading {
+            Some(_) => {
+                report.reads += 1;
+                self.imu_failures = 0;
+            }
+            None => {
+                report.missed_cycles += 1;
+                self.imu_failures += 1;
+                let e = last_error.map(|e| e.to_string()).unwrap_or_default();
+                if self.imu_failures >= self.opts.max_failures {
+                    return Some(StopCause::ImuLost {
+                        cycles: self.imu_failures,
+                        last_error: e,
+                    });
+                }
+                note = Some(format!(
+                    "IMU: no reading this cycle ({e}); the stabilizer holds off"
+                ));
+            }
+        }
+        let step = stabilizer.update(reading.as_ref(), &reference, targets);
+        report.correction_max_deg = report
+            .correction_max_deg
+            .max(step.correction[0].hypot(step.correction[1]).to_degrees());
+        if reading.is_some() {
+            report.tilt_max_deg = report.tilt_max_deg.max(step.tilt.to_degrees());
+        }
+        report.clamped_goals += step.clamped as u64;
+        if let Some(text) = note {
+            self.log(text);
+        }
+        step.fallen.then(|| StopCause::Fell {
+            tilt_deg: step.tilt.to_degrees(),
         })
     }
 

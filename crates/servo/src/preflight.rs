@@ -1,5 +1,6 @@
 //! The bus against the profile, before anything moves: every profile id answers with the
-//! profile's model number, and no other id answers. The [`Player`](crate::Player) runs it
+//! profile's model number, and no other id answers (the profile's IMU board, an OpenCR on
+//! the bus, is not "other"). The [`Player`](crate::Player) runs it
 //! before torque-on and calibration before it writes EEPROM, so no caller can skip it.
 
 use crate::bus::ServoBus;
@@ -108,7 +109,13 @@ pub fn check_bus(
             Some(_) => {}
         }
     }
-    let in_profile = |id: u8| robot.joints.iter().any(|j| j.motor_id == id);
+    // The profile's IMU board on the bus (the OP3's OpenCR) belongs there too; whether it
+    // answers is checked by the player when its stabilizer needs it.
+    let imu_id = match robot.imu.as_ref().map(|i| i.board) {
+        Some(dancebot_retarget::balance::ImuBoard::OpenCr { id }) => Some(id),
+        _ => None,
+    };
+    let in_profile = |id: u8| robot.joints.iter().any(|j| j.motor_id == id) || Some(id) == imu_id;
     if bus.protocol() == table::Protocol::Dynamixel {
         // One broadcast ping: every servo answers in turn.
         for f in bus.scan(SCAN_IDS)? {

@@ -8,3 +8,4 @@ mod music;
 mod play;
 mod preflight;
 mod scan;
+mod stabilizer;

@@ -9,6 +9,12 @@ fn scan_finds_every_servo(name: &str) {
         .iter()
         .map(|j| (j.motor_id, j.servo.model_number))
         .collect();
+    // The profile's IMU board answers too (the OP3's OpenCR at id 200).
+    if let Some(dancebot_retarget::balance::ImuBoard::OpenCr { id }) =
+        rig.robot.imu.as_ref().map(|i| i.board)
+    {
+        want.push((id, dancebot_servo::imu::OPENCR_MODEL_NUMBER));
+    }
     want.sort();
     let got: Vec<(u8, u16)> = found.iter().map(|f| (f.motor_id, f.model_number)).collect();
     assert_eq!(got, want);

@@ -18,7 +18,8 @@ pub struct EmulateArgs {
     #[arg(long)]
     robot: String,
     /// Inject a fault: KIND[=VALUE][:ID][@SECONDS], e.g. drop:3@5, error=overload:2@10,
-    /// delay=30:4@2, overheat=85:1@3, corrupt:5@1, unplug@20 (seconds from the first goal).
+    /// delay=30:4@2, overheat=85:1@3, corrupt:5@1, unplug@20, tilt=60@5 (the emulated
+    /// OpenCR reports a 60° forward lean) (seconds from the first goal).
     #[arg(long)]
     fault: Vec<String>,
     /// Make replies take the wire time of this baud rate (a pty has none).

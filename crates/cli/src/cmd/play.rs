@@ -4,7 +4,7 @@ use anyhow::Context;
 use clap::Args;
 use dancebot_retarget::{Robot, Trajectory};
 use dancebot_servo::audio::{self, MusicSink, MusicThread};
-use dancebot_servo::player::{budget, StopCause};
+use dancebot_servo::player::{budget_for, StopCause};
 use dancebot_servo::realtime::play_realtime;
 use dancebot_servo::{bus, player, BusOptions, Calibration, Clock, PlayOptions, RealClock};
 use std::path::{Path, PathBuf};
@@ -78,9 +78,10 @@ pub fn play(
         start_delay_s: o.start_delay_ms / 1e3,
         latency_s: o.latency_ms / 1e3,
         max_temperature_c: o.max_temp,
+        stabilizer: !o.no_stabilizer,
         ..Default::default()
     };
-    let b = budget(robot, opts.rate_hz, opts.budget_fraction)?;
+    let b = budget_for(robot, &opts)?;
     if !json {
         eprintln!("{b}");
     }
@@ -127,6 +128,13 @@ pub fn play(
             p99 * 1e3,
             max * 1e3
         );
+        match &report.balance {
+            Some(b) => println!(
+                "stabilizer ran on {}: {} IMU reads, {} read errors, {} cycles without a reading; max correction {:.1}°, max tilt {:.1}°",
+                b.imu, b.reads, b.read_errors, b.missed_cycles, b.correction_max_deg, b.tilt_max_deg
+            ),
+            None => println!("stabilizer did not run (0 IMU reads)"),
+        }
     }
     Ok(match report.stop {
         StopCause::Finished | StopCause::Interrupted => ExitCode::SUCCESS,

@@ -1,6 +1,7 @@
 //! Fault injection specs: `KIND[=VALUE][:ID][@SECONDS]`, e.g. `drop:3@2`, `error=overload:5@1`,
-//! `delay=30:2@1`, `overheat=85:4@1.5`, `corrupt:2@0.5`, `unplug@3`. The time counts from the
-//! first goal-position write the emulator receives; no id means every servo.
+//! `delay=30:2@1`, `overheat=85:4@1.5`, `corrupt:2@0.5`, `unplug@3`, `tilt=60@4`. The time
+//! counts from the first goal-position write the emulator receives; no id means every
+//! servo (and the emulated IMU board, which has an id on the bus too).
 
 use crate::table::HwFault;
 use crate::ServoError;
@@ -21,6 +22,9 @@ pub enum FaultKind {
     Overheat(f64),
     /// The adapter disappears: the pseudo-terminal closes.
     Unplug,
+    /// The emulated IMU (an OpenCR) reports the body pitched forward this many degrees
+    /// (negative: backward), standing still: a push, or a fall past the fall angle.
+    Tilt(f64),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -74,6 +78,12 @@ impl std::str::FromStr for FaultSpec {
             ("overheat", Some(c)) => {
                 FaultKind::Overheat(c.parse().map_err(|_| err("bad temperature"))?)
             }
+            ("tilt", Some(d)) => FaultKind::Tilt(
+                d.parse::<f64>()
+                    .ok()
+                    .filter(|d| d.is_finite() && d.abs() <= 180.0)
+                    .ok_or_else(|| err("bad tilt (degrees, -180..=180)"))?,
+            ),
             _ => return Err(err("unknown kind or missing value")),
         };
         Ok(FaultSpec {
@@ -107,6 +117,15 @@ mod tests {
             "delay=30:2@1s".parse::<FaultSpec>().unwrap().kind,
             FaultKind::Delay(Duration::from_millis(30))
         );
+        assert_eq!(
+            "tilt=-60@4".parse::<FaultSpec>().unwrap(),
+            FaultSpec {
+                kind: FaultKind::Tilt(-60.0),
+                motor_id: None,
+                at_s: 4.0
+            }
+        );
+        assert!("tilt=400".parse::<FaultSpec>().is_err());
         assert!("explode:1".parse::<FaultSpec>().is_err());
         assert!("drop:300".parse::<FaultSpec>().is_err());
         assert!("drop@-1".parse::<FaultSpec>().is_err());

@@ -1,12 +1,15 @@
 //! A bus of virtual servos behind a pseudo-terminal. Clients open [`Emulator::path`] like a
 //! USB adapter and talk real Dynamixel 2.0 or Feetech bytes; the emulator decodes them with
 //! the same codecs as the host side, logs every goal position it receives, and injects
-//! faults on request.
+//! faults on request. On a Dynamixel bus it can also serve an OpenCR board
+//! ([`VirtualOpenCr`]) whose IMU reports a tilt the test sets.
 
 mod fault;
+mod opencr;
 mod servo;
 
 pub use fault::{FaultKind, FaultSpec};
+pub use opencr::VirtualOpenCr;
 pub use servo::VirtualServo;
 
 use crate::bus::wire_time;
@@ -41,6 +44,8 @@ pub struct EmulatorOptions {
 #[derive(Debug, Default)]
 pub struct EmulatorState {
     pub servos: Vec<VirtualServo>,
+    /// The OpenCR board, when the bus has one (Dynamixel only).
+    pub opencr: Option<VirtualOpenCr>,
     pub goals: Vec<GoalRecord>,
     /// Clock time of the first goal-position write; fault times count from here.
     pub first_goal_at: Option<Duration>,
@@ -84,6 +89,22 @@ impl Emulator {
         opts: EmulatorOptions,
         clock: Arc<dyn Clock>,
     ) -> Result<Self, ServoError> {
+        Self::start_with(servos, None, faults, opts, clock)
+    }
+
+    /// As [`Emulator::start`], with an OpenCR board on the bus too (Dynamixel only).
+    pub fn start_with(
+        servos: Vec<VirtualServo>,
+        opencr: Option<VirtualOpenCr>,
+        faults: Vec<FaultSpec>,
+        opts: EmulatorOptions,
+        clock: Arc<dyn Clock>,
+    ) -> Result<Self, ServoError> {
+        if opencr.is_some() && opts.protocol != Protocol::Dynamixel {
+            return Err(ServoError::Emulator(
+                "an OpenCR board speaks Dynamixel Protocol 2.0 only".into(),
+            ));
+        }
         let (mut master, slave) = serialport::TTYPort::pair()
             .map_err(|e| ServoError::Emulator(format!("opening a pseudo-terminal: {e}")))?;
         let path = slave
@@ -95,6 +116,7 @@ impl Emulator {
         let n = faults.len();
         let state = Arc::new(Mutex::new(EmulatorState {
             servos,
+            opencr,
             faults,
             onsets: vec![None; n],
             ..Default::default()
@@ -119,7 +141,8 @@ impl Emulator {
 
     /// Serve one virtual servo per joint of `robot`, starting near its rest pose (each
     /// joint offset by up to 0.1 rad, alternating, so the ramp-in has work to do). The
-    /// servos track at the robot's no-load speed.
+    /// servos track at the robot's no-load speed. A profile whose `[imu]` is an OpenCR
+    /// gets one at its id, level and still ([`EmulatorState::opencr`] to tilt it).
     pub fn for_robot(
         robot: &dancebot_retarget::Robot,
         faults: Vec<FaultSpec>,
@@ -137,8 +160,15 @@ impl Emulator {
             let q = (robot.rest_pose[i] + offset).clamp(lo, hi);
             servos.push(VirtualServo::new(j.motor_id, table, j.rad_to_ticks(q)));
         }
-        Self::start(
+        let opencr = match robot.imu.as_ref().map(|i| i.board) {
+            Some(dancebot_retarget::balance::ImuBoard::OpenCr { id }) => {
+                Some(VirtualOpenCr::new(id))
+            }
+            _ => None,
+        };
+        Self::start_with(
             servos,
+            opencr,
             faults,
             EmulatorOptions {
                 protocol,
@@ -340,6 +370,11 @@ fn effects(st: &mut EmulatorState, motor_id: u8, now: Duration) -> Effects {
                     s.force_temperature(c);
                 }
             }
+            FaultKind::Tilt(deg) => {
+                if let Some(c) = st.opencr.as_mut() {
+                    c.set_tilt(0.0, deg.to_radians());
+                }
+            }
         }
     }
     fx
@@ -399,6 +434,47 @@ fn reply(
     false
 }
 
+/// [`reply`] for the OpenCR: `build` returns `None` to leave the request unanswered.
+fn reply_opencr(
+    st: &mut EmulatorState,
+    now: Duration,
+    build: impl FnOnce(&mut VirtualOpenCr) -> Option<Vec<u8>>,
+    out: &mut Replies,
+) -> bool {
+    let Some(id) = st.opencr.as_ref().map(|c| c.id) else {
+        return false;
+    };
+    let fx = effects(st, id, now);
+    if fx.unplug {
+        return true;
+    }
+    let Some(c) = st.opencr.as_mut() else {
+        return false;
+    };
+    let Some(mut bytes) = build(c) else {
+        return false;
+    };
+    if fx.drop {
+        return false;
+    }
+    if fx.corrupt {
+        if let Some(last) = bytes.last_mut() {
+            *last ^= 0x5A;
+        }
+    }
+    out.push((bytes, fx.delay, c.return_delay()));
+    false
+}
+
+/// The OpenCR's answer to a read: its data, an instruction error, or none (dropped).
+fn opencr_read(c: &mut VirtualOpenCr, addr: u16, len: u16, now: Duration) -> Option<Vec<u8>> {
+    match c.read(addr, len, now) {
+        Ok(Some(d)) => Some(dxl::encode_status(c.id, 0, &d)),
+        Ok(None) => None,
+        Err(code) => Some(dxl::encode_status(c.id, code, &[])),
+    }
+}
+
 fn handle_dxl(st: &mut EmulatorState, p: &dxl::Packet, now: Duration) -> (Replies, bool) {
     use dxl::instruction as i;
     for s in st.servos.iter_mut() {
@@ -417,6 +493,10 @@ fn handle_dxl(st: &mut EmulatorState, p: &dxl::Packet, now: Duration) -> (Replie
         dxl::encode_status(s.motor_id, err | s.status_byte(), params)
     };
     let mut unplug = false;
+    // The OpenCR is addressed directly or by broadcast (ping, write); it answers after the
+    // servos, as the highest id on the bus.
+    let opencr = st.opencr.as_ref().map(|c| c.id);
+    let to_opencr = opencr.is_some_and(|id| broadcast || p.id == id);
     match p.instruction {
         i::PING => {
             for id in targets {
@@ -438,6 +518,14 @@ fn handle_dxl(st: &mut EmulatorState, p: &dxl::Packet, now: Duration) -> (Replie
                     &mut out,
                 );
             }
+            if to_opencr {
+                unplug |= reply_opencr(
+                    st,
+                    now,
+                    |c| Some(dxl::encode_status(c.id, 0, &c.ping_params())),
+                    &mut out,
+                );
+            }
         }
         i::READ => {
             let (Some(addr), Some(len)) = (u16_at(&p.params, 0), u16_at(&p.params, 2)) else {
@@ -454,6 +542,9 @@ fn handle_dxl(st: &mut EmulatorState, p: &dxl::Packet, now: Duration) -> (Replie
                     },
                     &mut out,
                 );
+            }
+            if to_opencr && !broadcast {
+                unplug |= reply_opencr(st, now, |c| opencr_read(c, addr, len, now), &mut out);
             }
         }
         i::WRITE | i::REG_WRITE => {
@@ -482,6 +573,21 @@ fn handle_dxl(st: &mut EmulatorState, p: &dxl::Packet, now: Duration) -> (Replie
                         id,
                         now,
                         |s| status(s, if ok { 0 } else { 0x07 }, &[]),
+                        &mut out,
+                    );
+                }
+            }
+            if to_opencr && p.instruction == i::WRITE {
+                let result = st.opencr.as_mut().map(|c| c.write(addr, &data));
+                if !broadcast {
+                    let err = match result {
+                        Some(Err(code)) => code,
+                        _ => 0,
+                    };
+                    unplug |= reply_opencr(
+                        st,
+                        now,
+                        |c| Some(dxl::encode_status(c.id, err, &[])),
                         &mut out,
                     );
                 }
@@ -520,6 +626,10 @@ fn handle_dxl(st: &mut EmulatorState, p: &dxl::Packet, now: Duration) -> (Replie
                 return (out, false);
             };
             for &id in &p.params[4..] {
+                if Some(id) == opencr {
+                    unplug |= reply_opencr(st, now, |c| opencr_read(c, addr, len, now), &mut out);
+                    continue;
+                }
                 unplug |= reply(
                     st,
                     id,
