@@ -6,8 +6,11 @@
 //! [`choreograph`] is the whole stage: it reads the song's beats, 8-count phrases and
 //! loudness, picks one move per phrase from the genre's mix (energy-matched, never the
 //! same move twice in a row, sides alternating), keys every move on the tracked beats
-//! with zero-velocity accents on them, plans the feet so a standing foot never moves,
-//! and solves the legs with SMPL-X inverse kinematics so the pelvis height always
+//! with zero-velocity accents on them, plans the feet so a standing foot never moves
+//! (place and heading) and a stepping foot rises straight up, travels quickly, and comes
+//! straight down flat on the beat (it never creeps low and slow, so contacts detected
+//! from the feet alone, as `dancebot motion info` does for a pickle, agree with the
+//! flags), and solves the legs with SMPL-X inverse kinematics so the pelvis height always
 //! matches them. Same song, genre and seed give the same dance; seeds vary the moves.
 //!
 //! Output: [`Motion`] at 30 fps, one frame per song feature frame, 52 GCDance joints
@@ -17,7 +20,8 @@
 //!
 //! Modules: `rhythm` (beat clock, segments), `vocab` (25 moves: 11 street, 7 Chinese
 //! classical, 7 folk), `style` (each genre's mix and feel), `plan` (sequencer), `render`
-//! (key timeline, foot planner, speed governor), `ik` (analytic leg IK), `pose`.
+//! (key timeline, foot planner, speed governor), `swing` (a stepping foot's path),
+//! `ik` (analytic leg IK), `pose`.
 //!
 //! ```no_run
 //! use dancebot_choreo::{choreograph, Genre};
@@ -35,6 +39,7 @@ mod pose;
 mod render;
 mod rhythm;
 mod style;
+mod swing;
 mod vocab;
 
 pub use dancebot_motion::genre::{Genre, GenreFamily};

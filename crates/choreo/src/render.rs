@@ -1,5 +1,6 @@
 //! Turns placed moves into frames: a global key timeline on the beat clock, a foot
-//! planner that keeps a foot fixed whenever it stands, and leg IK so the pelvis and
+//! planner that keeps a foot fixed whenever it stands and steps it along a
+//! [`Swing`] (lift, travel, land) late in the key interval, and leg IK so the pelvis and
 //! legs agree.
 
 use dancebot_motion::fk::fk_from_local;
@@ -16,15 +17,19 @@ use crate::pose::{
 };
 use crate::rhythm::Rhythm;
 use crate::style::Style;
+use crate::swing::Swing;
 use crate::vocab::Move;
 
 /// How far the pelvis moves over the standing foot when the other one is off the floor,
 /// as a fraction of the half distance between the feet.
 const WEIGHT_SHIFT: f64 = 0.8;
-/// Share of the flat-foot ankle rotation a foot in the air lets go of, reached at
-/// [`ANKLE_RELAX_LIFT`] metres of lift.
+/// Share of the flat-foot ankle rotation a foot in the air lets go of: none below
+/// [`ANKLE_RELAX_FROM`] metres of lift (a foot near the floor stays flat, so its toes do
+/// not scrape along it on the way up and it lands flat), all of it
+/// [`ANKLE_RELAX_LIFT`] metres higher.
 const ANKLE_RELAX: f64 = 0.6;
-const ANKLE_RELAX_LIFT: f64 = 0.08;
+const ANKLE_RELAX_FROM: f64 = 0.04;
+const ANKLE_RELAX_LIFT: f64 = 0.16;
 /// Deepest pelvis lowering below standing (m).
 const MAX_DROP: f64 = 0.16;
 /// σ of the pelvis path low-pass, frames.
@@ -188,34 +193,75 @@ fn ease(s: f64, sharpness: f64) -> f64 {
 #[derive(Debug, Clone, Copy)]
 struct FootNow {
     foot: Foot,
+    /// On the floor and still (the contact flag).
     planted: bool,
+    /// The foot leaves its place or changes its lift between the two keys.
+    busy: bool,
+    /// Middle of its swing, as a fraction of the key interval (the weight leans over
+    /// the other foot most then).
+    swing_mid: f64,
 }
 
-fn foot_now(a: &Foot, b: &Foot, s: f64, step_height: f64) -> FootNow {
+/// Clearance of a step: the genre's step height, less for short steps.
+fn clearance(a: &Foot, b: &Foot, step_height: f64) -> f64 {
+    let dist = ((b.dx - a.dx).powi(2) + (b.dz - a.dz).powi(2)).sqrt();
+    let turn = (b.yaw - a.yaw).abs();
+    step_height * (dist / 0.15 + turn / 0.6).clamp(0.5, 1.0)
+}
+
+/// The foot at fraction `s` of a key interval of `interval_s` seconds. A foot that
+/// keeps its place stands; one that only changes its lift rises or sinks in place over
+/// the interval; one that goes elsewhere stands until its [`Swing`] must start and
+/// lands on the next key.
+fn foot_now(a: &Foot, b: &Foot, s: f64, interval_s: f64, step_height: f64) -> FootNow {
     if !busy(a, b) {
         return FootNow {
             foot: *a,
             planted: true,
+            busy: false,
+            swing_mid: 0.5,
         };
     }
-    let e = smoothstep(s);
-    let lerp = |x: f64, y: f64| x + (y - x) * e;
-    let dist = ((b.dx - a.dx).powi(2) + (b.dz - a.dz).powi(2)).sqrt();
-    let turn = (b.yaw - a.yaw).abs();
-    let clearance = if a.same_place(b) {
-        0.0
-    } else {
-        step_height * (dist / 0.15 + turn / 0.6).clamp(0.35, 1.0)
-    };
+    if a.same_place(b) {
+        let e = smoothstep(s);
+        return FootNow {
+            foot: Foot {
+                lift: a.lift + (b.lift - a.lift) * e,
+                ..*a
+            },
+            planted: false,
+            busy: true,
+            swing_mid: 0.5,
+        };
+    }
+    let sw = Swing::new(a, b, clearance(a, b, step_height), interval_s);
+    let share = (sw.duration_s / interval_s.max(1e-9)).min(1.0);
+    let start = 1.0 - share;
+    let (p, lift) = sw.at((s - start).max(0.0) * interval_s);
+    let lerp = |x: f64, y: f64| x + (y - x) * p;
     FootNow {
         foot: Foot {
             dx: lerp(a.dx, b.dx),
             dz: lerp(a.dz, b.dz),
             yaw: lerp(a.yaw, b.yaw),
-            lift: lerp(a.lift, b.lift) + clearance * (PI * s).sin().powi(2),
+            lift,
         },
-        planted: false,
+        planted: a.grounded() && s <= start,
+        busy: true,
+        swing_mid: 1.0 - 0.5 * share,
     }
+}
+
+/// How far the weight leans away from a busy foot at `s`: 0 at both keys, 1 in the
+/// middle of its swing.
+fn lean(f: &FootNow, s: f64) -> f64 {
+    let m = f.swing_mid.clamp(1e-6, 1.0 - 1e-6);
+    let x = if s < m {
+        0.5 * s / m
+    } else {
+        0.5 + 0.5 * (s - m) / (1.0 - m)
+    };
+    (PI * x).sin().powi(2)
 }
 
 /// Which way the weight leans at a key: +1 over the left foot, −1 over the right.
@@ -294,8 +340,14 @@ impl Renderer<'_> {
         let e = ease(s, sharpness);
         let up = a.pose.lerp_upper(&b.pose, e);
 
-        let lf = foot_now(&a.pose.left, &b.pose.left, s, style.step_height);
-        let rf = foot_now(&a.pose.right, &b.pose.right, s, style.step_height);
+        let lf = foot_now(&a.pose.left, &b.pose.left, s, interval_s, style.step_height);
+        let rf = foot_now(
+            &a.pose.right,
+            &b.pose.right,
+            s,
+            interval_s,
+            style.step_height,
+        );
         let ankle = |leg: &Leg, ft: &Foot| leg.rest_ankle + Vector3::new(ft.dx, ft.lift, ft.dz);
         let ank = [ankle(&legs[0], &lf.foot), ankle(&legs[1], &rf.foot)];
 
@@ -304,13 +356,13 @@ impl Renderer<'_> {
             let (wa, wb) = (key_weight(&a.pose), key_weight(&b.pose));
             wa + (wb - wa) * smoothstep(s)
         };
-        let bump = (PI * s).sin().powi(2) * (1.0 - base_w.abs());
         let w = base_w
-            + match (lf.planted, rf.planted) {
-                (false, true) => -bump,
-                (true, false) => bump,
-                _ => 0.0,
-            };
+            + (1.0 - base_w.abs())
+                * match (lf.busy, rf.busy) {
+                    (true, false) => -lean(&lf, s),
+                    (false, true) => lean(&rf, s),
+                    _ => 0.0,
+                };
         let rest_mid = 0.5 * (legs[0].rest_ankle + legs[1].rest_ankle);
         let mid = 0.5 * (ank[0] + ank[1]);
         let half = 0.5 * (ank[0] - ank[1]);
@@ -528,7 +580,7 @@ fn relaxed_ankle(
     lift: f64,
     floor_y: f64,
 ) -> Rotation3<f64> {
-    let k = ANKLE_RELAX * (lift / ANKLE_RELAX_LIFT).clamp(0.0, 1.0);
+    let k = ANKLE_RELAX * ((lift - ANKLE_RELAX_FROM) / ANKLE_RELAX_LIFT).clamp(0.0, 1.0);
     if k <= 0.0 {
         return sol.ankle;
     }
