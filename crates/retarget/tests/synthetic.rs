@@ -77,7 +77,7 @@ fn steps_keep_planted_feet_fixed_and_balance_over_the_stance_foot() {
         ..Default::default()
     };
     let o = RetargetOptions {
-        steps: true,
+        steps: Some(true),
         ..RetargetOptions::default()
     };
     for name in ["op3", "sts18"] {

@@ -14,7 +14,10 @@ fn main() {
     for d in std::fs::read_dir(&root).unwrap() {
         for f in std::fs::read_dir(d.unwrap().path()).unwrap() {
             let p = f.unwrap().path();
-            if matches!(p.extension().and_then(|e| e.to_str()), Some("bvh" | "BVH" | "npy")) {
+            if matches!(
+                p.extension().and_then(|e| e.to_str()),
+                Some("bvh" | "BVH" | "npy")
+            ) {
                 clips.push(p);
             }
         }

@@ -291,7 +291,18 @@ fn to_csv(rows: &[Row]) -> String {
 fn print_table(rows: &[Row]) {
     println!(
         "{:<32} {:<12} {:<6} {:<6} {:>5} {:>8} {:>5} {:>15} {:>7} {:>6} {:>6} {:>7}",
-        "music", "genre", "robot", "result", "fell", "slip mm", "viol", "track mean/max°", "steps", "att %", "tilt°", "time s"
+        "music",
+        "genre",
+        "robot",
+        "result",
+        "fell",
+        "slip mm",
+        "viol",
+        "track mean/max°",
+        "steps",
+        "att %",
+        "tilt°",
+        "time s"
     );
     for r in rows {
         println!(

@@ -54,6 +54,9 @@ pub struct BalanceStep {
     pub clamped: usize,
 }
 
+/// The plan's torso orientation, IMU-point position and (from the cycle before) velocity.
+type PlannedMotion = (UnitQuaternion<f64>, Vector3<f64>, Option<Vector3<f64>>);
+
 /// A leg's joints that carry the correction (profile indices), found from the axes.
 #[derive(Debug, Clone, Default)]
 struct LegRoles {
@@ -81,7 +84,7 @@ pub struct Stabilizer {
     leg_weight: [f64; 2],
     prev_goals: Option<Vec<f64>>,
     /// Planned torso orientation and IMU-point velocity of the previous cycle.
-    prev_plan: Option<(UnitQuaternion<f64>, Vector3<f64>, Option<Vector3<f64>>)>,
+    prev_plan: Option<PlannedMotion>,
     fallen: bool,
     /// Per profile joint: its servo's stiffness (N·m/rad) and which links hang below it.
     stiffness: Vec<f64>,
@@ -196,9 +199,18 @@ impl Stabilizer {
                 .map(|j| crate::servo::servo_dynamics(j.servo, robot.supply_voltage_v).kp)
                 .collect(),
             below: (0..n)
-                .map(|d| robot.model.subtree(robot.model.joints[joint_of_dof(&robot.model, d)].child_link))
+                .map(|d| {
+                    robot
+                        .model
+                        .subtree(robot.model.joints[joint_of_dof(&robot.model, d)].child_link)
+                })
                 .collect(),
-            soles: [0, 1].map(|s| (robot.chains.feet[s].link, robot.chains.feet[s].link_from_sole)),
+            soles: [0, 1].map(|s| {
+                (
+                    robot.chains.feet[s].link,
+                    robot.chains.feet[s].link_from_sole,
+                )
+            }),
             feedforward: vec![0.0; n],
         })
     }
@@ -362,11 +374,15 @@ impl Stabilizer {
         let poses = &self.poses;
         let com = self.model.com(poses);
         let total = self.model.total_mass_kg;
-        let feet = self.soles.map(|(link, sole)| (poses[link] * sole).translation.vector);
+        let feet = self
+            .soles
+            .map(|(link, sole)| (poses[link] * sole).translation.vector);
         let load = match stance {
             [true, true] => {
                 let span = feet[0] - feet[1];
-                let along = ((com.coords - feet[1]).xy().dot(&span.xy()) / span.xy().norm_squared().max(1e-9)).clamp(DS_MIN_LOAD, 1.0 - DS_MIN_LOAD);
+                let along = ((com.coords - feet[1]).xy().dot(&span.xy())
+                    / span.xy().norm_squared().max(1e-9))
+                .clamp(DS_MIN_LOAD, 1.0 - DS_MIN_LOAD);
                 [along, 1.0 - along]
             }
             [true, false] => [1.0, 0.0],

@@ -311,7 +311,13 @@ fn com_targets(
     // That path is the ZMP reference: the COM comes from it by preview control, so it
     // starts each weight shift before the reference does and the cart-table ZMP follows
     // the reference inside the feet (the COM's own path is smoother than the ZMP's).
-    let preview = PreviewControl::new(1.0 / fps, setup.robot.balance.com_height_m, PREVIEW_S, 1.0, 1e-6);
+    let preview = PreviewControl::new(
+        1.0 / fps,
+        setup.robot.balance.com_height_m,
+        PREVIEW_S,
+        1.0,
+        1e-6,
+    );
     let zmp_ref: Vec<Point2<f64>> = (0..n)
         .map(|t| {
             project_inside(
@@ -395,7 +401,11 @@ fn solve_pass(
         // and only has to be flat again when it lands, so in the air it may miss by more.
         let swing_tol = |side: usize| !foot_plan.stance[t][side];
         let over = |side: usize| {
-            let (pos, rot) = if swing_tol(side) { (SWING_POS_TOL_M, SWING_ROT_TOL_RAD) } else { (1e-3, 0.02) };
+            let (pos, rot) = if swing_tol(side) {
+                (SWING_POS_TOL_M, SWING_ROT_TOL_RAD)
+            } else {
+                (1e-3, 0.02)
+            };
             res[side].pos_m > pos || res[side].rot_rad > rot
         };
         if over(0) || over(1) {
