@@ -141,3 +141,48 @@ impl SimImu {
         *self.delay.front().expect("just pushed")
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(latency_s: f64, board: ImuBoard) -> ImuSpec {
+        ImuSpec {
+            board,
+            link: "torso".into(),
+            latency_s,
+        }
+    }
+
+    #[test]
+    fn at_rest_it_reads_gravity_and_the_bias_and_reports_late_by_the_latency() {
+        let tick = 0.008;
+        let noise = ImuNoise::default();
+        let mut imu = SimImu::new(
+            &spec(0.016, ImuBoard::OpenCr { id: 200 }),
+            &noise,
+            tick,
+            0.0,
+        );
+        let level = [0.0, 0.0, 0.3, 1.0, 0.0, 0.0, 0.0];
+        let mut mean = Vector3::zeros();
+        for _ in 0..400 {
+            mean += Vector3::from(imu.sense(&level, &[0.0; 6]).accel) / 400.0;
+        }
+        // Gravity (+z), off by the drawn bias within a few noise σ / √400.
+        assert!((mean - Vector3::new(0.0, 0.0, 9.81) - imu.accel_bias).norm() < 0.05);
+        assert!(imu.accel_bias.norm() > 0.0 && imu.gyro_bias.norm() > 0.0);
+        // A sudden spin shows up two ticks (16 ms) later.
+        let spin = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0];
+        let seen: Vec<f64> = (0..4).map(|_| imu.sense(&level, &spin).gyro[0]).collect();
+        assert!(seen[0].abs() < 0.1 && seen[1].abs() < 0.1, "{seen:?}");
+        assert!(
+            (seen[2] - 1.0).abs() < 0.1 && (seen[3] - 1.0).abs() < 0.1,
+            "{seen:?}"
+        );
+        // A host-read 6-axis IMU fuses no orientation; an OpenCR does.
+        let mut host = SimImu::new(&spec(0.0, ImuBoard::Host), &noise, tick, 0.0);
+        assert!(host.sense(&level, &[0.0; 6]).orientation.is_none());
+        assert!(imu.sense(&level, &[0.0; 6]).orientation.is_some());
+    }
+}

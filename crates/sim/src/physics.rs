@@ -223,6 +223,8 @@ pub fn run_mujoco(
     let standing_z = qpos[2];
 
     let mut target = vec![0.0; nj];
+    // The plan's goals before the stabilizer: tracking is judged against the dance.
+    let mut planned = vec![0.0; nj];
     let mut fig = Figures::default();
     let mut balance = Balance::start(robot, opts, tick_s)?;
     report.stabilizer = balance.is_some();
@@ -239,6 +241,7 @@ pub fn run_mujoco(
     for k in 0..n_ticks {
         let t_s = k as f64 * tick_s;
         sample_into(traj, t_s, &mut target);
+        planned.copy_from_slice(&target);
         let step = match &mut balance {
             Some(b) => b.cycle(&mut sim, &qpos, &mut qvel, traj, t_s, &mut target),
             None => Default::default(),
@@ -276,7 +279,7 @@ pub fn run_mujoco(
             // Keep simulating for the picture only; figures stop at the fall.
             continue;
         }
-        fig.track(&m, &qpos, &target, sim.actuator_force());
+        fig.track(&m, &qpos, &planned, sim.actuator_force());
         fig.self_contacts(&mut sim, &bodies, t_after, &mut report);
         let stance = traj.stance[frame_at(traj, t_after.min(end_s))];
         let slips = fig.slip(&mut sim, sole_c, stance);
@@ -438,7 +441,7 @@ struct Figures {
 }
 
 impl Figures {
-    /// Tracking against the targets just applied, and torque saturation.
+    /// Tracking against the plan's goals (before the stabilizer), and torque saturation.
     fn track(&mut self, m: &RobotMjcf, qpos: &[f64], target: &[f64], forces: &[f64]) {
         for (k, &d) in m.hinge_order.iter().enumerate() {
             let e = (qpos[7 + k] - target[d]).abs().to_degrees();
