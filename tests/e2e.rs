@@ -145,9 +145,12 @@ fn demo_dance_passes_builtin_check_on_both_robots() {
 }
 
 /// (robot, [trajectory.json, report.json]) fingerprints of the popping demo.
+/// Changed for issue 16: the choreographer's steps are now lift–travel–land and its standing
+/// feet stay still, both robots step (they have an IMU) and the COM comes from preview
+/// control.
 const DEMO_FINGERPRINTS: [(&str, [u64; 2]); 2] = [
-    ("op3", [0xd4f0551725f4731e, 0x4641d8ba31496038]),
-    ("sts18", [0x92d6236ec1dcb2ee, 0x7b696d7c4ed8980a]),
+    ("op3", [0x016fb0def2f5b40b, 0x208768fcfde3e59c]),
+    ("sts18", [0x8bff4ff3230cf4b9, 0xa3535455d29ebc8f]),
 ];
 
 #[test]

@@ -136,7 +136,13 @@ fn op3_holds_its_arms_out_sideways_like_the_dancer() {
     let clip = shared().join("data/motion/isaacgymenvs/amp_humanoid_dance.npy");
     let view = dancebot_motion::load_segments(&clip).unwrap();
     let r = Robot::load("op3").unwrap();
-    let out = retarget(&view, &r, &RetargetOptions::default()).unwrap();
+    // About the arms: with the feet planted, so the legs' step amplitude stays out of the
+    // comparison with the reachable target.
+    let o = RetargetOptions {
+        steps: Some(false),
+        ..RetargetOptions::default()
+    };
+    let out = retarget(&view, &r, &o).unwrap();
     let rep = &out.report;
     assert!(
         rep.tracking_error_deg_mean < 19.0,

@@ -98,7 +98,7 @@ fn steps_keep_planted_feet_fixed_and_balance_over_the_stance_foot() {
 }
 
 #[test]
-fn by_default_the_feet_stay_planted_through_the_humans_steps() {
+fn without_an_imu_the_feet_stay_planted_through_the_humans_steps() {
     let d = Dance {
         seconds: 12.0,
         step_every_s: 3.0,
@@ -106,7 +106,9 @@ fn by_default_the_feet_stay_planted_through_the_humans_steps() {
         step_m: 0.15,
         ..Default::default()
     };
-    let r = Robot::load("op3").unwrap();
+    // No IMU, no balance feedback: the robot does not step by default.
+    let mut r = Robot::load("op3").unwrap();
+    r.imu = None;
     let out = retarget(&clip(&d), &r, &RetargetOptions::default()).unwrap();
     assert!(out.report.steps_detected >= 2, "{:?}", out.report);
     assert_eq!(out.report.steps_kept, 0);

@@ -10,7 +10,12 @@ fn sixty_seconds(name: &str) {
     let mut rig = Rig::virtual_time(name, &[]);
     let robot = rig.robot.clone();
     let traj = dance(&robot, 60.0);
-    let opts = PlayOptions::default();
+    // Streaming fidelity: the plan as sent. The stabilizer's own goals (op3 has an IMU)
+    // are checked against an offline stabilizer in stabilizer.rs.
+    let opts = PlayOptions {
+        stabilizer: false,
+        ..PlayOptions::default()
+    };
     let run = rig.play(&traj, opts.clone());
     let report = run.report.unwrap();
     assert_eq!(report.stop, StopCause::Finished, "{:?}", report.events);

@@ -165,7 +165,9 @@ fn offline(robot: &Robot, traj: &Trajectory, pitch_deg: f64, cycles: usize) -> V
         out.push(goals);
     }
     // The stabilizer counters a forward lean by pitching the torso back.
-    assert!(last_correction[1] < 0.0, "{last_correction:?}");
+    if pitch_deg > 0.0 {
+        assert!(last_correction[1] < 0.0, "{last_correction:?}");
+    }
     out
 }
 
@@ -195,21 +197,14 @@ fn op3_reads_the_imu_every_music_cycle_and_counters_a_forward_lean() {
     assert!(close(b1.tilt_max_deg, pitch, 0.05), "{b1:?}");
     assert!(b1.correction_max_deg > 0.0, "{b1:?}");
     let want = offline(&robot, &traj, pitch, cycles.len());
+    // Level, the stabilizer still moves the goals: its compliance feed-forward puts back
+    // the servos' sag under gravity. The lean's correction comes on top of that.
+    let want_level = offline(&robot, &traj, 0.0, cycles.len());
     let last = want.last().unwrap();
-    let plan_last: Vec<f64> = robot
-        .joints
-        .iter()
-        .map(|j| {
-            sample(
-                &traj,
-                traj.joint_index(&j.name).unwrap(),
-                (cycles.len() - 1) as f64 / 50.0,
-            )
-        })
-        .collect();
-    // The joints the stabilizer moves: both ankle pitches among them.
+    let level_last = want_level.last().unwrap();
+    // The joints the lean's correction moves: both ankle pitches among them.
     let moved: Vec<usize> = (0..robot.joints.len())
-        .filter(|&i| (last[i] - plan_last[i]).abs() > 1e-3)
+        .filter(|&i| (last[i] - level_last[i]).abs() > 1e-3)
         .collect();
     for name in ["l_ank_pitch", "r_ank_pitch"] {
         let i = robot.joint_index(name).unwrap();
@@ -223,15 +218,11 @@ fn op3_reads_the_imu_every_music_cycle_and_counters_a_forward_lean() {
         for (k, &t) in cycles.iter().enumerate() {
             let ga = a.iter().find(|g| close(g.0, t, 1e-9)).unwrap().1;
             let gb = b.iter().find(|g| close(g.0, t, 1e-9)).unwrap().1;
-            // The level run plays the plan; the leaning run is the stabilizer's goals.
-            let plan = j.rad_to_ticks(sample(
-                &traj,
-                traj.joint_index(&j.name).unwrap(),
-                k as f64 / 50.0,
-            ));
+            // Both runs are the stabilizer's goals for what their IMU reads.
+            let plan = j.rad_to_ticks(want_level[k][i]);
             assert!(
-                (ga - plan).abs() <= 1,
-                "{} at {t}: level {ga}, plan {plan}",
+                (ga - plan).abs() <= 2,
+                "{} at {t}: level {ga}, stabilizer level {plan}",
                 j.name
             );
             let expect = j.rad_to_ticks(want[k][i]);

@@ -30,7 +30,13 @@ fn main() {
         if !name.contains(&filter) {
             continue;
         }
-        let view = dancebot_motion::load_segments(&clip).unwrap();
+        let view = match dancebot_motion::load_segments(&clip) {
+            Ok(v) => v,
+            Err(e) => {
+                println!("{name}: skipped, {e}");
+                continue;
+            }
+        };
         for r in ["op3", "sts18"] {
             if only_robot.as_deref().is_some_and(|o| o != r) {
                 continue;
