@@ -100,7 +100,11 @@ fn main() {
                 .and_then(|e| e.to_str())
                 .unwrap_or("")
                 .to_ascii_lowercase();
-            if (ext == "bvh" || ext == "npy") && p.to_string_lossy().contains(&filter) {
+            // Clips the motion crate cannot read yet (mocopi's names, issue 17) are left out.
+            if (ext == "bvh" || ext == "npy")
+                && p.to_string_lossy().contains(&filter)
+                && dancebot_motion::load_segments(&p).is_ok()
+            {
                 clips.push(p);
             }
         }
