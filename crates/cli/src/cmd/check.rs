@@ -27,9 +27,14 @@ pub struct CheckArgs {
     /// JSON file overriding some pass/fail thresholds (the rest keep their defaults).
     #[arg(long)]
     thresholds: Option<PathBuf>,
-    /// Rate at which targets are sent to the servos, as the player does (Hz).
-    #[arg(long, default_value_t = 100.0)]
+    /// Rate at which targets are sent to the servos, as the player does (Hz; 125 is the
+    /// OP3's 8 ms cycle, where the balance stabilizer runs).
+    #[arg(long, default_value_t = 125.0)]
     control_rate: f64,
+    /// MuJoCo: replay the plan open loop, without the balance stabilizer (the ablation;
+    /// robots without an [imu] always do).
+    #[arg(long)]
+    no_stabilizer: bool,
 }
 
 pub fn run(a: CheckArgs, json: bool) -> anyhow::Result<ExitCode> {
@@ -38,6 +43,7 @@ pub fn run(a: CheckArgs, json: bool) -> anyhow::Result<ExitCode> {
         Trajectory::load_json(&a.traj).with_context(|| format!("reading {}", a.traj.display()))?;
     let mut opts = CheckOptions {
         control_rate_hz: a.control_rate,
+        stabilizer: !a.no_stabilizer,
         ..CheckOptions::default()
     };
     if let Some(p) = &a.thresholds {
