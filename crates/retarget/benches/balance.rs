@@ -1,10 +1,11 @@
 //! The balance stabilizer's compute per control cycle (one core; goal ≤ 0.2 ms for 20
 //! joints) and the ZMP preview planner's speed in frames/s.
-use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use dancebot_retarget::balance::{ImuSample, Reference, Stabilizer};
 use dancebot_retarget::external::nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use dancebot_retarget::preview::PreviewControl;
 use dancebot_retarget::Robot;
+use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("stabilizer_cycle");
