@@ -1,4 +1,4 @@
-//! Check speed on a 30-s dance (the first 30 s of the Odissi clip, retargeted) on each
+//! Check speed on a 30-s dance (closed loop with the balance stabilizer and open loop) (the first 30 s of the Odissi clip, retargeted) on each
 //! robot: the MuJoCo check as a multiple of real time, the built-in check in frames/s.
 //! Criterion's throughput line reads "elem/s" = frames/s (MuJoCo: × real time = that
 //! divided by the trajectory's fps). MuJoCo parts skip with a message when it is missing.
@@ -52,8 +52,17 @@ fn bench(c: &mut Criterion) {
                 r.passed,
                 r.realtime_factor
             );
+            // Closed loop (the stabilizer at 125 Hz, as the check runs) and the open-loop
+            // replay, for what the loop costs.
             g.bench_function("mujoco", |b| {
                 b.iter(|| check_mujoco(mj, &traj, &robot, &opts).unwrap())
+            });
+            let open = CheckOptions {
+                stabilizer: false,
+                ..opts.clone()
+            };
+            g.bench_function("mujoco_open_loop", |b| {
+                b.iter(|| check_mujoco(mj, &traj, &robot, &open).unwrap())
             });
         }
         g.finish();
