@@ -99,7 +99,7 @@ fn main() {
                 };
                 let m = check_mujoco(&mj, &out.trajectory, &robot, &opts).unwrap();
                 println!(
-                    "{name:32} {r:5} stab {:3} | steps {:2}/{:2} att {:4}/{:4} track {:5.1} zmp {:5.1} | {} fell {:6} slip {:5.1} tilt {:5.1} corr {:4.1} self {} track {:.2} rt {:.0}x",
+                    "{name:32} {r:5} stab {:3} | steps {:2}/{:2} att {:4}/{:4} track {:5.1} zmp {:5.1} | {} fell {:6} slip {:5.1} tilt {:5.1} corr {:4.1} self {} track {:.2} rt {:.0}x pfc {:.2e}/{:.2e} selfF {}",
                     if on { "on" } else { "off" },
                     rep.steps_kept,
                     rep.steps_detected,
@@ -115,6 +115,9 @@ fn main() {
                     m.self_collision_contacts,
                     m.tracking_error_deg_mean.unwrap_or(f64::NAN),
                     m.realtime_factor,
+                    rep.pfc_robot,
+                    rep.pfc_human,
+                    rep.figures.self_collision_frames,
                 );
             }
         }
