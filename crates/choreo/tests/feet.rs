@@ -83,23 +83,9 @@ fn every_genre_skates_at_most_5_mm_per_stance_on_the_shared_songs() {
 
 /// Genres whose mix has moves that step (every genre but popping, which only steps
 /// between its stances).
-const STEPPING: [Genre; 15] = [
-    Genre::Breaking,
-    Genre::Chinese,
-    Genre::Choreography,
-    Genre::Dai,
-    Genre::DunHuang,
-    Genre::HanTang,
-    Genre::Hiphop,
-    Genre::Jazz,
-    Genre::Korean,
-    Genre::Kun,
-    Genre::Locking,
-    Genre::Miao,
-    Genre::ShenYun,
-    Genre::Urban,
-    Genre::Wei,
-];
+fn stepping() -> impl Iterator<Item = Genre> {
+    Genre::ALL.into_iter().filter(|g| *g != Genre::Popping)
+}
 
 /// Runs of frames with a foot's contact flag off, (side, first, last), but those cut by
 /// the start or end of the song.
@@ -128,7 +114,7 @@ fn lifts(m: &Motion) -> Vec<(usize, usize, usize)> {
 fn stepping_genres_lift_their_feet_in_well_formed_steps() {
     let rest = smplx_rest_joints_f64();
     let horizontal = |a: &[f64; 3], b: &[f64; 3]| (a[0] - b[0]).hypot(a[2] - b[2]);
-    for g in STEPPING {
+    for g in stepping() {
         let m = dance(demo(), g, 0).motion;
         let j = m.joints();
         let runs = lifts(&m);

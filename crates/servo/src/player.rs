@@ -15,8 +15,7 @@ use crate::clock::Clock;
 use crate::imu::{ImuSource, OpenCrImu};
 use crate::table::{self, ControlTable, HwFault, Protocol};
 use crate::ServoError;
-use dancebot_retarget::balance::{ImuBoard, ImuSample, Reference, Stabilizer};
-use dancebot_retarget::external::nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use dancebot_retarget::balance::{ImuBoard, Reference, Stabilizer};
 use dancebot_retarget::{BusKind, JointSpec, Robot, SafeStop, Trajectory};
 use serde::Serialize;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -382,39 +381,11 @@ struct Monitor {
     failures: Vec<u32>,
 }
 
-/// `sample` with its orientation's heading replaced by the plan's: a board's yaw is relative
-/// to where it was switched on (the OpenCR's also drifts), while the stabilizer compares
-/// the orientation with the planned torso's; only the tilt is the board's to tell.
-fn with_plan_heading(mut sample: ImuSample, plan: &UnitQuaternion<f64>) -> ImuSample {
-    let yaw = |q: &UnitQuaternion<f64>| {
-        let fwd = q * Vector3::x();
-        fwd.y.atan2(fwd.x)
-    };
-    if let Some([w, x, y, z]) = sample.orientation {
-        let q = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
-        let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw(plan) - yaw(&q)) * q;
-        sample.orientation = Some([q.w, q.i, q.j, q.k]);
-    }
-    sample
-}
-
-/// A stabilizer for `robot`: its IMU must sit on the link whose pose the plan gives.
+/// A stabilizer for `robot` (it refuses an IMU off the root link).
 fn start_stabilizer(robot: &Robot, rate_hz: f64) -> Result<Stabilizer, ServoError> {
-    if let Some(spec) = &robot.imu {
-        if spec.link != robot.base_link() {
-            return Err(ServoError::Model {
-                robot: robot.name.clone(),
-                problem: format!(
-                    "the stabilizer needs the IMU on the root link {:?}, the profile puts it on {:?}; turn the stabilizer off",
-                    robot.base_link(),
-                    spec.link
-                ),
-            });
-        }
-    }
     Stabilizer::new(robot, rate_hz).map_err(|e| ServoError::Model {
         robot: robot.name.clone(),
-        problem: format!("balance stabilizer: {e}"),
+        problem: format!("balance stabilizer: {e}; or turn the stabilizer off"),
     })
 }
 
@@ -1046,7 +1017,6 @@ impl<'a> Player<'a> {
             }
         }
         let reference = Reference::at(traj, t_plan);
-        let reading = reading.map(|s| with_plan_heading(s, &reference.base.rotation));
         let mut note = None;
         match reading {
             Some(_) => {

@@ -327,16 +327,6 @@ impl Balance {
         let Some(spec) = robot.imu.as_ref().filter(|_| opts.stabilizer) else {
             return Ok(None);
         };
-        if spec.link != robot.base_link() {
-            return Err(SimError::Mismatch {
-                robot: robot.name.clone(),
-                problem: format!(
-                    "the simulated IMU sits on the root link {:?}, the profile puts it on {:?}",
-                    robot.base_link(),
-                    spec.link
-                ),
-            });
-        }
         let stabilizer = Stabilizer::new(robot, 1.0 / tick_s).map_err(|e| SimError::Mismatch {
             robot: robot.name.clone(),
             problem: e.to_string(),

@@ -115,7 +115,8 @@ fn every_real_clip_on_both_robots_passes_both_checks() {
 /// and says why in its commit. Changed since: jesse_dance and A_test (Perfume) on op3, where
 /// the head is now kept clear of the torso (A_test had 82 frames with the head in the body);
 /// then every run for issue 16: both robots now step (they have an IMU), the COM comes from
-/// preview control, and the MuJoCo check runs the stabilizer at 125 Hz.
+/// preview control, and the MuJoCo check runs the stabilizer at 125 Hz (whose tilt then
+/// ignores the IMU's heading: the MuJoCo column moved again).
 const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
     (
         "jesse_dance.bvh",
@@ -124,7 +125,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x74b47e634c9d189f,
             0x6438485c4f48b3e1,
             0xacce4be6f3fc7e55,
-            0x75ebb3cb22aea844,
+            0x9792d9a1beb99e1f,
         ],
     ),
     (
@@ -134,7 +135,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xb9732b06170bb060,
             0x313775d11596d93f,
             0xb2ceaa5733bf1758,
-            0x4bd404dfc8b45565,
+            0x03b3bfeeea004e83,
         ],
     ),
     (
@@ -144,7 +145,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xc7c688c42069503a,
             0x14d794bb99cc984c,
             0x08b489b39d40cbbb,
-            0x276fbb63f112dd5f,
+            0x3c02941ce411ec4e,
         ],
     ),
     (
@@ -154,7 +155,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x80533578a80efe9e,
             0x99a6e28758ad63fa,
             0xbd6809d44dbcd065,
-            0xdeb80d8e61be6b43,
+            0x8d9e02fc8c03122c,
         ],
     ),
     (
@@ -164,7 +165,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x5a79e9e472931198,
             0x43bb465bbfd5a2c8,
             0x7bf445897d5e62b2,
-            0xaf5201680d9eeb02,
+            0x2ddbcac0a9fe00e1,
         ],
     ),
     (
@@ -174,7 +175,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x6eb47637142bb9db,
             0xb37cc09ecfd31d43,
             0x86f1c87d2ae475da,
-            0x012340b741c5faf8,
+            0xdb2fecd50a4f204d,
         ],
     ),
     (
@@ -184,7 +185,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x5516ee013b05ec81,
             0xe4ab5124ea0031e6,
             0x5f00987fdbd21d23,
-            0x0dd0e30c89778684,
+            0xce9ab7b8c5934f5e,
         ],
     ),
     (
@@ -194,7 +195,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x6adff69b5299a0bd,
             0x2d970c8f9f3b7417,
             0x7a4db024ead376d1,
-            0xd1771af0a42d9291,
+            0xe06313208ea69d91,
         ],
     ),
     (
@@ -204,7 +205,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x3c2db451d4042c02,
             0x17e7a558076f0519,
             0x22e8ac9b21fbf68f,
-            0x4eaa86be318e0841,
+            0x5fe900c97d5ca0ff,
         ],
     ),
     (
@@ -214,7 +215,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xc7206713398c8949,
             0x0b78a7da4468276d,
             0x4d4ee28b3b31dec0,
-            0xfd4881a9061f3976,
+            0x6d7fa0604a5126b9,
         ],
     ),
     (
@@ -224,7 +225,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x1ea8b481ac59bf2a,
             0xc436682a19f202fc,
             0xdb1599ac236f4f92,
-            0x73c592a8d44674b7,
+            0x4dfd41ed3c463426,
         ],
     ),
     (
@@ -234,7 +235,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xad35476dddbc34c7,
             0x2f828f607f070de8,
             0x2db621b7e540d06a,
-            0x46d34126ae87602a,
+            0xf1f6d67b71c3ba87,
         ],
     ),
     (
@@ -244,7 +245,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x9cf0db2cb7329b45,
             0x32d3fe8d676cd666,
             0x0f39dd5c967faf42,
-            0x93bff14247d03a0f,
+            0x91179068debdf112,
         ],
     ),
     (
@@ -254,7 +255,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xde948d061d3758b3,
             0x958007e9ed48649d,
             0x91a25728229b9d82,
-            0x5a75d7b53ab12ea9,
+            0x1b102c645b64e8f5,
         ],
     ),
     (
@@ -264,7 +265,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x56b4304c051cb933,
             0xa188f4d002efa8a2,
             0x7c5fa448f11b7fcc,
-            0x2249bc0eb2da8d22,
+            0xd7756909506d4f2e,
         ],
     ),
     (
@@ -274,7 +275,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xd9cc5d8c99d096e3,
             0x8f38f08148624c05,
             0x1e418fe9975020d7,
-            0x76d131cb80313b0d,
+            0xe54ca6da6531b216,
         ],
     ),
     (
@@ -284,7 +285,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xb61672c4ef916428,
             0xd033fe93c7c6938a,
             0xa60f195f40d66fa0,
-            0x5f6ea5ce29cc3b14,
+            0xd1a4757608171a80,
         ],
     ),
     (
@@ -294,7 +295,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x7a07a13551935bb3,
             0x50a459d105780f4f,
             0x4192ce54e35d2100,
-            0x55db195608dc7573,
+            0xaf440a5d7c0a6d15,
         ],
     ),
     (
@@ -304,7 +305,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x9804dd4b5ee6806f,
             0xe5fd981d793b971d,
             0x2b73e95d39dc7056,
-            0xe7b619f1bbfd14ef,
+            0xd5fb2c6d25a7ab9f,
         ],
     ),
     (
@@ -314,7 +315,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x84c6ab9677158e0f,
             0xbf151e8a01aa82a7,
             0xf98cf8944203dbc7,
-            0xb01b99a824f615f9,
+            0x7a48899ab26ba667,
         ],
     ),
 ];

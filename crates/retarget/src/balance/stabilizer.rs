@@ -131,6 +131,20 @@ impl Stabilizer {
         rate_hz: f64,
         gains: BalanceGains,
     ) -> Result<Stabilizer, RetargetError> {
+        if let Some(spec) = &robot.imu {
+            // The plan gives the root link's pose: that is what the IMU's tilt is compared with.
+            if spec.link != robot.base_link() {
+                return Err(RetargetError::field(
+                    &robot.profile_path,
+                    "imu.link",
+                    format!(
+                        "the balance stabilizer needs the IMU on the root link {:?} (the torso), not {:?}",
+                        robot.base_link(),
+                        spec.link
+                    ),
+                ));
+            }
+        }
         let model = robot.model.clone();
         let n = robot.joints.len();
         let mut joint_of = vec![0; n];
@@ -221,7 +235,18 @@ impl Stabilizer {
 
     /// The orientation to act on: the board's own, or gyro integrated and pulled towards
     /// the accelerometer's gravity direction (a complementary filter).
+    /// Its heading is replaced by the plan's: a board's yaw is relative to where it was
+    /// switched on (and drifts), and only the tilt is the IMU's to tell.
     fn orientation(
+        &mut self,
+        imu: &ImuSample,
+        planned: &UnitQuaternion<f64>,
+    ) -> UnitQuaternion<f64> {
+        let q = self.board_or_estimate(imu, planned);
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_of(planned) - yaw_of(&q)) * q
+    }
+
+    fn board_or_estimate(
         &mut self,
         imu: &ImuSample,
         planned: &UnitQuaternion<f64>,
