@@ -68,6 +68,10 @@ pub struct BalanceToml {
     pub fall_tilt_deg: Option<f64>,
 }
 
+/// One `[balance]` entry: its name, where it goes, the profile's value, its range, and
+/// whether it is written in degrees (stored in radians).
+type Field<'a> = (&'static str, &'a mut f64, Option<f64>, f64, f64, bool);
+
 /// The damping ratio the default gyro gain gives the body on its ankles: a little under
 /// critical, so a weight shift settles without overshoot yet the loop keeps phase margin
 /// at one or two cycles of sensing latency.
@@ -133,52 +137,101 @@ impl BalanceGains {
                 )),
             }
         };
-        let set = |dst: &mut f64, v: Option<f64>| {
-            if let Some(x) = v {
-                *dst = x;
+        let fields: [Field; 12] = [
+            (
+                "gyro_gain",
+                &mut self.gyro_gain,
+                t.gyro_gain,
+                0.0,
+                0.5,
+                false,
+            ),
+            (
+                "tilt_gain",
+                &mut self.tilt_gain,
+                t.tilt_gain,
+                0.0,
+                2.0,
+                false,
+            ),
+            ("zmp_gain", &mut self.zmp_gain, t.zmp_gain, 0.0, 2.0, false),
+            (
+                "compliance_gain",
+                &mut self.compliance_gain,
+                t.compliance_gain,
+                0.0,
+                1.5,
+                false,
+            ),
+            (
+                "gyro_lowpass",
+                &mut self.gyro_lowpass,
+                t.gyro_lowpass,
+                0.01,
+                1.0,
+                false,
+            ),
+            (
+                "ankle_pitch_share",
+                &mut self.ankle_pitch_share,
+                t.ankle_pitch_share,
+                0.0,
+                1.0,
+                false,
+            ),
+            (
+                "knee_share",
+                &mut self.knee_share,
+                t.knee_share,
+                0.0,
+                1.0,
+                false,
+            ),
+            (
+                "ankle_roll_share",
+                &mut self.ankle_roll_share,
+                t.ankle_roll_share,
+                0.0,
+                1.0,
+                false,
+            ),
+            (
+                "hip_roll_share",
+                &mut self.hip_roll_share,
+                t.hip_roll_share,
+                0.0,
+                1.0,
+                false,
+            ),
+            (
+                "max_correction_deg",
+                &mut self.max_correction,
+                t.max_correction_deg,
+                0.0,
+                30.0,
+                true,
+            ),
+            (
+                "max_rate_deg_s",
+                &mut self.max_rate,
+                t.max_rate_deg_s,
+                1.0,
+                1000.0,
+                true,
+            ),
+            (
+                "fall_tilt_deg",
+                &mut self.fall_tilt,
+                t.fall_tilt_deg,
+                10.0,
+                80.0,
+                true,
+            ),
+        ];
+        for (field, dst, value, lo, hi, degrees) in fields {
+            if let Some(x) = check(field, value, lo, hi)? {
+                *dst = if degrees { x.to_radians() } else { x };
             }
-        };
-        set(
-            &mut self.gyro_gain,
-            check("gyro_gain", t.gyro_gain, 0.0, 0.5)?,
-        );
-        set(
-            &mut self.tilt_gain,
-            check("tilt_gain", t.tilt_gain, 0.0, 2.0)?,
-        );
-        set(&mut self.zmp_gain, check("zmp_gain", t.zmp_gain, 0.0, 2.0)?);
-        set(
-            &mut self.compliance_gain,
-            check("compliance_gain", t.compliance_gain, 0.0, 1.5)?,
-        );
-        set(
-            &mut self.gyro_lowpass,
-            check("gyro_lowpass", t.gyro_lowpass, 0.01, 1.0)?,
-        );
-        set(
-            &mut self.ankle_pitch_share,
-            check("ankle_pitch_share", t.ankle_pitch_share, 0.0, 1.0)?,
-        );
-        set(
-            &mut self.knee_share,
-            check("knee_share", t.knee_share, 0.0, 1.0)?,
-        );
-        set(
-            &mut self.ankle_roll_share,
-            check("ankle_roll_share", t.ankle_roll_share, 0.0, 1.0)?,
-        );
-        set(
-            &mut self.hip_roll_share,
-            check("hip_roll_share", t.hip_roll_share, 0.0, 1.0)?,
-        );
-        if let Some(d) = check("max_correction_deg", t.max_correction_deg, 0.0, 30.0)? {
-            self.max_correction = d.to_radians();
-        }
-        if let Some(d) = check("max_rate_deg_s", t.max_rate_deg_s, 1.0, 1000.0)? {
-            self.max_rate = d.to_radians();
-        }
-        if let Some(d) = check("fall_tilt_deg", t.fall_tilt_deg, 10.0, 80.0)? {
-            self.fall_tilt = d.to_radians();
         }
         Ok(self)
     }
