@@ -147,10 +147,10 @@ fn demo_dance_passes_builtin_check_on_both_robots() {
 /// (robot, [trajectory.json, report.json]) fingerprints of the popping demo.
 /// Changed for issue 16: the choreographer's steps are now lift–travel–land and its standing
 /// feet stay still, both robots step (they have an IMU) and the COM comes from preview
-/// control.
+/// control; the report counts the human's foot lifts.
 const DEMO_FINGERPRINTS: [(&str, [u64; 2]); 2] = [
-    ("op3", [0x016fb0def2f5b40b, 0x208768fcfde3e59c]),
-    ("sts18", [0x8bff4ff3230cf4b9, 0xa3535455d29ebc8f]),
+    ("op3", [0x016fb0def2f5b40b, 0x302c0dfd5551e8e4]),
+    ("sts18", [0x8bff4ff3230cf4b9, 0x8bf2b8da5e8bcfc1]),
 ];
 
 #[test]

@@ -37,8 +37,11 @@ pub struct RetargetReport {
     /// Frames where any part's amplitude was reduced.
     pub attenuated_frames: usize,
     pub attenuated_spans: Vec<AttenuatedSpan>,
-    /// Foot lifts found in the human contacts (after hysteresis) and kept on the robot.
+    /// Foot lifts in the human contacts a robot can copy (after hysteresis: long enough,
+    /// with time to shift the weight before and after), and how many of them it kept.
     pub steps_detected: usize,
+    /// Every foot lift of the human (contact off then on), copyable or not.
+    pub human_foot_lifts: usize,
     pub steps_kept: usize,
     /// Whether steps were copied and why (the robot's IMU, or the options).
     pub steps_policy: String,

@@ -116,14 +116,15 @@ fn every_real_clip_on_both_robots_passes_both_checks() {
 /// the head is now kept clear of the torso (A_test had 82 frames with the head in the body);
 /// then every run for issue 16: both robots now step (they have an IMU), the COM comes from
 /// preview control, and the MuJoCo check runs the stabilizer at 125 Hz (whose tilt then
-/// ignores the IMU's heading: the MuJoCo column moved again).
+/// ignores the IMU's heading: the MuJoCo column moved again; the retarget report then gained
+/// `human_foot_lifts`).
 const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
     (
         "jesse_dance.bvh",
         "op3",
         [
             0x74b47e634c9d189f,
-            0x6438485c4f48b3e1,
+            0x776eb15759e3e7c6,
             0xacce4be6f3fc7e55,
             0x9792d9a1beb99e1f,
         ],
@@ -133,7 +134,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0xb9732b06170bb060,
-            0x313775d11596d93f,
+            0x907057037addd5d6,
             0xb2ceaa5733bf1758,
             0x03b3bfeeea004e83,
         ],
@@ -143,7 +144,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0xc7c688c42069503a,
-            0x14d794bb99cc984c,
+            0x17ffea9acbaeffd8,
             0x08b489b39d40cbbb,
             0x3c02941ce411ec4e,
         ],
@@ -153,7 +154,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0x80533578a80efe9e,
-            0x99a6e28758ad63fa,
+            0xd613868da7b9adfa,
             0xbd6809d44dbcd065,
             0x8d9e02fc8c03122c,
         ],
@@ -163,7 +164,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x5a79e9e472931198,
-            0x43bb465bbfd5a2c8,
+            0xc88c633ed5b202b5,
             0x7bf445897d5e62b2,
             0x2ddbcac0a9fe00e1,
         ],
@@ -173,7 +174,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0x6eb47637142bb9db,
-            0xb37cc09ecfd31d43,
+            0x5f8b65eb1a8e766e,
             0x86f1c87d2ae475da,
             0xdb2fecd50a4f204d,
         ],
@@ -183,7 +184,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x5516ee013b05ec81,
-            0xe4ab5124ea0031e6,
+            0xd06c4465d9a4000a,
             0x5f00987fdbd21d23,
             0xce9ab7b8c5934f5e,
         ],
@@ -193,7 +194,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0x6adff69b5299a0bd,
-            0x2d970c8f9f3b7417,
+            0x6b839b72047ada77,
             0x7a4db024ead376d1,
             0xe06313208ea69d91,
         ],
@@ -203,7 +204,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x3c2db451d4042c02,
-            0x17e7a558076f0519,
+            0xd409452c892c037f,
             0x22e8ac9b21fbf68f,
             0x5fe900c97d5ca0ff,
         ],
@@ -213,7 +214,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0xc7206713398c8949,
-            0x0b78a7da4468276d,
+            0xf3e5724cb3ee9547,
             0x4d4ee28b3b31dec0,
             0x6d7fa0604a5126b9,
         ],
@@ -223,7 +224,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x1ea8b481ac59bf2a,
-            0xc436682a19f202fc,
+            0x7b6b640dd91a4bb5,
             0xdb1599ac236f4f92,
             0x4dfd41ed3c463426,
         ],
@@ -233,7 +234,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0xad35476dddbc34c7,
-            0x2f828f607f070de8,
+            0xd7ba0782a641cc55,
             0x2db621b7e540d06a,
             0xf1f6d67b71c3ba87,
         ],
@@ -243,7 +244,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x9cf0db2cb7329b45,
-            0x32d3fe8d676cd666,
+            0x65e3d93fa5369874,
             0x0f39dd5c967faf42,
             0x91179068debdf112,
         ],
@@ -253,7 +254,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0xde948d061d3758b3,
-            0x958007e9ed48649d,
+            0x01d5a8e6e5aaf737,
             0x91a25728229b9d82,
             0x1b102c645b64e8f5,
         ],
@@ -263,7 +264,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x56b4304c051cb933,
-            0xa188f4d002efa8a2,
+            0x17814b7788aee73c,
             0x7c5fa448f11b7fcc,
             0xd7756909506d4f2e,
         ],
@@ -273,7 +274,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0xd9cc5d8c99d096e3,
-            0x8f38f08148624c05,
+            0x4fb5e497f3ea4567,
             0x1e418fe9975020d7,
             0xe54ca6da6531b216,
         ],
@@ -283,7 +284,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0xb61672c4ef916428,
-            0xd033fe93c7c6938a,
+            0x00d3ca0307e4e2c5,
             0xa60f195f40d66fa0,
             0xd1a4757608171a80,
         ],
@@ -293,7 +294,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0x7a07a13551935bb3,
-            0x50a459d105780f4f,
+            0xb015c23dfccc229c,
             0x4192ce54e35d2100,
             0xaf440a5d7c0a6d15,
         ],
@@ -303,7 +304,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x9804dd4b5ee6806f,
-            0xe5fd981d793b971d,
+            0x6e59730eb2618cfa,
             0x2b73e95d39dc7056,
             0xd5fb2c6d25a7ab9f,
         ],
@@ -313,7 +314,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0x84c6ab9677158e0f,
-            0xbf151e8a01aa82a7,
+            0x114c21c7541e3e72,
             0xf98cf8944203dbc7,
             0x7a48899ab26ba667,
         ],

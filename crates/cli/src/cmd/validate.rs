@@ -59,6 +59,8 @@ pub struct Row {
     /// Foot lifts the robot kept of those the dance has.
     pub steps_kept: usize,
     pub steps_detected: usize,
+    /// Every foot lift of the dance, copyable or not.
+    pub human_foot_lifts: usize,
     /// Frames with amplitude reduced, of all frames.
     pub attenuated_frames: usize,
     pub frames: usize,
@@ -174,6 +176,7 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                         tracking_deg_max: s.retarget.tracking_error_deg_max,
                         steps_kept: s.retarget.steps_kept,
                         steps_detected: s.retarget.steps_detected,
+                        human_foot_lifts: s.retarget.human_foot_lifts,
                         attenuated_frames: s.retarget.attenuated_frames,
                         frames: s.retarget.frames,
                         self_collision_frames: s.retarget.figures.self_collision_frames,
@@ -202,6 +205,7 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                         tracking_deg_max: f64::NAN,
                         steps_kept: 0,
                         steps_detected: 0,
+                        human_foot_lifts: 0,
                         attenuated_frames: 0,
                         frames: 0,
                         self_collision_frames: 0,
@@ -257,11 +261,11 @@ fn sanitize(s: &str) -> String {
 }
 
 fn to_csv(rows: &[Row]) -> String {
-    let mut s = String::from("music,genre,robot,generator,passed,fell,slip_mm_max,violations,tracking_deg_mean,tracking_deg_max,steps_kept,steps_detected,attenuated_frames,frames,self_collision_frames,pfc_robot,pfc_human,tilt_deg_max,seconds,failures,error\n");
+    let mut s = String::from("music,genre,robot,generator,passed,fell,slip_mm_max,violations,tracking_deg_mean,tracking_deg_max,steps_kept,steps_detected,human_foot_lifts,attenuated_frames,frames,self_collision_frames,pfc_robot,pfc_human,tilt_deg_max,seconds,failures,error\n");
     for r in rows {
         let q = |v: &str| format!("\"{}\"", v.replace('"', "\"\""));
         s += &format!(
-            "{},{},{},{},{},{},{:.3},{},{:.3},{:.3},{},{},{},{},{},{:.3e},{:.3e},{:.2},{:.2},{},{}\n",
+            "{},{},{},{},{},{},{:.3},{},{:.3},{:.3},{},{},{},{},{},{},{:.3e},{:.3e},{:.2},{:.2},{},{}\n",
             q(&r.music),
             q(&r.genre),
             q(&r.robot),
@@ -274,6 +278,7 @@ fn to_csv(rows: &[Row]) -> String {
             r.tracking_deg_max,
             r.steps_kept,
             r.steps_detected,
+            r.human_foot_lifts,
             r.attenuated_frames,
             r.frames,
             r.self_collision_frames,
@@ -359,9 +364,10 @@ fn print_table(rows: &[Row]) {
     let time: f64 = rows.iter().map(|r| r.seconds).sum();
     let kept: usize = rows.iter().map(|r| r.steps_kept).sum();
     let lifts: usize = rows.iter().map(|r| r.steps_detected).sum();
+    let all_lifts: usize = rows.iter().map(|r| r.human_foot_lifts).sum();
     let collisions: usize = rows.iter().map(|r| r.self_collision_frames).sum();
     println!(
-        "{} runs, {} failed, {falls} falls, max slip {slip:.2} mm, {viol} violations, {collisions} self-collision frames, steps kept {kept} of {lifts}, tracking {mean:.1}° mean (worst frame {worst:.1}°), {time:.1} s",
+        "{} runs, {} failed, {falls} falls, max slip {slip:.2} mm, {viol} violations, {collisions} self-collision frames, steps kept {kept} of {lifts} copyable ({all_lifts} lifts in the dances), tracking {mean:.1}° mean (worst frame {worst:.1}°), {time:.1} s",
         rows.len(),
         failed
     );

@@ -12,8 +12,11 @@ pub(crate) struct ContactPlan {
     pub knobs: PlanKnobs,
     /// The lifts the robot copies (none unless steps are on).
     pub swings: Vec<Swing>,
-    /// Lifts found in the human contacts.
+    /// Lifts found in the human contacts that a robot can copy (long enough, with time to
+    /// shift the weight before and after).
     pub detected_steps: usize,
+    /// Every foot lift in the human contacts (a foot's contact off, then on again).
+    pub human_lifts: usize,
     /// The human's feet heading per frame (rad).
     pub psi_h: Vec<f64>,
     /// The human's pelvis height over the ground per frame (m).
@@ -35,6 +38,14 @@ pub(crate) fn plan(clip: &Clip, opts: &RetargetOptions, steps: bool) -> ContactP
     };
     let mut swings: Vec<Swing> = plan::detect_swings(human, &knobs);
     let detected_steps = swings.len();
+    let human_lifts = (0..2)
+        .map(|side| {
+            clip.human
+                .windows(2)
+                .filter(|w| w[0].contact[side] >= 0.5 && w[1].contact[side] < 0.5)
+                .count()
+        })
+        .sum();
     if !steps {
         swings.clear();
     }
@@ -68,6 +79,7 @@ pub(crate) fn plan(clip: &Clip, opts: &RetargetOptions, steps: bool) -> ContactP
         knobs,
         swings,
         detected_steps,
+        human_lifts,
         psi_h,
         pelvis_h,
     }

@@ -98,6 +98,7 @@ pub(crate) fn finish(
         attenuated_frames: att.frames,
         attenuated_spans: att.spans,
         steps_detected: outputs.contacts.detected_steps,
+        human_foot_lifts: outputs.contacts.human_lifts,
         steps_kept: outputs.lower.swings.len(),
         steps_policy: String::new(),
         safety_net_frames: outputs.pushed.net_frames,
