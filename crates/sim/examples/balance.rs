@@ -99,7 +99,7 @@ fn main() {
                 };
                 let m = check_mujoco(&mj, &out.trajectory, &robot, &opts).unwrap();
                 println!(
-                    "{name:32} {r:5} stab {:3} | steps {:2}/{:2} att {:4}/{:4} track {:5.1} zmp {:5.1} | {} fell {:6} slip {:5.1} tilt {:5.1} corr {:4.1} self {} track {:.2} rt {:.0}x pfc {:.2e}/{:.2e} selfF {}",
+                    "{name:32} {r:5} stab {:3} | steps {:2}/{:2} att {:4}/{:4} track {:5.1} zmp {:5.1} | {} fell {:6} slip {:5.1} tilt {:5.1} corr {:4.1} self {} track {:.2} rt {:.0}x pfc {:.2e}/{:.2e} selfF {} lifts {}",
                     if on { "on" } else { "off" },
                     rep.steps_kept,
                     rep.steps_detected,
@@ -118,6 +118,7 @@ fn main() {
                     rep.pfc_robot,
                     rep.pfc_human,
                     rep.figures.self_collision_frames,
+                    rep.human_foot_lifts,
                 );
             }
         }
