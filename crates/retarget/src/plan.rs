@@ -30,42 +30,9 @@ pub(crate) struct PlanKnobs {
 /// Re-detects contacts for the robot: the robot never has both feet in the air, lifts a
 /// foot only for at least `min_swing` frames, and only with time to shift its weight.
 pub(crate) fn detect_swings(human: &[HFrame], knobs: &PlanKnobs) -> Vec<Swing> {
+    let contact = ground_contacts(human);
     let n = human.len();
-    let mut contact: Vec<[bool; 2]> = human
-        .iter()
-        .map(|frame| [frame.contact[0] >= 0.5, frame.contact[1] >= 0.5])
-        .collect();
-    // Flight frames: the lower foot stays down.
-    for (t, frame_contact) in contact.iter_mut().enumerate() {
-        if !frame_contact[0] && !frame_contact[1] {
-            let lower = if human[t].ankle[0].z <= human[t].ankle[1].z {
-                0
-            } else {
-                1
-            };
-            frame_contact[lower] = true;
-        }
-    }
-    let mut runs = Vec::new();
-    for side in 0..2 {
-        let mut t = 0;
-        while t < n {
-            if !contact[t][side] {
-                let first = t;
-                while t < n && !contact[t][side] {
-                    t += 1;
-                }
-                runs.push(Swing {
-                    side,
-                    start: first,
-                    end: t - 1,
-                });
-            } else {
-                t += 1;
-            }
-        }
-    }
-    runs.sort_by_key(|swing| swing.start);
+    let runs = foot_lifts(&contact);
     // Merge same-foot swings separated by a touch shorter than min_stance.
     let mut merged: Vec<Swing> = Vec::new();
     for run in runs {
@@ -113,6 +80,58 @@ pub(crate) fn detect_swings(human: &[HFrame], knobs: &PlanKnobs) -> Vec<Swing> {
         out.push(swing);
     }
     out
+}
+
+/// The human's contacts with flight frames filled in: when both feet are off the ground
+/// the lower one counts as down (the robot never jumps).
+fn ground_contacts(human: &[HFrame]) -> Vec<[bool; 2]> {
+    let mut contact: Vec<[bool; 2]> = human
+        .iter()
+        .map(|frame| [frame.contact[0] >= 0.5, frame.contact[1] >= 0.5])
+        .collect();
+    for (t, frame_contact) in contact.iter_mut().enumerate() {
+        if !frame_contact[0] && !frame_contact[1] {
+            let lower = if human[t].ankle[0].z <= human[t].ankle[1].z {
+                0
+            } else {
+                1
+            };
+            frame_contact[lower] = true;
+        }
+    }
+    contact
+}
+
+/// Every run of frames with a foot off the ground, both feet, sorted by start.
+fn foot_lifts(contact: &[[bool; 2]]) -> Vec<Swing> {
+    let n = contact.len();
+    let mut runs = Vec::new();
+    for side in 0..2 {
+        let mut t = 0;
+        while t < n {
+            if !contact[t][side] {
+                let first = t;
+                while t < n && !contact[t][side] {
+                    t += 1;
+                }
+                runs.push(Swing {
+                    side,
+                    start: first,
+                    end: t - 1,
+                });
+            } else {
+                t += 1;
+            }
+        }
+    }
+    runs.sort_by_key(|swing| swing.start);
+    runs
+}
+
+/// How many times the human lifts a foot (flights counted as the lower foot down), the
+/// lifts [`detect_swings`] chooses the copyable ones from.
+pub(crate) fn count_foot_lifts(human: &[HFrame]) -> usize {
+    foot_lifts(&ground_contacts(human)).len()
 }
 
 fn overlaps_other(contact: &[[bool; 2]], side: usize, from: usize, to: usize) -> bool {

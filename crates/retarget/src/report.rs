@@ -40,7 +40,7 @@ pub struct RetargetReport {
     /// Foot lifts in the human contacts a robot can copy (after hysteresis: long enough,
     /// with time to shift the weight before and after), and how many of them it kept.
     pub steps_detected: usize,
-    /// Every foot lift of the human (contact off then on), copyable or not.
+    /// Every foot lift of the human (flights counted as the lower foot down), copyable or not.
     pub human_foot_lifts: usize,
     pub steps_kept: usize,
     /// Whether steps were copied and why (the robot's IMU, or the options).

@@ -124,7 +124,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x74b47e634c9d189f,
-            0x776eb15759e3e7c6,
+            0x5f1a553f7347f3b2,
             0xacce4be6f3fc7e55,
             0x9792d9a1beb99e1f,
         ],
@@ -134,7 +134,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0xb9732b06170bb060,
-            0x907057037addd5d6,
+            0x2a0909539e923bb8,
             0xb2ceaa5733bf1758,
             0x03b3bfeeea004e83,
         ],
@@ -144,7 +144,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0xc7c688c42069503a,
-            0x17ffea9acbaeffd8,
+            0x3a8ee04b0fca14f3,
             0x08b489b39d40cbbb,
             0x3c02941ce411ec4e,
         ],
@@ -154,7 +154,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0x80533578a80efe9e,
-            0xd613868da7b9adfa,
+            0xe3e5c88dd100f90d,
             0xbd6809d44dbcd065,
             0x8d9e02fc8c03122c,
         ],
@@ -164,7 +164,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x5a79e9e472931198,
-            0xc88c633ed5b202b5,
+            0x46ec815e9f087fbd,
             0x7bf445897d5e62b2,
             0x2ddbcac0a9fe00e1,
         ],
@@ -174,7 +174,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0x6eb47637142bb9db,
-            0x5f8b65eb1a8e766e,
+            0x0519378b3cd1409a,
             0x86f1c87d2ae475da,
             0xdb2fecd50a4f204d,
         ],
@@ -184,7 +184,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x5516ee013b05ec81,
-            0xd06c4465d9a4000a,
+            0x2dc0ce8996c123c9,
             0x5f00987fdbd21d23,
             0xce9ab7b8c5934f5e,
         ],
@@ -194,7 +194,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0x6adff69b5299a0bd,
-            0x6b839b72047ada77,
+            0xe2a4a9aacf6b9292,
             0x7a4db024ead376d1,
             0xe06313208ea69d91,
         ],
@@ -224,7 +224,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x1ea8b481ac59bf2a,
-            0x7b6b640dd91a4bb5,
+            0x286e031d90e8a586,
             0xdb1599ac236f4f92,
             0x4dfd41ed3c463426,
         ],
@@ -234,7 +234,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0xad35476dddbc34c7,
-            0xd7ba0782a641cc55,
+            0x58c575456072df3a,
             0x2db621b7e540d06a,
             0xf1f6d67b71c3ba87,
         ],
@@ -264,7 +264,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x56b4304c051cb933,
-            0x17814b7788aee73c,
+            0xf914d3c9cfd09be1,
             0x7c5fa448f11b7fcc,
             0xd7756909506d4f2e,
         ],
@@ -274,7 +274,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0xd9cc5d8c99d096e3,
-            0x4fb5e497f3ea4567,
+            0x57a6e974138028d4,
             0x1e418fe9975020d7,
             0xe54ca6da6531b216,
         ],

@@ -15,7 +15,7 @@ pub(crate) struct ContactPlan {
     /// Lifts found in the human contacts that a robot can copy (long enough, with time to
     /// shift the weight before and after).
     pub detected_steps: usize,
-    /// Every foot lift in the human contacts (a foot's contact off, then on again).
+    /// Every foot lift in the human contacts (flights counted as the lower foot down).
     pub human_lifts: usize,
     /// The human's feet heading per frame (rad).
     pub psi_h: Vec<f64>,
@@ -38,14 +38,7 @@ pub(crate) fn plan(clip: &Clip, opts: &RetargetOptions, steps: bool) -> ContactP
     };
     let mut swings: Vec<Swing> = plan::detect_swings(human, &knobs);
     let detected_steps = swings.len();
-    let human_lifts = (0..2)
-        .map(|side| {
-            clip.human
-                .windows(2)
-                .filter(|w| w[0].contact[side] >= 0.5 && w[1].contact[side] < 0.5)
-                .count()
-        })
-        .sum();
+    let human_lifts = plan::count_foot_lifts(human);
     if !steps {
         swings.clear();
     }
