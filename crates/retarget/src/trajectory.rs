@@ -61,6 +61,21 @@ impl Trajectory {
 
     /// The floating base pose of frame `i` (world), from `base_position` and
     /// `base_orientation` (normalised).
+    /// The frames around time `t_s` (clamped to the clip) and how far past the first it is:
+    /// `(i, j, a)` with the value at `t_s` = frame i + a·(frame j − frame i). The one rule
+    /// the MuJoCo check and the balance reference sample by.
+    pub fn bracket(&self, t_s: f64) -> (usize, usize, f64) {
+        let n = self.frames();
+        let x = (t_s * self.fps).clamp(0.0, (n - 1) as f64);
+        let i = (x.floor() as usize).min(n - 1);
+        (i, (i + 1).min(n - 1), x - i as f64)
+    }
+
+    /// Frame in force at time `t_s` (for per-frame flags like stance).
+    pub fn frame_at(&self, t_s: f64) -> usize {
+        ((t_s * self.fps + 1e-9).floor().max(0.0) as usize).min(self.frames() - 1)
+    }
+
     pub fn base_pose(&self, i: usize) -> Isometry3<f64> {
         let p = self.base_position[i];
         let q = self.base_orientation[i];

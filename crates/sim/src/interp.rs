@@ -2,18 +2,14 @@
 //!
 //! Linear interpolation between neighbouring frames: it never leaves the range of the two
 //! frames, so it never passes a joint limit or the frame-to-frame speed the retargeter
-//! already checked. (Temporary home: this belongs on `Trajectory` in dancebot-retarget so
-//! the player and the simulator share one function; see the sim report.)
+//! already checked. The frame rule is `Trajectory::bracket` / `Trajectory::frame_at`, the
+//! one the balance stabilizer's reference uses too.
 
 use dancebot_retarget::Trajectory;
 
 /// Joint angles at time `t_s` (clamped to the clip) into `out`.
 pub fn sample_into(traj: &Trajectory, t_s: f64, out: &mut [f64]) {
-    let n = traj.frames();
-    let x = (t_s * traj.fps).clamp(0.0, (n - 1) as f64);
-    let i = (x.floor() as usize).min(n - 1);
-    let j = (i + 1).min(n - 1);
-    let a = x - i as f64;
+    let (i, j, a) = traj.bracket(t_s);
     for ((o, p), q) in out.iter_mut().zip(&traj.angles[i]).zip(&traj.angles[j]) {
         *o = p + a * (q - p);
     }
@@ -21,7 +17,7 @@ pub fn sample_into(traj: &Trajectory, t_s: f64, out: &mut [f64]) {
 
 /// Frame index in force at time `t_s` (for per-frame flags like stance).
 pub fn frame_at(traj: &Trajectory, t_s: f64) -> usize {
-    ((t_s * traj.fps + 1e-9).floor().max(0.0) as usize).min(traj.frames() - 1)
+    traj.frame_at(t_s)
 }
 
 #[cfg(test)]

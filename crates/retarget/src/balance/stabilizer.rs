@@ -21,18 +21,13 @@ impl Reference {
     /// The plan at time `t_s` (clamped to the clip): base pose interpolated between frames
     /// (position linearly, orientation by slerp), stance of the frame in force.
     pub fn at(traj: &Trajectory, t_s: f64) -> Reference {
-        let n = traj.frames();
-        let x = (t_s * traj.fps).clamp(0.0, (n - 1) as f64);
-        let i = (x.floor() as usize).min(n - 1);
-        let j = (i + 1).min(n - 1);
-        let a = x - i as f64;
+        let (i, j, a) = traj.bracket(t_s);
         let (p, q) = (traj.base_pose(i), traj.base_pose(j));
         let rot = p.rotation.slerp(&q.rotation, a);
         let pos = p.translation.vector.lerp(&q.translation.vector, a);
-        let frame = ((t_s * traj.fps + 1e-9).floor().max(0.0) as usize).min(n - 1);
         Reference {
             base: Isometry3::from_parts(pos.into(), rot),
-            stance: traj.stance[frame],
+            stance: traj.stance[traj.frame_at(t_s)],
         }
     }
 }
