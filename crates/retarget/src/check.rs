@@ -222,6 +222,15 @@ fn pose_figures(traj: &Trajectory, robot: &Robot, opts: &RetargetOptions) -> Pos
         }
     }
     figures.zmp_margins = zmp_margins(&coms, &hulls, traj.fps);
+    // On one foot a dynamic step balances on its zero-moment point while the COM swings
+    // between the feet (preview control plans it so); a quasi-static step has the COM
+    // over the stance foot, where the two margins agree. So in single support the
+    // balance margin is the ZMP's, in double support (and standing) the COM's.
+    for i in 0..n {
+        if traj.stance[i][0] != traj.stance[i][1] {
+            figures.com_margins[i] = figures.zmp_margins[i];
+        }
+    }
     figures
 }
 

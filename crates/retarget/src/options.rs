@@ -51,6 +51,17 @@ pub struct RetargetOptions {
     pub weight_shift_s: f64,
     /// Time the COM rests over the stance foot before a lift and after a touch-down (s).
     pub dwell_s: f64,
+    /// Shortest double support between lifts of opposite feet (s), when steps are taken
+    /// dynamically ([`RetargetOptions::dynamic_steps`]): the zero-moment point crosses
+    /// from one foot to the other in this time; where the human's is shorter the two
+    /// swings give up the difference.
+    pub double_support_s: f64,
+    /// Step dynamically, as walking robots do: in single support the zero-moment point
+    /// sits on the stance foot while the COM swings between the feet (preview control
+    /// plans it), so alternating steps follow each other with only `double_support_s`
+    /// between them. Off, every step is quasi-static: the COM comes to rest over the
+    /// stance foot before the lift (`weight_shift_s` + `dwell_s`), about 2 s per step.
+    pub dynamic_steps: bool,
     /// The COM target following the human's sway keeps this far inside the support
     /// polygon (m); the hard limit is `com_margin_m`.
     pub sway_margin_m: f64,
@@ -83,6 +94,8 @@ impl Default for RetargetOptions {
             min_stance_s: 0.2,
             weight_shift_s: 1.0,
             dwell_s: 0.3,
+            double_support_s: 0.16,
+            dynamic_steps: true,
             sway_margin_m: 0.035,
             sway_smoothing_s: 0.2,
             sway_gain: 0.75,
@@ -131,6 +144,7 @@ impl RetargetOptions {
         check("min_stance_s", self.min_stance_s, 0.0, 5.0)?;
         check("weight_shift_s", self.weight_shift_s, 0.05, 2.0)?;
         check("dwell_s", self.dwell_s, 0.0, 2.0)?;
+        check("double_support_s", self.double_support_s, 0.02, 2.0)?;
         check("sway_margin_m", self.sway_margin_m, 0.0, 0.1)?;
         check("sway_smoothing_s", self.sway_smoothing_s, 0.0, 1.0)?;
         check("sway_gain", self.sway_gain, 0.0, 1.0)?;

@@ -25,6 +25,10 @@ pub(crate) struct PlanKnobs {
     /// (part of `lead` / `lag`): a servo-driven robot is compliant and lags the planned
     /// weight shift, so it needs time to settle before its support shrinks to one foot.
     pub dwell: usize,
+    /// Steps are dynamic ([`crate::RetargetOptions::dynamic_steps`]): lifts of opposite
+    /// feet need only `double_support` frames between them.
+    pub dynamic: bool,
+    pub double_support: usize,
 }
 
 /// Re-detects contacts for the robot: the robot never has both feet in the air, lifts a
@@ -52,29 +56,49 @@ pub(crate) fn detect_swings(human: &[HFrame], knobs: &PlanKnobs) -> Vec<Swing> {
     }
     merged.sort_by_key(|swing| swing.start);
     let mut out: Vec<Swing> = Vec::new();
-    for swing in merged {
+    for mut swing in merged {
         if swing.end + 1 - swing.start < knobs.min_swing
             || swing.start < knobs.lead
             || swing.end + 1 + knobs.lag >= n
         {
             continue;
         }
-        if let Some(prev) = out.last() {
+        if let Some(prev) = out.last_mut() {
             let gap = swing.start as isize - prev.end as isize - 1;
-            // Between lifts of opposite feet the weight goes straight from one stance foot
-            // to the other: a dwell on each foot and one minimum-jerk ramp over twice the
-            // mid-to-foot distance, which needs √2 times the single shift for the same
-            // peak acceleration (the ZMP excursion is proportional to d/T²); where even
-            // that moves the zero-moment point out of the feet, the solve's ZMP check
-            // attenuates or cancels the step.
-            let need = if prev.side == swing.side {
-                knobs.min_stance
+            if prev.side == swing.side {
+                if gap < knobs.min_stance as isize {
+                    continue;
+                }
+            } else if knobs.dynamic {
+                // Dynamic steps need only a short double support for the zero-moment
+                // point to cross to the other foot. Where the human's is shorter (a
+                // quick change of feet, a hop), both swings give up the difference,
+                // neither below `min_swing`.
+                let deficit = knobs.double_support as isize - gap;
+                if deficit > 0 {
+                    let spare =
+                        |s: &Swing| (s.end + 1 - s.start) as isize - knobs.min_swing as isize;
+                    let (spare_prev, spare_next) = (spare(prev), spare(&swing));
+                    if spare_prev + spare_next < deficit {
+                        continue;
+                    }
+                    let mut from_prev = (deficit / 2).min(spare_prev);
+                    let from_next = (deficit - from_prev).min(spare_next);
+                    from_prev = deficit - from_next;
+                    prev.end -= from_prev as usize;
+                    swing.start += from_next as usize;
+                }
             } else {
+                // Quasi-static: a dwell on each foot and one minimum-jerk ramp over
+                // twice the mid-to-foot distance, which needs √2 times the single shift
+                // for the same peak acceleration (the ZMP excursion is proportional to
+                // d/T²); where even that moves the zero-moment point out of the feet,
+                // the solve's ZMP check attenuates or cancels the step.
                 let shift = (knobs.lead + knobs.lag).saturating_sub(2 * knobs.dwell) as f64 / 2.0;
-                2 * knobs.dwell + (shift * std::f64::consts::SQRT_2).ceil() as usize
-            };
-            if gap < need as isize {
-                continue;
+                let need = 2 * knobs.dwell + (shift * std::f64::consts::SQRT_2).ceil() as usize;
+                if gap < need as isize {
+                    continue;
+                }
             }
         }
         out.push(swing);
@@ -134,6 +158,35 @@ pub(crate) fn count_foot_lifts(human: &[HFrame]) -> usize {
     foot_lifts(&ground_contacts(human)).len()
 }
 
+/// Lifts shorter than this are contact flicker (a pivot, a heel rocking), not steps.
+const STEP_MIN_S: f64 = 0.1;
+/// A step raises the ankle this far over where it lifted off, or moves it this far.
+const STEP_RISE_M: f64 = 0.015;
+const STEP_TRAVEL_M: f64 = 0.03;
+
+/// The human's steps: foot lifts (as [`count_foot_lifts`]) of at least [`STEP_MIN_S`] on
+/// which the ankle rises [`STEP_RISE_M`] or travels [`STEP_TRAVEL_M`], what a viewer
+/// sees as a step. The robot's steps are measured against these.
+pub(crate) fn count_steps(human: &[HFrame], fps: f64) -> usize {
+    let n = human.len();
+    foot_lifts(&ground_contacts(human))
+        .iter()
+        .filter(|lift| {
+            let (side, from, to) = (
+                lift.side,
+                lift.start.saturating_sub(1),
+                (lift.end + 1).min(n - 1),
+            );
+            let rise = (lift.start..=lift.end)
+                .map(|t| human[t].ankle[side].z - human[from].ankle[side].z)
+                .fold(0.0, f64::max);
+            let travel = (human[to].ankle[side].xy() - human[from].ankle[side].xy()).norm();
+            (lift.end + 1 - lift.start) as f64 >= STEP_MIN_S * fps
+                && (rise >= STEP_RISE_M || travel >= STEP_TRAVEL_M)
+        })
+        .count()
+}
+
 fn overlaps_other(contact: &[[bool; 2]], side: usize, from: usize, to: usize) -> bool {
     (from..to.min(contact.len())).any(|t| !contact[t][1 - side])
 }
@@ -175,6 +228,11 @@ pub(crate) struct StepKnobs<'a> {
     pub lead: usize,
     pub lag: usize,
     pub dwell: usize,
+    /// Frame period (s) and the leg servos' acceleration limit (rad/s², the slowest leg
+    /// joint): a quick step can only lift the foot as high as the knee can bend and
+    /// straighten again within the swing.
+    pub dt: f64,
+    pub leg_accel: f64,
 }
 
 /// How much wider than the nominal stance a step may land, per leg length: a wider foot
@@ -286,8 +344,16 @@ fn place_feet(
             .map(|i| human[i].ankle[side].z - knobs.human_ground - knobs.human_ankle_height)
             .fold(0.0, f64::max)
             * knobs.leg_scale;
-        let height = (lift * alpha).clamp(0.004, 0.15 * knobs.robot_leg);
         let len = (land - swing.start + 1) as f64;
+        // The lift bump 64·p³(1-p)³ needs up to 24·h/T² of vertical acceleration. A
+        // nearly straight leg shortens slowly as the knee bends: with the thigh and shank
+        // each half the leg and the knee bent to 8 % crouch, dh = 0.2·L·dθ. Half the
+        // servo's budget goes to the lift, the rest to the travel and the body.
+        let swing_s = len * knobs.dt;
+        let lift_cap = 0.5 * knobs.leg_accel * 0.2 * knobs.robot_leg * swing_s * swing_s / 24.0;
+        let height = (lift * alpha)
+            .min(lift_cap)
+            .clamp(0.004, 0.15 * knobs.robot_leg);
         while t <= swing.end {
             let phase = (t + 1 - swing.start) as f64 / len;
             let ramp = min_jerk(phase);

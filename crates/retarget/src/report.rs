@@ -42,6 +42,10 @@ pub struct RetargetReport {
     pub steps_detected: usize,
     /// Every foot lift of the human (flights counted as the lower foot down), copyable or not.
     pub human_foot_lifts: usize,
+    /// The human's steps: those lifts that last at least 0.1 s and raise the ankle 1.5 cm
+    /// or move it 3 cm (the rest are contact flicker: pivots, a heel rocking). The
+    /// robot's `steps_kept` is measured against this.
+    pub human_steps: usize,
     pub steps_kept: usize,
     /// Whether steps were copied and why (the robot's IMU, or the options).
     pub steps_policy: String,
@@ -98,9 +102,11 @@ pub struct CheckFigures {
     pub penetration_mm_max: f64,
     /// Largest |height| of a planted sole corner (flat-on-the-ground check).
     pub stance_height_mm_max: f64,
-    /// Smallest signed distance of the COM projection inside the support polygon.
+    /// Smallest balance margin: the signed distance of the COM projection inside the
+    /// support polygon in double support; in single support, where a dynamic step
+    /// balances on its zero-moment point (the COM swings between the feet), the ZMP's.
     pub com_margin_mm_min: f64,
-    /// Per frame, the COM margin (m); not serialized.
+    /// Per frame, that balance margin (m); not serialized.
     #[serde(skip)]
     pub com_margin_per_frame: Vec<f64>,
     /// Smallest signed distance of the cart-table zero-moment point inside the support

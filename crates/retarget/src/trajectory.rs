@@ -39,8 +39,10 @@ pub struct Trajectory {
     pub base_orientation: Vec<[f64; 4]>,
     /// Per frame, left and right foot planted (flat, not slipping).
     pub stance: Vec<[bool; 2]>,
-    /// Per frame, signed distance (m) of the centre of mass's ground projection inside the
-    /// support polygon of the stance feet (negative = outside).
+    /// Per frame, the balance margin (m, negative = outside): the signed distance of the
+    /// centre of mass's ground projection inside the support polygon of both feet; on
+    /// one foot, the cart-table zero-moment point's inside the stance foot (a dynamic
+    /// step balances on it while the COM swings between the feet).
     pub com_margin_m: Vec<f64>,
     /// Frame indices of musical beats (kept on time by the retargeter).
     pub beats: Vec<usize>,

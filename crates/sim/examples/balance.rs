@@ -64,6 +64,12 @@ fn main() {
             if let Some(v) = env("DWELL") {
                 o.dwell_s = v;
             }
+            if let Some(v) = env("DS") {
+                o.double_support_s = v;
+            }
+            if let Some(v) = env("DYN") {
+                o.dynamic_steps = v > 0.0;
+            }
             let out = retarget(&view, &robot, &o).unwrap();
             let rep = &out.report;
             if std::env::var_os("WHY").is_some() {
@@ -99,7 +105,7 @@ fn main() {
                 };
                 let m = check_mujoco(&mj, &out.trajectory, &robot, &opts).unwrap();
                 println!(
-                    "{name:32} {r:5} stab {:3} | steps {:2}/{:2} att {:4}/{:4} track {:5.1} zmp {:5.1} | {} fell {:6} slip {:5.1} tilt {:5.1} corr {:4.1} self {} track {:.2} rt {:.0}x pfc {:.2e}/{:.2e} selfF {} lifts {}",
+                    "{name:32} {r:5} stab {:3} | steps {:2}/{:2} att {:4}/{:4} track {:5.1} zmp {:5.1} | {} fell {:6} slip {:5.1} tilt {:5.1} corr {:4.1} self {} track {:.2} rt {:.0}x pfc {:.2e}/{:.2e} selfF {} lifts {} hsteps {}",
                     if on { "on" } else { "off" },
                     rep.steps_kept,
                     rep.steps_detected,
@@ -119,6 +125,7 @@ fn main() {
                     rep.pfc_human,
                     rep.figures.self_collision_frames,
                     rep.human_foot_lifts,
+                    rep.human_steps,
                 );
             }
         }

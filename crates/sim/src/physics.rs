@@ -193,7 +193,7 @@ pub fn run_mujoco(
         .round()
         .max(1.0) as usize;
     let tick_s = steps_per_tick as f64 * m.timestep_s;
-    let bodies = GeomBodies::of(&sim, &m)?;
+    let bodies = GeomBodies::of(&sim, &m, robot)?;
     let sole_c = [
         sim.site_id(&m.sole_sites[0][0])?,
         sim.site_id(&m.sole_sites[1][0])?,
@@ -375,13 +375,15 @@ impl Balance {
 /// Which robot body each geom belongs to, for telling self-contacts apart.
 struct GeomBodies {
     floor: usize,
+    /// Index into `names` of each foot's body (left, right).
+    feet: [Option<usize>; 2],
     names: Vec<String>,
     /// Geom id → index into `names`.
     of_geom: Vec<Option<usize>>,
 }
 
 impl GeomBodies {
-    fn of(sim: &Simulation, m: &RobotMjcf) -> Result<GeomBodies, SimError> {
+    fn of(sim: &Simulation, m: &RobotMjcf, robot: &Robot) -> Result<GeomBodies, SimError> {
         let floor = sim.geom_id("floor")?;
         let mut names: Vec<String> = Vec::new();
         let mut of_geom: Vec<Option<usize>> = Vec::new();
@@ -399,8 +401,10 @@ impl GeomBodies {
             }
             of_geom[id] = Some(bi);
         }
+        let feet = [0, 1].map(|s| names.iter().position(|b| *b == robot.feet[s].link));
         Ok(GeomBodies {
             floor,
+            feet,
             names,
             of_geom,
         })
@@ -423,8 +427,10 @@ struct Figures {
     ticks: usize,
     max_tilt: f64,
     slip_max: f64,
-    /// Each stance foot's sole centre where its stance began.
+    /// Each stance foot's sole centre where it first touched the floor in its stance.
     anchor: [Option<[f64; 2]>; 2],
+    /// Whether each foot touches the floor now.
+    on_floor: [bool; 2],
     contacts: Vec<Contact>,
     touching: HashSet<(usize, usize)>,
     now_touching: HashSet<(usize, usize)>,
@@ -458,8 +464,16 @@ impl Figures {
     ) {
         sim.contacts(&mut self.contacts);
         self.now_touching.clear();
+        self.on_floor = [false; 2];
         for c in &self.contacts {
-            if c.geom[0] as usize == bodies.floor || c.geom[1] as usize == bodies.floor {
+            let floor = [0, 1].map(|k| c.geom[k] as usize == bodies.floor);
+            if floor[0] || floor[1] {
+                let other = bodies.body(c.geom[if floor[0] { 1 } else { 0 }]);
+                for s in 0..2 {
+                    if other.is_some() && other == bodies.feet[s] {
+                        self.on_floor[s] = true;
+                    }
+                }
                 continue;
             }
             if let (Some(a), Some(b)) = (bodies.body(c.geom[0]), bodies.body(c.geom[1])) {
@@ -481,8 +495,10 @@ impl Figures {
         std::mem::swap(&mut self.touching, &mut self.now_touching);
     }
 
-    /// Slip of each stance foot's sole centre since its stance began.
-    /// Returns each foot's slip now (0 in swing).
+    /// Slip of each stance foot's sole centre since it touched down in its stance: a
+    /// foot that lands a little after its planned touch-down (the body lags the plan in
+    /// a dynamic step) has not slipped on its way down; from the first floor contact on,
+    /// every horizontal movement counts. Returns each foot's slip now (0 in swing).
     fn slip(&mut self, sim: &mut Simulation, sole_c: [usize; 2], stance: [bool; 2]) -> [f64; 2] {
         let mut now = [0.0; 2];
         for s in 0..2 {
@@ -492,6 +508,7 @@ impl Figures {
             }
             let p = sim.site_xpos(sole_c[s]);
             match self.anchor[s] {
+                None if !self.on_floor[s] => {}
                 None => self.anchor[s] = Some([p[0], p[1]]),
                 Some(a) => {
                     now[s] = ((p[0] - a[0]).powi(2) + (p[1] - a[1]).powi(2)).sqrt();

@@ -375,8 +375,8 @@ fn print_summary(s: &DanceSummary, out: &Path) {
         r.figures.joint_limit_violations, r.figures.speed_violations, r.figures.accel_violations, r.figures.speed_fraction_max * 100.0, r.figures.foot_slip_mm_max, r.figures.com_margin_mm_min, r.figures.self_collision_frames, r.tracking_error_deg_mean, r.tracking_error_deg_max, r.attenuated_frames
     );
     println!(
-        "steps:      {} kept of the {} foot lifts a robot can copy ({} lifts in the dance); stepping {}",
-        r.steps_kept, r.steps_detected, r.human_foot_lifts, r.steps_policy
+        "steps:      {} kept of the {} foot lifts a robot can copy; the dancer steps {} times ({} foot lifts in all); stepping {}",
+        r.steps_kept, r.steps_detected, r.human_steps, r.human_foot_lifts, r.steps_policy
     );
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
     let balance = match c.balance_correction_deg_max {

@@ -61,6 +61,8 @@ pub struct Row {
     pub steps_detected: usize,
     /// Every foot lift of the dance, copyable or not.
     pub human_foot_lifts: usize,
+    /// The dancer's steps (lifts that raise or move the foot; the rest is flicker).
+    pub human_steps: usize,
     /// Frames with amplitude reduced, of all frames.
     pub attenuated_frames: usize,
     pub frames: usize,
@@ -177,6 +179,7 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                         steps_kept: s.retarget.steps_kept,
                         steps_detected: s.retarget.steps_detected,
                         human_foot_lifts: s.retarget.human_foot_lifts,
+                        human_steps: s.retarget.human_steps,
                         attenuated_frames: s.retarget.attenuated_frames,
                         frames: s.retarget.frames,
                         self_collision_frames: s.retarget.figures.self_collision_frames,
@@ -206,6 +209,7 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                         steps_kept: 0,
                         steps_detected: 0,
                         human_foot_lifts: 0,
+                        human_steps: 0,
                         attenuated_frames: 0,
                         frames: 0,
                         self_collision_frames: 0,
@@ -261,11 +265,11 @@ fn sanitize(s: &str) -> String {
 }
 
 fn to_csv(rows: &[Row]) -> String {
-    let mut s = String::from("music,genre,robot,generator,passed,fell,slip_mm_max,violations,tracking_deg_mean,tracking_deg_max,steps_kept,steps_detected,human_foot_lifts,attenuated_frames,frames,self_collision_frames,pfc_robot,pfc_human,tilt_deg_max,seconds,failures,error\n");
+    let mut s = String::from("music,genre,robot,generator,passed,fell,slip_mm_max,violations,tracking_deg_mean,tracking_deg_max,steps_kept,steps_detected,human_foot_lifts,human_steps,attenuated_frames,frames,self_collision_frames,pfc_robot,pfc_human,tilt_deg_max,seconds,failures,error\n");
     for r in rows {
         let q = |v: &str| format!("\"{}\"", v.replace('"', "\"\""));
         s += &format!(
-            "{},{},{},{},{},{},{:.3},{},{:.3},{:.3},{},{},{},{},{},{},{:.3e},{:.3e},{:.2},{:.2},{},{}\n",
+            "{},{},{},{},{},{},{:.3},{},{:.3},{:.3},{},{},{},{},{},{},{},{:.3e},{:.3e},{:.2},{:.2},{},{}\n",
             q(&r.music),
             q(&r.genre),
             q(&r.robot),
@@ -279,6 +283,7 @@ fn to_csv(rows: &[Row]) -> String {
             r.steps_kept,
             r.steps_detected,
             r.human_foot_lifts,
+            r.human_steps,
             r.attenuated_frames,
             r.frames,
             r.self_collision_frames,
@@ -295,7 +300,7 @@ fn to_csv(rows: &[Row]) -> String {
 
 fn print_table(rows: &[Row]) {
     println!(
-        "{:<32} {:<12} {:<6} {:<6} {:>5} {:>8} {:>5} {:>15} {:>7} {:>6} {:>6} {:>7}",
+        "{:<32} {:<12} {:<6} {:<6} {:>5} {:>8} {:>5} {:>15} {:>11} {:>6} {:>6} {:>7}",
         "music",
         "genre",
         "robot",
@@ -304,14 +309,14 @@ fn print_table(rows: &[Row]) {
         "slip mm",
         "viol",
         "track mean/max°",
-        "steps",
+        "steps k/c/h",
         "att %",
         "tilt°",
         "time s"
     );
     for r in rows {
         println!(
-            "{:<32} {:<12} {:<6} {:<6} {:>5} {:>8.2} {:>5} {:>15} {:>7} {:>6.0} {:>6.1} {:>7.1}",
+            "{:<32} {:<12} {:<6} {:<6} {:>5} {:>8.2} {:>5} {:>15} {:>11} {:>6.0} {:>6.1} {:>7.1}",
             short_name(&r.music, 32),
             r.genre,
             r.robot,
@@ -330,7 +335,7 @@ fn print_table(rows: &[Row]) {
             r.slip_mm_max,
             r.violations,
             format!("{:.1}/{:.1}", r.tracking_deg_mean, r.tracking_deg_max),
-            format!("{}/{}", r.steps_kept, r.steps_detected),
+            format!("{}/{}/{}", r.steps_kept, r.steps_detected, r.human_steps),
             100.0 * r.attenuated_frames as f64 / r.frames.max(1) as f64,
             r.tilt_deg_max,
             r.seconds
@@ -365,9 +370,10 @@ fn print_table(rows: &[Row]) {
     let kept: usize = rows.iter().map(|r| r.steps_kept).sum();
     let lifts: usize = rows.iter().map(|r| r.steps_detected).sum();
     let all_lifts: usize = rows.iter().map(|r| r.human_foot_lifts).sum();
+    let human_steps: usize = rows.iter().map(|r| r.human_steps).sum();
     let collisions: usize = rows.iter().map(|r| r.self_collision_frames).sum();
     println!(
-        "{} runs, {} failed, {falls} falls, max slip {slip:.2} mm, {viol} violations, {collisions} self-collision frames, steps kept {kept} of {lifts} copyable ({all_lifts} lifts in the dances), tracking {mean:.1}° mean (worst frame {worst:.1}°), {time:.1} s",
+        "{} runs, {} failed, {falls} falls, max slip {slip:.2} mm, {viol} violations, {collisions} self-collision frames, steps kept {kept} of {lifts} copyable, of the dancers' {human_steps} steps ({all_lifts} foot lifts in all), tracking {mean:.1}° mean (worst frame {worst:.1}°), {time:.1} s",
         rows.len(),
         failed
     );

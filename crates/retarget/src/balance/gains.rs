@@ -99,10 +99,12 @@ impl BalanceGains {
         BalanceGains {
             gyro_gain,
             tilt_gain: (k_grav / (2.0 * servo_kp)).clamp(0.0, 1.0),
-            // The accelerometer term reacts to the fast part of a tip the tilt term is slow
-            // to see; 0.3 took the worst stance slip of the shared clips from 5.1 to 4.4 mm
-            // on op3 (0.6–1.0 made sts18 worse).
-            zmp_gain: 0.3,
+            // The accelerometer term is off by default: in a dynamic step the body's real
+            // sideways acceleration is large and the tilt estimate's error leaks gravity
+            // into it (10° is 1.7 m/s²), so it pushed sts18 into a rocking that tipped it
+            // (Tristan.bvh fell at 6.4 s with 0.3; with 0 all shared clips stand on both
+            // robots). A profile may still set it.
+            zmp_gain: 0.0,
             compliance_gain: 1.0,
             gyro_lowpass: 0.4,
             ankle_pitch_share: 0.75,

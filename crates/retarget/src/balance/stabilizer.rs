@@ -353,9 +353,15 @@ impl Stabilizer {
         }
         self.model.fk_into(&reference.base, goals, &mut self.poses);
         let g = &self.gains;
+        // The gains are derived for the body on both ankles: an offset δ on each stance
+        // leg is a restoring torque 2·kp·δ. On one foot the same torque needs twice the
+        // offset on the one leg that holds the body (the gravity term to cancel and the
+        // damping to add are the same), so the correction is shared out, not copied.
+        let support = (self.leg_weight[0] + self.leg_weight[1]).clamp(1.0, 2.0);
+        let per_leg = 2.0 / support;
         let mut offsets: Vec<(usize, f64)> = Vec::with_capacity(8);
         for (s, roles) in self.legs.iter().enumerate() {
-            let weight = self.leg_weight[s];
+            let weight = self.leg_weight[s] * per_leg;
             if weight <= 0.0 {
                 continue;
             }

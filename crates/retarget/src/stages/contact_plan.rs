@@ -17,6 +17,8 @@ pub(crate) struct ContactPlan {
     pub detected_steps: usize,
     /// Every foot lift in the human contacts (flights counted as the lower foot down).
     pub human_lifts: usize,
+    /// The human's steps ([`plan::count_steps`]).
+    pub human_steps: usize,
     /// The human's feet heading per frame (rad).
     pub psi_h: Vec<f64>,
     /// The human's pelvis height over the ground per frame (m).
@@ -29,16 +31,25 @@ fn unit2(angle: f64) -> Vector2<f64> {
 
 pub(crate) fn plan(clip: &Clip, opts: &RetargetOptions, steps: bool) -> ContactPlan {
     let (human, fps) = (&clip.human, clip.fps);
+    // Dynamic steps never rest the COM over a foot: the dwell is for quasi-static ones.
+    let dwell_s = if opts.dynamic_steps {
+        0.0
+    } else {
+        opts.dwell_s
+    };
     let knobs = PlanKnobs {
         min_swing: clip.frames(opts.min_swing_s).max(1),
         min_stance: clip.frames(opts.min_stance_s),
-        lead: clip.frames(opts.weight_shift_s + opts.dwell_s).max(1),
-        lag: clip.frames(opts.weight_shift_s + opts.dwell_s).max(1),
-        dwell: clip.frames(opts.dwell_s),
+        lead: clip.frames(opts.weight_shift_s + dwell_s).max(1),
+        lag: clip.frames(opts.weight_shift_s + dwell_s).max(1),
+        dwell: clip.frames(dwell_s),
+        dynamic: opts.dynamic_steps,
+        double_support: clip.frames(opts.double_support_s).max(1),
     };
     let mut swings: Vec<Swing> = plan::detect_swings(human, &knobs);
     let detected_steps = swings.len();
     let human_lifts = plan::count_foot_lifts(human);
+    let human_steps = plan::count_steps(human, fps);
     if !steps {
         swings.clear();
     }
@@ -73,6 +84,7 @@ pub(crate) fn plan(clip: &Clip, opts: &RetargetOptions, steps: bool) -> ContactP
         swings,
         detected_steps,
         human_lifts,
+        human_steps,
         psi_h,
         pelvis_h,
     }

@@ -53,6 +53,10 @@ pub(crate) struct LowerBody {
 struct BaseTargets {
     rots: Vec<UnitQuaternion<f64>>,
     polys: Vec<Vec<Point2<f64>>>,
+    /// Where the COM must stay: the support polygon, except in single support of a
+    /// dynamic step, where it swings between the feet (both feet's hull) and the
+    /// zero-moment point is what has to stay on the stance foot.
+    com_polys: Vec<Vec<Point2<f64>>>,
     xys: Vec<Vector2<f64>>,
     zs: Vec<f64>,
 }
@@ -61,6 +65,7 @@ struct BaseTargets {
 struct ComTargets {
     rots: Vec<UnitQuaternion<f64>>,
     polys: Vec<Vec<Point2<f64>>>,
+    com_polys: Vec<Vec<Point2<f64>>>,
     targets: Vec<Point2<f64>>,
 }
 
@@ -115,6 +120,7 @@ pub(crate) fn solve(
             &state.offsets,
         );
         let mut result = solve_pass(setup, opts, &foot_plan, &targets, out, &mut state);
+
         // Dynamic balance: the COM's acceleration moves the zero-moment point; where it
         // leaves the (planned) support polygon the amplitude comes down there.
         for (t, zmp) in zmp_margins(&result.coms, &targets.polys, clip.fps)
@@ -190,6 +196,11 @@ fn build_plan(
             lead: contacts.knobs.lead,
             lag: contacts.knobs.lag,
             dwell: contacts.knobs.dwell,
+            dt: 1.0 / clip.fps,
+            leg_accel: (0..setup.robot.joints.len())
+                .filter(|&d| setup.is_leg_dof(d))
+                .map(|d| setup.amax[d])
+                .fold(f64::INFINITY, f64::min),
         },
     )
 }
@@ -208,6 +219,7 @@ fn base_targets(
     let ComTargets {
         rots,
         polys,
+        com_polys,
         targets,
     } = com_targets(setup, clip, opts, contacts, foot_plan, alpha);
     let n = clip.n;
@@ -241,6 +253,7 @@ fn base_targets(
     BaseTargets {
         rots,
         polys,
+        com_polys,
         xys,
         zs,
     }
@@ -299,15 +312,30 @@ fn com_targets(
         targets.push(com_target);
     }
     // Projection leaves kinks where the target slides along the margin: smooth them out
-    // (a short window), then put the target back inside the hard margin.
+    // (a short window), then put the target back inside the hard margin. Only the part
+    // off the support centre is smoothed: the support centre crosses from foot to foot
+    // exactly within each double support, and a blurred crossing would still be on its
+    // way when the foot lifts, leaving the zero-moment point on the stance foot's edge.
     let target_x = plan::smooth(
-        &targets.iter().map(|target| target.x).collect::<Vec<_>>(),
+        &(0..n)
+            .map(|t| targets[t].x - foot_plan.support[t].x)
+            .collect::<Vec<_>>(),
         sigma / 2.0,
     );
     let target_y = plan::smooth(
-        &targets.iter().map(|target| target.y).collect::<Vec<_>>(),
+        &(0..n)
+            .map(|t| targets[t].y - foot_plan.support[t].y)
+            .collect::<Vec<_>>(),
         sigma / 2.0,
     );
+    let (target_x, target_y): (Vec<f64>, Vec<f64>) = (0..n)
+        .map(|t| {
+            (
+                foot_plan.support[t].x + target_x[t],
+                foot_plan.support[t].y + target_y[t],
+            )
+        })
+        .unzip();
     // That path is the ZMP reference: the COM comes from it by preview control, so it
     // starts each weight shift before the reference does and the cart-table ZMP follows
     // the reference inside the feet (the COM's own path is smoother than the ZMP's).
@@ -329,9 +357,19 @@ fn com_targets(
         .collect();
     let (com_x, _) = preview.plan(&zmp_ref.iter().map(|p| p.x).collect::<Vec<_>>());
     let (com_y, _) = preview.plan(&zmp_ref.iter().map(|p| p.y).collect::<Vec<_>>());
+    let com_polys: Vec<Vec<Point2<f64>>> = (0..n)
+        .map(|t| {
+            let single = !(foot_plan.stance[t][0] && foot_plan.stance[t][1]);
+            if opts.dynamic_steps && single {
+                support_polygon(setup, &foot_plan.feet[t], [true, true])
+            } else {
+                polys[t].clone()
+            }
+        })
+        .collect();
     for t in 0..n {
         targets[t] = project_inside(
-            &polys[t],
+            &com_polys[t],
             &Point2::new(com_x[t], com_y[t]),
             opts.com_margin_m + 0.003,
         );
@@ -339,6 +377,7 @@ fn com_targets(
     ComTargets {
         rots,
         polys,
+        com_polys,
         targets,
     }
 }
@@ -392,7 +431,7 @@ fn solve_pass(
         let com = robot.model.com(&poses);
         result.actual[t] = base.translation.vector.xy() - com.xy().coords;
         result.coms.push(com);
-        let margin = signed_distance(&targets.polys[t], &com.xy());
+        let margin = signed_distance(&targets.com_polys[t], &com.xy());
         state.leg_res[t] = ik::Residual {
             pos_m: res[0].pos_m.max(res[1].pos_m),
             rot_rad: res[0].rot_rad.max(res[1].rot_rad),

@@ -99,6 +99,7 @@ pub(crate) fn finish(
         attenuated_spans: att.spans,
         steps_detected: outputs.contacts.detected_steps,
         human_foot_lifts: outputs.contacts.human_lifts,
+        human_steps: outputs.contacts.human_steps,
         steps_kept: outputs.lower.swings.len(),
         steps_policy: String::new(),
         safety_net_frames: outputs.pushed.net_frames,
