@@ -216,7 +216,9 @@ fn pose_figures(traj: &Trajectory, robot: &Robot, opts: &RetargetOptions) -> Pos
                     )
                 });
             }
-            if dist < opts.min_link_distance_m - 1e-4 {
+            if dist < opts.min_link_distance_m - 1e-4
+                || collider.close_pairs_touch(&poses).is_some()
+            {
                 figures.collision_frames += 1;
             }
         }

@@ -20,6 +20,10 @@ pub(crate) struct LinkCapsule {
 pub(crate) struct Collider {
     pub caps: Vec<LinkCapsule>,
     pub pairs: Vec<(usize, usize)>,
+    /// Pairs closer than `min_dist` in a sample pose but not touching there (a shank and
+    /// its own foot): they may come that close, but never into each other (a deep knee
+    /// bend in a high step pushed an OP3 shank 0.2 mm into its foot).
+    pub close_pairs: Vec<(usize, usize)>,
 }
 
 impl Collider {
@@ -36,21 +40,29 @@ impl Collider {
             }
         }
         let mut pairs = Vec::new();
+        let mut close_pairs = Vec::new();
         for i in 0..caps.len() {
             for j in i + 1..caps.len() {
                 let (link_a, link_b) = (caps[i].link, caps[j].link);
                 if link_a == link_b || model.tree_distance(link_a, link_b) <= 1 {
                     continue;
                 }
-                let touching = poses
+                let closest = poses
                     .iter()
-                    .any(|sample| distance(&caps[i], &caps[j], sample).0 < min_dist);
-                if !touching {
+                    .map(|sample| distance(&caps[i], &caps[j], sample).0)
+                    .fold(f64::INFINITY, f64::min);
+                if closest >= min_dist {
                     pairs.push((i, j));
+                } else if closest > 0.0 {
+                    close_pairs.push((i, j));
                 }
             }
         }
-        Collider { caps, pairs }
+        Collider {
+            caps,
+            pairs,
+            close_pairs,
+        }
     }
 
     /// Smallest surface distance over all pairs, with the pair.
@@ -63,6 +75,15 @@ impl Collider {
             }
         }
         best
+    }
+
+    /// Whether any [`Collider::close_pairs`] pair interpenetrates at `poses`.
+    pub fn close_pairs_touch(&self, poses: &[Isometry3<f64>]) -> Option<(usize, usize)> {
+        let at = self.at(poses);
+        self.close_pairs
+            .iter()
+            .copied()
+            .find(|&(i, j)| at.distance_below(i, j, 0.0).is_some())
     }
 
     /// The capsules at link poses `poses`, for many distance queries in one pose.

@@ -485,6 +485,16 @@ fn leg_collisions(setup: &Setup, poses: &[Isometry3<f64>], min_distance: f64) ->
             count += 1;
         }
     }
+    for &(i, j) in &collider.close_pairs {
+        let (link_i, link_j) = (collider.caps[i].link, collider.caps[j].link);
+        if (setup.leg_links[link_i] || setup.leg_links[link_j])
+            && !arm(link_i)
+            && !arm(link_j)
+            && at.distance_below(i, j, 0.0).is_some()
+        {
+            count += 1;
+        }
+    }
     count
 }
 
