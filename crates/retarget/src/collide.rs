@@ -220,6 +220,7 @@ mod tests {
             let collider = Collider {
                 caps: vec![cap_a, cap_b],
                 pairs: vec![(0, 1)],
+                close_pairs: Vec::new(),
             };
             match collider.at(&poses).distance_below(0, 1, below) {
                 Some(dist) => {
@@ -234,5 +235,25 @@ mod tests {
             }
         }
         assert!(hits > 1000 && misses > 1000, "{hits} hits, {misses} misses");
+    }
+
+    #[test]
+    fn close_pairs_may_come_close_but_not_touch() {
+        let cap = |link| LinkCapsule {
+            link,
+            a: Point3::new(0.0, 0.0, 0.0),
+            b: Point3::new(0.0, 0.0, 0.1),
+            radius: 0.01,
+        };
+        let collider = Collider {
+            caps: vec![cap(0), cap(1)],
+            pairs: Vec::new(),
+            close_pairs: vec![(0, 1)],
+        };
+        let at = |x: f64| vec![Isometry3::identity(), Isometry3::translation(x, 0.0, 0.0)];
+        // Surfaces 5 mm apart: closer than a 10 mm clearance, but allowed for this pair.
+        assert_eq!(collider.close_pairs_touch(&at(0.025)), None);
+        // Surfaces 1 mm into each other.
+        assert_eq!(collider.close_pairs_touch(&at(0.019)), Some((0, 1)));
     }
 }

@@ -29,6 +29,9 @@ pub(crate) struct PlanKnobs {
     /// feet need only `double_support` frames between them.
     pub dynamic: bool,
     pub double_support: usize,
+    /// Shortest human lift a dynamic step copies (stretched to `min_swing`); shorter
+    /// ones are contact flicker.
+    pub min_lift: usize,
 }
 
 /// Re-detects contacts for the robot: the robot never has both feet in the air, lifts a
@@ -57,6 +60,16 @@ pub(crate) fn detect_swings(human: &[HFrame], knobs: &PlanKnobs) -> Vec<Swing> {
     merged.sort_by_key(|swing| swing.start);
     let mut out: Vec<Swing> = Vec::new();
     for mut swing in merged {
+        let len = swing.end + 1 - swing.start;
+        // A quick step (a tap, a change of feet) is quicker than a servo-driven leg can
+        // lift and set down a foot: a dynamic step stretches it to the shortest swing
+        // around its middle, so it stays on its beat, where the neighbours leave room
+        // (the double-support rule below trims or drops it otherwise).
+        if knobs.dynamic && len < knobs.min_swing && len >= knobs.min_lift {
+            let grow = knobs.min_swing - len;
+            swing.start = swing.start.saturating_sub(grow / 2);
+            swing.end = swing.start + knobs.min_swing - 1;
+        }
         if swing.end + 1 - swing.start < knobs.min_swing
             || swing.start < knobs.lead
             || swing.end + 1 + knobs.lag >= n
@@ -159,7 +172,7 @@ pub(crate) fn count_foot_lifts(human: &[HFrame]) -> usize {
 }
 
 /// Lifts shorter than this are contact flicker (a pivot, a heel rocking), not steps.
-const STEP_MIN_S: f64 = 0.1;
+pub(crate) const STEP_MIN_S: f64 = 0.1;
 /// A step raises the ankle this far over where it lifted off, or moves it this far.
 const STEP_RISE_M: f64 = 0.015;
 const STEP_TRAVEL_M: f64 = 0.03;
@@ -333,12 +346,21 @@ fn place_feet(
             0.0
         };
         let base = cur[other];
-        let to = FootPose {
+        let mut to = FootPose {
             xy: base.xy + Rotation2::new(base.yaw) * rel,
             z: 0.0,
             yaw: base.yaw + yaw_rel + (knobs.nominal[side].yaw - knobs.nominal[other].yaw),
         };
         let from = cur[side];
+        // The minimum-jerk travel needs up to 5.77·d/T² of acceleration, which the hip and
+        // ankle pitch turn into about that over half a leg length: a quick step is a short
+        // one (half the servos' budget, as for the lift).
+        let swing_s = (land - swing.start + 1) as f64 * knobs.dt;
+        let travel_cap = 0.5 * knobs.leg_accel * 0.5 * knobs.robot_leg * swing_s * swing_s / 5.77;
+        let travel = to.xy - from.xy;
+        if travel.norm() > travel_cap {
+            to.xy = from.xy + travel * (travel_cap / travel.norm());
+        }
         // Lift height: the human's ankle lift over its standing ankle height, scaled.
         let lift = (swing.start..=swing.end)
             .map(|i| human[i].ankle[side].z - knobs.human_ground - knobs.human_ankle_height)
@@ -537,4 +559,83 @@ pub(crate) fn sliding_min(signal: &[f64], width: usize) -> Vec<f64> {
                 .fold(f64::INFINITY, f64::min)
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Point3, UnitQuaternion, Vector3};
+
+    /// A standing human whose feet are off the ground on the given frames.
+    fn human(n: usize, lifted: &[(usize, std::ops::Range<usize>)]) -> Vec<HFrame> {
+        (0..n)
+            .map(|t| {
+                let mut contact = [1.0, 1.0];
+                let mut ankle = [Point3::new(0.0, 0.1, 0.08), Point3::new(0.0, -0.1, 0.08)];
+                for (side, frames) in lifted {
+                    if frames.contains(&t) {
+                        contact[*side] = 0.0;
+                        ankle[*side].z += 0.05;
+                    }
+                }
+                HFrame {
+                    pelvis: Point3::new(0.0, 0.0, 0.9),
+                    torso: UnitQuaternion::identity(),
+                    head_in_torso: UnitQuaternion::identity(),
+                    arm: [[-Vector3::z(); 2]; 2],
+                    leg: [[-Vector3::z(); 2]; 2],
+                    ankle,
+                    toe: ankle.map(|a| a + Vector3::new(0.1, 0.0, -0.05)),
+                    foot_yaw: [0.0; 2],
+                    contact,
+                }
+            })
+            .collect()
+    }
+
+    fn knobs(dynamic: bool) -> PlanKnobs {
+        PlanKnobs {
+            min_swing: 12,
+            min_stance: 10,
+            lead: 50,
+            lag: 50,
+            dwell: if dynamic { 0 } else { 15 },
+            dynamic,
+            double_support: 8,
+            min_lift: 5,
+        }
+    }
+
+    #[test]
+    fn dynamic_steps_follow_each_other_with_a_short_double_support() {
+        // Left up 100..120, right up 120..140 (no double support at all), left again
+        // 150..170: a walk-like change of feet every 0.4 s at 50 fps.
+        let h = human(300, &[(0, 100..120), (1, 120..140), (0, 150..170)]);
+        let swings = detect_swings(&h, &knobs(true));
+        assert_eq!(swings.len(), 3, "{swings:?}");
+        for pair in swings.windows(2) {
+            let gap = pair[1].start - pair[0].end - 1;
+            assert!(gap >= 8, "double support {gap} frames: {swings:?}");
+            assert!(pair[0].end + 1 - pair[0].start >= 12);
+        }
+        // Quasi-static steps need the COM to travel to the other foot and rest: the
+        // right foot's lift between the two left ones is dropped.
+        let slow = detect_swings(&h, &knobs(false));
+        assert_eq!(slow.len(), 2, "{slow:?}");
+        assert!(slow.iter().all(|s| s.side == 0), "{slow:?}");
+    }
+
+    #[test]
+    fn a_quick_tap_is_stretched_around_its_middle_and_flicker_is_not_a_step() {
+        // A 6-frame tap (0.12 s) centred on frame 102.5, and a 3-frame flicker.
+        let h = human(300, &[(0, 100..106), (1, 200..203)]);
+        let swings = detect_swings(&h, &knobs(true));
+        assert_eq!(swings.len(), 1, "{swings:?}");
+        let s = swings[0];
+        assert_eq!(s.end + 1 - s.start, 12);
+        let middle = (s.start + s.end) as f64 / 2.0;
+        assert!((middle - 102.5).abs() <= 1.0, "{s:?}");
+        assert_eq!(count_steps(&h, 50.0), 1, "the flicker is not a step");
+        assert_eq!(count_foot_lifts(&h), 2);
+    }
 }

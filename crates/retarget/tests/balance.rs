@@ -68,6 +68,46 @@ fn a_forward_lean_turns_the_torso_back_on_both_planted_feet() {
 }
 
 #[test]
+fn on_one_foot_the_stance_leg_turns_the_torso_twice_as_far() {
+    // Both ankles hold the body in double support; on one foot the same restoring torque
+    // needs twice the offset on the leg that holds it.
+    for name in ["op3", "sts18"] {
+        let mut robot = Robot::load(name).unwrap();
+        robot.balance.compliance_gain = 0.0;
+        let plan = robot.rest_pose.clone();
+        let turned = |stance: [bool; 2]| {
+            let mut stab = Stabilizer::new(&robot, 125.0).unwrap();
+            let reference = Reference {
+                stance,
+                ..standing()
+            };
+            let mut goals = plan.clone();
+            let mut last = Default::default();
+            // Long enough for the stance hand-over to finish and the correction to settle.
+            for _ in 0..100 {
+                goals.copy_from_slice(&plan);
+                last = stab.update(Some(&pitched(0.05)), &reference, &mut goals);
+            }
+            let turn = (torso_in_foot(&robot, &goals, 0)
+                * torso_in_foot(&robot, &plan, 0).inverse())
+            .scaled_axis();
+            (turn.y, last.correction[1])
+        };
+        let (both, c_both) = turned([true, true]);
+        let (one, c_one) = turned([true, false]);
+        assert!(
+            (c_both - c_one).abs() < 1e-9,
+            "{name}: same correction asked"
+        );
+        assert!(both < -1e-3, "{name}: {both}");
+        assert!(
+            (one / both - 2.0).abs() < 0.25,
+            "{name}: the left leg turns the torso {one:.4} rad on one foot, {both:.4} on two"
+        );
+    }
+}
+
+#[test]
 fn goals_stay_inside_the_limits_and_the_servo_speed_and_a_big_tilt_is_a_fall() {
     let robot = Robot::load("op3").unwrap();
     let rate = 125.0;

@@ -45,6 +45,7 @@ pub(crate) fn plan(clip: &Clip, opts: &RetargetOptions, steps: bool) -> ContactP
         dwell: clip.frames(dwell_s),
         dynamic: opts.dynamic_steps,
         double_support: clip.frames(opts.double_support_s).max(1),
+        min_lift: clip.frames(plan::STEP_MIN_S).max(1),
     };
     let mut swings: Vec<Swing> = plan::detect_swings(human, &knobs);
     let detected_steps = swings.len();
