@@ -306,7 +306,7 @@ pub fn run_mujoco(
     if let Some(b) = &balance {
         b.write_into(&mut report);
     }
-    fig.write_into(&mut report);
+    fig.write_into(&mut report, &m.actuators);
     let simulated = (fig.ticks as f64 * tick_s).max(tick_s);
     report.realtime_factor = simulated / wall.elapsed().as_secs_f64().max(1e-9);
     report.judge();
@@ -424,6 +424,8 @@ struct Figures {
     err_n: usize,
     err_max: f64,
     sat_ticks: usize,
+    /// Ticks each actuator (profile order) spent at its force limit.
+    sat_by_joint: Vec<usize>,
     ticks: usize,
     max_tilt: f64,
     slip_max: f64,
@@ -445,11 +447,15 @@ impl Figures {
             self.err_n += 1;
             self.err_max = self.err_max.max(e);
         }
-        if forces
-            .iter()
-            .zip(&m.dynamics)
-            .any(|(f, d)| f.abs() >= 0.999 * d.force_limit_nm)
-        {
+        self.sat_by_joint.resize(forces.len(), 0);
+        let mut any = false;
+        for (j, (f, d)) in forces.iter().zip(&m.dynamics).enumerate() {
+            if f.abs() >= 0.999 * d.force_limit_nm {
+                self.sat_by_joint[j] += 1;
+                any = true;
+            }
+        }
+        if any {
             self.sat_ticks += 1;
         }
     }
@@ -519,7 +525,7 @@ impl Figures {
         now
     }
 
-    fn write_into(&self, report: &mut Report) {
+    fn write_into(&self, report: &mut Report, actuators: &[String]) {
         report.max_tilt_deg = Some(self.max_tilt);
         report.foot_slip_mm_max = self.slip_max * 1000.0;
         report.tracking_error_deg_mean = Some(if self.err_n > 0 {
@@ -529,6 +535,19 @@ impl Figures {
         });
         report.tracking_error_deg_max = Some(self.err_max);
         report.torque_saturation_fraction = Some(self.sat_ticks as f64 / self.ticks.max(1) as f64);
+        // Which servos ran out of torque, most first: what a user changes (the dance's
+        // speed, the servo) when the check fails on saturation.
+        let mut saturated: Vec<(usize, usize)> = (self.sat_by_joint.iter().copied().enumerate())
+            .filter(|&(_, ticks)| ticks > 0)
+            .collect();
+        saturated.sort_by(|a, b| b.1.cmp(&a.1));
+        for (j, ticks) in saturated.into_iter().take(3) {
+            report.worst_joints.push(format!(
+                "torque saturated: {} ({:.1} % of the time)",
+                actuators[j],
+                100.0 * ticks as f64 / self.ticks.max(1) as f64
+            ));
+        }
     }
 }
 

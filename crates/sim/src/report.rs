@@ -212,10 +212,18 @@ impl Report {
             self.torque_saturation_fraction,
             t.torque_saturation_fraction,
         ) {
+            let which: Vec<&str> = (self.worst_joints.iter())
+                .filter_map(|w| w.strip_prefix("torque saturated: "))
+                .collect();
             f.push(format!(
-                "torque saturated {:.1} % of the time > {:.1} %",
+                "torque saturated {:.1} % of the time > {:.1} %{}",
                 100.0 * v,
-                100.0 * t.torque_saturation_fraction
+                100.0 * t.torque_saturation_fraction,
+                if which.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", which.join(", "))
+                }
             ));
         }
         if self.self_collision_contacts > t.self_collision_contacts {
@@ -308,6 +316,25 @@ mod tests {
         assert!(!r.passed);
         assert_eq!(r.failures.len(), 2, "{:?}", r.failures);
         assert!(r.failures[0].contains("fell at 1.50 s"));
+    }
+
+    #[test]
+    fn a_saturation_failure_names_the_servos_that_ran_out_of_torque() {
+        let t = Thresholds::default();
+        let mut r = Report::new(Backend::Mujoco, "op3", 10, 1.0, &t);
+        r.fell = Some(false);
+        r.torque_saturation_fraction = Some(0.2);
+        r.worst_joints = vec![
+            "torque saturated: l_sho_pitch (12.0 % of the time)".into(),
+            "limit: r_el".into(),
+        ];
+        r.judge();
+        assert_eq!(r.failures.len(), 1, "{:?}", r.failures);
+        assert!(
+            r.failures[0].ends_with("(l_sho_pitch (12.0 % of the time))"),
+            "{:?}",
+            r.failures
+        );
     }
 
     #[test]

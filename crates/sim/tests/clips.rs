@@ -120,7 +120,8 @@ fn every_real_clip_on_both_robots_passes_both_checks() {
 /// `human_foot_lifts`); then dynamic steps (the ZMP crossing foot to foot in a short double
 /// support), the knee-limited lift, self-collision of pairs close by design, slip counted
 /// from touch-down and the stabilizer's single-support share moved every number; then quick
-/// steps stretched to the shortest swing and step length capped by the servos' acceleration).
+/// steps stretched to the shortest swing and step length capped by the servos' acceleration;
+/// then the MuJoCo report names the servos that saturate, in `worst_joints`).
 const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
     (
         "jesse_dance.bvh",
@@ -129,7 +130,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x709a84898b8061d6,
             0x58f6333344739a28,
             0xc6e5a8a458b7d296,
-            0x9e68213e7b026b50,
+            0xf5b54a5227a5a811,
         ],
     ),
     (
@@ -149,7 +150,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xbc31926497174429,
             0xed8e8783d26ef797,
             0x2dbfb78f9fdfda9e,
-            0xd1c6f82f33680acb,
+            0xe4407f4bda6d3749,
         ],
     ),
     (
@@ -169,7 +170,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xc98dc61eed6cb553,
             0xc827679ab33d0312,
             0xcbac584bf747946e,
-            0x768225c4f4b4d59e,
+            0x30c1415f73774e52,
         ],
     ),
     (
@@ -189,7 +190,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x16a4ab3478315aca,
             0x34612a7db2075035,
             0xf2c98f871287f900,
-            0x1a0de03a5663cde1,
+            0x9e2339b039679ea9,
         ],
     ),
     (
@@ -209,7 +210,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x6ded4b38a8d89a8c,
             0x6d7b4f649e92a8d3,
             0x9a3f72e68de871d5,
-            0xe49858e48208f21b,
+            0xe57c29522b7d651b,
         ],
     ),
     (
@@ -269,7 +270,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xab3fe1815a700023,
             0xec5383bd3206a883,
             0x4ea35f124d431c9f,
-            0x05f8489944c9ef0e,
+            0x03f68eaa0d83792e,
         ],
     ),
     (
@@ -289,7 +290,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x8c6ded4b4f97043b,
             0x2ae37471f12d1b7f,
             0x7afe2dad02d7f856,
-            0xe1b4e367efaa635f,
+            0xc9a577aa360834b4,
         ],
     ),
     (
