@@ -63,7 +63,7 @@ pub use parts::{Foot, JointSpec, SafeStop};
 pub use proportions::Proportions;
 pub use report::{
     AttenuatedSpan, AttenuationCauses, Breakdown, CheckFigures, JointBreakdown, LowerBodyLimits,
-    RetargetReport, StageError,
+    RetargetReport, StageError, StepsDropped,
 };
 pub use robot::{shipped_robots, Robot};
 pub use servo::{servo_dynamics, BusKind, Rating, ServoDynamics, ServoModel, SERVO_TABLE};

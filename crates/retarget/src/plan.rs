@@ -3,6 +3,7 @@
 //! support-centre signal the balance filter follows.
 
 use crate::human::HFrame;
+use crate::report::StepsDropped;
 use nalgebra::{Point2, Rotation2, Vector2};
 
 /// One accepted swing: frames `start..=end` have foot `side` in the air.
@@ -36,7 +37,9 @@ pub(crate) struct PlanKnobs {
 
 /// Re-detects contacts for the robot: the robot never has both feet in the air, lifts a
 /// foot only for at least `min_swing` frames, and only with time to shift its weight.
-pub(crate) fn detect_swings(human: &[HFrame], knobs: &PlanKnobs) -> Vec<Swing> {
+/// Also says why the other lifts were left out.
+pub(crate) fn detect_swings(human: &[HFrame], knobs: &PlanKnobs) -> (Vec<Swing>, StepsDropped) {
+    let mut dropped = StepsDropped::default();
     let contact = ground_contacts(human);
     let n = human.len();
     let runs = foot_lifts(&contact);
@@ -52,6 +55,7 @@ pub(crate) fn detect_swings(human: &[HFrame], knobs: &PlanKnobs) -> Vec<Swing> {
                 && !overlaps_other(&contact, run.side, last.end + 1, run.start)
             {
                 last.end = run.end;
+                dropped.merged += 1;
                 continue;
             }
         }
@@ -70,16 +74,19 @@ pub(crate) fn detect_swings(human: &[HFrame], knobs: &PlanKnobs) -> Vec<Swing> {
             swing.start = swing.start.saturating_sub(grow / 2);
             swing.end = swing.start + knobs.min_swing - 1;
         }
-        if swing.end + 1 - swing.start < knobs.min_swing
-            || swing.start < knobs.lead
-            || swing.end + 1 + knobs.lag >= n
-        {
+        if swing.end + 1 - swing.start < knobs.min_swing {
+            dropped.flicker += 1;
+            continue;
+        }
+        if swing.start < knobs.lead || swing.end + 1 + knobs.lag >= n {
+            dropped.at_edge += 1;
             continue;
         }
         if let Some(prev) = out.last_mut() {
             let gap = swing.start as isize - prev.end as isize - 1;
             if prev.side == swing.side {
                 if gap < knobs.min_stance as isize {
+                    dropped.same_foot += 1;
                     continue;
                 }
             } else if knobs.dynamic {
@@ -93,6 +100,7 @@ pub(crate) fn detect_swings(human: &[HFrame], knobs: &PlanKnobs) -> Vec<Swing> {
                         |s: &Swing| (s.end + 1 - s.start) as isize - knobs.min_swing as isize;
                     let (spare_prev, spare_next) = (spare(prev), spare(&swing));
                     if spare_prev + spare_next < deficit {
+                        dropped.too_quick += 1;
                         continue;
                     }
                     let mut from_prev = (deficit / 2).min(spare_prev);
@@ -110,13 +118,14 @@ pub(crate) fn detect_swings(human: &[HFrame], knobs: &PlanKnobs) -> Vec<Swing> {
                 let shift = (knobs.lead + knobs.lag).saturating_sub(2 * knobs.dwell) as f64 / 2.0;
                 let need = 2 * knobs.dwell + (shift * std::f64::consts::SQRT_2).ceil() as usize;
                 if gap < need as isize {
+                    dropped.too_quick += 1;
                     continue;
                 }
             }
         }
         out.push(swing);
     }
-    out
+    (out, dropped)
 }
 
 /// The human's contacts with flight frames filled in: when both feet are off the ground
@@ -611,7 +620,7 @@ mod tests {
         // Left up 100..120, right up 120..140 (no double support at all), left again
         // 150..170: a walk-like change of feet every 0.4 s at 50 fps.
         let h = human(300, &[(0, 100..120), (1, 120..140), (0, 150..170)]);
-        let swings = detect_swings(&h, &knobs(true));
+        let swings = detect_swings(&h, &knobs(true)).0;
         assert_eq!(swings.len(), 3, "{swings:?}");
         for pair in swings.windows(2) {
             let gap = pair[1].start - pair[0].end - 1;
@@ -620,7 +629,7 @@ mod tests {
         }
         // Quasi-static steps need the COM to travel to the other foot and rest: the
         // right foot's lift between the two left ones is dropped.
-        let slow = detect_swings(&h, &knobs(false));
+        let slow = detect_swings(&h, &knobs(false)).0;
         assert_eq!(slow.len(), 2, "{slow:?}");
         assert!(slow.iter().all(|s| s.side == 0), "{slow:?}");
     }
@@ -629,7 +638,7 @@ mod tests {
     fn a_quick_tap_is_stretched_around_its_middle_and_flicker_is_not_a_step() {
         // A 6-frame tap (0.12 s) centred on frame 102.5, and a 3-frame flicker.
         let h = human(300, &[(0, 100..106), (1, 200..203)]);
-        let swings = detect_swings(&h, &knobs(true));
+        let swings = detect_swings(&h, &knobs(true)).0;
         assert_eq!(swings.len(), 1, "{swings:?}");
         let s = swings[0];
         assert_eq!(s.end + 1 - s.start, 12);

@@ -18,6 +18,27 @@ pub struct AttenuatedSpan {
     pub min_amplitude: f64,
 }
 
+/// Why the human's foot lifts were not copied (with the steps kept and those the solve
+/// cancelled, they add up to every lift, `human_foot_lifts`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct StepsDropped {
+    /// Joined to the lift before it: the foot touched down for less than the shortest
+    /// stance in between.
+    pub merged: usize,
+    /// Shorter than a step (contact flicker: a pivot, a heel rocking).
+    pub flicker: usize,
+    /// Too long a swing and too little double support around it to fit between its
+    /// neighbours: the robot cannot change feet that quickly.
+    pub too_quick: usize,
+    /// The same foot again before the shortest stance.
+    pub same_foot: usize,
+    /// Too close to the clip's start or end to shift the weight first and back after.
+    pub at_edge: usize,
+    /// Copyable, but cancelled by the solve: no amplitude made the step feasible (reach,
+    /// balance, the servos' speed and acceleration, leg collisions).
+    pub cancelled: usize,
+}
+
 /// What `dancebot retarget` prints: the trajectory's [`CheckFigures`] and what each stage
 /// of the solve did.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -46,6 +67,8 @@ pub struct RetargetReport {
     /// or move it 3 cm (the rest are contact flicker: pivots, a heel rocking). The
     /// robot's `steps_kept` is measured against this.
     pub human_steps: usize,
+    /// Why the other foot lifts were not copied.
+    pub steps_dropped: StepsDropped,
     pub steps_kept: usize,
     /// Whether steps were copied and why (the robot's IMU, or the options).
     pub steps_policy: String,

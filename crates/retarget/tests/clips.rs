@@ -38,6 +38,7 @@ fn every_real_clip_on_both_robots_is_safe() {
     for robot in ["op3", "sts18"] {
         let r = Robot::load(robot).unwrap();
         let mut tracking = Vec::new();
+        let mut steps = [0usize; 2];
         for clip in &clips {
             let view = dancebot_motion::load_segments(clip).unwrap();
             let o = RetargetOptions {
@@ -105,6 +106,22 @@ fn every_real_clip_on_both_robots_is_safe() {
                     "torque budget broken on > 5 % of frames",
                 ),
                 (b.stages.len() == 5, "breakdown stages missing"),
+                // Every foot lift of the dancer is accounted for: copied, or left out for
+                // a stated reason.
+                (
+                    {
+                        let d = &rep.steps_dropped;
+                        rep.steps_kept
+                            + d.merged
+                            + d.flicker
+                            + d.too_quick
+                            + d.same_foot
+                            + d.at_edge
+                            + d.cancelled
+                            == rep.human_foot_lifts
+                    },
+                    "kept and dropped steps do not add up to the dancer's lifts",
+                ),
             ];
             for (ok, msg) in checks.into_iter().chain(tracking_checks) {
                 if !ok {
@@ -112,7 +129,20 @@ fn every_real_clip_on_both_robots_is_safe() {
                 }
             }
             tracking.push(rep.tracking_error_deg_mean);
+            steps[0] += rep.steps_kept;
+            steps[1] += rep.human_steps;
             out.trajectory.validate(&what).unwrap();
+        }
+        // The robot steps where the dancer does: measured 0.61 (op3) and 0.51 (sts18) of
+        // the dancers' 274 steps over the shared clips with dynamic steps, 0.26 and 0.24
+        // with the quasi-static ones before; most of the rest are quicker than the leg
+        // servos can lift and set down a foot.
+        let share = steps[0] as f64 / steps[1].max(1) as f64;
+        if share < 0.45 {
+            failures.push(format!(
+                "{robot}: copies {} of the dancers' {} steps",
+                steps[0], steps[1]
+            ));
         }
         // Mean tracking error over the clips (measured: op3 23.5°, sts18 19.5°; op3 was
         // 27.6° with its arms hanging at the zero pose and a plain projected IK).

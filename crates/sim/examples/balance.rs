@@ -73,6 +73,7 @@ fn main() {
             let out = retarget(&view, &robot, &o).unwrap();
             let rep = &out.report;
             if std::env::var_os("WHY").is_some() {
+                println!("{name} {r} gains {:?}", robot.balance);
                 println!("{name} {r} first-pass limits {:?}", rep.lower_body_limits);
             }
             if std::env::var_os("TRACE").is_some() {

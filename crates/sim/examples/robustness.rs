@@ -1,7 +1,8 @@
 //! Robustness of stepping in MuJoCo under model mismatch and pushes, with the balance
 //! stabilizer on and off (the ablation): every shared clip on both robots, retarget once
 //! (the robot's default stepping), then the check under each condition.
-//! `cargo run --release -p dancebot-sim --example robustness [-- FILTER]`
+//! `cargo run --release -p dancebot-sim --example robustness [-- FILTER]` (WHO=1 also
+//! names each failing run with the stabilizer on)
 //!
 //! Conditions: link masses ±20 %, servo position gain ±30 %, 10 ms extra IMU latency,
 //! floor friction 0.5 and 0.75, and four pushes at random moments (seeded) each changing
@@ -137,6 +138,14 @@ fn main() {
                     };
                     (cond.apply)(&mut o, traj, 1000 + k as u64);
                     let m = check_mujoco(&mj, traj, &robot, &o).unwrap();
+                    if on && !m.passed && std::env::var_os("WHO").is_some() {
+                        println!(
+                            "  {r} {} {}: {:?}",
+                            cond.name,
+                            clips[k].file_name().unwrap().to_string_lossy(),
+                            m.failures
+                        );
+                    }
                     tally.runs += 1;
                     tally.passed += m.passed as usize;
                     tally.falls += (m.fell == Some(true)) as usize;

@@ -540,7 +540,7 @@ impl Figures {
         let mut saturated: Vec<(usize, usize)> = (self.sat_by_joint.iter().copied().enumerate())
             .filter(|&(_, ticks)| ticks > 0)
             .collect();
-        saturated.sort_by(|a, b| b.1.cmp(&a.1));
+        saturated.sort_by_key(|&(_, ticks)| std::cmp::Reverse(ticks));
         for (j, ticks) in saturated.into_iter().take(3) {
             report.worst_joints.push(format!(
                 "torque saturated: {} ({:.1} % of the time)",

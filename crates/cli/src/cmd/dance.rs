@@ -378,6 +378,11 @@ fn print_summary(s: &DanceSummary, out: &Path) {
         "steps:      {} kept of the {} foot lifts a robot can copy; the dancer steps {} times ({} foot lifts in all); stepping {}",
         r.steps_kept, r.steps_detected, r.human_steps, r.human_foot_lifts, r.steps_policy
     );
+    let d = &r.steps_dropped;
+    println!(
+        "            left out: {} too quick to change feet, {} flicker, {} merged into the lift before, {} same foot too soon, {} at the start or end, {} cancelled by the solve",
+        d.too_quick, d.flicker, d.merged, d.same_foot, d.at_edge, d.cancelled
+    );
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
     let balance = match c.balance_correction_deg_max {
         Some(d) => format!(", stabilizer on (largest correction {d:.1}°)"),

@@ -5,6 +5,7 @@
 use super::Clip;
 use crate::options::RetargetOptions;
 use crate::plan::{self, PlanKnobs, Swing};
+use crate::report::StepsDropped;
 use nalgebra::Vector2;
 
 /// What the lower body plans its feet and base from.
@@ -19,6 +20,10 @@ pub(crate) struct ContactPlan {
     pub human_lifts: usize,
     /// The human's steps ([`plan::count_steps`]).
     pub human_steps: usize,
+    /// Why the other lifts are not copyable.
+    pub dropped: StepsDropped,
+    /// Whether the robot copies steps at all.
+    pub steps_on: bool,
     /// The human's feet heading per frame (rad).
     pub psi_h: Vec<f64>,
     /// The human's pelvis height over the ground per frame (m).
@@ -47,7 +52,7 @@ pub(crate) fn plan(clip: &Clip, opts: &RetargetOptions, steps: bool) -> ContactP
         double_support: clip.frames(opts.double_support_s).max(1),
         min_lift: clip.frames(plan::STEP_MIN_S).max(1),
     };
-    let mut swings: Vec<Swing> = plan::detect_swings(human, &knobs);
+    let (mut swings, dropped) = plan::detect_swings(human, &knobs);
     let detected_steps = swings.len();
     let human_lifts = plan::count_foot_lifts(human);
     let human_steps = plan::count_steps(human, fps);
@@ -86,6 +91,8 @@ pub(crate) fn plan(clip: &Clip, opts: &RetargetOptions, steps: bool) -> ContactP
         detected_steps,
         human_lifts,
         human_steps,
+        dropped,
+        steps_on: steps,
         psi_h,
         pelvis_h,
     }

@@ -13,6 +13,7 @@ use super::{Clip, NOTABLE};
 use crate::check::check;
 use crate::options::RetargetOptions;
 use crate::pfc::{pfc_human, pfc_robot};
+use crate::report::StepsDropped;
 use crate::report::{AttenuatedSpan, AttenuationCauses, RetargetReport};
 use crate::robot::Robot;
 use crate::setup::Setup;
@@ -101,6 +102,14 @@ pub(crate) fn finish(
         human_foot_lifts: outputs.contacts.human_lifts,
         human_steps: outputs.contacts.human_steps,
         steps_kept: outputs.lower.swings.len(),
+        steps_dropped: StepsDropped {
+            cancelled: if outputs.contacts.steps_on {
+                outputs.contacts.detected_steps - outputs.lower.swings.len()
+            } else {
+                0
+            },
+            ..outputs.contacts.dropped
+        },
         steps_policy: String::new(),
         safety_net_frames: outputs.pushed.net_frames,
         leg_ik_error_mm_max: (outputs.lower.leg_res.iter())
