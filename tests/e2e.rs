@@ -148,11 +148,11 @@ fn demo_dance_passes_builtin_check_on_both_robots() {
 /// Changed for issue 16: the choreographer's steps are now lift–travel–land and its standing
 /// feet stay still, both robots step (they have an IMU) and the COM comes from preview
 /// control; the report counts the human's foot lifts. Then the report gained the human's
-/// steps (`human_steps`); the trajectories stayed the same (the popping demo has no step
+/// steps (`human_steps`) and why the others were left out (`steps_dropped`); the trajectories stayed the same (the popping demo has no step
 /// a robot can copy: its lifts are too short).
 const DEMO_FINGERPRINTS: [(&str, [u64; 2]); 2] = [
-    ("op3", [0x016fb0def2f5b40b, 0x38fe77f348867d77]),
-    ("sts18", [0x8bff4ff3230cf4b9, 0x68c67f24e69cb818]),
+    ("op3", [0x016fb0def2f5b40b, 0x3ede826e6ef1bd7f]),
+    ("sts18", [0x8bff4ff3230cf4b9, 0x2f10ab58ab8c0258]),
 ];
 
 #[test]

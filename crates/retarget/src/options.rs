@@ -45,7 +45,9 @@ pub struct RetargetOptions {
     pub steps: Option<bool>,
     /// Shortest foot lift the robot copies (s); shorter ones keep the foot planted.
     pub min_swing_s: f64,
-    /// Shortest touch between two lifts of the same foot (s).
+    /// Shortest touch between two lifts of the same foot (s): the other foot carries the
+    /// weight throughout, so a tap needs no weight shift (0.2 merged a third of the Dai
+    /// demo's lifts into the ones before).
     pub min_stance_s: f64,
     /// Time to shift the weight onto the stance foot before a lift and back after (s).
     pub weight_shift_s: f64,
@@ -91,7 +93,7 @@ impl Default for RetargetOptions {
             crouch: 0.08,
             steps: None,
             min_swing_s: 0.25,
-            min_stance_s: 0.2,
+            min_stance_s: 0.1,
             weight_shift_s: 1.0,
             dwell_s: 0.3,
             double_support_s: 0.16,

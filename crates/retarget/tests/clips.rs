@@ -133,12 +133,12 @@ fn every_real_clip_on_both_robots_is_safe() {
             steps[1] += rep.human_steps;
             out.trajectory.validate(&what).unwrap();
         }
-        // The robot steps where the dancer does: measured 0.61 (op3) and 0.51 (sts18) of
+        // The robot steps where the dancer does: measured 0.66 (op3) and 0.57 (sts18) of
         // the dancers' 274 steps over the shared clips with dynamic steps, 0.26 and 0.24
         // with the quasi-static ones before; most of the rest are quicker than the leg
         // servos can lift and set down a foot.
         let share = steps[0] as f64 / steps[1].max(1) as f64;
-        if share < 0.45 {
+        if share < 0.5 {
             failures.push(format!(
                 "{robot}: copies {} of the dancers' {} steps",
                 steps[0], steps[1]

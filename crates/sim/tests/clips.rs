@@ -121,14 +121,15 @@ fn every_real_clip_on_both_robots_passes_both_checks() {
 /// support), the knee-limited lift, self-collision of pairs close by design, slip counted
 /// from touch-down and the stabilizer's single-support share moved every number; then quick
 /// steps stretched to the shortest swing and step length capped by the servos' acceleration;
-/// then the MuJoCo report names the servos that saturate, in `worst_joints`).
+/// then the MuJoCo report names the servos that saturate, in `worst_joints`; then a tap of
+/// the same foot needs only a 0.1 s touch).
 const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
     (
         "jesse_dance.bvh",
         "op3",
         [
             0x709a84898b8061d6,
-            0x58f6333344739a28,
+            0x266eeb6678955254,
             0xc6e5a8a458b7d296,
             0xf5b54a5227a5a811,
         ],
@@ -138,7 +139,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0x9e06930263773c2e,
-            0xa8bdb35fb13766d0,
+            0x7481c955158389d3,
             0x42110e4f3fc54019,
             0x5951bef46b730745,
         ],
@@ -147,60 +148,60 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "cmu_1006_dance.bvh",
         "op3",
         [
-            0xbc31926497174429,
-            0xed8e8783d26ef797,
-            0x2dbfb78f9fdfda9e,
-            0xe4407f4bda6d3749,
+            0x031213a5c522fe59,
+            0x912090f3f0f29ec4,
+            0x2a7c6e71a3a31f2f,
+            0x0cb4f288bd8025d0,
         ],
     ),
     (
         "cmu_1006_dance.bvh",
         "sts18",
         [
-            0x3f98ef0f1cb81526,
-            0x5a7ee13d70679d81,
-            0xea80eecc4698297d,
-            0xac37e7665933c647,
+            0xa7c59ba95f73e31a,
+            0xb231e3d6f73c7d3e,
+            0x860f3d3b76c51512,
+            0x745d53bdfdcb24d2,
         ],
     ),
     (
         "cmu_1006_dance_ballet.bvh",
         "op3",
         [
-            0xc98dc61eed6cb553,
-            0xc827679ab33d0312,
-            0xcbac584bf747946e,
-            0x30c1415f73774e52,
+            0xdcc351cd3cfc414c,
+            0xe1010f21596fb892,
+            0x9e4ac99805108bf7,
+            0xa44bf86ef4d4727b,
         ],
     ),
     (
         "cmu_1006_dance_ballet.bvh",
         "sts18",
         [
-            0x4da9a0352ad5f58a,
-            0xc0b43a976e8ac2c6,
-            0xdfb885ec15766b36,
-            0x048d460ad3c893f6,
+            0x3440877e94a5bb38,
+            0x7784144bc03a0a51,
+            0xae667c865e75df15,
+            0x9300cb12a86737de,
         ],
     ),
     (
         "cmu_new2_Indian_Dance_Odissi005.bvh",
         "op3",
         [
-            0x16a4ab3478315aca,
-            0x34612a7db2075035,
-            0xf2c98f871287f900,
-            0x9e2339b039679ea9,
+            0xabbf4c6388d2a60f,
+            0xc05ab6412118d6b4,
+            0x2f035902dcd6d8e5,
+            0x923cbcbe13b1d4e5,
         ],
     ),
     (
         "cmu_new2_Indian_Dance_Odissi005.bvh",
         "sts18",
         [
-            0xe31506ab1567ac4a,
-            0x627c156d3dd20328,
-            0x0707b850849276f4,
-            0xb3fc14ac325bc710,
+            0x723457a3b4e8c647,
+            0x7e989441841a9dc5,
+            0xb1d64a265f523fdb,
+            0xb7de440bd031e484,
         ],
     ),
     (
@@ -208,7 +209,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x6ded4b38a8d89a8c,
-            0x6d7b4f649e92a8d3,
+            0x9b7df18c3f9210d4,
             0x9a3f72e68de871d5,
             0xe57c29522b7d651b,
         ],
@@ -218,7 +219,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0xbd187c14cc01d709,
-            0x615e9adf9259de30,
+            0x84245ff301c5c5e1,
             0x965fdce10d3c40ab,
             0x4c46d7ab3b06ebc6,
         ],
@@ -228,7 +229,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0xb169c22a5108f8e6,
-            0xdb2772a8ca2aa971,
+            0x19b0eb99368cc8f5,
             0xad67def911e7344c,
             0x308fde721a3aaf6f,
         ],
@@ -238,7 +239,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0x9396901fc69bac05,
-            0x7d7d49243c1213d4,
+            0x6f48f1afda027c21,
             0xd0d34bcce17f5d9c,
             0xffbedcfe6705cf43,
         ],
@@ -247,60 +248,60 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "Tristan.bvh",
         "op3",
         [
-            0x6b34aba3743fbf12,
-            0xa642fd157bbbacd8,
-            0x1837c7c181072a14,
-            0x2118fda23d24234f,
+            0x1f61b436f30942b0,
+            0xf793378c01e7ab0d,
+            0x092fe909764a58b4,
+            0xe8d7a0b8689e0a8a,
         ],
     ),
     (
         "Tristan.bvh",
         "sts18",
         [
-            0x678e833adef1a8dd,
-            0xd86ae476468e52fe,
-            0xe514919cbd83e155,
-            0x86764a54d8b81088,
+            0x0f21201f17d6872b,
+            0x572178182a9b6bdf,
+            0xe8a5cffdfdc0817f,
+            0xe86812511b350a1b,
         ],
     ),
     (
         "A_test.bvh",
         "op3",
         [
-            0xab3fe1815a700023,
-            0xec5383bd3206a883,
-            0x4ea35f124d431c9f,
-            0x03f68eaa0d83792e,
+            0xfda1effb6b370096,
+            0xc7cf11471f93102f,
+            0xb3dc33dbc098c8dd,
+            0xeb3942e6a7ad5cfe,
         ],
     ),
     (
         "A_test.bvh",
         "sts18",
         [
-            0x6b59fc961b182c90,
-            0x6c7ed0f6f2a42f60,
-            0x958b4df34267c970,
-            0x0a41885341108280,
+            0xda9d1593d006ce6a,
+            0x123d93e53bb05881,
+            0xcff1fb15f853c336,
+            0xc1f340852b134383,
         ],
     ),
     (
         "hiplet_99.bvh",
         "op3",
         [
-            0x8c6ded4b4f97043b,
-            0x2ae37471f12d1b7f,
-            0x7afe2dad02d7f856,
-            0xc9a577aa360834b4,
+            0x4ad6043f47333a93,
+            0xb8f904ec47dbd76e,
+            0x591618a9fa005b8d,
+            0xf4c6903ab046d722,
         ],
     ),
     (
         "hiplet_99.bvh",
         "sts18",
         [
-            0xa073ae14ed73cf20,
-            0x18e266bcc0c786eb,
-            0x0fe1f7edbe140a64,
-            0x8967066a035b38eb,
+            0x9b62346637fad2d4,
+            0x4f5477911cced8e7,
+            0xa8478c748a3c0712,
+            0x238339df657e2361,
         ],
     ),
     (
@@ -308,7 +309,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0xe8b6e6407946e5bb,
-            0x4ddd36968ebb9edb,
+            0xa962b9a204878c0c,
             0x7fb97f9767276db8,
             0x8f8faf4a59e096f5,
         ],
@@ -318,7 +319,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0xa2477a0e250c6071,
-            0xca9efd98bcbfdf8f,
+            0xbee55e62bd1fafd4,
             0x98e17682ad4533cf,
             0x14c67f328a85eeaa,
         ],
