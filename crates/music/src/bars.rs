@@ -40,19 +40,61 @@ pub fn bars_and_phrases(
         (None, None) => None,
     });
     let downbeats: Vec<usize> = (phase..nb).step_by(BEATS_PER_BAR).collect();
+    let phrases = phrases_with_cum(beats, &downbeats, BEATS_PER_BAR, &cum, n_mels, n_frames);
+    (downbeats, phrases)
+}
 
+/// 8-count phrases (two bars each) from known downbeats (indices into `beats`) of a
+/// `meter`-beat bar: of the two bar parities, the one whose downbeats have the larger
+/// harmonic change over ±`meter` beats starts the phrases; a leading pickup and a short
+/// last phrase as in [`bars_and_phrases`]. Each phrase's confidence is left 0.
+pub fn phrases_from_downbeats(
+    beats: &[usize],
+    downbeats: &[usize],
+    meter: usize,
+    log_mel: &[f64],
+    n_mels: usize,
+    n_frames: usize,
+) -> Vec<Phrase> {
+    if beats.is_empty() {
+        return Vec::new();
+    }
+    let cum = cumulative(log_mel, n_mels, n_frames);
+    phrases_with_cum(beats, downbeats, meter, &cum, n_mels, n_frames)
+}
+
+fn phrases_with_cum(
+    beats: &[usize],
+    downbeats: &[usize],
+    meter: usize,
+    cum: &[f64],
+    n_mels: usize,
+    n_frames: usize,
+) -> Vec<Phrase> {
+    let nb = beats.len();
     // Phrase parity: which alternate downbeats start 8-counts.
-    let change4 = change_cue(beats, &cum, n_mels, n_frames, 4);
+    let change = change_cue(beats, cum, n_mels, n_frames, meter.max(1));
     let bars_per_phrase = BEATS_PER_PHRASE / BEATS_PER_BAR;
-    let parity = best_phase(downbeats.len(), bars_per_phrase, |j| change4[downbeats[j]]);
-    let first_start = downbeats.get(parity).copied().unwrap_or(phase.min(nb - 1));
+    let parity = best_phase(downbeats.len(), bars_per_phrase, |j| change[downbeats[j]]);
+    let first_start = downbeats
+        .get(parity)
+        .or(downbeats.first())
+        .copied()
+        .unwrap_or(0)
+        .min(nb - 1);
 
     let mut starts = Vec::new();
     if first_start > 0 {
         starts.push(0);
     }
-    starts.extend((first_start..nb).step_by(BEATS_PER_PHRASE));
-    let phrases = starts
+    starts.extend(
+        downbeats
+            .iter()
+            .copied()
+            .filter(|&d| d >= first_start)
+            .step_by(bars_per_phrase),
+    );
+    starts
         .iter()
         .enumerate()
         .map(|(k, &s)| {
@@ -67,10 +109,10 @@ pub fn bars_and_phrases(
                 end_frame,
                 start_s: start_frame as f64 / FPS,
                 end_s: end_frame as f64 / FPS,
+                confidence: 0.0,
             }
         })
-        .collect();
-    (downbeats, phrases)
+        .collect()
 }
 
 /// Phase in `0..period` with the largest mean of `score(i)` over `i ≡ phase (mod period)`.

@@ -44,4 +44,17 @@ pub enum MusicError {
         to: u32,
         detail: String,
     },
+    /// A beat file line that is not a beat (`line` is 1-based).
+    #[error("{path}:{line}: {problem}")]
+    BeatFile {
+        path: PathBuf,
+        line: usize,
+        problem: String,
+    },
+    /// A beat file with no beats in it.
+    #[error("{path}: no beats in the file (expected one time in seconds per line)")]
+    NoBeats { path: PathBuf },
+    /// An analysis option out of range (`--bpm 0`, a NaN offset).
+    #[error("{what}")]
+    Option { what: String },
 }

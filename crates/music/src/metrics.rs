@@ -89,6 +89,134 @@ pub fn mir_eval_f_measure(reference: &[f64], estimated: &[f64]) -> f64 {
     )
 }
 
+/// mir_eval's continuity thresholds (phase and period), fractions of the annotated interval.
+pub const CONTINUITY_THRESHOLD: f64 = 0.175;
+
+/// mir_eval's continuity-based scores (Hainsworth; Klapuri et al.): `(CMLc, CMLt, AMLc,
+/// AMLt)`. CML: correct metrical level; AML: any of the annotated, off-beat, double and
+/// both half-tempo variations of the reference. "c" is the longest run of correct beats,
+/// "t" all correct beats, both over `max(#ref, #est)`.
+///
+/// Port of `mir_eval.beat.continuity` (mir_eval 0.8, same loop, same tie-breaks: the
+/// nearest reference is numpy's first argmin) on beats as given; trim both at 5 s first
+/// (see [`trim_beats`]) to reproduce `mir_eval.beat.evaluate`. All zero when either list
+/// has fewer than two beats.
+pub fn continuity(reference: &[f64], estimated: &[f64]) -> (f64, f64, f64, f64) {
+    if reference.len() < 2 || estimated.len() < 2 {
+        return (0.0, 0.0, 0.0, 0.0);
+    }
+    let mut cont = Vec::with_capacity(5);
+    let mut tot = Vec::with_capacity(5);
+    for r in reference_variations(reference) {
+        let (c, t) = continuity_one(&r, estimated, CONTINUITY_THRESHOLD, CONTINUITY_THRESHOLD);
+        cont.push(c);
+        tot.push(t);
+    }
+    let max = |v: &[f64]| v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    (cont[0], tot[0], max(&cont), max(&tot))
+}
+
+/// `_get_reference_beat_variations`: as annotated, off-beat, double, half (odd), half (even).
+fn reference_variations(r: &[f64]) -> Vec<Vec<f64>> {
+    let n = r.len();
+    // np.interp(arange(0, n - 0.5, 0.5), arange(n), r): 2n - 1 points.
+    let double: Vec<f64> = (0..2 * n - 1)
+        .map(|i| {
+            if i % 2 == 0 {
+                r[i / 2]
+            } else {
+                let a = r[i / 2];
+                let b = r[i / 2 + 1];
+                a + 0.5 * (b - a)
+            }
+        })
+        .collect();
+    vec![
+        r.to_vec(),
+        double.iter().skip(1).step_by(2).copied().collect(),
+        double,
+        r.iter().step_by(2).copied().collect(),
+        r.iter().skip(1).step_by(2).copied().collect(),
+    ]
+}
+
+fn continuity_one(r: &[f64], e: &[f64], phase_thr: f64, period_thr: f64) -> (f64, f64) {
+    let n_ann = r.len().max(e.len());
+    let mut used = vec![false; r.len()];
+    let mut success = vec![false; n_ann];
+    for m in 0..e.len() {
+        // First index of the minimum |e[m] - r| (np.argmin).
+        let (nearest, min_diff) = r
+            .iter()
+            .enumerate()
+            .fold((0usize, f64::INFINITY), |a, (i, &v)| {
+                let d = (e[m] - v).abs();
+                if d < a.1 {
+                    (i, d)
+                } else {
+                    a
+                }
+            });
+        if used[nearest] {
+            continue;
+        }
+        let ok = if m == 0 || nearest == 0 {
+            let ref_iv = if nearest + 1 < r.len() {
+                r[nearest + 1] - r[nearest]
+            } else {
+                r[nearest] - r[nearest - 1]
+            };
+            let phase = if ref_iv == 0.0 {
+                if min_diff == 0.0 {
+                    1.0
+                } else {
+                    f64::INFINITY
+                }
+            } else {
+                (min_diff / ref_iv).abs()
+            };
+            let est_iv = if m + 1 < e.len() {
+                e[m + 1] - e[m]
+            } else {
+                e[m] - e[m - 1]
+            };
+            let period = if ref_iv == 0.0 {
+                if est_iv == 0.0 {
+                    0.0
+                } else {
+                    f64::INFINITY
+                }
+            } else {
+                (1.0 - est_iv / ref_iv).abs()
+            };
+            phase < phase_thr && period < period_thr
+        } else {
+            let ref_iv = r[nearest] - r[nearest - 1];
+            let phase = (min_diff / ref_iv).abs();
+            let est_iv = e[m] - e[m - 1];
+            let period = (1.0 - est_iv / ref_iv).abs();
+            phase < phase_thr && period < period_thr
+        };
+        if ok {
+            used[nearest] = true;
+            success[m] = true;
+        }
+    }
+    // Longest run of successes, and their total, over n_ann.
+    let mut longest = 0usize;
+    let mut run = 0usize;
+    for &s in &success {
+        if s {
+            run += 1;
+            longest = longest.max(run);
+        } else {
+            run = 0;
+        }
+    }
+    let total = success.iter().filter(|&&s| s).count();
+    (longest as f64 / n_ann as f64, total as f64 / n_ann as f64)
+}
+
 /// GCDance/Bailando beat alignment score (spec §7): for every music beat, the Gaussian
 /// (σ = 3 frames) of its distance to the nearest motion beat, averaged over music beats.
 /// Both are frame indices at 30 fps. `None` when either list is empty (the official code

@@ -33,3 +33,26 @@ fn f_measure_matches_mir_eval_outputs() {
         }
     }
 }
+
+#[test]
+fn continuity_matches_mir_eval_outputs() {
+    let dir = shared().join("data/music/mir_eval_beat");
+    for i in 0..10 {
+        let r = trim_beats(&load(&dir.join(format!("ref{i:02}.txt"))), 5.0);
+        let e = trim_beats(&load(&dir.join(format!("est{i:02}.txt"))), 5.0);
+        let out: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(format!("output{i:02}.json"))).unwrap(),
+        )
+        .unwrap();
+        let (cmlc, cmlt, amlc, amlt) = continuity(&r, &e);
+        for (name, got) in [
+            ("Correct Metric Level Continuous", cmlc),
+            ("Correct Metric Level Total", cmlt),
+            ("Any Metric Level Continuous", amlc),
+            ("Any Metric Level Total", amlt),
+        ] {
+            let want = out[name].as_f64().unwrap();
+            assert!((got - want).abs() < 1e-12, "case {i} {name}: {got} vs {want}");
+        }
+    }
+}
