@@ -64,6 +64,22 @@ fn main() {
         ),
         ("energy", time(runs, || energy_envelope(&y, HOP))),
         (
+            "SuperFlux features",
+            time(runs, || onset_features(&y, MODEL_SR as f64, false)),
+        ),
+        (
+            "bar-pointer tracker (all)",
+            time(runs, || {
+                track_beats(&y, MODEL_SR as f64, &TrackerOptions::default())
+            }),
+        ),
+        (
+            "Song (librosa method)",
+            time(runs, || {
+                Song::from_file_with(&path, &AnalysisOptions::librosa()).unwrap()
+            }),
+        ),
+        (
             "Song::from_file (all)",
             time(runs, || Song::from_file(&path).unwrap()),
         ),

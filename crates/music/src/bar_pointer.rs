@@ -150,8 +150,16 @@ fn decode_meter(obs: &Observations, m: &BarModel, meter: usize, log_prior: f32) 
     let mut next = vec![0f32; total];
     // back[t * meter * nt + b * nt + j]: tempo of the beat that ended before (t, b, j, 0).
     let mut back = vec![0u16; n_frames * meter * nt];
+    // trans_to[to][from], and the scores of the last position of every beat block.
+    let trans_to: Vec<Vec<f32>> = (0..nt)
+        .map(|to| (0..nt).map(|from| trans[from][to]).collect())
+        .collect();
+    let mut beat_ends = vec![0f32; meter * nt];
     for t in 1..n_frames {
         let (ob, onb, od) = (obs.beat[t], obs.no_beat[t], obs.downbeat[t]);
+        for (blk, e) in beat_ends.iter_mut().enumerate() {
+            *e = delta[offset[blk + 1] - 1];
+        }
         for b in 0..meter {
             let prev_b = (b + meter - 1) % meter;
             let beat_obs = ob
@@ -166,9 +174,9 @@ fn decode_meter(obs: &Observations, m: &BarModel, meter: usize, log_prior: f32) 
                 // Beat start: best end of the previous beat over all tempi.
                 let mut best = f32::NEG_INFINITY;
                 let mut arg = 0u16;
-                for (jp, row) in trans.iter().enumerate() {
-                    let end = offset[prev_b * nt + jp] + m.intervals[jp] - 1;
-                    let v = delta[end] + row[j];
+                let ends = &beat_ends[prev_b * nt..(prev_b + 1) * nt];
+                for (jp, (&v, &tr)) in ends.iter().zip(&trans_to[j]).enumerate() {
+                    let v = v + tr;
                     if v > best {
                         best = v;
                         arg = jp as u16;
@@ -176,10 +184,17 @@ fn decode_meter(obs: &Observations, m: &BarModel, meter: usize, log_prior: f32) 
                 }
                 back[(t * meter + b) * nt + j] = arg;
                 next[o] = best + beat_obs;
-                let bl = beat_len[j];
-                for k in 1..n {
-                    let add = if k < bl { beat_obs } else { onb };
-                    next[o + k] = delta[o + k - 1] + add;
+                // Inside the beat every state moves one position on: a shifted copy plus
+                // the frame's observation (two vectorisable runs).
+                let bl = beat_len[j].min(n);
+                let (src, dst) = (&delta[o..o + n - 1], &mut next[o + 1..o + n]);
+                let (d_beat, d_rest) = dst.split_at_mut(bl - 1);
+                let (s_beat, s_rest) = src.split_at(bl - 1);
+                for (d, &v) in d_beat.iter_mut().zip(s_beat) {
+                    *d = v + beat_obs;
+                }
+                for (d, &v) in d_rest.iter_mut().zip(s_rest) {
+                    *d = v + onb;
                 }
             }
         }

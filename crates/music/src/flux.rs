@@ -13,7 +13,8 @@
 //! filtering (the crate's HPSS idea, on the 40-odd bands instead of 1025 bins so that it
 //! costs little) and the flux taken of the percussive part.
 
-use crate::stft::{n_frames, Stft};
+use crate::stft::{hann_periodic, n_frames};
+use realfft::RealFftPlanner;
 
 /// Feature hop at 15 360 Hz: 256 samples = 60 frames/s.
 pub const FEATURE_HOP: usize = 256;
@@ -123,19 +124,46 @@ pub fn onset_features(y: &[f32], sr: f64, percussive: bool) -> OnsetFeatures {
     let fb = log_filterbank(sr, FEATURE_N_FFT);
     let n_bands = fb.len();
     let t_n = n_frames(y.len(), FEATURE_HOP);
-    let mut stft = Stft::new(FEATURE_N_FFT, FEATURE_HOP);
+    // A centred, zero-padded STFT in f32 (this feature needs no librosa parity).
+    let fft = RealFftPlanner::<f32>::new().plan_fft_forward(FEATURE_N_FFT);
+    let window: Vec<f32> = hann_periodic(FEATURE_N_FFT)
+        .into_iter()
+        .map(|w| w as f32)
+        .collect();
+    let mut frame = fft.make_input_vec();
+    let mut out = fft.make_output_vec();
+    let mut scratch = fft.make_scratch_vec();
     let mut spec = vec![0f32; t_n * n_bands];
-    let mut mag = vec![0f32; stft.n_bins()];
-    stft.for_each_frame(y, |t, s| {
-        for (m, c) in mag.iter_mut().zip(s) {
-            *m = c.norm() as f32;
+    let mut mag = vec![0f32; out.len()];
+    let half = (FEATURE_N_FFT / 2) as isize;
+    for t in 0..t_n {
+        let start = (t * FEATURE_HOP) as isize - half;
+        if start >= 0 && start as usize + FEATURE_N_FFT <= y.len() {
+            let seg = &y[start as usize..start as usize + FEATURE_N_FFT];
+            for ((f, &v), &w) in frame.iter_mut().zip(seg).zip(&window) {
+                *f = v * w;
+            }
+        } else {
+            for (k, f) in frame.iter_mut().enumerate() {
+                let i = start + k as isize;
+                *f = if i >= 0 && (i as usize) < y.len() {
+                    y[i as usize] * window[k]
+                } else {
+                    0.0
+                };
+            }
+        }
+        fft.process_with_scratch(&mut frame, &mut out, &mut scratch)
+            .expect("buffer sizes come from the plan");
+        for (m, c) in mag.iter_mut().zip(&out) {
+            *m = (c.re * c.re + c.im * c.im).sqrt();
         }
         let row = &mut spec[t * n_bands..(t + 1) * n_bands];
         for (r, (first, w, _)) in row.iter_mut().zip(&fb) {
             let e: f32 = w.iter().zip(&mag[*first..]).map(|(a, b)| a * b).sum();
             *r = (1.0 + e).log10();
         }
-    });
+    }
     let src = if percussive {
         let h = median_filter_time(&spec, t_n, n_bands, 15);
         let p = median_filter_freq(&spec, t_n, n_bands, 7);
@@ -151,8 +179,9 @@ pub fn onset_features(y: &[f32], sr: f64, percussive: bool) -> OnsetFeatures {
             })
             .collect()
     } else {
-        spec.clone()
+        Vec::new()
     };
+    let src = if percussive { &src } else { &spec };
     let low_n = fb.iter().filter(|b| b.2 <= LOW_MAX_HZ).count();
     let _mid_n = fb.iter().filter(|b| b.2 <= MID_MAX_HZ).count();
     let mut all = vec![0f32; t_n];

@@ -99,8 +99,28 @@ pub(crate) fn autocorrelation(x: &[f32], max_lag: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Comb score of a beat period `tau` (frames) on autocorrelation `r` of a feature of
-/// `n_frames`: teeth at lags beyond half the feature are left out (too few products to
+/// `r` smoothed by a Gaussian of σ = 1 lag (tempo drift and frame quantisation spread the
+/// peaks at the higher comb teeth).
+fn smooth(r: &[f64]) -> Vec<f64> {
+    let w: Vec<f64> = (-3i32..=3).map(|k| (-0.5 * (k * k) as f64).exp()).collect();
+    (0..r.len())
+        .map(|l| {
+            let (mut s, mut n) = (0.0, 0.0);
+            for (i, &wk) in w.iter().enumerate() {
+                let m = l as isize + i as isize - 3;
+                if m >= 0 && (m as usize) < r.len() {
+                    s += wk * r[m as usize];
+                    n += wk;
+                }
+            }
+            s / n
+        })
+        .collect()
+}
+
+/// Comb score of a beat period `tau` (frames) on the smoothed autocorrelation `r` of a
+/// feature of `n_frames`: the mean of `r` (linearly interpolated, negative parts as 0) at
+/// τ, 2τ, 3τ, 4τ; teeth at lags beyond half the feature are left out (too few products to
 /// mean anything in a short clip), except the first.
 fn comb(r: &[f64], tau: f64, n_frames: usize) -> f64 {
     let mut s = 0.0;
@@ -110,14 +130,12 @@ fn comb(r: &[f64], tau: f64, n_frames: usize) -> f64 {
         if k > 1 && c > 0.5 * n_frames as f64 {
             break;
         }
-        let tol = 0.5 * k as f64;
-        let lo = (c - tol).floor().max(1.0) as usize;
-        let hi = (c + tol).ceil() as usize;
-        if hi >= r.len() {
+        let i = c.floor() as usize;
+        if i + 1 >= r.len() {
             break;
         }
-        let best = (lo..=hi).map(|l| r[l]).fold(f64::NEG_INFINITY, f64::max);
-        s += best.max(0.0);
+        let f = c - i as f64;
+        s += (r[i] * (1.0 - f) + r[i + 1] * f).max(0.0);
         n += 1.0;
     }
     if n > 0.0 {
@@ -134,7 +152,7 @@ pub fn tempo_candidates(odf: &[f32], fps: f64, prior: &TempoPrior) -> Vec<TempoC
         return Vec::new();
     }
     let max_tau = 60.0 * fps / prior.min_bpm;
-    let r = autocorrelation(odf, (4.0 * max_tau).ceil() as usize + 3);
+    let r = smooth(&autocorrelation(odf, (4.0 * max_tau).ceil() as usize + 3));
     // Log-spaced grid, 0.25 % steps.
     let step = 1.0025f64;
     let mut grid = Vec::new();

@@ -286,6 +286,22 @@ pub(crate) fn track_features(feats: &OnsetFeatures, sr: f64, opts: &TrackerOptio
             (lo..=hi).fold(b.frame, |best, t| if act[t] > act[best] { t } else { best })
         })
         .collect();
+    // The model beats on through silence: drop leading and trailing beats with no onset
+    // near them (peak activation under a quarter of the median beat's), as librosa trims.
+    let peak_at = |f: usize| {
+        let lo = f.saturating_sub(2);
+        let hi = (f + 2).min(odf.len() - 1);
+        odf[lo..=hi].iter().cloned().fold(0f32, f32::max)
+    };
+    let peaks: Vec<f32> = frames.iter().map(|&f| peak_at(f)).collect();
+    let thr = 0.25 * percentile(&peaks, 0.5);
+    let first = peaks.iter().position(|&p| p > thr).unwrap_or(peaks.len());
+    let last = peaks.iter().rposition(|&p| p > thr).map_or(first, |l| l + 1);
+    let frames = frames[first..last.max(first)].to_vec();
+    let beat_in_bar: Vec<usize> = d.beats[first..last.max(first)]
+        .iter()
+        .map(|b| b.beat_in_bar + 1)
+        .collect();
     let hop_s = FEATURE_HOP as f64 / sr;
     let beat_times_s: Vec<f64> = frames.iter().map(|&f| f as f64 * hop_s).collect();
     // Median beat interval over spans of up to four beats (finer than one 60-fps frame).
@@ -306,7 +322,7 @@ pub(crate) fn track_features(feats: &OnsetFeatures, sr: f64, opts: &TrackerOptio
     };
     let confidence = beat_confidence(&odf, &frames);
     Tracked {
-        beat_in_bar: d.beats.iter().map(|b| b.beat_in_bar + 1).collect(),
+        beat_in_bar,
         meter: d.meter,
         tempo_bpm,
         tempo_candidates: candidates,

@@ -83,7 +83,8 @@ fn beats_from_our_own_envelope_match_librosa() {
     for case in golden_cases() {
         let (_, y) = npy_f32(&case.join("y_15360.npy"));
         let want = frames(&case.join("beats.npy"));
-        let song = Song::from_model_rate_samples(y, "golden").unwrap();
+        let song =
+            Song::from_model_rate_samples_with(y, "golden", &AnalysisOptions::librosa()).unwrap();
         assert_eq!(song.beat_frames, want, "{}", case.display());
     }
 }

@@ -67,7 +67,13 @@ fn song_from_file_agrees_with_librosa_beats_within_one_frame() {
     for case in golden_cases() {
         let d = decode_file(&source_of(&case)).unwrap();
         let n10 = (10 * d.sample_rate as usize).min(d.samples.len());
-        let song = Song::from_samples(&d.samples[..n10], d.sample_rate, "clip").unwrap();
+        let song = Song::from_samples_with(
+            &d.samples[..n10],
+            d.sample_rate,
+            "clip",
+            &AnalysisOptions::librosa(),
+        )
+        .unwrap();
         let want = frames(&case.join("beats.npy"));
         let frac = fraction_within(&want, &song.beat_frames, 1);
         println!(
