@@ -75,6 +75,11 @@ pub struct Tracked {
 /// of the six GTZAN excerpts (mean F 0.91 → 0.75), so the comb and its prior decide.
 const MAX_TEMPO_HYPOTHESES: usize = 1;
 
+/// How much earlier than the sound a SuperFlux peak is (its 67-ms window sees a click
+/// before its centre reaches it): measured on synthetic clicks at 120–150 BPM
+/// (tests/tracker.rs), not on the annotated songs.
+const FEATURE_LATENCY_S: f64 = 0.015;
+
 /// Mean over `±half` frames.
 fn moving_mean(x: &[f32], half: usize) -> Vec<f32> {
     let mut prefix = Vec::with_capacity(x.len() + 1);
@@ -303,7 +308,25 @@ pub(crate) fn track_features(feats: &OnsetFeatures, sr: f64, opts: &TrackerOptio
         .map(|b| b.beat_in_bar + 1)
         .collect();
     let hop_s = FEATURE_HOP as f64 / sr;
-    let beat_times_s: Vec<f64> = frames.iter().map(|&f| f as f64 * hop_s).collect();
+    // Sub-frame time: the vertex of the parabola through the detection function around the
+    // beat frame, plus the feature's latency.
+    let beat_times_s: Vec<f64> = frames
+        .iter()
+        .map(|&f| {
+            let delta = if f > 0 && f + 1 < odf.len() {
+                let (a, b, c) = (odf[f - 1] as f64, odf[f] as f64, odf[f + 1] as f64);
+                let den = a - 2.0 * b + c;
+                if den < 0.0 {
+                    (0.5 * (a - c) / den).clamp(-0.5, 0.5)
+                } else {
+                    0.0
+                }
+            } else {
+                0.0
+            };
+            ((f as f64 + delta) * hop_s + FEATURE_LATENCY_S).max(0.0)
+        })
+        .collect();
     // Median beat interval over spans of up to four beats (finer than one 60-fps frame).
     let span = (beat_times_s.len().saturating_sub(1)).min(4);
     let mut ibis: Vec<f64> = if span == 0 {

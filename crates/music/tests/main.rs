@@ -7,3 +7,4 @@ mod golden_features;
 mod golden_metrics;
 mod mir_eval;
 mod song;
+mod tracker;

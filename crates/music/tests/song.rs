@@ -102,9 +102,12 @@ fn song_fields_are_aligned_and_consistent() {
     assert_eq!(song.onset_env.len(), 301);
     assert_eq!(song.energy.len(), 301);
     assert!(song.stft_frame(300).is_some() && song.stft_frame(301).is_none());
-    assert_eq!(song.tempo_bpm, 120.0);
+    assert!((song.tempo_bpm - 120.0).abs() < 0.5, "{}", song.tempo_bpm);
+    // Beat frames are the nearest frames to the (finer) beat times.
+    assert_eq!(song.beat_frames.len(), song.beat_times_s.len());
+    assert_eq!(song.beat_confidence.len(), song.beat_times_s.len());
     for (f, t) in song.beat_frames.iter().zip(&song.beat_times_s) {
-        assert!((*f as f64 / 30.0 - t).abs() < 1e-12);
+        assert!((*f as f64 / 30.0 - t).abs() <= 0.5 / 30.0 + 1e-12);
     }
     // Clicks every 0.5 s from 0.25 s: beats on frames 7.5 + 15k, ±1.
     for &b in &song.beat_frames {
@@ -114,6 +117,18 @@ fn song_fields_are_aligned_and_consistent() {
     assert!(song.energy.iter().all(|&e| (0.0..=1.0).contains(&e)));
     let json = serde_json::to_string(&song).unwrap();
     assert!(!json.contains("\"samples\""));
+    let back: Song = serde_json::from_str(&json).unwrap();
+    assert_eq!(back.beat_source, song.beat_source);
+    assert_eq!(back.tempo_candidates.len(), song.tempo_candidates.len());
+    assert!((back.tempo_candidates[0].bpm - song.tempo_candidates[0].bpm).abs() < 1e-9);
+    // With the librosa method the beat times are the beat frames' times.
+    let lib =
+        Song::from_file_with(golden_music().join("synthetic_120bpm.wav"), &AnalysisOptions::librosa())
+            .unwrap();
+    assert_eq!(lib.tempo_bpm, 120.0);
+    for (f, t) in lib.beat_frames.iter().zip(&lib.beat_times_s) {
+        assert!((*f as f64 / 30.0 - t).abs() < 1e-12);
+    }
 }
 
 #[test]
