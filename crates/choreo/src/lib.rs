@@ -6,7 +6,9 @@
 //! [`choreograph`] is the whole stage: it reads the song's beats, 8-count phrases and
 //! loudness, picks one move per phrase from the genre's mix (energy-matched, never the
 //! same move twice in a row, sides alternating), keys every move on the tracked beats
-//! with zero-velocity accents on them, plans the feet so a standing foot never moves
+//! with zero-velocity accents on them (beats the tracker doubts, confidence under 0.2, are
+//! moved onto the even grid between their confident neighbours: a steady groove rather
+//! than a hit on a beat that may not be there), plans the feet so a standing foot never moves
 //! (place and heading) and a stepping foot rises straight up, travels quickly, and comes
 //! straight down flat on the beat (it never creeps low and slow, so contacts detected
 //! from the feet alone, as `dancebot motion info` does for a pickle, agree with the

@@ -11,6 +11,9 @@ use dancebot_music::{Song, BEATS_PER_PHRASE};
 const FALLBACK_BPM: f64 = 100.0;
 /// Segments shorter than this many beats are merged into their neighbour.
 const MIN_SEGMENT_BEATS: f64 = 2.0;
+/// Beats the tracker is less sure of than this (see `Song::beat_confidence`) are not
+/// danced as tracked: the clock keeps a steady groove through them.
+pub const DOUBTFUL_BEAT_CONFIDENCE: f64 = 0.2;
 
 /// A stretch of beats danced with one move (an 8-count phrase, or the intro/outro).
 #[derive(Debug, Clone, PartialEq)]
@@ -63,9 +66,10 @@ impl Rhythm {
         if energy.iter().any(|e| !e.is_finite()) {
             return Err(ChoreoError::Energy { song: name() });
         }
+        let beats = steady_through_doubt(&song.beat_times_s, &song.beat_confidence);
         Ok(Rhythm::new(
             song.duration_s,
-            &song.beat_times_s,
+            &beats,
             song.tempo_bpm,
             &phrase_starts,
             &energy,
@@ -226,9 +230,75 @@ impl Rhythm {
     }
 }
 
+/// Beat times with every run of doubtful beats (confidence below
+/// [`DOUBTFUL_BEAT_CONFIDENCE`]) between two confident ones moved onto the even grid
+/// between those two: a steady groove instead of hits on beats that may not be there. The
+/// number of beats (and so the phrases) stays; leading and trailing runs, with no confident
+/// beat on one side, stay as tracked. Without confidences (or a mismatched count) the beats
+/// are returned as they are.
+pub fn steady_through_doubt(beats_s: &[f64], confidence: &[f64]) -> Vec<f64> {
+    let mut out = beats_s.to_vec();
+    if confidence.len() != beats_s.len() {
+        return out;
+    }
+    let sure: Vec<usize> = (0..beats_s.len())
+        .filter(|&i| confidence[i] >= DOUBTFUL_BEAT_CONFIDENCE)
+        .collect();
+    for w in sure.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        for (i, t) in out.iter_mut().enumerate().take(b).skip(a + 1) {
+            *t = beats_s[a] + (i - a) as f64 / (b - a) as f64 * (beats_s[b] - beats_s[a]);
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn doubtful_beats_are_danced_on_a_steady_grid() {
+        let mut beats = grid(120.0, 12, 0.5);
+        // Beats 4 and 5 pulled off the grid; beat 9 too, but confidently.
+        beats[4] += 0.12;
+        beats[5] -= 0.1;
+        beats[9] += 0.08;
+        let mut conf = vec![0.9; 12];
+        conf[4] = 0.1;
+        conf[5] = 0.0;
+        conf[0] = 0.05; // a doubtful first beat has no confident one before it
+        let steady = steady_through_doubt(&beats, &conf);
+        let want = grid(120.0, 12, 0.5);
+        assert!((steady[4] - want[4]).abs() < 1e-12 && (steady[5] - want[5]).abs() < 1e-12);
+        assert_eq!(steady[9], beats[9]);
+        assert_eq!(steady[0], beats[0]);
+        assert_eq!(steady.len(), beats.len());
+        // No confidences: as tracked.
+        assert_eq!(steady_through_doubt(&beats, &[]), beats);
+        // The clock then puts beat 4 on the grid, not on the doubtful onset.
+        let r = Rhythm::new(7.0, &steady, 120.0, &[0, 8], &[0.5; 210]);
+        assert!((r.time_at(4.0) - want[4]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_song_with_a_doubtful_beat_keeps_the_groove() {
+        let d = dancebot_music::demo::demo_song(120.0, 4);
+        let mut song = Song::from_samples(&d.samples, d.sample_rate, "demo").unwrap();
+        let (t9, t10, t11) = (
+            song.beat_times_s[9],
+            song.beat_times_s[10],
+            song.beat_times_s[11],
+        );
+        song.beat_times_s[10] = t10 + 0.1;
+        song.beat_confidence[10] = 0.9;
+        let sure = Rhythm::from_song(&song).unwrap();
+        assert!((sure.time_at(10.0) - (t10 + 0.1)).abs() < 1e-12);
+        song.beat_confidence.fill(1.0);
+        song.beat_confidence[10] = 0.0;
+        let doubt = Rhythm::from_song(&song).unwrap();
+        assert!((doubt.time_at(10.0) - 0.5 * (t9 + t11)).abs() < 1e-12);
+    }
 
     fn grid(bpm: f64, n: usize, offset: f64) -> Vec<f64> {
         (0..n).map(|i| offset + i as f64 * 60.0 / bpm).collect()

@@ -5,6 +5,7 @@ use crate::pipeline::{GenerateOptions, SongSource};
 use anyhow::Result;
 use clap::{Args, ValueEnum};
 use dancebot_gcdance::GeneratorSpec;
+use dancebot_music::{AnalysisOptions, BeatMethod};
 use dancebot_sim::Backend;
 use std::path::PathBuf;
 
@@ -17,12 +18,60 @@ pub struct SongArgs {
     /// Use a short song the program synthesizes (drums, bass, chords at 120 BPM).
     #[arg(long)]
     pub demo: bool,
+    #[command(flatten)]
+    pub beats: BeatArgs,
 }
 
 impl SongArgs {
-    /// `--music FILE` or `--demo`, exactly one.
+    /// `--music FILE` or `--demo`, exactly one, analysed as the beat flags say.
     pub fn source(&self) -> Result<SongSource> {
-        SongSource::from_args(self.music.clone(), self.demo)
+        SongSource::from_args(self.music.clone(), self.demo, self.beats.options()?)
+    }
+}
+
+/// The beat tracker, and the user's tempo or beats when they know better (every verb that
+/// analyses music).
+#[derive(Args, Debug, Clone)]
+pub struct BeatArgs {
+    /// The song's tempo when you know it (BPM): the beat tracker keeps to it.
+    #[arg(long)]
+    pub bpm: Option<f64>,
+    /// Your beats, used as they are: one time (s) per line, optionally its number in the
+    /// bar (madmom/mir_eval .beats, Sonic Visualiser CSV, Audacity labels).
+    #[arg(long, value_name = "FILE", conflicts_with = "bpm")]
+    pub beats: Option<PathBuf>,
+    /// Shift every beat by this many milliseconds (positive: later).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub beat_offset_ms: f64,
+    /// Beat tracker: bar-pointer (tempo/meter model, confidences) or librosa (Ellis DP).
+    #[arg(long, value_enum, default_value = "bar-pointer")]
+    pub beat_method: BeatMethodArg,
+}
+
+/// `--beat-method`.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BeatMethodArg {
+    BarPointer,
+    Librosa,
+}
+
+impl BeatArgs {
+    /// The music crate's analysis options; reads the beat file (its errors name the line).
+    pub fn options(&self) -> Result<AnalysisOptions> {
+        let beats = match &self.beats {
+            Some(p) => Some(dancebot_music::read_beats_file(p)?),
+            None => None,
+        };
+        Ok(AnalysisOptions {
+            beat_method: match self.beat_method {
+                BeatMethodArg::BarPointer => BeatMethod::BarPointer,
+                BeatMethodArg::Librosa => BeatMethod::Librosa,
+            },
+            bpm: self.bpm,
+            beats,
+            beat_offset_ms: self.beat_offset_ms,
+            ..AnalysisOptions::default()
+        })
     }
 }
 

@@ -5,7 +5,7 @@ use anyhow::{bail, Context, Result};
 use dancebot_gcdance::GeneratorSpec;
 use dancebot_motion::genre::Genre;
 use dancebot_motion::Motion;
-use dancebot_music::Song;
+use dancebot_music::{AnalysisOptions, Song};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -15,38 +15,65 @@ pub const DEMO_BARS: usize = 8;
 
 /// Where the music comes from.
 #[derive(Debug, Clone)]
-pub enum SongSource {
+pub enum SongInput {
     File(PathBuf),
     /// The song the program synthesizes itself (`--demo`).
     Demo,
 }
 
+/// A song to analyse and how (the beat tracker, the user's tempo or beats).
+#[derive(Debug, Clone)]
+pub struct SongSource {
+    pub input: SongInput,
+    pub analysis: AnalysisOptions,
+}
+
 impl SongSource {
-    pub fn from_args(music: Option<PathBuf>, demo: bool) -> Result<SongSource> {
-        match (music, demo) {
+    pub fn from_args(
+        music: Option<PathBuf>,
+        demo: bool,
+        analysis: AnalysisOptions,
+    ) -> Result<SongSource> {
+        let input = match (music, demo) {
             (Some(_), true) => bail!("give either --music FILE or --demo, not both"),
-            (Some(p), false) => Ok(SongSource::File(p)),
-            (None, true) => Ok(SongSource::Demo),
+            (Some(p), false) => SongInput::File(p),
+            (None, true) => SongInput::Demo,
             (None, false) => bail!("no music: give --music FILE (wav, flac, mp3, ogg) or --demo"),
-        }
+        };
+        Ok(SongSource { input, analysis })
     }
 
     pub fn label(&self) -> String {
-        match self {
-            SongSource::File(p) => p.display().to_string(),
-            SongSource::Demo => format!("demo song ({DEMO_TEMPO_BPM} BPM, {DEMO_BARS} bars)"),
+        match &self.input {
+            SongInput::File(p) => p.display().to_string(),
+            SongInput::Demo => format!("demo song ({DEMO_TEMPO_BPM} BPM, {DEMO_BARS} bars)"),
         }
     }
 
     /// Decodes and analyses the song (beats, phrases, features).
     pub fn load(&self) -> Result<Song> {
-        match self {
-            SongSource::File(p) => Ok(Song::from_file(p)?),
-            SongSource::Demo => {
+        match &self.input {
+            SongInput::File(p) => Ok(Song::from_file_with(p, &self.analysis)?),
+            SongInput::Demo => {
                 let d = dancebot_music::demo::demo_song(DEMO_TEMPO_BPM, DEMO_BARS);
-                Ok(Song::from_samples(&d.samples, d.sample_rate, "demo")?)
+                Ok(Song::from_samples_with(
+                    &d.samples,
+                    d.sample_rate,
+                    "demo",
+                    &self.analysis,
+                )?)
             }
         }
+    }
+}
+
+/// "tracked (bar-pointer)", "from the beat file x.beats, shifted +20 ms": which beats a
+/// song's dance follows.
+pub fn beats_used(source: &dancebot_music::BeatSource, offset_ms: f64) -> String {
+    if offset_ms != 0.0 {
+        format!("{source}, shifted {offset_ms:+} ms")
+    } else {
+        source.to_string()
     }
 }
 

@@ -3,7 +3,9 @@
 use crate::bars::{bars_and_phrases, phrases_from_downbeats};
 use crate::beat::{beat_track, BeatOptions};
 use crate::onset::{energy_envelope, log_mel_spectrogram, onset_from_log_mel, Aggregate, N_MELS};
-use crate::song::{AnalysisOptions, BeatMethod, BeatSource, Song, BEATS_PER_BAR, FPS, HOP, MODEL_SR};
+use crate::song::{
+    AnalysisOptions, BeatMethod, BeatSource, Song, BEATS_PER_BAR, FPS, HOP, MODEL_SR,
+};
 use crate::stft::{n_frames, stft_real};
 use crate::tempo_comb::TempoCandidate;
 use crate::tracker::{beat_confidence, track, TrackerOptions};

@@ -201,16 +201,17 @@ fn decode_meter(obs: &Observations, m: &BarModel, meter: usize, log_prior: f32) 
         std::mem::swap(&mut delta, &mut next);
     }
     // Best final state.
-    let (mut s, log_prob) = delta
-        .iter()
-        .enumerate()
-        .fold((0usize, f32::NEG_INFINITY), |a, (i, &v)| {
-            if v > a.1 {
-                (i, v)
-            } else {
-                a
-            }
-        });
+    let (mut s, log_prob) =
+        delta
+            .iter()
+            .enumerate()
+            .fold((0usize, f32::NEG_INFINITY), |a, (i, &v)| {
+                if v > a.1 {
+                    (i, v)
+                } else {
+                    a
+                }
+            });
     let block = offset.partition_point(|&o| o <= s) - 1;
     let (mut b, mut j) = (block / nt, block % nt);
     let mut k = s - offset[block];

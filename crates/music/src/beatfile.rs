@@ -182,8 +182,7 @@ mod tests {
 
     #[test]
     fn reads_audacity_labels() {
-        let b = parse("0.500000\t0.500000\t1\n\\\t100.0\t2000.0\n1.000000\t1.000000\t2\n")
-            .unwrap();
+        let b = parse("0.500000\t0.500000\t1\n\\\t100.0\t2000.0\n1.000000\t1.000000\t2\n").unwrap();
         assert_eq!(b.times_s, vec![0.5, 1.0]);
         assert_eq!(b.beat_numbers, Some(vec![1, 2]));
         let b = parse("0.5\t0.5\tbeat one\n1.0\t1.0\tbeat two\n").unwrap();
@@ -195,9 +194,15 @@ mod tests {
         let e = parse("0.5\n1.0\nabc\n").unwrap_err().to_string();
         assert!(e.starts_with("song.beats:3: \"abc\" is not a time"), "{e}");
         let e = parse("0.5\n0.4\n").unwrap_err().to_string();
-        assert!(e.starts_with("song.beats:2: beat at 0.4 s does not come after"), "{e}");
+        assert!(
+            e.starts_with("song.beats:2: beat at 0.4 s does not come after"),
+            "{e}"
+        );
         let e = parse("0.5 x\n").unwrap_err().to_string();
-        assert!(e.starts_with("song.beats:1: \"x\" is not a beat number"), "{e}");
+        assert!(
+            e.starts_with("song.beats:1: \"x\" is not a beat number"),
+            "{e}"
+        );
         let e = parse("# nothing\n\n").unwrap_err().to_string();
         assert_eq!(
             e,

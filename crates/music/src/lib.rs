@@ -33,10 +33,12 @@ pub use beat::{beat_track, BeatOptions};
 pub use beatfile::{parse_beats, read_beats_file, UserBeats};
 pub use decode::{decode_file, Decoded};
 pub use error::MusicError;
+pub use flux::{onset_features, OnsetFeatures, FEATURE_HOP};
 pub use hpss::{bas_music_beats, hpss_percussive, percussive_onset_strength};
 pub use metrics::{
-    beat_alignment_score, beat_f_measure, continuity, fraction_within, match_events, mir_eval_f_measure,
-    trim_beats, CONTINUITY_THRESHOLD, F_MEASURE_WINDOW_S, MIR_EVAL_MIN_BEAT_TIME_S,
+    beat_alignment_score, beat_f_measure, continuity, fraction_within, match_events,
+    mir_eval_f_measure, trim_beats, CONTINUITY_THRESHOLD, F_MEASURE_WINDOW_S,
+    MIR_EVAL_MIN_BEAT_TIME_S,
 };
 pub use onset::{
     energy_envelope, log_mel_spectrogram, onset_strength, Aggregate, MelFilterbank, N_MELS,
@@ -48,7 +50,6 @@ pub use song::{
     HOP, MODEL_SR, STFT_DIM,
 };
 pub use stft::{hann_periodic, n_frames, stft_feature, stft_real, Stft, StftKind, GC_N_FFT};
-pub use flux::{onset_features, OnsetFeatures, FEATURE_HOP};
 pub use tempo::{tempo, TempoOptions};
 pub use tempo_comb::{tempo_candidates, TempoCandidate, TempoPrior};
 pub use tracker::{track as track_beats, Tracked, TrackerOptions};

@@ -146,17 +146,17 @@ fn continuity_one(r: &[f64], e: &[f64], phase_thr: f64, period_thr: f64) -> (f64
     let mut success = vec![false; n_ann];
     for m in 0..e.len() {
         // First index of the minimum |e[m] - r| (np.argmin).
-        let (nearest, min_diff) = r
-            .iter()
-            .enumerate()
-            .fold((0usize, f64::INFINITY), |a, (i, &v)| {
-                let d = (e[m] - v).abs();
-                if d < a.1 {
-                    (i, d)
-                } else {
-                    a
-                }
-            });
+        let (nearest, min_diff) =
+            r.iter()
+                .enumerate()
+                .fold((0usize, f64::INFINITY), |a, (i, &v)| {
+                    let d = (e[m] - v).abs();
+                    if d < a.1 {
+                        (i, d)
+                    } else {
+                        a
+                    }
+                });
         if used[nearest] {
             continue;
         }

@@ -68,7 +68,7 @@ impl std::fmt::Display for BeatSource {
             BeatSource::UserTempo { method, bpm } => {
                 write!(f, "tracked at the given {bpm} BPM ({})", method.name())
             }
-            BeatSource::UserFile { path } => write!(f, "from the beat file {path}"),
+            BeatSource::UserFile { path } => write!(f, "read from {path}"),
         }
     }
 }

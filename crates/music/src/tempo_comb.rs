@@ -80,11 +80,13 @@ pub(crate) fn autocorrelation(x: &[f32], max_lag: usize) -> Vec<f64> {
         *b = v as f64 - mean;
     }
     let mut spec: Vec<Complex<f64>> = fwd.make_output_vec();
-    fwd.process(&mut buf, &mut spec).expect("sizes from the plan");
+    fwd.process(&mut buf, &mut spec)
+        .expect("sizes from the plan");
     for c in spec.iter_mut() {
         *c = Complex::new(c.norm_sqr(), 0.0);
     }
-    inv.process(&mut spec, &mut buf).expect("sizes from the plan");
+    inv.process(&mut spec, &mut buf)
+        .expect("sizes from the plan");
     let lags = max_lag.min(n);
     let r0 = buf[0] / n as f64;
     (0..lags)
@@ -171,7 +173,11 @@ pub fn tempo_candidates(odf: &[f32], fps: f64, prior: &TempoPrior) -> Vec<TempoC
         .collect();
     let mut peaks: Vec<(f64, f64)> = (0..grid.len())
         .filter(|&i| {
-            let l = if i > 0 { score[i - 1] } else { f64::NEG_INFINITY };
+            let l = if i > 0 {
+                score[i - 1]
+            } else {
+                f64::NEG_INFINITY
+            };
             let rr = score.get(i + 1).copied().unwrap_or(f64::NEG_INFINITY);
             score[i] > 0.0 && score[i] > l && score[i] >= rr
         })
@@ -181,7 +187,10 @@ pub fn tempo_candidates(odf: &[f32], fps: f64, prior: &TempoPrior) -> Vec<TempoC
     // One candidate per tempo: a peak within 4 % of a stronger one is its shoulder.
     let mut kept: Vec<(f64, f64)> = Vec::new();
     for p in peaks {
-        if kept.iter().all(|k| (p.0 / k.0).ln().abs() > 0.04f64.ln_1p()) {
+        if kept
+            .iter()
+            .all(|k| (p.0 / k.0).ln().abs() > 0.04f64.ln_1p())
+        {
             kept.push(p);
         }
     }

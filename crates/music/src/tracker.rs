@@ -125,7 +125,11 @@ fn zscore(x: &[f32]) -> Vec<f32> {
 pub(crate) fn detection_function(f: &OnsetFeatures) -> Vec<f32> {
     let half = (0.1 * f.fps).round() as usize;
     let m = moving_mean(&f.all, half);
-    f.all.iter().zip(&m).map(|(&a, &m)| (a - m).max(0.0)).collect()
+    f.all
+        .iter()
+        .zip(&m)
+        .map(|(&a, &m)| (a - m).max(0.0))
+        .collect()
 }
 
 /// Harmonic change at each frame: cosine distance between the mean log-band spectra of
@@ -248,7 +252,10 @@ pub(crate) fn track_features(feats: &OnsetFeatures, sr: f64, opts: &TrackerOptio
     let mut best: Option<(f64, crate::bar_pointer::Decoded)> = None;
     for (intervals, bpm) in ranges {
         let beat_frames_est = 60.0 * fps / bpm;
-        let change = zscore(&harmonic_change(feats, (2.0 * beat_frames_est).round() as usize));
+        let change = zscore(&harmonic_change(
+            feats,
+            (2.0 * beat_frames_est).round() as usize,
+        ));
         let downbeat: Vec<f32> = low
             .iter()
             .zip(&change)
@@ -301,7 +308,10 @@ pub(crate) fn track_features(feats: &OnsetFeatures, sr: f64, opts: &TrackerOptio
     let peaks: Vec<f32> = frames.iter().map(|&f| peak_at(f)).collect();
     let thr = 0.25 * percentile(&peaks, 0.5);
     let first = peaks.iter().position(|&p| p > thr).unwrap_or(peaks.len());
-    let last = peaks.iter().rposition(|&p| p > thr).map_or(first, |l| l + 1);
+    let last = peaks
+        .iter()
+        .rposition(|&p| p > thr)
+        .map_or(first, |l| l + 1);
     let frames = frames[first..last.max(first)].to_vec();
     let beat_in_bar: Vec<usize> = d.beats[first..last.max(first)]
         .iter()

@@ -50,7 +50,11 @@ fn every_format_gives_the_click_tempo_and_beats() {
         let song = Song::from_file(fixture(ext)).unwrap();
         assert_eq!(song.source_sample_rate, 22_050);
         assert!((song.duration_s - 3.0).abs() < 1e-9, "{ext}");
-        assert!((song.tempo_bpm - 120.0).abs() < 0.5, "{ext}: {}", song.tempo_bpm);
+        assert!(
+            (song.tempo_bpm - 120.0).abs() < 0.5,
+            "{ext}: {}",
+            song.tempo_bpm
+        );
         assert!(song.beat_frames.len() >= 4, "{ext}: {:?}", song.beat_frames);
         for &b in &song.beat_frames {
             let r = (b as f64 - 7.5).rem_euclid(15.0);

@@ -52,7 +52,10 @@ fn continuity_matches_mir_eval_outputs() {
             ("Any Metric Level Total", amlt),
         ] {
             let want = out[name].as_f64().unwrap();
-            assert!((got - want).abs() < 1e-12, "case {i} {name}: {got} vs {want}");
+            assert!(
+                (got - want).abs() < 1e-12,
+                "case {i} {name}: {got} vs {want}"
+            );
         }
     }
 }

@@ -122,9 +122,11 @@ fn song_fields_are_aligned_and_consistent() {
     assert_eq!(back.tempo_candidates.len(), song.tempo_candidates.len());
     assert!((back.tempo_candidates[0].bpm - song.tempo_candidates[0].bpm).abs() < 1e-9);
     // With the librosa method the beat times are the beat frames' times.
-    let lib =
-        Song::from_file_with(golden_music().join("synthetic_120bpm.wav"), &AnalysisOptions::librosa())
-            .unwrap();
+    let lib = Song::from_file_with(
+        golden_music().join("synthetic_120bpm.wav"),
+        &AnalysisOptions::librosa(),
+    )
+    .unwrap();
     assert_eq!(lib.tempo_bpm, 120.0);
     for (f, t) in lib.beat_frames.iter().zip(&lib.beat_times_s) {
         assert!((*f as f64 / 30.0 - t).abs() < 1e-12);

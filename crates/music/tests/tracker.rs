@@ -53,7 +53,9 @@ fn click_track(bpm: f64, meter: usize, dur_s: f64, first_s: f64) -> (Vec<f32>, V
 }
 
 fn nearest(v: &[f64], t: f64) -> f64 {
-    v.iter().map(|x| (x - t).abs()).fold(f64::INFINITY, f64::min)
+    v.iter()
+        .map(|x| (x - t).abs())
+        .fold(f64::INFINITY, f64::min)
 }
 
 fn song(y: &[f32], opts: &AnalysisOptions) -> Song {
@@ -64,16 +66,34 @@ fn song(y: &[f32], opts: &AnalysisOptions) -> Song {
 fn click_track_in_four_four_gives_its_beats_downbeats_and_tempo() {
     let (y, beats, downbeats) = click_track(128.0, 4, 24.0, 0.3);
     let s = song(&y, &AnalysisOptions::default());
-    assert_eq!(s.beat_source, BeatSource::Tracked { method: BeatMethod::BarPointer });
+    assert_eq!(
+        s.beat_source,
+        BeatSource::Tracked {
+            method: BeatMethod::BarPointer
+        }
+    );
     assert_eq!(s.meter, 4);
     assert!((s.tempo_bpm - 128.0).abs() < 1.0, "{}", s.tempo_bpm);
-    assert!((s.tempo_candidates[0].bpm - 128.0).abs() < 2.0, "{:?}", s.tempo_candidates);
+    assert!(
+        (s.tempo_candidates[0].bpm - 128.0).abs() < 2.0,
+        "{:?}",
+        s.tempo_candidates
+    );
     // Every beat found within 20 ms, none extra (the click's onset sits within a frame).
     for &b in &beats[1..] {
-        assert!(nearest(&s.beat_times_s, b) < 0.02, "beat {b}: {:?}", s.beat_times_s);
+        assert!(
+            nearest(&s.beat_times_s, b) < 0.02,
+            "beat {b}: {:?}",
+            s.beat_times_s
+        );
     }
     assert!(s.beat_times_s.len() <= beats.len(), "{:?}", s.beat_times_s);
-    assert_eq!(beat_f_measure(&downbeats, &s.downbeat_times_s, 0.07), 1.0, "{:?}", s.downbeat_times_s);
+    assert_eq!(
+        beat_f_measure(&downbeats, &s.downbeat_times_s, 0.07),
+        1.0,
+        "{:?}",
+        s.downbeat_times_s
+    );
     // Downbeats every four beats; 8-counts start on downbeats.
     assert!(s.downbeats.windows(2).all(|w| w[1] - w[0] == 4));
     for p in s.phrases.iter().skip(1) {
@@ -90,10 +110,20 @@ fn a_waltz_is_tracked_in_three_four() {
     let s = song(&y, &AnalysisOptions::default());
     assert_eq!(s.meter, 3);
     assert!(beat_f_measure(&beats, &s.beat_times_s, 0.07) > 0.97);
-    assert!(beat_f_measure(&downbeats, &s.downbeat_times_s, 0.07) > 0.95, "{:?}", s.downbeat_times_s);
+    assert!(
+        beat_f_measure(&downbeats, &s.downbeat_times_s, 0.07) > 0.95,
+        "{:?}",
+        s.downbeat_times_s
+    );
     assert!(s.downbeats.windows(2).all(|w| w[1] - w[0] == 3));
     // Phrases are two bars.
-    assert!(s.phrases.iter().skip(1).rev().skip(1).all(|p| p.n_beats == 6));
+    assert!(s
+        .phrases
+        .iter()
+        .skip(1)
+        .rev()
+        .skip(1)
+        .all(|p| p.n_beats == 6));
 }
 
 /// Kick on every beat at 100 BPM and quieter hi-hat clicks between: 100 and 200 BPM are
@@ -126,23 +156,49 @@ fn kick_and_hats() -> (Vec<f32>, Vec<f64>) {
 fn octave_ambiguity_is_decided_by_the_accents_and_the_user_wins() {
     let (y, beats) = kick_and_hats();
     let s = song(&y, &AnalysisOptions::default());
-    assert!((s.tempo_bpm - 100.0).abs() < 1.5, "{} {:?}", s.tempo_bpm, s.tempo_candidates);
+    assert!(
+        (s.tempo_bpm - 100.0).abs() < 1.5,
+        "{} {:?}",
+        s.tempo_bpm,
+        s.tempo_candidates
+    );
     assert!(beat_f_measure(&beats, &s.beat_times_s, 0.07) > 0.97);
     // The double tempo is on the list, with less weight.
     let c = &s.tempo_candidates;
-    let dbl = c.iter().find(|c| (c.bpm - 200.0).abs() < 4.0).expect("200 BPM listed");
+    let dbl = c
+        .iter()
+        .find(|c| (c.bpm - 200.0).abs() < 4.0)
+        .expect("200 BPM listed");
     assert!(dbl.weight < c[0].weight, "{c:?}");
     // The user says 200: beats on the eighths.
-    let opts = AnalysisOptions { bpm: Some(200.0), ..AnalysisOptions::default() };
+    let opts = AnalysisOptions {
+        bpm: Some(200.0),
+        ..AnalysisOptions::default()
+    };
     let s2 = song(&y, &opts);
-    assert_eq!(s2.beat_source, BeatSource::UserTempo { method: BeatMethod::BarPointer, bpm: 200.0 });
+    assert_eq!(
+        s2.beat_source,
+        BeatSource::UserTempo {
+            method: BeatMethod::BarPointer,
+            bpm: 200.0
+        }
+    );
     assert!((s2.tempo_bpm - 200.0).abs() < 3.0, "{}", s2.tempo_bpm);
     let eighths: Vec<f64> = beats.iter().flat_map(|&b| [b, b + 0.3]).collect();
     assert!(beat_f_measure(&eighths, &s2.beat_times_s, 0.07) > 0.95);
     // ...and with the librosa method too.
-    let opts = AnalysisOptions { bpm: Some(200.0), ..AnalysisOptions::librosa() };
+    let opts = AnalysisOptions {
+        bpm: Some(200.0),
+        ..AnalysisOptions::librosa()
+    };
     let s3 = song(&y, &opts);
-    assert_eq!(s3.beat_source, BeatSource::UserTempo { method: BeatMethod::Librosa, bpm: 200.0 });
+    assert_eq!(
+        s3.beat_source,
+        BeatSource::UserTempo {
+            method: BeatMethod::Librosa,
+            bpm: 200.0
+        }
+    );
     assert!(beat_f_measure(&eighths, &s3.beat_times_s, 0.07) > 0.9);
 }
 
@@ -200,7 +256,12 @@ fn the_users_beat_file_is_used_as_given_and_shifted() {
         ..AnalysisOptions::default()
     };
     let s = song(&y, &opts);
-    assert_eq!(s.beat_source, BeatSource::UserFile { path: path.display().to_string() });
+    assert_eq!(
+        s.beat_source,
+        BeatSource::UserFile {
+            path: path.display().to_string()
+        }
+    );
     assert_eq!(s.beat_offset_ms, 40.0);
     assert_eq!(s.beat_times_s.len(), 20);
     for (got, want) in s.beat_times_s.iter().zip(&user.times_s) {
@@ -216,7 +277,12 @@ fn the_users_beat_file_is_used_as_given_and_shifted() {
 #[test]
 fn bad_options_are_errors() {
     let (y, _, _) = click_track(120.0, 4, 4.0, 0.25);
-    let opts = AnalysisOptions { bpm: Some(0.0), ..AnalysisOptions::default() };
-    let e = Song::from_samples_with(&y, SR, "x", &opts).unwrap_err().to_string();
+    let opts = AnalysisOptions {
+        bpm: Some(0.0),
+        ..AnalysisOptions::default()
+    };
+    let e = Song::from_samples_with(&y, SR, "x", &opts)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("tempo 0 BPM is out of range"), "{e}");
 }

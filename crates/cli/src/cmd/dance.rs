@@ -1,7 +1,7 @@
 //! `dancebot dance`: the whole job — generate, retarget, check, write everything, and
 //! optionally play on the servos.
 use crate::args::{CheckKind, GenreArgs, ModelArgs, PlayerArgs, SongArgs};
-use crate::pipeline::{self, GenerateOptions, SongSource};
+use crate::pipeline::{self, GenerateOptions, SongInput, SongSource};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use dancebot_retarget::{retarget, RetargetOptions, Robot, Trajectory};
@@ -65,6 +65,9 @@ pub struct DanceSummary {
     pub robot: String,
     pub tempo_bpm: f64,
     pub beats: usize,
+    /// Which beats the dance follows (tracker and method, the user's tempo or beat file).
+    pub beat_source: dancebot_music::BeatSource,
+    pub beat_offset_ms: f64,
     pub passed: bool,
     /// Why the gate failed, one line per criterion; empty when it passed.
     pub failures: Vec<String>,
@@ -183,6 +186,8 @@ pub fn run_job(
         robot: job.robot.name.clone(),
         tempo_bpm: song.tempo_bpm,
         beats: song.beat_times_s.len(),
+        beat_source: song.beat_source.clone(),
+        beat_offset_ms: song.beat_offset_ms,
         passed: verdict.passed,
         failures: verdict.failures,
         retarget: out.report,
@@ -293,7 +298,7 @@ fn interrupt_cleans(tmp: &Path) -> std::sync::Arc<std::sync::atomic::AtomicBool>
 
 pub fn run(a: DanceArgs, json: bool) -> Result<ExitCode> {
     let source = a.song.source()?;
-    if let SongSource::File(p) = &source {
+    if let SongInput::File(p) = &source.input {
         if !p.is_file() {
             bail!(
                 "{}: no such file; give an audio file (wav, flac, mp3, ogg) or use --demo",
@@ -363,8 +368,11 @@ fn print_summary(s: &DanceSummary, out: &Path) {
         s.genre.confidence * 100.0
     );
     println!(
-        "music:      {} ({:.1} BPM, {} beats)",
-        s.music, s.tempo_bpm, s.beats
+        "music:      {} ({:.1} BPM, {} beats, {})",
+        s.music,
+        s.tempo_bpm,
+        s.beats,
+        pipeline::beats_used(&s.beat_source, s.beat_offset_ms)
     );
     println!(
         "robot:      {} — {} frames at {} fps ({:.1} s)",

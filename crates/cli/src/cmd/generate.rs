@@ -40,6 +40,8 @@ pub fn run(a: GenerateArgs, json: bool) -> Result<ExitCode> {
     if json {
         let v = serde_json::json!({
             "music": source.label(),
+            "beat_source": song.beat_source,
+            "beat_offset_ms": song.beat_offset_ms,
             "genre": genre,
             "generator": generator,
             "frames": motion.len(),
@@ -57,10 +59,11 @@ pub fn run(a: GenerateArgs, json: bool) -> Result<ExitCode> {
             genre.confidence * 100.0
         );
         println!(
-            "music:     {} ({:.1} s, {:.1} BPM)",
+            "music:     {} ({:.1} s, {:.1} BPM, beats {})",
             source.label(),
             song.duration_s,
-            song.tempo_bpm
+            song.tempo_bpm,
+            pipeline::beats_used(&song.beat_source, song.beat_offset_ms)
         );
         println!(
             "wrote {}: {} frames at {} fps ({:.1} s)",

@@ -1,17 +1,27 @@
 //! `dancebot music FILE`: what the beat tracker hears in a song.
+use crate::args::BeatArgs;
 use clap::Args;
-use dancebot_music::Song;
+use dancebot_music::{BeatSource, Song, TempoCandidate};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Args)]
-#[command(after_help = "Examples:\n  dancebot music song.ogg\n  dancebot music song.mp3 --json")]
+#[command(
+    after_help = "Examples:\n  dancebot music song.ogg\n  dancebot music song.mp3 --json\n  \
+dancebot music song.wav --bpm 128\n  dancebot music song.wav --beats song.beats --beat-offset-ms -20\n  \
+dancebot music song.wav --beat-method librosa"
+)]
 pub struct MusicArgs {
     /// An audio file (wav, flac, mp3, ogg).
     pub file: PathBuf,
+    #[command(flatten)]
+    pub beats: BeatArgs,
 }
+
+/// Tempo alternatives printed (the JSON has them all).
+const SHOWN_TEMPI: usize = 5;
 
 #[derive(serde::Serialize)]
 struct Summary<'a> {
@@ -21,14 +31,20 @@ struct Summary<'a> {
     model_sample_rate: u32,
     frames: usize,
     tempo_bpm: f64,
+    tempo_candidates: &'a [TempoCandidate],
+    beat_source: &'a BeatSource,
+    beat_offset_ms: f64,
+    meter: usize,
     beat_times_s: &'a [f64],
+    beat_confidence: &'a [f64],
     downbeat_times_s: &'a [f64],
     phrases: &'a [dancebot_music::Phrase],
 }
 
 pub fn run(args: MusicArgs, json: bool) -> anyhow::Result<ExitCode> {
-    // MusicError already names the file.
-    let song = Song::from_file(&args.file)?;
+    // MusicError already names the file (and the line of a beat file).
+    let opts = args.beats.options()?;
+    let song = Song::from_file_with(&args.file, &opts)?;
     let s = Summary {
         file: args.file.display().to_string(),
         duration_s: song.duration_s,
@@ -36,7 +52,12 @@ pub fn run(args: MusicArgs, json: bool) -> anyhow::Result<ExitCode> {
         model_sample_rate: dancebot_music::MODEL_SR,
         frames: song.n_frames,
         tempo_bpm: song.tempo_bpm,
+        tempo_candidates: &song.tempo_candidates,
+        beat_source: &song.beat_source,
+        beat_offset_ms: song.beat_offset_ms,
+        meter: song.meter,
         beat_times_s: &song.beat_times_s,
+        beat_confidence: &song.beat_confidence,
         downbeat_times_s: &song.downbeat_times_s,
         phrases: &song.phrases,
     };
@@ -58,13 +79,39 @@ pub fn run(args: MusicArgs, json: bool) -> anyhow::Result<ExitCode> {
         s.sample_rate, s.model_sample_rate
     )?;
     writeln!(out, "frames       {} at 30 fps", s.frames)?;
+    writeln!(
+        out,
+        "beat source  {}",
+        crate::pipeline::beats_used(s.beat_source, s.beat_offset_ms)
+    )?;
     writeln!(out, "tempo        {:.2} BPM", s.tempo_bpm)?;
+    let alts: Vec<String> = s
+        .tempo_candidates
+        .iter()
+        .take(SHOWN_TEMPI)
+        .map(|c| format!("{:.1} ({:.0} %)", c.bpm, 100.0 * c.weight))
+        .collect();
+    writeln!(out, "tempi        {}", alts.join(", "))?;
+    writeln!(out, "meter        {}/4", s.meter)?;
+    let mean_conf = if s.beat_confidence.is_empty() {
+        0.0
+    } else {
+        s.beat_confidence.iter().sum::<f64>() / s.beat_confidence.len() as f64
+    };
+    writeln!(out, "confidence   {mean_conf:.2} mean over the beats")?;
     writeln!(
         out,
         "beats ({})   {}",
         s.beat_times_s.len(),
         list(s.beat_times_s)
     )?;
+    writeln!(out, "beat conf.   {}", {
+        s.beat_confidence
+            .iter()
+            .map(|c| format!("{c:.2}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    })?;
     writeln!(
         out,
         "downbeats ({}) {}",
@@ -75,8 +122,8 @@ pub fn run(args: MusicArgs, json: bool) -> anyhow::Result<ExitCode> {
     for p in s.phrases {
         writeln!(
             out,
-            "  {:8.3} - {:8.3} s  {} beats from beat {}",
-            p.start_s, p.end_s, p.n_beats, p.first_beat
+            "  {:8.3} - {:8.3} s  {} beats from beat {}, confidence {:.2}",
+            p.start_s, p.end_s, p.n_beats, p.first_beat, p.confidence
         )?;
     }
     emit(&out)

@@ -1,8 +1,8 @@
 //! `dancebot validate`: every song × genre × robot through generate → retarget → check, in
 //! simulation only. How a user qualifies a robot before it ever dances on hardware.
-use crate::args::{CheckKind, ModelArgs};
+use crate::args::{BeatArgs, CheckKind, ModelArgs};
 use crate::cmd::dance::{run_job, Job};
-use crate::pipeline::{self, SongSource};
+use crate::pipeline::{self, SongInput, SongSource};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use dancebot_retarget::Robot;
@@ -32,6 +32,8 @@ pub struct ValidateArgs {
     pub robot: Vec<String>,
     #[command(flatten)]
     pub model: ModelArgs,
+    #[command(flatten)]
+    pub beats: BeatArgs,
     #[arg(long = "check", value_enum, default_value = "builtin")]
     pub check: CheckKind,
     #[arg(long, default_value_t = 0)]
@@ -78,6 +80,24 @@ pub struct Row {
 const AUDIO_EXT: [&str; 5] = ["wav", "flac", "mp3", "ogg", "oga"];
 
 fn songs(a: &ValidateArgs) -> Result<Vec<SongSource>> {
+    let inputs = song_inputs(a)?;
+    if a.beats.beats.is_some() && inputs.len() > 1 {
+        bail!(
+            "--beats gives the beats of one song, but {} songs were given",
+            inputs.len()
+        );
+    }
+    let analysis = a.beats.options()?;
+    Ok(inputs
+        .into_iter()
+        .map(|input| SongSource {
+            input,
+            analysis: analysis.clone(),
+        })
+        .collect())
+}
+
+fn song_inputs(a: &ValidateArgs) -> Result<Vec<SongInput>> {
     let mut out = Vec::new();
     for p in &a.music {
         if p.is_dir() {
@@ -97,15 +117,15 @@ fn songs(a: &ValidateArgs) -> Result<Vec<SongSource>> {
                     p.display()
                 );
             }
-            out.extend(files.into_iter().map(SongSource::File));
+            out.extend(files.into_iter().map(SongInput::File));
         } else if p.is_file() {
-            out.push(SongSource::File(p.clone()));
+            out.push(SongInput::File(p.clone()));
         } else {
             bail!("{}: no such file or folder", p.display());
         }
     }
     if a.demo {
-        out.push(SongSource::Demo);
+        out.push(SongInput::Demo);
     }
     if out.is_empty() {
         bail!("no music: give --music FILE|DIR... and/or --demo");
