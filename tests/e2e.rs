@@ -148,9 +148,12 @@ fn demo_dance_passes_builtin_check_on_both_robots() {
 /// Changed for issue 16: the choreographer's steps are now lift–travel–land and its standing
 /// feet stay still, both robots step (they have an IMU) and the COM comes from preview
 /// control; the report counts the human's foot lifts.
+/// Changed for issue 19: the demo's beats come from the bar-pointer tracker (60-fps,
+/// sub-frame beat times instead of librosa's 30-fps frames), and report.json says which
+/// beats were used (`beat_source`, `beat_offset_ms`).
 const DEMO_FINGERPRINTS: [(&str, [u64; 2]); 2] = [
-    ("op3", [0x016fb0def2f5b40b, 0x302c0dfd5551e8e4]),
-    ("sts18", [0x8bff4ff3230cf4b9, 0x8bf2b8da5e8bcfc1]),
+    ("op3", [0xe4dbd84ed25cd00e, 0x6507040d9195c435]),
+    ("sts18", [0x5c0b06527b1c9fa7, 0x1e0d6aca6ddc1ea7]),
 ];
 
 #[test]
@@ -353,6 +356,77 @@ fn bad_inputs_fail_cleanly_with_a_named_problem() {
         );
         assert_clean(&dir, "o");
     }
+}
+
+/// Issue 19: `music` shows beats, downbeats, tempo alternatives and confidences; the
+/// user's beats win and every output says which beats were used; a bad beat file is an
+/// error naming its line.
+#[test]
+fn music_shows_the_beats_and_the_users_beats_win() {
+    let dir = scratch("beats");
+    let wav = shared().join("data/music/beats_dev/pop.00002.wav");
+    let wav = wav.to_str().unwrap();
+    let o = dancebot(&["music", wav, "--json"], &dir);
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["beat_source"]["kind"], "tracked");
+    assert_eq!(v["beat_source"]["method"], "bar-pointer");
+    let n = v["beat_times_s"].as_array().unwrap().len();
+    assert!(n > 50, "{n} beats");
+    assert_eq!(v["beat_confidence"].as_array().unwrap().len(), n);
+    assert!(v["tempo_candidates"].as_array().unwrap().len() >= 2);
+    assert!(!v["downbeat_times_s"].as_array().unwrap().is_empty());
+    assert!(v["phrases"][1]["confidence"].as_f64().is_some());
+    let o = dancebot(&["music", wav], &dir);
+    let out = String::from_utf8_lossy(&o.stdout);
+    for want in [
+        "beat source  tracked (bar-pointer)",
+        "tempi ",
+        "meter ",
+        "beat conf.",
+        "downbeats (",
+    ] {
+        assert!(out.contains(want), "{want:?} missing from:\n{out}");
+    }
+
+    // The user's beats, shifted, through `generate`.
+    std::fs::write(
+        dir.join("demo.beats"),
+        "0.5\t1\n1.0\t2\n1.5\t3\n2.0\t4\n2.5\t1\n",
+    )
+    .unwrap();
+    let o = dancebot(
+        &[
+            "generate",
+            "--demo",
+            "--genre",
+            "popping",
+            "--beats",
+            "demo.beats",
+            "--beat-offset-ms",
+            "-20",
+            "--out",
+            "d.pkl",
+            "--json",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["beat_source"]["kind"], "user_file");
+    assert_eq!(v["beat_offset_ms"], -20.0);
+
+    // The librosa method is still there.
+    let o = dancebot(&["music", wav, "--beat-method", "librosa", "--json"], &dir);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["beat_source"]["method"], "librosa");
+
+    // A bad beat file: exit 1, the file and the line named.
+    std::fs::write(dir.join("bad.beats"), "0.5\n1.0\none\n").unwrap();
+    let o = dancebot(&["music", wav, "--beats", "bad.beats"], &dir);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("bad.beats:3: \"one\" is not a time"), "{err}");
 }
 
 /// `validate` runs every song × genre × robot, and every failed run says why.

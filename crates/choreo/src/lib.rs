@@ -46,6 +46,7 @@ mod vocab;
 
 pub use dancebot_motion::genre::{Genre, GenreFamily};
 pub use error::ChoreoError;
+pub use rhythm::{steady_through_doubt, DOUBTFUL_BEAT_CONFIDENCE};
 
 use dancebot_motion::Motion;
 use dancebot_music::Song;

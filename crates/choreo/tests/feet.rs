@@ -115,50 +115,56 @@ fn stepping_genres_lift_their_feet_in_well_formed_steps() {
     let rest = smplx_rest_joints_f64();
     let horizontal = |a: &[f64; 3], b: &[f64; 3]| (a[0] - b[0]).hypot(a[2] - b[2]);
     for g in stepping() {
-        let m = dance(demo(), g, 0).motion;
-        let j = m.joints();
-        let runs = lifts(&m);
+        // Two seeds: with the bar-pointer tracker's beats (issue 19) seed 0 dances Hiphop's
+        // demo mostly with non-stepping moves (2 lifts), so one seed alone checks too few.
+        let mut n_lifts = 0;
         let (mut peak_min, mut longest_step) = (f64::INFINITY, 0.0f64);
-        for &(side, first, last) in &runs {
-            let (ankle, toe) = ([7, 8][side], [10, 11][side]);
-            let up = |t: usize, k: usize| j[t][k][1] - rest[k][1];
-            let peak = (first..=last).map(|t| up(t, ankle)).fold(0.0, f64::max);
-            peak_min = peak_min.min(peak);
-            assert!(
-                peak >= 0.03,
-                "{g}: lift of foot {side} at frames {first}..={last} rises only {peak} m"
-            );
-            assert!(
-                peak <= 0.45,
-                "{g}: lift of foot {side} at frame {first} rises {peak} m"
-            );
-            // Lift, travel, land: near the floor the foot goes straight up or down,
-            // and it is flat there (its toes as high as its ankle rose).
-            let low = |t: usize| up(t, ankle).min(up(t, toe));
-            for t in first - 1..=last + 1 {
-                if t < last + 1 && low(t).max(low(t + 1)) < 0.02 {
-                    for k in [ankle, toe] {
-                        let d = horizontal(&j[t][k], &j[t + 1][k]);
-                        assert!(
-                            d < 1e-3,
-                            "{g}: foot {side} slides {d} m at frame {t}, {} m up",
-                            low(t)
-                        );
+        for seed in [0, 1] {
+            let m = dance(demo(), g, seed).motion;
+            let j = m.joints();
+            let runs = lifts(&m);
+            n_lifts += runs.len();
+            for &(side, first, last) in &runs {
+                let (ankle, toe) = ([7, 8][side], [10, 11][side]);
+                let up = |t: usize, k: usize| j[t][k][1] - rest[k][1];
+                let peak = (first..=last).map(|t| up(t, ankle)).fold(0.0, f64::max);
+                peak_min = peak_min.min(peak);
+                assert!(
+                    peak >= 0.03,
+                    "{g}: lift of foot {side} at frames {first}..={last} rises only {peak} m"
+                );
+                assert!(
+                    peak <= 0.45,
+                    "{g}: lift of foot {side} at frame {first} rises {peak} m"
+                );
+                // Lift, travel, land: near the floor the foot goes straight up or down,
+                // and it is flat there (its toes as high as its ankle rose).
+                let low = |t: usize| up(t, ankle).min(up(t, toe));
+                for t in first - 1..=last + 1 {
+                    if t < last + 1 && low(t).max(low(t + 1)) < 0.02 {
+                        for k in [ankle, toe] {
+                            let d = horizontal(&j[t][k], &j[t + 1][k]);
+                            assert!(
+                                d < 1e-3,
+                                "{g}: foot {side} slides {d} m at frame {t}, {} m up",
+                                low(t)
+                            );
+                        }
+                    }
+                    if up(t, ankle) < 0.03 {
+                        let tilt = (up(t, toe) - up(t, ankle)).abs();
+                        assert!(tilt < 2e-3, "{g}: foot {side} not flat at frame {t}");
                     }
                 }
-                if up(t, ankle) < 0.03 {
-                    let tilt = (up(t, toe) - up(t, ankle)).abs();
-                    assert!(tilt < 2e-3, "{g}: foot {side} not flat at frame {t}");
-                }
+                // A modest step: from where the foot stood to where it lands.
+                longest_step =
+                    longest_step.max(horizontal(&j[first - 1][ankle], &j[last + 1][ankle]));
             }
-            // A modest step: from where the foot stood to where it lands.
-            longest_step = longest_step.max(horizontal(&j[first - 1][ankle], &j[last + 1][ankle]));
         }
         println!(
-            "{g:<13} {} lifts, lowest peak {peak_min:.3} m, longest step {longest_step:.3} m",
-            runs.len()
+            "{g:<13} {n_lifts} lifts (seeds 0, 1), lowest peak {peak_min:.3} m, longest step {longest_step:.3} m"
         );
-        assert!(runs.len() >= 3, "{g}: only {} foot lifts", runs.len());
+        assert!(n_lifts >= 3, "{g}: only {n_lifts} foot lifts");
         assert!(longest_step <= 0.5, "{g}: a step of {longest_step} m");
     }
 }

@@ -3,7 +3,7 @@
 
 use crate::common::{dance, song, songs};
 use crate::metrics::{bas_sliced, slice_music_beats};
-use dancebot_choreo::{choreograph, plan, ChoreoError, Genre};
+use dancebot_choreo::{choreograph, plan, steady_through_doubt, ChoreoError, Genre};
 
 #[test]
 fn same_seed_same_dance_and_seeds_vary() {
@@ -52,10 +52,13 @@ fn one_move_per_phrase_never_twice_in_a_row_from_the_genre_mix() {
                 assert!(users.contains(&g), "{g} danced {} outside its mix", m.name);
             }
             // Moves change on the tracked phrase starts (a pickup shorter than two
-            // beats is not danced: the dancer starts on the next phrase).
+            // beats is not danced: the dancer starts on the next phrase); a phrase whose
+            // first beat the tracker doubts starts where the steady groove puts it.
+            let steady = steady_through_doubt(&s.beat_times_s, &s.beat_confidence);
             for p in s.phrases.iter().filter(|p| p.n_beats >= 2) {
+                let start_s = steady[p.first_beat];
                 assert!(
-                    c.iter().any(|m| (m.start_s - p.start_s).abs() < 1e-6),
+                    c.iter().any(|m| (m.start_s - start_s).abs() < 1e-6),
                     "{} {g}: no move starts on the phrase at {} s",
                     s.name,
                     p.start_s

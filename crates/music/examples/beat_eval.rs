@@ -53,6 +53,7 @@ fn main() {
         match a.as_str() {
             "--percussive" => opts.tracker.percussive = true,
             "--dw" => opts.tracker.downbeat_weight = it.next().unwrap().parse().unwrap(),
+            "--sigma" => opts.tracker.prior.sigma_octaves = it.next().unwrap().parse().unwrap(),
             "--dlow" => opts.tracker.downbeat_low_share = it.next().unwrap().parse().unwrap(),
             "--lambda" => opts.tracker.transition_lambda = it.next().unwrap().parse().unwrap(),
             other => panic!("unknown argument {other}"),

@@ -225,7 +225,13 @@ pub fn analyse_model_rate(
         }
         None => bars_and_phrases(&beat_frames, &log_mel, N_MELS, t_n),
     };
-    for p in &mut phrases {
+    // Phrase times are their first beats' times (finer than the 30-fps frame).
+    let starts_s: Vec<f64> = phrases.iter().map(|p| beat_times_s[p.first_beat]).collect();
+    for (k, p) in phrases.iter_mut().enumerate() {
+        p.start_s = starts_s[k];
+        if let Some(&next) = starts_s.get(k + 1) {
+            p.end_s = next;
+        }
         let c = &beat_confidence[p.first_beat..p.first_beat + p.n_beats];
         p.confidence = if c.is_empty() {
             0.0

@@ -1,12 +1,18 @@
 //! dancebot-music: decoding, STFT features, onsets, tempo, beats and 8-count phrases of a song.
 //!
 //! Everything the pipeline needs from a song. Owns decoding (symphonia), resampling to the
-//! model rate 15 360 Hz, GCDance's STFT feature, onset strength, tempo, the beat tracker,
-//! downbeats and 8-count phrases, beat metrics (F-measure, BAS), and the [`Song`] value the
-//! generators consume.
+//! model rate 15 360 Hz, GCDance's STFT feature, onset strength, tempo, the beat trackers,
+//! downbeats and 8-count phrases, the user's beat files, beat metrics (F-measure, mir_eval's
+//! continuity, BAS), and the [`Song`] value the generators consume.
 //!
-//! The signal path matches librosa 0.11 step by step (see each module), so GCDance's
-//! features and beats computed here agree with the Python reference.
+//! Beats: by default the bar-pointer tracker (`tracker`: SuperFlux features in `flux`,
+//! comb-filter tempo candidates in `tempo_comb`, the Krebs–Böck–Widmer state space in
+//! `bar_pointer`), which also gives the meter, downbeats from the bar position, tempo
+//! alternatives and a confidence per beat; [`BeatMethod::Librosa`] keeps librosa's DP.
+//! [`AnalysisOptions`] carries the method and what the user knows (tempo, beat file, offset).
+//!
+//! The librosa signal path matches librosa 0.11 step by step (see each module), so
+//! GCDance's features and the librosa method's beats agree with the Python reference.
 
 mod analyse;
 mod bar_pointer;

@@ -112,9 +112,9 @@ pub struct Phrase {
     /// Feature frame where it ends (exclusive): the next phrase's first beat, or the end
     /// of the song for the last phrase.
     pub end_frame: usize,
-    /// Start time, seconds.
+    /// Start time, seconds: the time of its first beat.
     pub start_s: f64,
-    /// End time, seconds.
+    /// End time, seconds: the next phrase's start, or `end_frame / 30` for the last.
     pub end_s: f64,
     /// Mean confidence of its beats, 0..=1 (see [`Song::beat_confidence`]).
     #[serde(default)]

@@ -7,7 +7,7 @@
 //! strong off-beats supports τ/2 partly; a 3:2 confusion (the classic failure of a single
 //! autocorrelation peak) is penalised because only every other comb tooth of the wrong
 //! tempo lands on a peak. The prior, `exp(-½ (log2(bpm / centre) / σ)²)` (centre 120 BPM,
-//! σ one octave: dance music), settles what the evidence leaves tied. Every local maximum
+//! σ half an octave: dance music, whose beat is rarely below 80 or above 170 BPM), settles what the evidence leaves tied. Every local maximum
 //! of the weighted score is a candidate; candidates' weights are their share of the
 //! total, so a listener (or the user, with `--bpm`) sees how close the alternatives were.
 
@@ -38,11 +38,11 @@ pub struct TempoPrior {
 }
 
 impl Default for TempoPrior {
-    /// Dance music: centred at 120 BPM, one octave wide, 50–220 BPM.
+    /// Dance music: centred at 120 BPM, half an octave wide, 50–220 BPM.
     fn default() -> Self {
         TempoPrior {
             centre_bpm: 120.0,
-            sigma_octaves: 1.0,
+            sigma_octaves: 0.5,
             min_bpm: 50.0,
             max_bpm: 220.0,
         }
@@ -62,6 +62,9 @@ impl TempoPrior {
         }
     }
 }
+
+/// Weights of the comb's teeth at τ, 2τ, 3τ, 4τ.
+const TOOTH_WEIGHTS: [f64; 4] = [1.0, 0.5, 0.33, 0.25];
 
 /// Exponent on the comb evidence: how much it outweighs the prior.
 const EVIDENCE_POWER: f64 = 2.0;
@@ -137,8 +140,9 @@ fn comb(r: &[f64], tau: f64, n_frames: usize) -> f64 {
             break;
         }
         let f = c - i as f64;
-        s += (r[i] * (1.0 - f) + r[i + 1] * f).max(0.0);
-        n += 1.0;
+        let w = TOOTH_WEIGHTS[k - 1];
+        s += w * (r[i] * (1.0 - f) + r[i + 1] * f).max(0.0);
+        n += w;
     }
     if n > 0.0 {
         s / n
