@@ -185,7 +185,7 @@ pub(crate) fn track_features(feats: &OnsetFeatures, sr: f64, opts: &TrackerOptio
     };
     let odf = detection_function(feats);
     let scale = percentile(&odf, 0.99);
-    if !(scale > 0.0) {
+    if scale.is_nan() || scale <= 0.0 {
         return Tracked {
             tempo_bpm: opts.bpm.unwrap_or(0.0),
             ..empty
@@ -372,7 +372,7 @@ pub(crate) fn track_features(feats: &OnsetFeatures, sr: f64, opts: &TrackerOptio
 pub(crate) fn beat_confidence(odf: &[f32], frames: &[usize]) -> Vec<f64> {
     let n = odf.len();
     let scale = percentile(odf, 0.99);
-    if n == 0 || !(scale > 0.0) {
+    if n == 0 || scale.is_nan() || scale <= 0.0 {
         return vec![0.0; frames.len()];
     }
     let x: Vec<f64> = odf.iter().map(|&v| (v / scale).min(1.0) as f64).collect();
