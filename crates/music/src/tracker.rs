@@ -70,10 +70,10 @@ pub struct Tracked {
     pub confidence: Vec<f64>,
 }
 
-/// Tempo families the model decodes and compares by likelihood. One: with three (the
-/// comb's best from different families), the path likelihoods preferred half tempo on three
-/// of the six GTZAN excerpts (mean F 0.91 → 0.75), so the comb and its prior decide.
-const MAX_TEMPO_HYPOTHESES: usize = 1;
+// TEMPO_DECISION: the model decodes one tempo family. Decoding the comb's best three
+// families and keeping the most likely path was tried: the path likelihoods preferred half
+// tempo on three of the six GTZAN excerpts (mean F 0.91 → 0.75), so the comb and its prior
+// decide the tempo and the model follows it.
 
 /// How much earlier than the sound a SuperFlux peak is (its 67-ms window sees a click
 /// before its centre reaches it): measured on synthetic clicks at 120–150 BPM
@@ -195,41 +195,25 @@ pub(crate) fn track_features(feats: &OnsetFeatures, sr: f64, opts: &TrackerOptio
         .iter()
         .map(|&v| 0.02 + 0.88 * (v / scale).min(1.0))
         .collect();
-    // Tempo hypotheses: the user's, or the comb's best (up to MAX_TEMPO_HYPOTHESES from
-    // different tempo families, each searched −18 % … +22 %; the model's likelihood plus the
-    // log weight of the comb candidate decides between them).
-    let (candidates, ranges): (Vec<TempoCandidate>, Vec<(Vec<usize>, f64)>) = match opts.bpm {
+    // Tempo states: the user's tempo ±1 frame of beat interval, or the comb's best
+    // −18 % … +22 % (the comb and its prior decide the tempo; see TEMPO_DECISION).
+    let (candidates, intervals, bpm) = match opts.bpm {
         Some(bpm) => {
             let n = 60.0 * fps / bpm;
             let lo = (n.floor() as usize).saturating_sub(1).max(2);
             let hi = (n.ceil() as usize + 1).max(lo);
             (
                 vec![TempoCandidate { bpm, weight: 1.0 }],
-                vec![((lo..=hi).collect(), bpm)],
+                (lo..=hi).collect(),
+                bpm,
             )
         }
         None => {
             let c = tempo_candidates(&odf, fps, &opts.prior);
-            if c.is_empty() {
+            let Some(best) = c.first().map(|b| b.bpm) else {
                 return empty;
-            }
-            let mut chosen: Vec<&TempoCandidate> = Vec::new();
-            for cand in &c {
-                if chosen.len() == MAX_TEMPO_HYPOTHESES {
-                    break;
-                }
-                let far = chosen
-                    .iter()
-                    .all(|k| cand.bpm < k.bpm * 0.82 || cand.bpm > k.bpm * 1.22);
-                if far {
-                    chosen.push(cand);
-                }
-            }
-            let ranges = chosen
-                .iter()
-                .map(|k| (intervals_for(k.bpm * 0.82, k.bpm * 1.22, fps), k.bpm))
-                .collect();
-            (c, ranges)
+            };
+            (c, intervals_for(best * 0.82, best * 1.22, fps), best)
         }
     };
     let meters = if opts.meters.is_empty() {
@@ -243,51 +227,33 @@ pub(crate) fn track_features(feats: &OnsetFeatures, sr: f64, opts: &TrackerOptio
         .map(|&m| if m == 4 { 0.75f32.ln() } else { 0.25f32.ln() })
         .collect();
     const OBS_LAMBDA: usize = 16;
-    let beat_obs: Vec<f32> = act.iter().map(|&a| a.ln()).collect();
-    let no_beat_obs: Vec<f32> = act
-        .iter()
-        .map(|&a| ((1.0 - a) / (OBS_LAMBDA - 1) as f32).ln())
-        .collect();
     let low = zscore(&feats.low);
-    let mut best: Option<(f64, crate::bar_pointer::Decoded)> = None;
-    for (intervals, bpm) in ranges {
-        let beat_frames_est = 60.0 * fps / bpm;
-        let change = zscore(&harmonic_change(
-            feats,
-            (2.0 * beat_frames_est).round() as usize,
-        ));
-        let downbeat: Vec<f32> = low
+    let change = zscore(&harmonic_change(
+        feats,
+        (2.0 * 60.0 * fps / bpm).round() as usize,
+    ));
+    let w = opts.downbeat_low_share;
+    let obs = Observations {
+        beat: act.iter().map(|&a| a.ln()).collect(),
+        no_beat: act
+            .iter()
+            .map(|&a| ((1.0 - a) / (OBS_LAMBDA - 1) as f32).ln())
+            .collect(),
+        downbeat: low
             .iter()
             .zip(&change)
-            .map(|(&l, &c)| {
-                let w = opts.downbeat_low_share;
-                (w * l + (1.0 - w) * c).clamp(-3.0, 3.0)
-            })
-            .collect();
-        let obs = Observations {
-            beat: beat_obs.clone(),
-            no_beat: no_beat_obs.clone(),
-            downbeat,
-        };
-        let model = BarModel {
-            intervals,
-            meters: meters.clone(),
-            meter_log_prior: meter_log_prior.clone(),
-            transition_lambda: opts.transition_lambda,
-            observation_lambda: OBS_LAMBDA,
-            downbeat_weight: opts.downbeat_weight,
-        };
-        let d = decode(&obs, &model);
-        let weight = candidates
-            .iter()
-            .find(|c| c.bpm == bpm)
-            .map_or(0.0, |c| c.weight.max(1e-9).ln());
-        let score = d.log_prob + weight;
-        if best.as_ref().is_none_or(|b| score > b.0) {
-            best = Some((score, d));
-        }
-    }
-    let (_, d) = best.expect("at least one tempo hypothesis");
+            .map(|(&l, &c)| (w * l + (1.0 - w) * c).clamp(-3.0, 3.0))
+            .collect(),
+    };
+    let model = BarModel {
+        intervals,
+        meters,
+        meter_log_prior,
+        transition_lambda: opts.transition_lambda,
+        observation_lambda: OBS_LAMBDA,
+        downbeat_weight: opts.downbeat_weight,
+    };
+    let d = decode(&obs, &model);
     // Beat frame: the strongest activation within ±1 frame of the decoded beat start.
     let frames: Vec<usize> = d
         .beats
