@@ -49,7 +49,10 @@ pub struct RetargetOptions {
     /// weight throughout, so a tap needs no weight shift (0.2 merged a third of the Dai
     /// demo's lifts into the ones before).
     pub min_stance_s: f64,
-    /// Time to shift the weight onto the stance foot before a lift and back after (s).
+    /// Time to shift the weight onto the stance foot before a lift and back after (s),
+    /// from and to rest on both feet (between dynamic steps it is the double support).
+    /// 1.0 s left out every step the choreographer's popping dances take in their first
+    /// and last second; 0.6 s keeps them and stands in every MuJoCo robustness run.
     pub weight_shift_s: f64,
     /// Time the COM rests over the stance foot before a lift and after a touch-down (s).
     pub dwell_s: f64,
@@ -94,7 +97,7 @@ impl Default for RetargetOptions {
             steps: None,
             min_swing_s: 0.25,
             min_stance_s: 0.1,
-            weight_shift_s: 1.0,
+            weight_shift_s: 0.6,
             dwell_s: 0.3,
             double_support_s: 0.16,
             dynamic_steps: true,

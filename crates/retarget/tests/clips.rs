@@ -133,7 +133,7 @@ fn every_real_clip_on_both_robots_is_safe() {
             steps[1] += rep.human_steps;
             out.trajectory.validate(&what).unwrap();
         }
-        // The robot steps where the dancer does: measured 0.66 (op3) and 0.57 (sts18) of
+        // The robot steps where the dancer does: measured 0.68 (op3) and 0.58 (sts18) of
         // the dancers' 274 steps over the shared clips with dynamic steps, 0.26 and 0.24
         // with the quasi-static ones before; most of the rest are quicker than the leg
         // servos can lift and set down a foot.
