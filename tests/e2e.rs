@@ -632,3 +632,28 @@ fn dance_with_an_official_checkpoint_runs_gcdance() {
     assert!(said.contains("x0 unclamped"), "{said}");
     assert_ne!(clamped, unclamped);
 }
+
+#[test]
+fn robots_shows_the_imu_and_the_stabilizer_gains() {
+    let dir = scratch("robots");
+    let o = dancebot(&["robots", "--json"], &dir);
+    assert!(o.status.success(), "{}", text(&o));
+    let cards: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let op3 = cards
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "op3")
+        .expect("op3 is shipped");
+    // The OP3 reads its OpenCR board at id 200, and its gyro gain derived from its mass,
+    // COM height and servo stiffness lands near the ROBOTIS walking module's 0.045.
+    assert_eq!(op3["imu"]["board"]["id"], 200);
+    let gyro = op3["balance"]["gyro_gain"].as_f64().unwrap();
+    assert!((0.03..0.07).contains(&gyro), "gyro gain {gyro}");
+    let o = dancebot(&["robots", "op3"], &dir);
+    assert!(
+        text(&o).contains("balance: IMU OpenCR (id 200)"),
+        "{}",
+        text(&o)
+    );
+}

@@ -1,6 +1,7 @@
 //! `dancebot robots`: the shipped robot profiles with their measured proportions.
 use anyhow::Context;
 use clap::Args;
+use dancebot_retarget::balance::ImuBoard;
 use dancebot_retarget::{shipped_robots, Robot};
 use std::process::ExitCode;
 
@@ -24,6 +25,10 @@ struct Card {
     servos: Vec<String>,
     speed_rad_s: f64,
     proportions: dancebot_retarget::Proportions,
+    /// The IMU the stabilizer reads (none: the robot keeps both feet planted).
+    imu: Option<dancebot_retarget::balance::ImuSpec>,
+    /// The stabilizer's gains (the profile's `[balance]` over the derived defaults).
+    balance: dancebot_retarget::balance::BalanceGains,
 }
 
 pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
@@ -53,6 +58,8 @@ pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
             servos,
             speed_rad_s: speed,
             proportions: r.proportions.clone(),
+            imu: r.imu.clone(),
+            balance: r.balance.clone(),
         });
     }
     if json {
@@ -80,6 +87,22 @@ pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
             "  arm: upper {:.4} m, forearm {:.4} m, shoulder width {:.4} m, torso {:.4} m",
             p.upper_arm_m, p.forearm_m, p.shoulder_width_m, p.torso_height_m
         );
+        let b = &c.balance;
+        match &c.imu {
+            Some(imu) => println!(
+                "  balance: IMU {} on {} ({:.0} ms old), steps; gyro {:.3} rad per rad/s, tilt {:.3}, COM height {:.3} m",
+                match imu.board {
+                    ImuBoard::OpenCr { id } => format!("OpenCR (id {id})"),
+                    ImuBoard::Host => "read by the host".to_string(),
+                },
+                imu.link,
+                imu.latency_s * 1000.0,
+                b.gyro_gain,
+                b.tilt_gain,
+                b.com_height_m
+            ),
+            None => println!("  balance: no IMU in the profile, so both feet stay planted"),
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
