@@ -26,10 +26,11 @@ fn midi_hz(note: u8) -> f32 {
     440.0 * 2f32.powf((note as f32 - 69.0) / 12.0)
 }
 
-/// Deterministic white noise (xorshift), so the demo is identical on every machine.
-struct Noise(u32);
+/// Deterministic white noise in [-1, 1] (xorshift), so the demo is identical on every
+/// machine; the seed must not be 0.
+pub struct Noise(pub u32);
 impl Noise {
-    fn next(&mut self) -> f32 {
+    pub fn sample(&mut self) -> f32 {
         self.0 ^= self.0 << 13;
         self.0 ^= self.0 >> 17;
         self.0 ^= self.0 << 5;
@@ -66,7 +67,7 @@ pub fn demo_song(tempo_bpm: f64, bars: usize) -> DemoSong {
             for i in 0..at(0.18).min(len - start) {
                 let t = i as f32 / sr as f32;
                 let body = (TAU * 190.0 * t).sin() * (-t * 25.0).exp();
-                out[start + i] += 0.5 * noise.next() * (-t * 18.0).exp() + 0.3 * body;
+                out[start + i] += 0.5 * noise.sample() * (-t * 18.0).exp() + 0.3 * body;
             }
         }
         // Hi-hat on every eighth: short high-passed noise (first difference of noise).
@@ -75,7 +76,7 @@ pub fn demo_song(tempo_bpm: f64, bars: usize) -> DemoSong {
             let mut prev = 0f32;
             for i in 0..at(0.04).min(len.saturating_sub(s)) {
                 let t = i as f32 / sr as f32;
-                let n = noise.next();
+                let n = noise.sample();
                 out[s + i] += 0.15 * (n - prev) * (-t * 90.0).exp();
                 prev = n;
             }

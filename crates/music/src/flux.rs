@@ -80,39 +80,34 @@ fn log_filterbank(sr: f64, n_fft: usize) -> Vec<(usize, Vec<f32>, f64)> {
     out
 }
 
-/// Running median filter along one axis of a frame-major matrix.
-fn median_filter_time(x: &[f32], n_frames: usize, n_bands: usize, k: usize) -> Vec<f32> {
-    let half = k / 2;
-    let mut out = vec![0f32; x.len()];
-    let mut buf = Vec::with_capacity(k);
-    for b in 0..n_bands {
-        for t in 0..n_frames {
-            buf.clear();
-            let lo = t.saturating_sub(half);
-            let hi = (t + half + 1).min(n_frames);
-            buf.extend((lo..hi).map(|u| x[u * n_bands + b]));
-            let mid = buf.len() / 2;
-            let (_, m, _) = buf.select_nth_unstable_by(mid, |a, c| a.total_cmp(c));
-            out[t * n_bands + b] = *m;
-        }
-    }
-    out
+/// Which axis of a frame-major (frames × bands) matrix a median filter runs along.
+#[derive(Clone, Copy)]
+enum Axis {
+    Time,
+    Frequency,
 }
 
-fn median_filter_freq(x: &[f32], n_frames: usize, n_bands: usize, k: usize) -> Vec<f32> {
+/// Running median of width `k` along `axis`, the window cut short at the edges.
+fn median_filter(x: &[f32], n_frames: usize, n_bands: usize, k: usize, axis: Axis) -> Vec<f32> {
     let half = k / 2;
     let mut out = vec![0f32; x.len()];
     let mut buf = Vec::with_capacity(k);
-    for t in 0..n_frames {
-        let row = &x[t * n_bands..(t + 1) * n_bands];
-        for b in 0..n_bands {
+    let (len, at): (usize, fn(usize, usize, usize) -> usize) = match axis {
+        Axis::Time => (n_frames, |t, b, n_bands| t * n_bands + b),
+        Axis::Frequency => (n_bands, |b, t, n_bands| t * n_bands + b),
+    };
+    let other = if matches!(axis, Axis::Time) {
+        n_bands
+    } else {
+        n_frames
+    };
+    for o in 0..other {
+        for i in 0..len {
             buf.clear();
-            let lo = b.saturating_sub(half);
-            let hi = (b + half + 1).min(n_bands);
-            buf.extend_from_slice(&row[lo..hi]);
-            let mid = buf.len() / 2;
-            let (_, m, _) = buf.select_nth_unstable_by(mid, |a, c| a.total_cmp(c));
-            out[t * n_bands + b] = *m;
+            let lo = i.saturating_sub(half);
+            let hi = (i + half + 1).min(len);
+            buf.extend((lo..hi).map(|u| x[at(u, o, n_bands)]));
+            out[at(i, o, n_bands)] = crate::hpss::median_of(&mut buf);
         }
     }
     out
@@ -165,8 +160,8 @@ pub fn onset_features(y: &[f32], sr: f64, percussive: bool) -> OnsetFeatures {
         }
     }
     let src = if percussive {
-        let h = median_filter_time(&spec, t_n, n_bands, 15);
-        let p = median_filter_freq(&spec, t_n, n_bands, 7);
+        let h = median_filter(&spec, t_n, n_bands, 15, Axis::Time);
+        let p = median_filter(&spec, t_n, n_bands, 7, Axis::Frequency);
         spec.iter()
             .zip(h.iter().zip(&p))
             .map(|(&s, (&h, &p))| {

@@ -30,7 +30,8 @@ fn reflect(i: isize, n: usize) -> usize {
     }
 }
 
-fn median_of(buf: &mut [f32]) -> f32 {
+/// The median of `buf` (the upper one of an even count), reordering it.
+pub(crate) fn median_of(buf: &mut [f32]) -> f32 {
     let mid = buf.len() / 2;
     let (_, m, _) = buf.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
     *m

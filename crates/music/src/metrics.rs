@@ -140,6 +140,18 @@ fn reference_variations(r: &[f64]) -> Vec<Vec<f64>> {
     ]
 }
 
+/// num / den, with mir_eval's special cases for a zero reference interval: 0/0 gives
+/// `zero_by_zero`, x/0 infinity.
+fn ratio_or(num: f64, den: f64, zero_by_zero: f64) -> f64 {
+    if den != 0.0 {
+        num / den
+    } else if num == 0.0 {
+        zero_by_zero
+    } else {
+        f64::INFINITY
+    }
+}
+
 fn continuity_one(r: &[f64], e: &[f64], phase_thr: f64, period_thr: f64) -> (f64, f64) {
     let n_ann = r.len().max(e.len());
     let mut used = vec![false; r.len()];
@@ -166,29 +178,13 @@ fn continuity_one(r: &[f64], e: &[f64], phase_thr: f64, period_thr: f64) -> (f64
             } else {
                 r[nearest] - r[nearest - 1]
             };
-            let phase = if ref_iv == 0.0 {
-                if min_diff == 0.0 {
-                    1.0
-                } else {
-                    f64::INFINITY
-                }
-            } else {
-                (min_diff / ref_iv).abs()
-            };
+            let phase = ratio_or(min_diff, ref_iv, 1.0).abs();
             let est_iv = if m + 1 < e.len() {
                 e[m + 1] - e[m]
             } else {
                 e[m] - e[m - 1]
             };
-            let period = if ref_iv == 0.0 {
-                if est_iv == 0.0 {
-                    0.0
-                } else {
-                    f64::INFINITY
-                }
-            } else {
-                (1.0 - est_iv / ref_iv).abs()
-            };
+            let period = (1.0 - ratio_or(est_iv, ref_iv, 1.0)).abs();
             phase < phase_thr && period < period_thr
         } else {
             let ref_iv = r[nearest] - r[nearest - 1];

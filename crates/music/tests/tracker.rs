@@ -5,23 +5,14 @@ use dancebot_music::*;
 
 const SR: u32 = 15_360;
 
-/// Deterministic noise.
-struct Noise(u32);
-impl Noise {
-    fn next(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 17;
-        self.0 ^= self.0 << 5;
-        (self.0 as f32 / u32::MAX as f32) * 2.0 - 1.0
-    }
-}
+use dancebot_music::demo::Noise;
 
 /// Adds a 15-ms decaying noise click of `amp` at `t_s`.
 fn click(y: &mut [f32], t_s: f64, amp: f32, noise: &mut Noise) {
     let start = (t_s * SR as f64).round() as usize;
     for i in 0..(0.015 * SR as f64) as usize {
         if let Some(v) = y.get_mut(start + i) {
-            *v += amp * noise.next() * (-(i as f32) / 60.0).exp();
+            *v += amp * noise.sample() * (-(i as f32) / 60.0).exp();
         }
     }
 }
@@ -209,7 +200,7 @@ fn beats_where_the_music_has_none_are_doubtful() {
     let mut noise = Noise(7);
     let (a, b) = (8 * SR as usize, 14 * SR as usize);
     for v in &mut y[a..b] {
-        *v = 0.15 * noise.next();
+        *v = 0.15 * noise.sample();
     }
     // Put the clicks back only outside the gap.
     let mut clean = y.clone();
