@@ -9,7 +9,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 use std::sync::Arc;
 
-use crate::support::{scratch, shared, text};
+use crate::support::{loop_wav, scratch, shared, text};
 
 const OUTPUTS: [&str; 8] = [
     "motion.pkl",
@@ -262,6 +262,48 @@ fn an_installed_binary_dances_a_real_song_through_mujoco_from_any_folder() {
             "{robot}"
         );
     }
+}
+
+/// A long dance on planted feet (popping: the choreographer's popping hardly steps): the
+/// MuJoCo check passes, reports how fast the feet crept and how much friction they used.
+/// MuJoCo's soft contacts creep under a moving centre of pressure at any friction; the
+/// soles' stiff contact (`MjcfOptions::sole_timeconst_s`) keeps that near half a millimetre
+/// a minute where MuJoCo's default contact creeps about 1.2 (sim/README.md, "Long dances").
+#[test]
+fn a_long_dance_on_planted_feet_creeps_under_a_millimetre_a_minute_in_mujoco() {
+    let mj = dancebot_sim::mujoco::load_or_setup()
+        .unwrap_or_else(|e| panic!("this test runs the MuJoCo check: {e}"));
+    let dir = scratch("long-dance");
+    let song = dir.join("hiphop-x5.wav");
+    loop_wav(
+        &shared().join("data/music/beats_dev/hiphop.00002.wav"),
+        5,
+        &song,
+    );
+    let o = run_retrying_busy(
+        Command::new(env!("CARGO_BIN_EXE_dancebot"))
+            .env(dancebot_sim::mujoco::LIB_ENV, mj.path())
+            .current_dir(&dir)
+            .args([
+                "dance",
+                "--music",
+                song.to_str().unwrap(),
+                "--genre",
+                "popping",
+            ])
+            .args(["--robot", "op3", "--check", "mujoco", "--out", "out"])
+            .arg("--no-animation"),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let c = &report(&dir.join("out"))["check"];
+    assert!(c["duration_s"].as_f64().unwrap() > 140.0, "{c}");
+    let creep = c["foot_creep_mm_per_min"]
+        .as_f64()
+        .unwrap_or_else(|| panic!("a stance of over a minute reports its creep: {c}"));
+    assert!(creep < 0.9, "creep {creep} mm/min");
+    let used = c["friction_use_max"].as_f64().unwrap();
+    assert!(used > 0.0 && used < 0.25, "friction use {used}");
+    assert!(c["foot_slip_mm_max"].as_f64().unwrap() < 2.5, "{c}");
 }
 
 #[test]

@@ -28,6 +28,7 @@ pub mod mujoco;
 mod physics;
 mod preview;
 mod report;
+mod slip;
 mod verdict;
 
 pub use builtin::check_builtin;

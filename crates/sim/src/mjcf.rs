@@ -23,6 +23,12 @@ pub struct MjcfOptions {
     pub timestep_s: f64,
     /// Thickness of the sole boxes (m).
     pub sole_thickness_m: f64,
+    /// Time constant of the soles' floor contact (MuJoCo `solref`, s); never below two time
+    /// steps, the stiffest MuJoCo integrates stably. MuJoCo's default, 0.02 s, is a soft mat:
+    /// under a dance's moving centre of pressure the feet creep on it about 1 mm a minute at
+    /// 5 % of the friction they could use (and as much at μ = 0.5 as at 2), which hard soles
+    /// on a hard floor do not. 0.004 s halves that creep (sim/README.md, "Long dances").
+    pub sole_timeconst_s: f64,
     /// Links this many joints apart or closer never collide with each other (1 = parent and
     /// child only, MuJoCo's own rule; 2 also skips the tiny links of a hip or ankle cluster).
     pub adjacent_links: usize,
@@ -39,6 +45,7 @@ impl Default for MjcfOptions {
         MjcfOptions {
             timestep_s: 0.002,
             sole_thickness_m: 0.004,
+            sole_timeconst_s: 0.004,
             adjacent_links: 2,
             mass_scale: 1.0,
             servo_gain_scale: 1.0,
@@ -202,8 +209,9 @@ pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimErr
     }
 
     let robot_xml = format!(
-        "  <default>\n    <default class=\"link\"><geom contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"0.8 0.02 0.001\" rgba=\"0.55 0.6 0.7 1\"/></default>\n    <default class=\"sole\"><geom contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"{} 0.02 0.001\" rgba=\"0.2 0.2 0.25 1\"/></default>\n  </default>\n  <worldbody>\n{track}\n{body}  </worldbody>\n  <contact>\n{excludes}  </contact>\n  <actuator>\n{actuators}  </actuator>\n",
-        sole_friction(opts.floor_friction)
+        "  <default>\n    <default class=\"link\"><geom contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"0.8 0.02 0.001\" rgba=\"0.55 0.6 0.7 1\"/></default>\n    <default class=\"sole\"><geom contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"{} 0.02 0.001\" solref=\"{} 1\" rgba=\"0.2 0.2 0.25 1\"/></default>\n  </default>\n  <worldbody>\n{track}\n{body}  </worldbody>\n  <contact>\n{excludes}  </contact>\n  <actuator>\n{actuators}  </actuator>\n",
+        sole_friction(opts.floor_friction),
+        f(opts.sole_timeconst_s.max(2.0 * opts.timestep_s))
     );
     let header = format!(
         "  <compiler angle=\"radian\" inertiafromgeom=\"false\" boundmass=\"0.001\" boundinertia=\"1e-7\"/>\n  <option timestep=\"{}\" integrator=\"implicitfast\"/>\n",

@@ -13,6 +13,7 @@ use crate::interp::{frame_at, sample_into};
 use crate::mjcf::{robot_mjcf, MjcfOptions, RobotMjcf};
 use crate::mujoco::{Contact, Mujoco, Simulation};
 use crate::report::{Backend, Report, Thresholds};
+use crate::slip::StanceSlip;
 use crate::SimError;
 
 /// How a check runs.
@@ -92,8 +93,16 @@ pub struct TraceRow {
     pub correction_deg: [f64; 2],
     /// Each stance foot's slip since its stance began (mm).
     pub slip_mm: [f64; 2],
+    /// The same as world x, y vectors (mm): the direction tells creep from a rocking foot.
+    pub slip_xy_mm: [[f64; 2]; 2],
     /// Root position minus the planned base position (mm, world x, y).
     pub base_error_mm: [f64; 2],
+    /// The floor's force on each foot (world x, y, z; N).
+    pub foot_force_n: [[f64; 3]; 2],
+    /// Each foot's centre of pressure from its sole centre (world x, y; mm).
+    pub cop_from_centre_mm: [[f64; 2]; 2],
+    /// Each foot's floor contact points.
+    pub foot_contacts: [usize; 2],
 }
 
 /// Self-contact events listed by name in the report (the count covers them all).
@@ -225,7 +234,11 @@ pub fn run_mujoco(
     let mut target = vec![0.0; nj];
     // The plan's goals before the stabilizer: tracking is judged against the dance.
     let mut planned = vec![0.0; nj];
-    let mut fig = Figures::default();
+    let mut fig = Figures {
+        feet: [0, 1].map(|_| StanceSlip::new(t.foot_slip_window_s)),
+        ..Figures::default()
+    };
+    let weight_n = robot.total_mass_kg() * opts.mjcf.mass_scale * 9.81;
     let mut balance = Balance::start(robot, opts, tick_s)?;
     report.stabilizer = balance.is_some();
     let mut qvel = vec![0.0; sim.nv];
@@ -282,7 +295,8 @@ pub fn run_mujoco(
         fig.track(&m, &qpos, &planned, sim.actuator_force());
         fig.self_contacts(&mut sim, &bodies, t_after, &mut report);
         let stance = traj.stance[frame_at(traj, t_after.min(end_s))];
-        let slips = fig.slip(&mut sim, sole_c, stance);
+        let slips = fig.slip(&mut sim, sole_c, stance, t_after);
+        fig.friction_use(opts.mjcf.floor_friction, weight_n);
         if opts.trace {
             let plan = traj.base_pose(frame_at(traj, t_after.min(end_s)));
             let deg = |v: [f64; 2]| [v[0].to_degrees(), v[1].to_degrees()];
@@ -292,11 +306,22 @@ pub fn run_mujoco(
                 tilt_error_deg: deg(step.tilt_error),
                 rate_error_deg_s: deg(step.rate_error),
                 correction_deg: deg(step.correction),
-                slip_mm: slips.map(|v| v * 1000.0),
+                slip_mm: slips.map(|v| (v[0] * v[0] + v[1] * v[1]).sqrt() * 1000.0),
+                slip_xy_mm: slips.map(|v| v.map(|c| c * 1000.0)),
                 base_error_mm: [
                     (qpos[0] - plan.translation.x) * 1000.0,
                     (qpos[1] - plan.translation.y) * 1000.0,
                 ],
+                foot_force_n: fig.foot_force,
+                cop_from_centre_mm: std::array::from_fn(|s| {
+                    let p = sim.site_xpos(sole_c[s]);
+                    let n = fig.foot_force[s][2].max(1e-9);
+                    [
+                        (fig.foot_cop[s][0] / n - p[0]) * 1000.0,
+                        (fig.foot_cop[s][1] / n - p[1]) * 1000.0,
+                    ]
+                }),
+                foot_contacts: fig.foot_contacts,
             });
         }
     }
@@ -305,6 +330,9 @@ pub fn run_mujoco(
     report.fell_at_s = fell_at;
     if let Some(b) = &balance {
         b.write_into(&mut report);
+    }
+    for s in 0..2 {
+        fig.end_stance(s);
     }
     fig.write_into(&mut report, &m.actuators);
     let simulated = (fig.ticks as f64 * tick_s).max(tick_s);
@@ -429,10 +457,17 @@ struct Figures {
     ticks: usize,
     max_tilt: f64,
     slip_max: f64,
-    /// Each stance foot's sole centre where it first touched the floor in its stance.
-    anchor: [Option<[f64; 2]>; 2],
+    /// Each foot's slip in its stance.
+    feet: [StanceSlip; 2],
+    creep_max: Option<f64>,
+    friction_use_max: f64,
     /// Whether each foot touches the floor now.
     on_floor: [bool; 2],
+    /// The floor's force on each foot now (world, N).
+    foot_force: [[f64; 3]; 2],
+    /// Each foot's centre of pressure now (world x, y; m) and its floor contact count.
+    foot_cop: [[f64; 2]; 2],
+    foot_contacts: [usize; 2],
     contacts: Vec<Contact>,
     touching: HashSet<(usize, usize)>,
     now_touching: HashSet<(usize, usize)>,
@@ -471,6 +506,9 @@ impl Figures {
         sim.contacts(&mut self.contacts);
         self.now_touching.clear();
         self.on_floor = [false; 2];
+        self.foot_force = [[0.0; 3]; 2];
+        self.foot_cop = [[0.0; 2]; 2];
+        self.foot_contacts = [0; 2];
         for c in &self.contacts {
             let floor = [0, 1].map(|k| c.geom[k] as usize == bodies.floor);
             if floor[0] || floor[1] {
@@ -478,6 +516,16 @@ impl Figures {
                 for s in 0..2 {
                     if other.is_some() && other == bodies.feet[s] {
                         self.on_floor[s] = true;
+                        // MuJoCo's force acts on the second geom: flip it when the foot is first.
+                        let f = sim.contact_force(c);
+                        let sign = if floor[0] { 1.0 } else { -1.0 };
+                        for k in 0..3 {
+                            self.foot_force[s][k] += sign * f[k];
+                        }
+                        let fz = (sign * f[2]).max(0.0);
+                        self.foot_cop[s][0] += fz * c.pos[0];
+                        self.foot_cop[s][1] += fz * c.pos[1];
+                        self.foot_contacts[s] += 1;
                     }
                 }
                 continue;
@@ -501,33 +549,49 @@ impl Figures {
         std::mem::swap(&mut self.touching, &mut self.now_touching);
     }
 
-    /// Slip of each stance foot's sole centre since it touched down in its stance: a
-    /// foot that lands a little after its planned touch-down (the body lags the plan in
-    /// a dynamic step) has not slipped on its way down; from the first floor contact on,
-    /// every horizontal movement counts. Returns each foot's slip now (0 in swing).
-    fn slip(&mut self, sim: &mut Simulation, sole_c: [usize; 2], stance: [bool; 2]) -> [f64; 2] {
-        let mut now = [0.0; 2];
+    /// Each stance foot's slip now (see [`StanceSlip::update`]; 0 in swing), and the creep
+    /// rate of each stance that ends.
+    fn slip(
+        &mut self,
+        sim: &mut Simulation,
+        sole_c: [usize; 2],
+        stance: [bool; 2],
+        t_s: f64,
+    ) -> [[f64; 2]; 2] {
+        let mut now = [[0.0; 2]; 2];
         for s in 0..2 {
             if !stance[s] {
-                self.anchor[s] = None;
+                self.end_stance(s);
                 continue;
             }
             let p = sim.site_xpos(sole_c[s]);
-            match self.anchor[s] {
-                None if !self.on_floor[s] => {}
-                None => self.anchor[s] = Some([p[0], p[1]]),
-                Some(a) => {
-                    now[s] = ((p[0] - a[0]).powi(2) + (p[1] - a[1]).powi(2)).sqrt();
-                    self.slip_max = self.slip_max.max(now[s]);
-                }
-            }
+            now[s] = self.feet[s].update(t_s, [p[0], p[1]], self.on_floor[s]);
+            self.slip_max = self.slip_max.max(now[s][0].hypot(now[s][1]));
         }
         now
+    }
+
+    fn end_stance(&mut self, s: usize) {
+        if let Some(rate) = self.feet[s].end() {
+            self.creep_max = Some(self.creep_max.map_or(rate, |c: f64| c.max(rate)));
+        }
+    }
+
+    /// Friction the loaded feet use now (see `Report::friction_use_max`).
+    fn friction_use(&mut self, mu: f64, weight_n: f64) {
+        for f in &self.foot_force {
+            if f[2] >= 0.1 * weight_n {
+                let used = f[0].hypot(f[1]) / (mu * f[2]);
+                self.friction_use_max = self.friction_use_max.max(used);
+            }
+        }
     }
 
     fn write_into(&self, report: &mut Report, actuators: &[String]) {
         report.max_tilt_deg = Some(self.max_tilt);
         report.foot_slip_mm_max = self.slip_max * 1000.0;
+        report.foot_creep_mm_per_min = self.creep_max;
+        report.friction_use_max = Some(self.friction_use_max);
         report.tracking_error_deg_mean = Some(if self.err_n > 0 {
             self.err_sum / self.err_n as f64
         } else {

@@ -18,8 +18,15 @@ pub struct Thresholds {
     pub fall_height_fraction: f64,
     /// Fallen when the base tilts more than this (deg).
     pub fall_tilt_deg: f64,
-    /// Most horizontal slip of a stance foot during one stance phase (mm).
+    /// Most horizontal slip of a stance foot during one stance phase (mm), over at most the
+    /// last `foot_slip_window_s` of the stance.
     pub foot_slip_mm_max: f64,
+    /// Slip is measured from where the foot was this long ago, or from its touch-down if
+    /// that is later (s). A foot that slides does so within seconds; past minutes of one
+    /// stance, MuJoCo's soft contacts creep (`foot_creep_mm_per_min`, about 0.5 mm a minute
+    /// on its stiffest contact, whatever the friction) and a 10-minute stance would fail on
+    /// that alone. A creep faster than `foot_slip_mm_max` per window still fails.
+    pub foot_slip_window_s: f64,
     /// Mean and worst gap between commanded and simulated joint angles (deg).
     pub tracking_error_deg_mean: f64,
     pub tracking_error_deg_max: f64,
@@ -49,6 +56,7 @@ impl Default for Thresholds {
             fall_height_fraction: 0.6,
             fall_tilt_deg: 45.0,
             foot_slip_mm_max: 5.0,
+            foot_slip_window_s: 300.0,
             tracking_error_deg_mean: 6.0,
             tracking_error_deg_max: 30.0,
             torque_saturation_fraction: 0.10,
@@ -83,6 +91,15 @@ pub struct Report {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_tilt_deg: Option<f64>,
     pub foot_slip_mm_max: f64,
+    /// The fastest a stance foot crept over a stance of a minute or longer: its slip since
+    /// touch-down per minute of stance (mm/min; absent when no stance lasted a minute).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub foot_creep_mm_per_min: Option<f64>,
+    /// Most friction a loaded stance foot used: |tangential force| / (μ · normal force) on a
+    /// foot carrying at least a tenth of the robot's weight. Near 1 a foot slides (Coulomb);
+    /// far below it, what slip there is comes from the contact model's softness.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub friction_use_max: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tracking_error_deg_mean: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -155,6 +172,8 @@ impl Report {
             fell_at_s: None,
             max_tilt_deg: None,
             foot_slip_mm_max: 0.0,
+            foot_creep_mm_per_min: None,
+            friction_use_max: None,
             tracking_error_deg_mean: None,
             tracking_error_deg_max: None,
             torque_saturation_fraction: None,

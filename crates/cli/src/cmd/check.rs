@@ -87,9 +87,10 @@ pub fn run(a: CheckArgs, json: bool) -> anyhow::Result<ExitCode> {
         }
         let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
         println!(
-            "  tilt max {}°, slip max {:.2} mm, tracking mean/max {}/{}°, torque saturated {}, self-contacts {}, {:.1}x real time",
+            "  tilt max {}°, slip max {:.2} mm{}, tracking mean/max {}/{}°, torque saturated {}, self-contacts {}, {:.1}x real time",
             opt(report.max_tilt_deg),
             report.foot_slip_mm_max,
+            slip_detail(&report),
             opt(report.tracking_error_deg_mean),
             opt(report.tracking_error_deg_max),
             opt(report.torque_saturation_fraction),
@@ -118,4 +119,18 @@ pub fn run(a: CheckArgs, json: bool) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::from(2)
     })
+}
+
+/// What a MuJoCo run adds to its slip figure: the creep rate of stances of a minute or more,
+/// and the most friction a loaded foot used (near 100 % a foot slides; far below, slip is the
+/// contact model's creep).
+pub(crate) fn slip_detail(r: &dancebot_sim::Report) -> String {
+    let mut s = String::new();
+    if let Some(c) = r.foot_creep_mm_per_min {
+        s += &format!(" (creep {c:.2} mm/min)");
+    }
+    if let Some(u) = r.friction_use_max {
+        s += &format!(", friction used ≤ {:.0} %", u * 100.0);
+    }
+    s
 }

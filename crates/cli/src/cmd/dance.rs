@@ -398,12 +398,13 @@ fn print_summary(s: &DanceSummary, out: &Path) {
         None => String::new(),
     };
     println!(
-        "check:      {:?}: {} — fell {}, tilt max {}°, slip {:.2} mm, torque saturated {}{balance}",
+        "check:      {:?}: {} — fell {}, tilt max {}°, slip {:.2} mm{}, torque saturated {}{balance}",
         c.backend,
         if c.passed { "PASS" } else { "FAIL" },
         c.fell.map_or("-".into(), |f| f.to_string()),
         opt(c.max_tilt_deg),
         c.foot_slip_mm_max,
+        super::check::slip_detail(c),
         opt(c.torque_saturation_fraction)
     );
     for f in &s.failures {

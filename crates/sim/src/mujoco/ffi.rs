@@ -81,6 +81,7 @@ type SetState = unsafe extern "C" fn(*const c_void, *mut c_void, *const f64, c_i
 type Name2Id = unsafe extern "C" fn(*const c_void, c_int, *const c_char) -> c_int;
 type Delete = unsafe extern "C" fn(*mut c_void);
 type Version = unsafe extern "C" fn() -> c_int;
+type ContactForce = unsafe extern "C" fn(*const c_void, *const c_void, c_int, *mut f64);
 
 /// The loaded library and its function pointers. The pointers stay valid while `_lib` lives.
 pub struct Api {
@@ -97,6 +98,7 @@ pub struct Api {
     pub name2id: Name2Id,
     pub delete_data: Delete,
     pub delete_model: Delete,
+    pub contact_force: ContactForce,
     _lib: libloading::Library,
 }
 
@@ -152,6 +154,7 @@ impl Api {
             name2id: sym(&lib, path, "mj_name2id")?,
             delete_data: sym(&lib, path, "mj_deleteData")?,
             delete_model: sym(&lib, path, "mj_deleteModel")?,
+            contact_force: sym(&lib, path, "mj_contactForce")?,
             _lib: lib,
         })
     }

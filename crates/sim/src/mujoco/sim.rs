@@ -51,6 +51,12 @@ pub struct Contact {
     pub geom: [i32; 2],
     /// Signed distance, negative when penetrating (m).
     pub dist: f64,
+    /// Contact point (world, m).
+    pub pos: [f64; 3],
+    /// Index in MuJoCo's contact list (for [`Simulation::contact_force`]).
+    pub index: usize,
+    /// Contact frame, rows: the normal (from geom 0 to geom 1) and two tangents (world).
+    pub frame: [f64; 9],
 }
 
 /// A compiled model and its data. Not `Sync`; one per thread.
@@ -328,12 +334,27 @@ impl Simulation {
                     continue;
                 }
                 let g = c.add(l.contact_geom) as *const i32;
+                // `frame` follows `dist` and `pos[3]` in every release's mjContact.
+                let fr = c.add(32) as *const f64;
                 out.push(Contact {
                     geom: [*g, *g.add(1)],
                     dist: *(c as *const f64),
+                    index: i,
+                    pos: std::array::from_fn(|k| *(c.add(8) as *const f64).add(k)),
+                    frame: std::array::from_fn(|k| *fr.add(k)),
                 });
             }
         }
+    }
+
+    /// The force of contact `c` on geom 1 from geom 0, in world coordinates (N), from
+    /// `mj_contactForce` (which gives it in the contact frame).
+    pub fn contact_force(&self, c: &Contact) -> [f64; 3] {
+        let mut w = [0.0; 6];
+        // SAFETY: c.index < ncon (it came from `contacts` after the same step); w has 6 doubles.
+        unsafe { (self.api.contact_force)(self.m, self.d, c.index as c_int, w.as_mut_ptr()) };
+        let f = &c.frame;
+        std::array::from_fn(|k| w[0] * f[k] + w[1] * f[3 + k] + w[2] * f[6 + k])
     }
 
     /// How often MuJoCo has flagged a bad acceleration (a numerical blow-up) since reset.
