@@ -65,7 +65,7 @@ pub use report::{
     AttenuatedSpan, AttenuationCauses, Breakdown, CheckFigures, JointBreakdown, LowerBodyLimits,
     RetargetReport, StageError, StepsDropped,
 };
-pub use robot::{shipped_robots, Robot};
+pub use robot::{shipped_robots, CommandLead, Robot};
 pub use servo::{servo_dynamics, BusKind, Rating, ServoDynamics, ServoModel, SERVO_TABLE};
 pub use solve::{retarget, Retargeted};
 pub use trajectory::{Provenance, Trajectory};

@@ -73,9 +73,44 @@ pub struct Robot {
     pub imu: Option<ImuSpec>,
     /// The balance stabilizer's gains: the profile's `[balance]` over derived defaults.
     pub balance: BalanceGains,
+    /// How far ahead of the plan the MuJoCo check and the player command the arms and head,
+    /// so their executed pose, which lags its command, is on the plan's time and its hits on
+    /// the beat: the profile's `command_lead_ms` (measured in MuJoCo), else an estimate from
+    /// the servo model (damping / position gain of the slowest servo, a floor). The legs
+    /// stay on the plan's time: the stepping plan and the stabilizer's gains were made
+    /// against legs that lag, and leading them too (with the stabilizer's feed-forward on
+    /// the commanded time) kept every clip up but doubled the stance slip on most (tried,
+    /// sim/README.md); see [`Robot::command_lead_s`].
+    pub command_lead: CommandLead,
     pub(crate) chains: Chains,
     /// Per model joint: which links hang below it (for the gravity torques, per frame).
     below: Vec<Vec<bool>>,
+}
+
+/// The most a profile may command ahead (ms): a lag longer than this is not a servo's.
+const MAX_COMMAND_LEAD_MS: f64 = 500.0;
+
+/// How far ahead of the plan the servos are commanded, and where the figure came from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CommandLead {
+    pub s: f64,
+    /// From the profile (measured); else estimated from the servo model.
+    pub from_profile: bool,
+}
+
+/// The servos' lag as their model predicts it, for a profile that gives none: the slowest
+/// servo's low-frequency delay, damping / position gain (a position servo driven by a slow
+/// command settles this far behind it). Inertia and the control tick add to it: MuJoCo
+/// measures 65 ms on op3 (51 ms from the model) and 60 ms on sts18 (42 ms), so this is a
+/// floor; measure with `dancebot check --check mujoco --measure-lag`.
+fn estimated_lag_s(joints: &[JointSpec], supply_voltage_v: f64) -> f64 {
+    joints
+        .iter()
+        .map(|j| {
+            let d = crate::servo::servo_dynamics(j.servo, supply_voltage_v);
+            d.damping / d.kp
+        })
+        .fold(0.0, f64::max)
 }
 
 #[derive(Deserialize)]
@@ -97,6 +132,8 @@ struct ProfileToml {
     imu: Option<ImuToml>,
     #[serde(default)]
     balance: BalanceToml,
+    /// How far ahead of the plan the servos are commanded (ms): their lag.
+    command_lead_ms: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -296,6 +333,22 @@ impl Robot {
         let balance = default_gains(&model, &chains, &joints, &rest_pose, p.supply_voltage)
             .with_profile(&p.balance)
             .map_err(|(f, m)| perr(f, m))?;
+        let command_lead = match p.command_lead_ms {
+            Some(ms) if !(ms.is_finite() && (0.0..=MAX_COMMAND_LEAD_MS).contains(&ms)) => {
+                return Err(perr(
+                    "command_lead_ms".into(),
+                    format!("{ms} must be between 0 and {MAX_COMMAND_LEAD_MS} ms (the servos' lag behind their commands)"),
+                ))
+            }
+            Some(ms) => CommandLead {
+                s: ms / 1e3,
+                from_profile: true,
+            },
+            None => CommandLead {
+                s: estimated_lag_s(&joints, p.supply_voltage),
+                from_profile: false,
+            },
+        };
         Ok(Robot {
             name: p.name,
             description: p.description,
@@ -321,6 +374,7 @@ impl Robot {
             model,
             imu,
             balance,
+            command_lead,
             chains,
         })
     }
@@ -355,6 +409,21 @@ impl Robot {
     /// 1.084 N·m·s/rad = 3.75 rad/s against the datasheet's 4.82. Judged against the
     /// datasheet's, op3's arms were allowed 0.8 × 4.82 = 3.86 rad/s, more than the model's
     /// servo can hold, and MuJoCo saturated its shoulders for over 10 % of three jazz dances.
+    /// Whether joint `i` (profile order) is on a leg.
+    pub fn is_leg_joint(&self, i: usize) -> bool {
+        self.chains.legs.iter().any(|l| l.dofs.contains(&i))
+    }
+
+    /// How far ahead of the plan joint `i` is commanded (s): [`Robot::command_lead`] for the
+    /// arms and head, 0 for the legs.
+    pub fn command_lead_s(&self, i: usize) -> f64 {
+        if self.is_leg_joint(i) {
+            0.0
+        } else {
+            self.command_lead.s
+        }
+    }
+
     pub fn no_load_speed_rad_s(&self, i: usize) -> f64 {
         let servo = &self.joints[i].servo;
         let model = crate::servo::servo_dynamics(servo, self.supply_voltage_v);

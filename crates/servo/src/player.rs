@@ -420,6 +420,8 @@ struct Drive<'r> {
     spec: &'r JointSpec,
     column: usize,
     speed_rad_s: f64,
+    /// Commanded this far ahead of the plan: the servo's lag ([`Robot::command_lead_s`]).
+    lead_s: f64,
 }
 
 /// Map the profile's bus kind to a protocol.
@@ -676,6 +678,7 @@ impl<'a> Player<'a> {
                 spec,
                 column,
                 speed_rad_s: robot.no_load_speed_rad_s(i) * opts.speed_fraction,
+                lead_s: robot.command_lead_s(i),
             });
         }
         // The stabilizer reads the plan's torso pose and stance per frame.
@@ -1306,7 +1309,7 @@ impl<'a> Player<'a> {
         let first: Vec<f64> = self
             .drives
             .iter()
-            .map(|d| sample(traj, d.column, lead))
+            .map(|d| sample(traj, d.column, lead + d.lead_s))
             .collect();
         let ramp_s = self
             .drives
@@ -1317,6 +1320,15 @@ impl<'a> Player<'a> {
                     (first[i].clamp(d.spec.limits_rad.0, d.spec.limits_rad.1) - present[i]).abs();
                 acc.max(dist / (d.speed_rad_s * self.opts.ramp_speed_fraction))
             });
+        if let Some(ahead) = self.drives.iter().map(|d| d.lead_s).reduce(f64::max) {
+            if ahead > 0.0 {
+                self.log(format!(
+                    "arms and head commanded {:.0} ms ahead of the plan (the servos' lag, {}), the legs on its time",
+                    ahead * 1e3,
+                    if self.robot.command_lead.from_profile { "from the robot profile" } else { "estimated from the servo model" }
+                ));
+            }
+        }
         self.log(format!("ramping to the first frame over {ramp_s:.2} s"));
         let ramp_start = self.origin;
         let mut music_start = None;
@@ -1351,7 +1363,7 @@ impl<'a> Player<'a> {
                 let mut targets: Vec<f64> = self
                     .drives
                     .iter()
-                    .map(|d| sample(traj, d.column, t_plan))
+                    .map(|d| sample(traj, d.column, t_plan + d.lead_s))
                     .collect();
                 if let Some(c) = self.balance_cycle(traj, t_plan, &mut targets) {
                     break c;

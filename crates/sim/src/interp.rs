@@ -15,6 +15,14 @@ pub fn sample_into(traj: &Trajectory, t_s: f64, out: &mut [f64]) {
     }
 }
 
+/// Each joint `i` at `t_s + lead_s[i]` (commands sent ahead of the plan by the servos' lag).
+pub fn sample_ahead(traj: &Trajectory, t_s: f64, lead_s: &[f64], out: &mut [f64]) {
+    for (i, (o, lead)) in out.iter_mut().zip(lead_s).enumerate() {
+        let (a, b, w) = traj.bracket(t_s + lead);
+        *o = traj.angles[a][i] + w * (traj.angles[b][i] - traj.angles[a][i]);
+    }
+}
+
 /// Frame index in force at time `t_s` (for per-frame flags like stance).
 pub fn frame_at(traj: &Trajectory, t_s: f64) -> usize {
     traj.frame_at(t_s)
@@ -49,5 +57,32 @@ mod tests {
         assert_eq!(o[0], 0.0);
         assert_eq!(frame_at(&t, 0.1), 1);
         assert_eq!(frame_at(&t, 99.0), 2);
+    }
+
+    #[test]
+    fn each_joint_is_sampled_its_own_lead_ahead() {
+        let t = Trajectory {
+            joint_names: vec!["arm".into(), "leg".into()],
+            fps: 10.0,
+            angles: vec![vec![0.0, 0.0], vec![1.0, 1.0], vec![3.0, 3.0]],
+            base_position: vec![[0.0; 3]; 3],
+            base_orientation: vec![[1.0, 0.0, 0.0, 0.0]; 3],
+            stance: vec![[true; 2]; 3],
+            com_margin_m: vec![0.0; 3],
+            beats: vec![],
+            provenance: Provenance::default(),
+        };
+        let mut o = [0.0; 2];
+        sample_ahead(&t, 0.05, &[0.1, 0.0], &mut o);
+        assert!(
+            (o[0] - 2.0).abs() < 1e-12 && (o[1] - 0.5).abs() < 1e-12,
+            "{o:?}"
+        );
+        // Past the end the commands hold the last frame.
+        sample_ahead(&t, 0.18, &[0.065, 0.0], &mut o);
+        assert!(
+            (o[0] - 3.0).abs() < 1e-12 && (o[1] - 2.6).abs() < 1e-12,
+            "{o:?}"
+        );
     }
 }

@@ -23,6 +23,7 @@ mod builtin;
 mod fingerprint;
 mod imu;
 mod interp;
+mod lag;
 mod mjcf;
 pub mod mujoco;
 mod physics;
@@ -35,7 +36,8 @@ pub use builtin::check_builtin;
 pub use dancebot_retarget::{servo_dynamics, ServoDynamics};
 pub use fingerprint::{fingerprint, fingerprint_json, NOT_RESULTS};
 pub use imu::ImuNoise;
-pub use interp::{frame_at, sample_into};
+pub use interp::{frame_at, sample_ahead, sample_into};
+pub use lag::{measure_lag, Lag};
 pub use mjcf::{robot_mjcf, MjcfOptions, RobotMjcf, SCENE_XML};
 pub use physics::{check_mujoco, run_mujoco, CheckOptions, Push, Recording, TraceRow};
 pub use preview::{

@@ -9,7 +9,7 @@ use dancebot_retarget::{Robot, Trajectory};
 use dancebot_retarget::balance::{BalanceStep, Reference, Stabilizer};
 
 use crate::imu::{ImuNoise, SimImu};
-use crate::interp::{frame_at, sample_into};
+use crate::interp::{frame_at, sample_ahead, sample_into};
 use crate::mjcf::{robot_mjcf, MjcfOptions, RobotMjcf};
 use crate::mujoco::{Contact, Mujoco, Simulation};
 use crate::report::{Backend, Report, Thresholds};
@@ -40,6 +40,9 @@ pub struct CheckOptions {
     pub pushes: Vec<Push>,
     /// Record a [`TraceRow`] per control tick in the [`Recording`].
     pub trace: bool,
+    /// Command the servos this far ahead of the plan (s); `None`: the robot's
+    /// [`Robot::command_lead`]. Tracking is judged against the plan at the simulated time.
+    pub command_lead_s: Option<f64>,
 }
 
 /// A push: at `at_s` into the dance, the whole robot's velocity changes by `dv_m_s`
@@ -66,6 +69,7 @@ impl Default for CheckOptions {
             extra_latency_s: 0.0,
             pushes: Vec::new(),
             trace: false,
+            command_lead_s: None,
         }
     }
 }
@@ -223,7 +227,18 @@ pub fn run_mujoco(
     };
     let mut qpos = vec![0.0; sim.nq];
 
-    // Settle on the first frame with the first targets held.
+    // The servos lag their commands: the arms and head are commanded ahead so their
+    // executed pose is on time (the legs stay on the plan's time, see `Robot::command_lead`).
+    let lead = opts.command_lead_s.unwrap_or(robot.command_lead.s);
+    report.command_lead_ms = Some(lead * 1e3);
+    let leads: Vec<f64> = (0..nj)
+        .map(|i| if robot.is_leg_joint(i) { 0.0 } else { lead })
+        // (= `robot.command_lead_s(i)` unless the options override the lead)
+        .collect();
+    let mut target = vec![0.0; nj];
+    sample_ahead(traj, 0.0, &leads, &mut target);
+    sim.set_ctrl(&target);
+    // Settle on the first commanded pose, held.
     let settle_steps = (opts.settle_s / m.timestep_s).round() as usize;
     for _ in 0..settle_steps {
         sim.step();
@@ -231,7 +246,6 @@ pub fn run_mujoco(
     sim.qpos_into(&mut qpos);
     let standing_z = qpos[2];
 
-    let mut target = vec![0.0; nj];
     // The plan's goals before the stabilizer: tracking is judged against the dance.
     let mut planned = vec![0.0; nj];
     let mut fig = Figures {
@@ -253,8 +267,9 @@ pub fn run_mujoco(
 
     for k in 0..n_ticks {
         let t_s = k as f64 * tick_s;
-        sample_into(traj, t_s, &mut target);
-        planned.copy_from_slice(&target);
+        sample_into(traj, t_s, &mut planned);
+        sample_ahead(traj, t_s, &leads, &mut target);
+
         let step = match &mut balance {
             Some(b) => b.cycle(&mut sim, &qpos, &mut qvel, traj, t_s, &mut target),
             None => Default::default(),

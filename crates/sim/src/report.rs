@@ -149,6 +149,9 @@ pub struct Report {
     /// When the stabilizer saw the tilt pass its fall angle (the player's safe stop).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub balance_fall_detected_at_s: Option<f64>,
+    /// How far ahead of the plan the servos were commanded (ms; MuJoCo check).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub command_lead_ms: Option<f64>,
     pub thresholds: Thresholds,
 }
 
@@ -194,6 +197,7 @@ impl Report {
             balance_correction_deg_max: None,
             balance_clamped_goals: None,
             balance_fall_detected_at_s: None,
+            command_lead_ms: None,
             thresholds: thresholds.clone(),
         }
     }

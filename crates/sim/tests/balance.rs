@@ -119,3 +119,45 @@ fn a_push_past_what_the_feet_can_hold_is_a_fall_the_stabilizer_sees() {
     assert_eq!(r.fell, Some(false), "{r:#?}");
     assert!(r.balance_fall_detected_at_s.is_none());
 }
+
+/// The servos lag their commands by the profile's `command_lead_ms` (measured in MuJoCo on
+/// the demo's dances; here on a real clip the profile was not measured on), and commanding
+/// the arms and head that far ahead puts their executed motion on the plan's time.
+#[test]
+fn the_arms_move_on_the_plans_time_when_commanded_ahead_by_the_servos_lag() {
+    let mj = mujoco();
+    let clip = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/motion/perception_neuron/Tristan.bvh");
+    let view = dancebot_motion::load_segments(&clip).unwrap();
+    for name in ["op3", "sts18"] {
+        let robot = Robot::load(name).unwrap();
+        assert!(robot.command_lead.from_profile, "{name}");
+        let profile_ms = robot.command_lead.s * 1e3;
+        let traj = dancebot_retarget::retarget(&view, &robot, &Default::default())
+            .unwrap()
+            .trajectory;
+        let lag = |lead_ms: Option<f64>| {
+            let o = CheckOptions {
+                command_lead_s: lead_ms.map(|ms| ms / 1e3),
+                ..CheckOptions::default()
+            };
+            dancebot_sim::measure_lag(&mj, &traj, &robot, &o).unwrap()
+        };
+        let raw = lag(Some(0.0));
+        let servo_ms = raw.upper_body_ms.unwrap();
+        assert!(
+            (servo_ms - profile_ms).abs() < 10.0,
+            "{name}: the arms lag {servo_ms:.1} ms, the profile says {profile_ms:.0}"
+        );
+        let led = lag(None);
+        assert_eq!(led.command_lead_ms, profile_ms);
+        let left = led.upper_body_ms.unwrap();
+        assert!(left.abs() < 10.0, "{name}: {left:.1} ms left: {led:?}");
+        // The legs are not led: they lag as before.
+        let legs = (raw.legs_ms.unwrap(), led.legs_ms.unwrap());
+        assert!(
+            legs.0 > 40.0 && (legs.0 - legs.1).abs() < 10.0,
+            "{name}: {legs:?}"
+        );
+    }
+}

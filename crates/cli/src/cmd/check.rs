@@ -35,6 +35,10 @@ pub struct CheckArgs {
     /// robots without an [imu] always do).
     #[arg(long)]
     no_stabilizer: bool,
+    /// MuJoCo: measure how far each servo's executed motion lags the plan, commanding with
+    /// no lead (prints the profile's `command_lead_ms` to use) instead of checking.
+    #[arg(long)]
+    measure_lag: bool,
 }
 
 pub fn run(a: CheckArgs, json: bool) -> anyhow::Result<ExitCode> {
@@ -53,6 +57,13 @@ pub fn run(a: CheckArgs, json: bool) -> anyhow::Result<ExitCode> {
             .with_context(|| format!("{}: not a thresholds JSON", p.display()))?;
     }
     let backend = a.kind.backend();
+    if a.measure_lag {
+        anyhow::ensure!(
+            backend == Backend::Mujoco,
+            "--measure-lag needs the MuJoCo check: add --check mujoco"
+        );
+        return measure_lag(&traj, &robot, &opts, json);
+    }
     if a.preview.is_some() && backend == Backend::Mujoco {
         opts.record_fps = 30.0;
         // Show the whole clip, fall included; the figures still stop at the fall.
@@ -119,6 +130,51 @@ pub fn run(a: CheckArgs, json: bool) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::from(2)
     })
+}
+
+/// `--measure-lag`: the servos' own lag (no lead), per joint and for the arms and head.
+fn measure_lag(
+    traj: &Trajectory,
+    robot: &Robot,
+    opts: &CheckOptions,
+    json: bool,
+) -> anyhow::Result<ExitCode> {
+    let mj = dancebot_sim::mujoco::Mujoco::load()?;
+    let opts = CheckOptions {
+        command_lead_s: Some(0.0),
+        ..opts.clone()
+    };
+    let lag = dancebot_sim::measure_lag(&mj, traj, robot, &opts)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&lag)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!(
+        "servo lag behind the plan in MuJoCo, {} (commanded with no lead):",
+        robot.name
+    );
+    for (name, ms) in &lag.joints {
+        match ms {
+            Some(ms) => println!("  {name:24} {ms:6.1} ms"),
+            None => println!("  {name:24}      - (hardly moves in this dance)"),
+        }
+    }
+    let fmt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1} ms"));
+    println!(
+        "arms and head {}, legs {}; the profile has command_lead_ms = {:.0}{}",
+        fmt(lag.upper_body_ms),
+        fmt(lag.legs_ms),
+        robot.command_lead.s * 1e3,
+        if robot.command_lead.from_profile {
+            ""
+        } else {
+            " (estimated: no command_lead_ms in the profile)"
+        }
+    );
+    if let Some(ms) = lag.upper_body_ms {
+        println!("put in the profile: command_lead_ms = {:.0}", ms.max(0.0));
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// What a MuJoCo run adds to its slip figure: the creep rate of stances of a minute or more,

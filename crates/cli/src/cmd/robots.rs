@@ -29,6 +29,10 @@ struct Card {
     imu: Option<dancebot_retarget::balance::ImuSpec>,
     /// The stabilizer's gains (the profile's `[balance]` over the derived defaults).
     balance: dancebot_retarget::balance::BalanceGains,
+    /// How far ahead of the plan the arms and head are commanded (the servos' lag; ms).
+    command_lead_ms: f64,
+    /// Where that figure comes from: "profile" (measured) or "servo model" (a floor).
+    command_lead_from: &'static str,
 }
 
 pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
@@ -60,6 +64,12 @@ pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
             proportions: r.proportions.clone(),
             imu: r.imu.clone(),
             balance: r.balance.clone(),
+            command_lead_ms: r.command_lead.s * 1e3,
+            command_lead_from: if r.command_lead.from_profile {
+                "profile"
+            } else {
+                "servo model"
+            },
         });
     }
     if json {
@@ -103,6 +113,15 @@ pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
             ),
             None => println!("  balance: no IMU in the profile, so both feet stay planted"),
         }
+        println!(
+            "  servo lag: arms and head commanded {:.0} ms ahead ({}), legs on the plan's time",
+            c.command_lead_ms,
+            if c.command_lead_from == "profile" {
+                "the profile's command_lead_ms"
+            } else {
+                "estimated from the servo model; measure it: dancebot check --check mujoco --measure-lag"
+            }
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
