@@ -53,14 +53,19 @@ fn in_step(latency_s: f64, start_delay_s: f64, output_latency_s: f64) -> (f64, f
     let t0 = run.music_t0.unwrap().as_secs_f64();
     let (start, offset) = sink.started.expect("the song never started");
     let mut checked = 0;
-    for j in &robot.joints {
+    for (i, j) in robot.joints.iter().enumerate() {
         let col = traj.joint_index(&j.name).unwrap();
         for (t, ticks) in rig.goals_of(j.motor_id) {
             if t < t0 - 1e-9 || t >= report.stop_at_s - 1e-9 {
                 continue;
             }
             let heard = t - start - output_latency_s + offset;
-            let want = j.rad_to_ticks(sample(&traj, col, heard + latency_s));
+            // The user's trim on top of the servos' own lag (arms and head).
+            let want = j.rad_to_ticks(sample(
+                &traj,
+                col,
+                heard + latency_s + robot.command_lead_s(i),
+            ));
             assert!(
                 (ticks - want).abs() <= 1,
                 "servo {} at {t:.3}: {ticks}, want {want} (song at {heard:.3})",

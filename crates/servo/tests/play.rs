@@ -68,7 +68,8 @@ pub fn sixty_seconds_on(
         if t >= t0 - 1e-9 && t < report.stop_at_s - 1e-9 {
             dance_goals += 1;
             let col = traj.joint_index(&j.name).unwrap();
-            let want = j.rad_to_ticks(sample(&traj, col, t - t0));
+            // The arms and head are commanded the servos' lag ahead of the plan.
+            let want = j.rad_to_ticks(sample(&traj, col, t - t0 + robot.command_lead_s(i)));
             assert!(
                 (g.ticks - want).abs() <= 1,
                 "{name} servo {} at {t}: got {}, want {want}",

@@ -131,7 +131,10 @@ fn every_real_clip_on_both_robots_passes_both_checks() {
 /// then the base height smoothed at 0.1 s, the soft base yaw and tilt clamps, the sin² lift,
 /// 0.2–0.25 s swings with 0.06–0.12 s double supports and 0.06 s touches, the IK solved
 /// to 1e-11 m, the identified servo's speed and torque line in the bounds and the slower
-/// arm reduction; then the mocopi clip, readable since issue 17, joined the table).
+/// arm reduction; then the mocopi clip, readable since issue 17, joined the table; then the
+/// soles' stiff contact, slip over at most 5 minutes of a stance, the creep rate, friction
+/// use and the arms' and head's command lead (the servos' lag) in the MuJoCo report, and
+/// the slip window in every report's thresholds).
 const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
     (
         "jesse_dance.bvh",
@@ -139,8 +142,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0x02e0ef6e597c4967,
             0x88e9a15466840a0d,
-            0x76b192036444abc9,
-            0x0d3e7c713c6a9ef7,
+            0x8fead97b4da8cbdb,
+            0x957a1a3c17103ae5,
         ],
     ),
     (
@@ -149,8 +152,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0xa4f895629db60a5e,
             0x55af66c86157c785,
-            0xa09fe702de581a82,
-            0x64f27b138fc2993b,
+            0x4a898fe720ac2fec,
+            0x6be502286c4d4d4d,
         ],
     ),
     (
@@ -159,8 +162,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0xd8de5d2a8962f887,
             0xdc858798dec04ca0,
-            0x780670fea52c6d93,
-            0x6ca6320190f56c6b,
+            0x8857ade56a4d4611,
+            0xfe64fe678559d066,
         ],
     ),
     (
@@ -169,8 +172,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0xf98088b4ae802dc8,
             0x27014d421988740f,
-            0xb467a77c2ba19c31,
-            0x766305df948a622e,
+            0x50f4408acb92bf61,
+            0x4d9ce7addc446a15,
         ],
     ),
     (
@@ -179,8 +182,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0x4dc0cdc5dbc3ea0c,
             0xafdf83f4e7817602,
-            0xce6ed76f011f5b6c,
-            0x4051e1881af1a6b9,
+            0x88e9291782f91e64,
+            0x0c126d8def566d66,
         ],
     ),
     (
@@ -189,8 +192,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0xe9a7b941cc19323b,
             0xec7c92d46f729480,
-            0xc5ab78087d9afa89,
-            0xbafe9f8cb2240fd0,
+            0x9f006b9a94d7ef63,
+            0x0088ba927058d924,
         ],
     ),
     (
@@ -199,8 +202,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0x2dbb709c0555d1a1,
             0xd211e9309d19e6de,
-            0xfa8eb1019fae1acf,
-            0xbc224f9a2f1f88e2,
+            0xc7f1ff6d7d313ea5,
+            0xf918d50cf37a938a,
         ],
     ),
     (
@@ -209,8 +212,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0xe619b420a383226f,
             0x20607dc8b630ac99,
-            0xad2b7bb70f642244,
-            0x5ac6f471bbec9faf,
+            0x9a23bf7d4b7c9492,
+            0x70231eb4c88cb5ed,
         ],
     ),
     (
@@ -219,8 +222,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0xea48c5c7a79b60c7,
             0x4bac723045f5d1e8,
-            0xc12a26937a15cc08,
-            0x09bb2a6578aa1dca,
+            0x639449de39ce51a0,
+            0xaf4b551b9b9e721c,
         ],
     ),
     (
@@ -229,8 +232,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0xf05c6665ace4e471,
             0xb74abbacc09bb7c1,
-            0x03594056f5afc26b,
-            0x0feb05f52f12fc68,
+            0x6dcd11a440bfcb6b,
+            0xd006043e22d0aa27,
         ],
     ),
     (
@@ -239,8 +242,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0x753116495e245545,
             0xa6d9c414d8967a11,
-            0x77537a131bf9bd86,
-            0xa985dfccd646354a,
+            0xaa79c50d8ac6d756,
+            0xd29a9e5ca1768c59,
         ],
     ),
     (
@@ -249,8 +252,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0x52d24c43eb7a3b72,
             0x29d61744a4eb0106,
-            0x0fc6caa36efedf86,
-            0x9523a5d643c8f624,
+            0xbe7bb93c7ee0d8c4,
+            0xf16abc69d1aa5066,
         ],
     ),
     (
@@ -259,8 +262,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0x3faade56ec60f3ee,
             0x2a07d6bed2f4976c,
-            0x3fb66fc50c244485,
-            0x9634d7370fa729d7,
+            0x4c136fa9e398525b,
+            0x88c937caf1db6dfc,
         ],
     ),
     (
@@ -269,8 +272,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0x3001b7eb245caf0d,
             0xab4fcd63761431b8,
-            0x3436ae1fe0d9c726,
-            0xeafff6632eb8b436,
+            0x03017374e9689d5c,
+            0x1a76478011ee3535,
         ],
     ),
     (
@@ -279,8 +282,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0x3f2d6424a7497fd3,
             0x0dbfe85215917fa7,
-            0x0c263add5efb17fd,
-            0x02a746870e77f85e,
+            0x62d267dafa70ab35,
+            0x44f1a2539d28baf5,
         ],
     ),
     (
@@ -289,8 +292,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0xb68e2cf6da2aba94,
             0x171c95e307149069,
-            0xe5d56db443db06a9,
-            0xfebc5147533ecdd3,
+            0x7012c51040be7489,
+            0xe873c6685123106e,
         ],
     ),
     (
@@ -299,8 +302,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0x0c72430bf0287fb7,
             0x2301303a5d531492,
-            0x511476665f5b9dcb,
-            0xabee50464a706361,
+            0x939d175af7ac4381,
+            0x077866b2b35c9241,
         ],
     ),
     (
@@ -309,8 +312,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0xa55c92179cbf5bb1,
             0xd59a8fe4951b3be5,
-            0xb41564dfebb39275,
-            0xfedfc12831b1b1c8,
+            0xf339ab2f7af96d0d,
+            0x99c6d56922896aa5,
         ],
     ),
     (
@@ -319,8 +322,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0x044115ba12ad0c09,
             0xeeb0bb0cacead9da,
-            0x89093741ec5796c8,
-            0xafc2fe0b60c59762,
+            0x9368e15ab6890d9e,
+            0x7771b909a66ec497,
         ],
     ),
     (
@@ -329,8 +332,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0x0ea836b68d0764f0,
             0x48dfcf1a6b7e54da,
-            0x21c887b375501328,
-            0x9a6920838b1cfb57,
+            0x7f61a1ab1aac2fd8,
+            0x72c668dd0421a25a,
         ],
     ),
     (
@@ -339,8 +342,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0x10c61ab23eb0a0f7,
             0x2e917b15cff113fe,
-            0xbf382614514ad8f2,
-            0xc1c78c0389dea9cc,
+            0x4ea236c50dc01b70,
+            0x325fd164e112bfe2,
         ],
     ),
     (
@@ -349,8 +352,8 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         [
             0x050ef14fdb2662ef,
             0x92d8a890705b6a32,
-            0xbf90a9f38388ca7d,
-            0xe4c0904aca88d243,
+            0xd5dcf38af89357eb,
+            0x8edb961f7d0a2e9a,
         ],
     ),
 ];
