@@ -109,6 +109,10 @@ pub struct TraceRow {
     pub foot_contacts: [usize; 2],
 }
 
+/// A stance foot counts as loaded for `friction_use_max` from this share of the weight on:
+/// a foot touching down or lifting off carries less, and its friction is not the stance's.
+const LOADED_FOOT_SHARE: f64 = 0.25;
+
 /// Self-contact events listed by name in the report (the count covers them all).
 const MAX_CONTACT_EVENTS: usize = 5;
 
@@ -311,7 +315,7 @@ pub fn run_mujoco(
         fig.self_contacts(&mut sim, &bodies, t_after, &mut report);
         let stance = traj.stance[frame_at(traj, t_after.min(end_s))];
         let slips = fig.slip(&mut sim, sole_c, stance, t_after);
-        fig.friction_use(opts.mjcf.floor_friction, weight_n);
+        fig.friction_use(opts.mjcf.floor_friction, weight_n, stance);
         if opts.trace {
             let plan = traj.base_pose(frame_at(traj, t_after.min(end_s)));
             let deg = |v: [f64; 2]| [v[0].to_degrees(), v[1].to_degrees()];
@@ -593,9 +597,9 @@ impl Figures {
     }
 
     /// Friction the loaded feet use now (see `Report::friction_use_max`).
-    fn friction_use(&mut self, mu: f64, weight_n: f64) {
-        for f in &self.foot_force {
-            if f[2] >= 0.1 * weight_n {
+    fn friction_use(&mut self, mu: f64, weight_n: f64, stance: [bool; 2]) {
+        for (f, _) in self.foot_force.iter().zip(stance).filter(|(_, s)| *s) {
+            if f[2] >= LOADED_FOOT_SHARE * weight_n {
                 let used = f[0].hypot(f[1]) / (mu * f[2]);
                 self.friction_use_max = self.friction_use_max.max(used);
             }

@@ -96,7 +96,7 @@ pub struct Report {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub foot_creep_mm_per_min: Option<f64>,
     /// Most friction a loaded stance foot used: |tangential force| / (μ · normal force) on a
-    /// foot carrying at least a tenth of the robot's weight. Near 1 a foot slides (Coulomb);
+    /// stance foot carrying at least a quarter of the robot's weight. Near 1 a foot slides (Coulomb);
     /// far below it, what slip there is comes from the contact model's softness.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub friction_use_max: Option<f64>,
