@@ -73,6 +73,9 @@ pub struct Row {
     pub pfc_human: f64,
     /// Largest base tilt in the check (MuJoCo; NaN for the built-in check).
     pub tilt_deg_max: f64,
+    /// Simulated against planned joint angles, mean (MuJoCo; NaN for the built-in check):
+    /// whether the plan is one the servos can execute.
+    pub sim_tracking_deg_mean: f64,
     pub seconds: f64,
     /// Why the check failed (the report's failure lines); empty when it passed.
     pub failures: Vec<String>,
@@ -206,6 +209,7 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                         pfc_robot: s.retarget.pfc_robot,
                         pfc_human: s.retarget.pfc_human,
                         tilt_deg_max: s.check.max_tilt_deg.unwrap_or(f64::NAN),
+                        sim_tracking_deg_mean: s.check.tracking_error_deg_mean.unwrap_or(f64::NAN),
                         seconds: s.seconds,
                         failures: s.failures.clone(),
                         error: None,
@@ -236,6 +240,7 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
                         pfc_robot: f64::NAN,
                         pfc_human: f64::NAN,
                         tilt_deg_max: f64::NAN,
+                        sim_tracking_deg_mean: f64::NAN,
                         seconds: t0.elapsed().as_secs_f64(),
                         failures: Vec::new(),
                         error: Some(format!("{e:#}")),
@@ -285,11 +290,11 @@ fn sanitize(s: &str) -> String {
 }
 
 fn to_csv(rows: &[Row]) -> String {
-    let mut s = String::from("music,genre,robot,generator,passed,fell,slip_mm_max,violations,tracking_deg_mean,tracking_deg_max,steps_kept,steps_detected,human_foot_lifts,human_steps,attenuated_frames,frames,self_collision_frames,pfc_robot,pfc_human,tilt_deg_max,seconds,failures,error\n");
+    let mut s = String::from("music,genre,robot,generator,passed,fell,slip_mm_max,violations,tracking_deg_mean,tracking_deg_max,steps_kept,steps_detected,human_foot_lifts,human_steps,attenuated_frames,frames,self_collision_frames,pfc_robot,pfc_human,tilt_deg_max,sim_tracking_deg_mean,seconds,failures,error\n");
     for r in rows {
         let q = |v: &str| format!("\"{}\"", v.replace('"', "\"\""));
         s += &format!(
-            "{},{},{},{},{},{},{:.3},{},{:.3},{:.3},{},{},{},{},{},{},{},{:.3e},{:.3e},{:.2},{:.2},{},{}\n",
+            "{},{},{},{},{},{},{:.3},{},{:.3},{:.3},{},{},{},{},{},{},{},{:.3e},{:.3e},{:.2},{:.3},{:.2},{},{}\n",
             q(&r.music),
             q(&r.genre),
             q(&r.robot),
@@ -310,6 +315,7 @@ fn to_csv(rows: &[Row]) -> String {
             r.pfc_robot,
             r.pfc_human,
             r.tilt_deg_max,
+            r.sim_tracking_deg_mean,
             r.seconds,
             q(&r.failures.join("; ")),
             q(r.error.as_deref().unwrap_or(""))
@@ -320,7 +326,7 @@ fn to_csv(rows: &[Row]) -> String {
 
 fn print_table(rows: &[Row]) {
     println!(
-        "{:<32} {:<12} {:<6} {:<6} {:>5} {:>8} {:>5} {:>15} {:>11} {:>6} {:>6} {:>7}",
+        "{:<32} {:<12} {:<6} {:<6} {:>5} {:>8} {:>5} {:>15} {:>11} {:>6} {:>6} {:>6} {:>7}",
         "music",
         "genre",
         "robot",
@@ -332,11 +338,12 @@ fn print_table(rows: &[Row]) {
         "steps k/c/h",
         "att %",
         "tilt°",
+        "sim°",
         "time s"
     );
     for r in rows {
         println!(
-            "{:<32} {:<12} {:<6} {:<6} {:>5} {:>8.2} {:>5} {:>15} {:>11} {:>6.0} {:>6.1} {:>7.1}",
+            "{:<32} {:<12} {:<6} {:<6} {:>5} {:>8.2} {:>5} {:>15} {:>11} {:>6.0} {:>6.1} {:>6.2} {:>7.1}",
             short_name(&r.music, 32),
             r.genre,
             r.robot,
@@ -358,6 +365,7 @@ fn print_table(rows: &[Row]) {
             format!("{}/{}/{}", r.steps_kept, r.steps_detected, r.human_steps),
             100.0 * r.attenuated_frames as f64 / r.frames.max(1) as f64,
             r.tilt_deg_max,
+            r.sim_tracking_deg_mean,
             r.seconds
         );
         if let Some(e) = &r.error {
@@ -386,6 +394,19 @@ fn print_table(rows: &[Row]) {
         .filter(|v| v.is_finite())
         .collect();
     let mean = means.iter().sum::<f64>() / means.len().max(1) as f64;
+    let sims: Vec<f64> = rows
+        .iter()
+        .map(|r| r.sim_tracking_deg_mean)
+        .filter(|v| v.is_finite())
+        .collect();
+    let sim = if sims.is_empty() {
+        String::new()
+    } else {
+        format!(
+            ", simulated vs planned {:.2}° mean",
+            sims.iter().sum::<f64>() / sims.len() as f64
+        )
+    };
     let time: f64 = rows.iter().map(|r| r.seconds).sum();
     let kept: usize = rows.iter().map(|r| r.steps_kept).sum();
     let lifts: usize = rows.iter().map(|r| r.steps_detected).sum();
@@ -393,7 +414,7 @@ fn print_table(rows: &[Row]) {
     let human_steps: usize = rows.iter().map(|r| r.human_steps).sum();
     let collisions: usize = rows.iter().map(|r| r.self_collision_frames).sum();
     println!(
-        "{} runs, {} failed, {falls} falls, max slip {slip:.2} mm, {viol} violations, {collisions} self-collision frames, steps kept {kept} of {lifts} copyable, of the dancers' {human_steps} steps ({all_lifts} foot lifts in all), tracking {mean:.1}° mean (worst frame {worst:.1}°), {time:.1} s",
+        "{} runs, {} failed, {falls} falls, max slip {slip:.2} mm, {viol} violations, {collisions} self-collision frames, steps kept {kept} of {lifts} copyable, of the dancers' {human_steps} steps ({all_lifts} foot lifts in all), tracking {mean:.1}° mean (worst frame {worst:.1}°){sim}, {time:.1} s",
         rows.len(),
         failed
     );
