@@ -25,6 +25,7 @@ mod imu;
 mod interp;
 mod mjcf;
 pub mod mujoco;
+mod page;
 mod physics;
 mod preview;
 mod report;
@@ -36,6 +37,7 @@ pub use fingerprint::{fingerprint, fingerprint_json, NOT_RESULTS};
 pub use imu::ImuNoise;
 pub use interp::{frame_at, sample_into};
 pub use mjcf::{robot_mjcf, MjcfOptions, RobotMjcf, SCENE_XML};
+pub use page::{page_html, write_page, Marker, PageAudio, PageInput};
 pub use physics::{check_mujoco, run_mujoco, CheckOptions, Push, Recording, TraceRow};
 pub use preview::{
     trajectory_poses, write_mujoco_gif, write_side_by_side_gif, write_stick_gif, write_timeline,

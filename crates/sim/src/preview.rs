@@ -17,7 +17,7 @@ fn perr(path: &Path, e: impl std::fmt::Display) -> SimError {
 }
 
 /// Per frame and joint: position within the limits (0 = lower, 1 = upper).
-fn limit_fraction(traj: &Trajectory, robot: &Robot) -> Vec<Vec<f64>> {
+pub(crate) fn limit_fraction(traj: &Trajectory, robot: &Robot) -> Vec<Vec<f64>> {
     traj.angles
         .iter()
         .map(|row| {
@@ -30,7 +30,7 @@ fn limit_fraction(traj: &Trajectory, robot: &Robot) -> Vec<Vec<f64>> {
 }
 
 /// Per frame and joint: speed over the servo's no-load speed at the supply voltage.
-fn speed_fraction(traj: &Trajectory, robot: &Robot) -> Vec<Vec<f64>> {
+pub(crate) fn speed_fraction(traj: &Trajectory, robot: &Robot) -> Vec<Vec<f64>> {
     let n = traj.frames();
     (0..n)
         .map(|i| {

@@ -1,0 +1,157 @@
+//! Numbers into the page compactly: each column quantised to 16 bits over its own range,
+//! row-major little-endian, base64. A 3-minute dance at 30 fps is 5 400 frames × 27 columns
+//! (20 joints, base position and orientation): 290 kB this way against ~2.5 MB as JSON
+//! floats, which is what keeps a 3-minute page under the 5 MB.
+
+use serde::Serialize;
+
+/// A table of `rows` × `cols` numbers; value = `min[c] + step[c] · u16`. The page decodes it
+/// with `unpack` in app.js.
+#[derive(Debug, Clone, Serialize)]
+pub struct Packed {
+    pub rows: usize,
+    pub cols: usize,
+    pub min: Vec<f64>,
+    pub step: Vec<f64>,
+    /// `rows · cols` little-endian u16, base64 (RFC 4648, padded).
+    pub b64: String,
+}
+
+impl Packed {
+    /// Quantise `rows` (each `cols` long; non-finite values become the column minimum).
+    pub fn new(rows: &[Vec<f64>], cols: usize) -> Packed {
+        let mut min = vec![f64::INFINITY; cols];
+        let mut max = vec![f64::NEG_INFINITY; cols];
+        for r in rows {
+            for (c, v) in r.iter().take(cols).enumerate() {
+                if v.is_finite() {
+                    min[c] = min[c].min(*v);
+                    max[c] = max[c].max(*v);
+                }
+            }
+        }
+        let mut step = vec![0.0; cols];
+        for c in 0..cols {
+            if !min[c].is_finite() {
+                (min[c], max[c]) = (0.0, 0.0);
+            }
+            // A constant column keeps step 0: every value decodes to its minimum exactly.
+            step[c] = (max[c] - min[c]) / 65535.0;
+        }
+        let mut bytes = Vec::with_capacity(rows.len() * cols * 2);
+        for r in rows {
+            for c in 0..cols {
+                let v = r.get(c).copied().unwrap_or(min[c]);
+                let q = if step[c] > 0.0 && v.is_finite() {
+                    ((v - min[c]) / step[c]).round().clamp(0.0, 65535.0) as u16
+                } else {
+                    0
+                };
+                bytes.extend_from_slice(&q.to_le_bytes());
+            }
+        }
+        Packed {
+            rows: rows.len(),
+            cols,
+            min,
+            step,
+            b64: base64(&bytes),
+        }
+    }
+
+    /// The values back, as the page decodes them (for tests).
+    #[cfg(test)]
+    pub fn unpack(&self) -> Vec<Vec<f64>> {
+        let bytes = unbase64(&self.b64);
+        (0..self.rows)
+            .map(|r| {
+                (0..self.cols)
+                    .map(|c| {
+                        let i = 2 * (r * self.cols + c);
+                        let q = u16::from_le_bytes([bytes[i], bytes[i + 1]]);
+                        self.min[c] + self.step[c] * q as f64
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+}
+
+const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+
+/// Standard base64 with padding (what the browser's `atob` reads).
+pub fn base64(bytes: &[u8]) -> String {
+    let mut s = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for chunk in bytes.chunks(3) {
+        let b = [chunk[0], *chunk.get(1).unwrap_or(&0), *chunk.get(2).unwrap_or(&0)];
+        let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
+        for k in 0..4 {
+            if k <= chunk.len() {
+                s.push(ALPHABET[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                s.push('=');
+            }
+        }
+    }
+    s
+}
+
+/// The inverse of [`base64`] (our own output only: no whitespace, valid alphabet).
+#[cfg(test)]
+pub fn unbase64(s: &str) -> Vec<u8> {
+    let val = |c: u8| ALPHABET.iter().position(|&a| a == c).unwrap_or(0) as u32;
+    let mut out = Vec::with_capacity(s.len() / 4 * 3);
+    for chunk in s.as_bytes().chunks(4) {
+        let pad = chunk.iter().filter(|&&c| c == b'=').count();
+        let n = chunk
+            .iter()
+            .fold(0u32, |n, &c| n << 6 | if c == b'=' { 0 } else { val(c) });
+        let b = [(n >> 16) as u8, (n >> 8) as u8, n as u8];
+        out.extend_from_slice(&b[..3 - pad]);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_matches_rfc4648_vectors_and_round_trips() {
+        // RFC 4648 §10 test vectors.
+        for (raw, enc) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("fooba", "Zm9vYmE="),
+            ("foobar", "Zm9vYmFy"),
+        ] {
+            assert_eq!(base64(raw.as_bytes()), enc);
+            assert_eq!(unbase64(enc), raw.as_bytes());
+        }
+        let all: Vec<u8> = (0..=255).collect();
+        assert_eq!(unbase64(&base64(&all)), all);
+    }
+
+    #[test]
+    fn quantised_columns_come_back_within_half_a_step() {
+        let rows: Vec<Vec<f64>> = (0..500)
+            .map(|i| {
+                let t = i as f64 / 30.0;
+                vec![(3.0 * t).sin() * 2.5, 0.25, -0.001 * i as f64]
+            })
+            .collect();
+        let p = Packed::new(&rows, 3);
+        let back = p.unpack();
+        for (r, b) in rows.iter().zip(&back) {
+            for c in 0..3 {
+                assert!((r[c] - b[c]).abs() <= p.step[c] / 2.0 + 1e-12, "{r:?} {b:?}");
+            }
+        }
+        // The constant column is exact, and a 5-rad range keeps 0.1 mrad resolution.
+        assert_eq!(back[7][1], 0.25);
+        assert!(p.step[0] < 1e-4);
+    }
+}
