@@ -19,6 +19,7 @@
 //! assert!(!r.passed && r.failures[0].contains("centre of mass"));
 //! ```
 
+pub mod browser;
 mod builtin;
 mod fingerprint;
 mod imu;
@@ -40,8 +41,7 @@ pub use mjcf::{robot_mjcf, MjcfOptions, RobotMjcf, SCENE_XML};
 pub use page::{page_html, write_page, Marker, PageAudio, PageInput};
 pub use physics::{check_mujoco, run_mujoco, CheckOptions, Push, Recording, TraceRow};
 pub use preview::{
-    trajectory_poses, write_mujoco_gif, write_side_by_side_gif, write_stick_gif, write_timeline,
-    Pose, RENDER_PY,
+    trajectory_poses, write_side_by_side_gif, write_stick_gif, write_timeline, Pose,
 };
 pub use report::{Backend, Report, Thresholds};
 pub use verdict::{verdict, Verdict};
@@ -92,6 +92,8 @@ pub enum SimError {
     Model { what: String, problem: String },
     #[error("trajectory for robot {robot}: {problem}")]
     Mismatch { robot: String, problem: String },
+    #[error("browser setup: {step} failed: {reason} (install Chromium yourself, e.g. `apt-get install chromium`, or set DANCEBOT_CHROMIUM)")]
+    Browser { step: String, reason: String },
     #[error("preview {path}: {reason}")]
     Preview { path: PathBuf, reason: String },
 }
@@ -114,28 +116,22 @@ pub fn check(
     }
 }
 
-/// Write the preview into `dir`: `timeline.png`/`.svg` and `dance.gif` (MuJoCo's renderer
-/// for a MuJoCo run when the venv can render, else the stick figure). Returns the files and,
-/// when the stick figure stood in for MuJoCo's renderer, why.
+/// Write the preview into `dir`: `timeline.png`/`.svg` and `dance.gif`, the stick figure of
+/// the robot as simulated for a MuJoCo run (its recorded state), else as planned. Returns the
+/// files. (MuJoCo's own renderer made a 16 MB GIF in 83 s for the 17-s demo; the stick
+/// figure takes about a second, and the page, `index.html`, shows the robot in 3D.)
 pub fn write_preview(
     dir: &std::path::Path,
     traj: &dancebot_retarget::Trajectory,
     robot: &dancebot_retarget::Robot,
     rec: Option<&Recording>,
-) -> Result<(Vec<PathBuf>, Option<String>), SimError> {
+) -> Result<Vec<PathBuf>, SimError> {
     let mut files = write_timeline(dir, traj, robot)?;
     let gif = dir.join("dance.gif");
-    let mut fallback = None;
-    match rec.filter(|r| !r.qpos.is_empty()) {
-        Some(r) => match write_mujoco_gif(&gif, r) {
-            Ok(()) => {}
-            Err(e) => {
-                fallback = Some(e.to_string());
-                write_stick_gif(&gif, robot, &r.poses, r.fps)?;
-            }
-        },
+    match rec.filter(|r| !r.poses.is_empty()) {
+        Some(r) => write_stick_gif(&gif, robot, &r.poses, r.fps)?,
         None => write_stick_gif(&gif, robot, &trajectory_poses(traj), traj.fps)?,
     }
     files.push(gif);
-    Ok((files, fallback))
+    Ok(files)
 }

@@ -498,52 +498,6 @@ fn robot_tree(robot: &Robot) -> Vec<(usize, usize)> {
         .collect()
 }
 
-/// The MuJoCo offscreen renderer script (`sim/render.py`), run with the venv's Python.
-pub const RENDER_PY: &str = include_str!("../../../sim/render.py");
-
-/// Render a recorded MuJoCo run to `out` (GIF) with MuJoCo's own renderer in the project
-/// venv (`MUJOCO_GL=egl`). Fails when no venv Python with mujoco is found.
-pub fn write_mujoco_gif(out: &Path, rec: &crate::Recording) -> Result<(), SimError> {
-    let py = crate::mujoco::venv_python()
-        .ok_or_else(|| perr(out, "no project venv (run `dancebot setup mujoco`)"))?;
-    let dir = out.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| perr(dir, e))?;
-    let work = std::env::temp_dir().join(format!("dancebot-render-{}", std::process::id()));
-    std::fs::create_dir_all(&work).map_err(|e| perr(&work, e))?;
-    let (model, qpos, script) = (
-        work.join("model.xml"),
-        work.join("qpos.json"),
-        work.join("render.py"),
-    );
-    std::fs::write(&model, &rec.xml).map_err(|e| perr(&model, e))?;
-    let rows = serde_json::to_string(&rec.qpos).map_err(|e| perr(&qpos, e))?;
-    std::fs::write(&qpos, rows).map_err(|e| perr(&qpos, e))?;
-    std::fs::write(&script, RENDER_PY).map_err(|e| perr(&script, e))?;
-    let gl = std::env::var("MUJOCO_GL").unwrap_or_else(|_| "egl".into());
-    let o = std::process::Command::new(&py)
-        .arg(&script)
-        .arg(&model)
-        .arg(&qpos)
-        .arg(out)
-        .arg(format!("{}", rec.fps))
-        .env("MUJOCO_GL", gl)
-        .output()
-        .map_err(|e| perr(out, format!("running {}: {e}", py.display())))?;
-    let _ = std::fs::remove_dir_all(&work);
-    if !o.status.success() {
-        let err = String::from_utf8_lossy(&o.stderr);
-        let tail: Vec<&str> = err.lines().rev().take(4).collect();
-        return Err(perr(
-            out,
-            format!(
-                "MuJoCo renderer failed: {}",
-                tail.into_iter().rev().collect::<Vec<_>>().join(" | ")
-            ),
-        ));
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -21,7 +21,8 @@ pub struct CheckArgs {
     /// Which check to run.
     #[arg(long = "check", value_enum, default_value = "builtin")]
     kind: CheckKind,
-    /// Write timeline.png, timeline.svg and dance.gif into this folder.
+    /// Write index.html (the dance page), timeline.png, timeline.svg and dance.gif into this
+    /// folder.
     #[arg(long)]
     preview: Option<PathBuf>,
     /// JSON file overriding some pass/fail thresholds (the rest keep their defaults).
@@ -60,12 +61,25 @@ pub fn run(a: CheckArgs, json: bool) -> anyhow::Result<ExitCode> {
     }
     let (report, rec) = dancebot_sim::check(&traj, &robot, backend, &opts)?;
     let mut files = Vec::new();
-    let mut note = None;
     if let Some(dir) = &a.preview {
-        let (f, fallback) = dancebot_sim::write_preview(dir, &traj, &robot, rec.as_ref())?;
-        files = f;
-        note = fallback
-            .map(|why| format!("stick-figure animation instead of MuJoCo's renderer: {why}"));
+        files = dancebot_sim::write_preview(dir, &traj, &robot, rec.as_ref())?;
+        files.extend(dancebot_sim::write_page(
+            dir,
+            &dancebot_sim::PageInput {
+                title: format!("{} · {}", a.traj.display(), robot.name),
+                traj: &traj,
+                robot: &robot,
+                report: &report,
+                failures: &report.failures,
+                passed: report.passed,
+                retarget: None,
+                recording: rec.as_ref(),
+                human: None,
+                beats_s: &[],
+                downbeats_s: &[],
+                audio: dancebot_sim::PageAudio::None,
+            },
+        )?);
     }
     if json {
         let mut v = serde_json::to_value(&report)?;
@@ -108,9 +122,6 @@ pub fn run(a: CheckArgs, json: bool) -> anyhow::Result<ExitCode> {
         }
         for f in &files {
             println!("  wrote {}", f.display());
-        }
-        if let Some(n) = &note {
-            println!("  note: {n}");
         }
     }
     Ok(if report.passed {

@@ -16,7 +16,8 @@ use std::time::{Duration, Instant};
     after_help = "Examples:\n  dancebot dance --demo --genre popping --robot op3\n  \
 dancebot dance --music song.ogg --genre \"graceful Chinese classical dance\" --robot sts18 --check mujoco\n  \
 dancebot dance --music song.ogg --genre hiphop --robot op3 --port /dev/ttyUSB0\n\n\
-Writes into --out: motion.pkl (GCDance pickle), trajectory.json, trajectory.csv, report.json,\n\
+Writes into --out: index.html (the dance with its song, in any browser, from disk) and the song\n\
+beside it, motion.pkl (GCDance pickle), trajectory.json, trajectory.csv, report.json,\n\
 timeline.png, timeline.svg, dance.gif, side_by_side.gif. Exit 0 passed, 2 the check failed, 1 error."
 )]
 pub struct DanceArgs {
@@ -125,7 +126,8 @@ pub fn run_job(
     let out = retarget(&motion.segment_view(), job.robot, &opts)?;
     progress.set_message(format!("{:?} check", job.check));
     let mut check_opts = CheckOptions::default();
-    if job.animation && job.check == CheckKind::Mujoco {
+    if job.check == CheckKind::Mujoco {
+        // The page ghosts the simulated robot over the plan (recording reads state only).
         check_opts.record_fps = 30.0;
     }
     let (report, rec) =
@@ -149,9 +151,12 @@ pub fn run_job(
     )?;
     put("trajectory.csv", out.trajectory.to_csv().as_bytes())?;
     if job.animation {
-        let (f, _fallback) =
-            dancebot_sim::write_preview(dir, &out.trajectory, job.robot, rec.as_ref())?;
-        files.extend(f);
+        files.extend(dancebot_sim::write_preview(
+            dir,
+            &out.trajectory,
+            job.robot,
+            rec.as_ref(),
+        )?);
         // The robot (as simulated when MuJoCo ran, else as planned) beside the human dance
         // it was retargeted from, so a user can judge what the retargeting kept.
         let side = dir.join("side_by_side.gif");
@@ -179,6 +184,39 @@ pub fn run_job(
     }
     // The gate: the check's own criteria, plus the retargeter's hard constraints.
     let verdict = dancebot_sim::verdict(&out.report, &report);
+    let demo = matches!(job.source.input, SongInput::Demo)
+        .then(|| dancebot_music::demo::demo_song(pipeline::DEMO_TEMPO_BPM, pipeline::DEMO_BARS));
+    let audio = match (&job.source.input, &demo) {
+        (SongInput::File(p), _) => dancebot_sim::PageAudio::File(p),
+        (SongInput::Demo, Some(d)) => dancebot_sim::PageAudio::Samples {
+            samples: &d.samples,
+            rate: d.sample_rate,
+        },
+        (SongInput::Demo, None) => dancebot_sim::PageAudio::None,
+    };
+    let human = motion.segment_view();
+    files.extend(dancebot_sim::write_page(
+        dir,
+        &dancebot_sim::PageInput {
+            title: format!(
+                "{} · {} · {}",
+                job.source.label(),
+                genre.genre,
+                job.robot.name
+            ),
+            traj: &out.trajectory,
+            robot: job.robot,
+            report: &report,
+            failures: &verdict.failures,
+            passed: verdict.passed,
+            retarget: Some(&out.report),
+            recording: rec.as_ref(),
+            human: Some(&human),
+            beats_s: &song.beat_times_s,
+            downbeats_s: &song.downbeat_times_s,
+            audio,
+        },
+    )?);
     let mut summary = DanceSummary {
         music: job.source.label(),
         genre,

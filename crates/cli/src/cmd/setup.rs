@@ -6,7 +6,7 @@ use std::process::ExitCode;
 #[derive(Subcommand)]
 pub enum SetupCmd {
     /// Create the project venv (.venv in the repository root) and pip-install the pinned
-    /// MuJoCo (mujoco-core) plus the packages the preview renderer needs.
+    /// MuJoCo (mujoco-core).
     #[command(
         after_help = "Examples:\n  dancebot setup mujoco\n  dancebot dance --demo --genre popping --robot op3 --check mujoco"
     )]
@@ -18,6 +18,10 @@ pub enum SetupCmd {
         #[arg(long, default_value = "python3")]
         python: String,
     },
+    /// Find headless Chromium for the dance page's browser tests, or install Debian's
+    /// `chromium` package (apt-get, as root or through `sudo -n`).
+    #[command(after_help = "Examples:\n  dancebot setup browser")]
+    Browser,
 }
 
 pub fn run(cmd: SetupCmd, json: bool) -> anyhow::Result<ExitCode> {
@@ -39,6 +43,25 @@ pub fn run(cmd: SetupCmd, json: bool) -> anyhow::Result<ExitCode> {
                     "already installed"
                 };
                 println!("MuJoCo {} {what}: {}", out.version, out.library.display());
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        SetupCmd::Browser => {
+            let out = dancebot_sim::browser::setup_browser()?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::json!({
+                        "binary": out.binary, "version": out.version, "installed": out.installed
+                    })
+                );
+            } else {
+                let what = if out.installed {
+                    "installed"
+                } else {
+                    "already installed"
+                };
+                println!("{} {what}: {}", out.version, out.binary.display());
             }
             Ok(ExitCode::SUCCESS)
         }

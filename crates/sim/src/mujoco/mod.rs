@@ -7,7 +7,7 @@ mod setup;
 mod sim;
 
 pub use discover::{default_venv, find_library, venv_python, LIB_ENV};
-pub use setup::{load_or_setup, setup_mujoco, SetupOutcome, MUJOCO_CORE_VERSION, RENDER_PACKAGES};
+pub use setup::{load_or_setup, setup_mujoco, SetupOutcome, MUJOCO_CORE_VERSION};
 pub use sim::{Contact, Mujoco, Simulation};
 
 #[cfg(test)]

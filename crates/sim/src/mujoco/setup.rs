@@ -8,9 +8,6 @@ use crate::SimError;
 /// The pinned `mujoco-core` wheel (the 4.x library plus headers; no GUI).
 pub const MUJOCO_CORE_VERSION: &str = "4.0.1";
 
-/// What the preview renderer needs beside mujoco-core (Python renders pictures, never checks).
-pub const RENDER_PACKAGES: &[&str] = &["numpy==2.4.6", "PyOpenGL==3.1.10", "pillow==13.0.0"];
-
 /// The venv and the library it now holds.
 #[derive(Debug, Clone)]
 pub struct SetupOutcome {
@@ -43,8 +40,8 @@ fn run(venv: &Path, step: &str, cmd: &mut Command) -> Result<(), SimError> {
     })
 }
 
-/// Create `venv` with `python3 -m venv` (if missing) and pip-install the pinned mujoco-core and
-/// the render packages; then load the library once to prove it works.
+/// Create `venv` with `python3 -m venv` (if missing) and pip-install the pinned mujoco-core;
+/// then load the library once to prove it works.
 pub fn setup_mujoco(venv: &Path, python: &str) -> Result<SetupOutcome, SimError> {
     if !venv.join("bin/python").exists() {
         run(
@@ -61,16 +58,11 @@ pub fn setup_mujoco(venv: &Path, python: &str) -> Result<SetupOutcome, SimError>
             .find(|p| p.is_dir())
     };
     let wanted = venv_lib_path(venv, &lib_dir);
-    let render_ok = Command::new(&py)
-        .args(["-c", "import numpy, OpenGL, PIL"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    let installed = wanted.is_none() || !render_ok;
+    let installed = wanted.is_none();
     if installed {
         let mut pip = Command::new(&py);
         pip.args(["-m", "pip", "install", "--disable-pip-version-check", "-q"])
-            .arg(format!("mujoco-core=={MUJOCO_CORE_VERSION}"))
-            .args(RENDER_PACKAGES);
+            .arg(format!("mujoco-core=={MUJOCO_CORE_VERSION}"));
         run(venv, "pip install", &mut pip)?;
     }
     let library = venv_lib_path(venv, &lib_dir).ok_or_else(|| SimError::Setup {
