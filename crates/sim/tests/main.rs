@@ -3,8 +3,10 @@
 //! (`mujoco::load_or_setup`); where that fails they fail with the reason, never pass unrun.
 mod balance;
 mod builtin;
+mod cdp;
 mod clips;
 mod common;
 mod mjcf;
+mod page;
 mod physics;
 mod preview;

@@ -77,39 +77,18 @@ impl Packed {
     }
 }
 
-const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-
 /// Standard base64 with padding (what the browser's `atob` reads).
-pub fn base64(bytes: &[u8]) -> String {
-    let mut s = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for chunk in bytes.chunks(3) {
-        let b = [chunk[0], *chunk.get(1).unwrap_or(&0), *chunk.get(2).unwrap_or(&0)];
-        let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
-        for k in 0..4 {
-            if k <= chunk.len() {
-                s.push(ALPHABET[(n >> (18 - 6 * k) & 63) as usize] as char);
-            } else {
-                s.push('=');
-            }
-        }
-    }
-    s
+fn base64(bytes: &[u8]) -> String {
+    use base64::Engine as _;
+    base64::engine::general_purpose::STANDARD.encode(bytes)
 }
 
-/// The inverse of [`base64`] (our own output only: no whitespace, valid alphabet).
 #[cfg(test)]
-pub fn unbase64(s: &str) -> Vec<u8> {
-    let val = |c: u8| ALPHABET.iter().position(|&a| a == c).unwrap_or(0) as u32;
-    let mut out = Vec::with_capacity(s.len() / 4 * 3);
-    for chunk in s.as_bytes().chunks(4) {
-        let pad = chunk.iter().filter(|&&c| c == b'=').count();
-        let n = chunk
-            .iter()
-            .fold(0u32, |n, &c| n << 6 | if c == b'=' { 0 } else { val(c) });
-        let b = [(n >> 16) as u8, (n >> 8) as u8, n as u8];
-        out.extend_from_slice(&b[..3 - pad]);
-    }
-    out
+fn unbase64(s: &str) -> Vec<u8> {
+    use base64::Engine as _;
+    base64::engine::general_purpose::STANDARD
+        .decode(s)
+        .expect("our own base64")
 }
 
 #[cfg(test)]
@@ -117,22 +96,10 @@ mod tests {
     use super::*;
 
     #[test]
-    fn base64_matches_rfc4648_vectors_and_round_trips() {
-        // RFC 4648 §10 test vectors.
-        for (raw, enc) in [
-            ("", ""),
-            ("f", "Zg=="),
-            ("fo", "Zm8="),
-            ("foo", "Zm9v"),
-            ("foob", "Zm9vYg=="),
-            ("fooba", "Zm9vYmE="),
-            ("foobar", "Zm9vYmFy"),
-        ] {
-            assert_eq!(base64(raw.as_bytes()), enc);
-            assert_eq!(unbase64(enc), raw.as_bytes());
-        }
-        let all: Vec<u8> = (0..=255).collect();
-        assert_eq!(unbase64(&base64(&all)), all);
+    fn bytes_are_little_endian_u16_row_major() {
+        let p = Packed::new(&[vec![0.0, 10.0], vec![1.0, 10.0]], 2);
+        // Row 0: 0 → 0, constant 10 → 0; row 1: the column maximum → 65535.
+        assert_eq!(unbase64(&p.b64), [0, 0, 0, 0, 0xff, 0xff, 0, 0]);
     }
 
     #[test]
