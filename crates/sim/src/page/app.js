@@ -14,8 +14,9 @@ function unpack(p) {
   const bin = atob(p.b64);
   const n = p.rows * p.cols;
   const v = new Float32Array(n);
+  const wide = p.bits !== 8;
   for (let i = 0; i < n; i++) {
-    const q = bin.charCodeAt(2 * i) | (bin.charCodeAt(2 * i + 1) << 8);
+    const q = wide ? bin.charCodeAt(2 * i) | (bin.charCodeAt(2 * i + 1) << 8) : bin.charCodeAt(i);
     const c = i % p.cols;
     v[i] = p.min[c] + p.step[c] * q;
   }

@@ -107,7 +107,7 @@ pub fn timeline(
         markers.extend(sim_events(traj, robot, report, r));
     }
     Timeline {
-        strips: Packed::new(&rows, 4 + 2 * j),
+        strips: Packed::coarse(&rows, 4 + 2 * j),
         beats_s,
         downbeats_s: beats.1.to_vec(),
         spans: retarget
