@@ -75,15 +75,7 @@ pub fn check_builtin(
         }
     }
 
-    // Planted feet, penetration, COM margin and self-collision: the retargeter's own
-    // figures (its capsules and support polygon), judged at the servo's full limits.
-    let ro = RetargetOptions {
-        speed_fraction: 1.0,
-        accel_fraction: 1.0,
-        min_link_distance_m: 0.0,
-        ..RetargetOptions::default()
-    };
-    let fig = dancebot_retarget::check(traj, robot, &ro);
+    let fig = builtin_figures(traj, robot);
 
     // Per frame: tilt and static gravity torque.
     let stall: Vec<f64> = robot
@@ -161,4 +153,20 @@ pub fn check_builtin(
     r.realtime_factor = traj.duration_s() / wall.elapsed().as_secs_f64().max(1e-9);
     r.judge();
     Ok(r)
+}
+
+/// Planted feet, penetration, COM margin and self-collision: the retargeter's own figures
+/// (its capsules and support polygon), judged at the servo's full limits, as the built-in
+/// check judges them.
+pub(crate) fn builtin_figures(
+    traj: &Trajectory,
+    robot: &Robot,
+) -> dancebot_retarget::CheckFigures {
+    let ro = RetargetOptions {
+        speed_fraction: 1.0,
+        accel_fraction: 1.0,
+        min_link_distance_m: 0.0,
+        ..RetargetOptions::default()
+    };
+    dancebot_retarget::check(traj, robot, &ro)
 }

@@ -87,14 +87,6 @@ fn fixture(name: &str) -> Fixture {
     let files = write_page(
         &dir,
         &PageInput {
-            title: "page test".into(),
-            traj: &traj,
-            robot: &robot,
-            report: &report,
-            failures: &report.failures,
-            passed: report.passed,
-            retarget: None,
-            recording: None,
             human: Some(&human),
             beats_s: &[0.5, 1.0, 1.5, 2.0],
             downbeats_s: &[0.5],
@@ -102,6 +94,7 @@ fn fixture(name: &str) -> Fixture {
                 samples: &samples,
                 rate: 22050,
             },
+            ..PageInput::new("page test".into(), &traj, &robot, &report)
         },
     )
     .unwrap();
@@ -167,18 +160,9 @@ fn a_three_minute_page_is_under_five_megabytes_and_loads_nothing_from_the_networ
     write_page(
         &dir,
         &PageInput {
-            title: "three minutes".into(),
-            traj: &traj,
-            robot: &robot,
-            report: &report,
-            failures: &report.failures,
-            passed: report.passed,
-            retarget: None,
             recording: Some(&rec),
             human: Some(&human),
-            beats_s: &[],
-            downbeats_s: &[],
-            audio: PageAudio::None,
+            ..PageInput::new("three minutes".into(), &traj, &robot, &report)
         },
     )
     .unwrap();

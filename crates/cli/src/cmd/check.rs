@@ -63,21 +63,12 @@ pub fn run(a: CheckArgs, json: bool) -> anyhow::Result<ExitCode> {
     let mut files = Vec::new();
     if let Some(dir) = &a.preview {
         files = dancebot_sim::write_preview(dir, &traj, &robot, rec.as_ref())?;
+        let title = format!("{} · {}", a.traj.display(), robot.name);
         files.extend(dancebot_sim::write_page(
             dir,
             &dancebot_sim::PageInput {
-                title: format!("{} · {}", a.traj.display(), robot.name),
-                traj: &traj,
-                robot: &robot,
-                report: &report,
-                failures: &report.failures,
-                passed: report.passed,
-                retarget: None,
                 recording: rec.as_ref(),
-                human: None,
-                beats_s: &[],
-                downbeats_s: &[],
-                audio: dancebot_sim::PageAudio::None,
+                ..dancebot_sim::PageInput::new(title, &traj, &robot, &report)
             },
         )?);
     }

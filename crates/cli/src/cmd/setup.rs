@@ -29,41 +29,48 @@ pub fn run(cmd: SetupCmd, json: bool) -> anyhow::Result<ExitCode> {
         SetupCmd::Mujoco { venv, python } => {
             let venv = venv.unwrap_or_else(dancebot_sim::mujoco::default_venv);
             let out = dancebot_sim::mujoco::setup_mujoco(&venv, &python)?;
-            if json {
-                println!(
-                    "{}",
-                    serde_json::json!({
-                        "venv": out.venv, "library": out.library, "version": out.version, "installed": out.installed
-                    })
-                );
-            } else {
-                let what = if out.installed {
-                    "installed"
-                } else {
-                    "already installed"
-                };
-                println!("MuJoCo {} {what}: {}", out.version, out.library.display());
-            }
-            Ok(ExitCode::SUCCESS)
+            report(
+                json,
+                serde_json::json!({
+                    "venv": out.venv, "library": out.library, "version": out.version, "installed": out.installed
+                }),
+                out.installed,
+                &format!("MuJoCo {}", out.version),
+                &out.library,
+            )
         }
         SetupCmd::Browser => {
             let out = dancebot_sim::browser::setup_browser()?;
-            if json {
-                println!(
-                    "{}",
-                    serde_json::json!({
-                        "binary": out.binary, "version": out.version, "installed": out.installed
-                    })
-                );
-            } else {
-                let what = if out.installed {
-                    "installed"
-                } else {
-                    "already installed"
-                };
-                println!("{} {what}: {}", out.version, out.binary.display());
-            }
-            Ok(ExitCode::SUCCESS)
+            report(
+                json,
+                serde_json::json!({
+                    "binary": out.binary, "version": out.version, "installed": out.installed
+                }),
+                out.installed,
+                &out.version,
+                &out.binary,
+            )
         }
     }
+}
+
+/// Prints what a setup found or installed: `v` with --json, else "<what> installed: <path>".
+fn report(
+    json: bool,
+    v: serde_json::Value,
+    installed: bool,
+    what: &str,
+    path: &std::path::Path,
+) -> anyhow::Result<ExitCode> {
+    if json {
+        println!("{v}");
+    } else {
+        let how = if installed {
+            "installed"
+        } else {
+            "already installed"
+        };
+        println!("{what} {how}: {}", path.display());
+    }
+    Ok(ExitCode::SUCCESS)
 }

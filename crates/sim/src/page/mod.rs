@@ -55,6 +55,27 @@ pub struct PageInput<'a> {
     pub audio: PageAudio<'a>,
 }
 
+impl<'a> PageInput<'a> {
+    /// A page of `traj` checked by `report` (its failures, no song, human or recording);
+    /// set the other fields for more.
+    pub fn new(title: String, traj: &'a Trajectory, robot: &'a Robot, report: &'a Report) -> Self {
+        PageInput {
+            title,
+            traj,
+            robot,
+            report,
+            failures: &report.failures,
+            passed: report.passed,
+            retarget: None,
+            recording: None,
+            human: None,
+            beats_s: &[],
+            downbeats_s: &[],
+            audio: PageAudio::None,
+        }
+    }
+}
+
 #[derive(Serialize)]
 struct Human {
     fps: f64,

@@ -3,7 +3,7 @@
 //! from a MuJoCo run the falls, slips and self-contacts.
 
 use dancebot_retarget::external::nalgebra::{Isometry3, Point3};
-use dancebot_retarget::{RetargetOptions, RetargetReport, Robot, Trajectory};
+use dancebot_retarget::{RetargetReport, Robot, Trajectory};
 use serde::Serialize;
 
 use super::pack::Packed;
@@ -61,13 +61,7 @@ pub fn timeline(
 ) -> Timeline {
     let n = traj.frames();
     // The retargeter's own per-frame margins, judged as the built-in check judges them.
-    let ro = RetargetOptions {
-        speed_fraction: 1.0,
-        accel_fraction: 1.0,
-        min_link_distance_m: 0.0,
-        ..RetargetOptions::default()
-    };
-    let fig = dancebot_retarget::check(traj, robot, &ro);
+    let fig = crate::builtin::builtin_figures(traj, robot);
     let figures = Figures {
         com: fig.com_margin_per_frame.clone(),
         zmp: fig.zmp_margin_per_frame.clone(),
