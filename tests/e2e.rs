@@ -11,7 +11,9 @@ use std::sync::Arc;
 
 use crate::support::{scratch, shared, text};
 
-const OUTPUTS: [&str; 8] = [
+const OUTPUTS: [&str; 10] = [
+    "index.html",
+    "song.wav",
     "motion.pkl",
     "trajectory.json",
     "trajectory.csv",

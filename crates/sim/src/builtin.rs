@@ -158,10 +158,7 @@ pub fn check_builtin(
 /// Planted feet, penetration, COM margin and self-collision: the retargeter's own figures
 /// (its capsules and support polygon), judged at the servo's full limits, as the built-in
 /// check judges them.
-pub(crate) fn builtin_figures(
-    traj: &Trajectory,
-    robot: &Robot,
-) -> dancebot_retarget::CheckFigures {
+pub(crate) fn builtin_figures(traj: &Trajectory, robot: &Robot) -> dancebot_retarget::CheckFigures {
     let ro = RetargetOptions {
         speed_fraction: 1.0,
         accel_fraction: 1.0,

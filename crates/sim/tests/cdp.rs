@@ -95,7 +95,8 @@ impl Browser {
                     .flatten()
                     .map(|a| a["value"].to_string())
                     .collect();
-                self.errors.push(format!("console.error: {}", args.join(" ")));
+                self.errors
+                    .push(format!("console.error: {}", args.join(" ")));
             }
             Some("Runtime.exceptionThrown") => {
                 let d = &p["exceptionDetails"];

@@ -53,7 +53,11 @@ fn failing_check(traj: &Trajectory, robot: &Robot) -> Report {
         ..Thresholds::default()
     };
     let r = check_builtin(traj, robot, &t).unwrap();
-    assert!(!r.passed && r.failures[0].contains("centre of mass"), "{:?}", r.failures);
+    assert!(
+        !r.passed && r.failures[0].contains("centre of mass"),
+        "{:?}",
+        r.failures
+    );
     r
 }
 
@@ -151,7 +155,12 @@ fn a_three_minute_page_is_under_five_megabytes_and_loads_nothing_from_the_networ
     let rec = Recording {
         fps: 30.0,
         qpos: Vec::new(),
-        poses: trajectory_poses(&traj).into_iter().step_by(5).cycle().take(180 * 30).collect(),
+        poses: trajectory_poses(&traj)
+            .into_iter()
+            .step_by(5)
+            .cycle()
+            .take(180 * 30)
+            .collect(),
         xml: String::new(),
         trace: Vec::new(),
     };
@@ -197,7 +206,11 @@ fn in_chromium_the_robot_is_drawn_where_it_stands_with_the_urdf_link_frames() {
     let blue5 = robot_pixels(&at5, box5);
     let share = blue5.iter().filter(|&&p| p).count() as f64 / blue5.len() as f64;
     eprintln!("robot-coloured share in {box5:?}: {:.1} %", 100.0 * share);
-    assert!(share > 0.08, "only {:.1} % robot-coloured pixels in {box5:?}", 100.0 * share);
+    assert!(
+        share > 0.08,
+        "only {:.1} % robot-coloured pixels in {box5:?}",
+        100.0 * share
+    );
     // The link frames are the URDF's: the page's link origins match the Rust FK at frame 150.
     let k = 150;
     let links = b.eval("__dancebot.linkPositions()");
@@ -216,7 +229,10 @@ fn in_chromium_the_robot_is_drawn_where_it_stands_with_the_urdf_link_frames() {
     let blue0 = robot_pixels(&at0, box5);
     let changed = blue0.iter().zip(&blue5).filter(|(a, b)| a != b).count();
     eprintln!("{changed} pixels changed between t = 0 and t = 5");
-    assert!(changed > 300, "only {changed} pixels changed between t = 0 and t = 5");
+    assert!(
+        changed > 300,
+        "only {changed} pixels changed between t = 0 and t = 5"
+    );
     assert!(b.errors.is_empty(), "console: {:?}", b.errors);
     std::fs::remove_dir_all(f.page.parent().unwrap()).unwrap();
 }
@@ -242,10 +258,20 @@ fn in_chromium_play_moves_song_and_pose_together_and_a_failed_check_marker_seeks
     );
     assert_eq!(playing, serde_json::json!(true));
     assert!(audio > 1.6, "the song did not advance: currentTime {audio}");
-    assert!((t - audio).abs() < 0.05, "dance at {t} s, song at {audio} s");
-    assert_eq!(frame, (t * 30.0 + 1e-6).floor() as usize, "frame {frame} at {t} s");
+    assert!(
+        (t - audio).abs() < 0.05,
+        "dance at {t} s, song at {audio} s"
+    );
+    assert_eq!(
+        frame,
+        (t * 30.0 + 1e-6).floor() as usize,
+        "frame {frame} at {t} s"
+    );
     let after = b.eval("__dancebot.linkPositions()");
-    assert_ne!(before["l_el_link"], after["l_el_link"], "the arm did not move");
+    assert_ne!(
+        before["l_el_link"], after["l_el_link"],
+        "the arm did not move"
+    );
     b.eval("document.getElementById('play').click()");
 
     // The COM failure is marked at its worst frame; clicking the marker goes there.
@@ -262,7 +288,10 @@ fn in_chromium_play_moves_song_and_pose_together_and_a_failed_check_marker_seeks
     let worst = (0..f.traj.frames())
         .min_by(|&a, &b| fig.com_margin_per_frame[a].total_cmp(&fig.com_margin_per_frame[b]))
         .unwrap();
-    assert!(worst > 0, "the fixture's worst frame must not be where the page starts");
+    assert!(
+        worst > 0,
+        "the fixture's worst frame must not be where the page starts"
+    );
     let r = b.eval(
         "(() => { const m = document.querySelector('.marker[data-kind=check]'); \
          const r = m.getBoundingClientRect(); return [r.left + r.width / 2, r.top + r.height / 2, m.title]; })()",

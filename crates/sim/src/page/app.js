@@ -39,6 +39,8 @@ renderer.shadowMap.enabled = true;
 view.appendChild(renderer.domElement);
 const scene = new THREE.Scene();
 scene.background = new THREE.Color(0xeef1f5);
+// Fog the far floor into the background, so the floor has no visible edge.
+scene.fog = new THREE.Fog(0xeef1f5, 10 * height, 30 * height);
 const camera = new THREE.PerspectiveCamera(35, 1, 0.01, 100);
 camera.up.set(0, 0, 1); // the robot's world is z-up, like the URDF
 scene.add(new THREE.HemisphereLight(0xffffff, 0x8890a0, 1.6));
@@ -145,7 +147,7 @@ function setHuman(t) {
 }
 
 // ---- camera: orbit (drag), zoom (wheel), follow ---------------------------------------
-const orbit = { az: -0.6, el: 0.28, dist: 4.2 * height, target: new THREE.Vector3(0, 0, 0.5 * height) };
+const orbit = { az: -0.6, el: 0.28, dist: 3.6 * height, target: new THREE.Vector3(0, 0, 0.5 * height) };
 function placeCamera() {
   const { az, el, dist, target } = orbit;
   camera.position.set(target.x + dist * Math.cos(el) * Math.cos(az), target.y + dist * Math.cos(el) * Math.sin(az), target.z + dist * Math.sin(el));

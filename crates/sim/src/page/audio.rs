@@ -12,7 +12,10 @@ pub enum PageAudio<'a> {
     /// An audio file, copied next to the page as `song.<its extension>`.
     File(&'a Path),
     /// Mono samples in [-1, 1] at `rate` Hz, written as `song.wav`.
-    Samples { samples: &'a [f32], rate: u32 },
+    Samples {
+        samples: &'a [f32],
+        rate: u32,
+    },
 }
 
 pub(super) fn write_audio(dir: &Path, a: &PageAudio) -> Result<Option<PathBuf>, SimError> {

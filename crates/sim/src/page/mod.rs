@@ -211,7 +211,8 @@ pub fn page_html(input: &PageInput, audio: Option<String>) -> Result<String, Sim
 /// Replaces each placeholder in order, searching only the template text after the previous
 /// one, so nothing inserted (three.js, the data) is ever searched for a placeholder.
 fn fill(template: &str, parts: &[(&str, &str)]) -> Option<String> {
-    let mut out = String::with_capacity(template.len() + parts.iter().map(|p| p.1.len()).sum::<usize>());
+    let mut out =
+        String::with_capacity(template.len() + parts.iter().map(|p| p.1.len()).sum::<usize>());
     let mut rest = template;
     for (key, value) in parts {
         let i = rest.find(key)?;
@@ -250,7 +251,10 @@ pub fn write_page(dir: &Path, input: &PageInput) -> Result<Vec<PathBuf>, SimErro
 
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
     let dir = path.parent().unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     std::fs::write(&tmp, bytes).map_err(|e| perr(&tmp, e))?;
     std::fs::rename(&tmp, path).map_err(|e| {

@@ -136,7 +136,10 @@ mod tests {
         let back = p.unpack();
         for (r, b) in rows.iter().zip(&back) {
             for c in 0..3 {
-                assert!((r[c] - b[c]).abs() <= p.step[c] / 2.0 + 1e-12, "{r:?} {b:?}");
+                assert!(
+                    (r[c] - b[c]).abs() <= p.step[c] / 2.0 + 1e-12,
+                    "{r:?} {b:?}"
+                );
             }
         }
         // The constant column is exact, and a 5-rad range keeps 0.1 mrad resolution.

@@ -167,7 +167,10 @@ fn failure_time(
         return report.fell_at_s.or_else(|| time_in(failure));
     }
     if failure.contains("self-collision contacts") {
-        return report.self_collision_events.first().and_then(|e| time_in(e));
+        return report
+            .self_collision_events
+            .first()
+            .and_then(|e| time_in(e));
     }
     if failure.contains("centre of mass") {
         return at(argmax(fig.com.iter().map(|m| -m)));
@@ -207,7 +210,9 @@ fn failure_time(
         })));
     }
     if failure.contains("sinks") {
-        let feet: Vec<usize> = (0..2).filter_map(|s| robot.model.link(&robot.feet[s].link)).collect();
+        let feet: Vec<usize> = (0..2)
+            .filter_map(|s| robot.model.link(&robot.feet[s].link))
+            .collect();
         return at(argmax((0..traj.frames()).map(|i| {
             let poses = robot.fk(&traj.base_pose(i), &traj.angles[i]);
             let mut low = f64::INFINITY;
@@ -241,7 +246,12 @@ fn failure_time(
 
 /// Where a simulated stance foot first slid more than the threshold within one planned
 /// stance phase: (time, foot 0 left / 1 right, slip in mm).
-fn slips(traj: &Trajectory, robot: &Robot, report: &Report, rec: &Recording) -> Vec<(f64, usize, f64)> {
+fn slips(
+    traj: &Trajectory,
+    robot: &Robot,
+    report: &Report,
+    rec: &Recording,
+) -> Vec<(f64, usize, f64)> {
     let limit_m = report.thresholds.foot_slip_mm_max / 1000.0;
     let mut out = Vec::new();
     for s in 0..2 {
@@ -281,11 +291,21 @@ fn sim_events(traj: &Trajectory, robot: &Robot, report: &Report, rec: &Recording
         m.push(marker("sim", format!("fell at {t:.2} s"), Some(t), traj));
     }
     if let Some(t) = report.balance_fall_detected_at_s {
-        m.push(marker("sim", format!("stabilizer saw a fall at {t:.2} s"), Some(t), traj));
+        m.push(marker(
+            "sim",
+            format!("stabilizer saw a fall at {t:.2} s"),
+            Some(t),
+            traj,
+        ));
     }
     for (t, s, mm) in slips(traj, robot, report, rec) {
         let foot = ["left", "right"][s];
-        m.push(marker("sim", format!("{foot} foot slips {mm:.1} mm at {t:.2} s"), Some(t), traj));
+        m.push(marker(
+            "sim",
+            format!("{foot} foot slips {mm:.1} mm at {t:.2} s"),
+            Some(t),
+            traj,
+        ));
     }
     for e in &report.self_collision_events {
         m.push(marker("sim", format!("self-contact {e}"), time_in(e), traj));
