@@ -136,7 +136,7 @@ fn motion(poses: &[Pose], fps: f64) -> Motion {
 /// The human scaled so its tallest pose over the clip is the robot's height, feet on the
 /// same floor (z = 0 in both).
 fn human(view: &SegmentView, robot_height_m: f64) -> Option<Human> {
-    if view.frames.is_empty() || !(view.fps > 0.0) {
+    if view.frames.is_empty() || view.fps.is_nan() || view.fps <= 0.0 {
         return None;
     }
     let tall = view

@@ -143,7 +143,7 @@ fn argmax(v: impl Iterator<Item = f64>) -> Option<usize> {
 /// "… at 12.34 s" in an event line (self-contacts) or a failure.
 fn time_in(text: &str) -> Option<f64> {
     let (_, rest) = text.rsplit_once(" at ")?;
-    rest.trim_end_matches(|c: char| c == ')' || c == '.')
+    rest.trim_end_matches([')', '.'])
         .strip_suffix(" s")?
         .trim()
         .parse()
