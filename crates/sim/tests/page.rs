@@ -274,6 +274,19 @@ fn in_chromium_play_moves_song_and_pose_together_and_a_failed_check_marker_seeks
     );
     b.eval("document.getElementById('play').click()");
 
+    // A loop of 1.0–1.5 s at double speed keeps the song and the dance inside it.
+    b.eval("__dancebot.setLoop(1.0, 1.5); document.getElementById('speed').value = '2'; \
+            document.getElementById('speed').dispatchEvent(new Event('change')); __dancebot.seek(1.0)");
+    b.eval("document.getElementById('play').click()");
+    for _ in 0..8 {
+        b.pause(0.15);
+        let s = b.eval("[__dancebot.t, __dancebot.audioTime]");
+        let (t, audio) = (s[0].as_f64().unwrap(), s[1].as_f64().unwrap());
+        assert!((0.99..=1.55).contains(&t), "looped dance at {t} s");
+        assert!((0.99..=1.6).contains(&audio), "looped song at {audio} s");
+    }
+    b.eval("document.getElementById('play').click()");
+
     // The COM failure is marked at its worst frame; clicking the marker goes there.
     let fig = dancebot_retarget::check(
         &f.traj,
@@ -303,4 +316,64 @@ fn in_chromium_play_moves_song_and_pose_together_and_a_failed_check_marker_seeks
     assert_eq!(b.eval("__dancebot.playing"), serde_json::json!(false));
     assert!(b.errors.is_empty(), "console: {:?}", b.errors);
     std::fs::remove_dir_all(f.page.parent().unwrap()).unwrap();
+}
+
+/// The page's data, as the page itself reads it.
+fn page_data(html: &str) -> serde_json::Value {
+    let start = html.find(r#"id="dancebot-data">"#).unwrap() + r#"id="dancebot-data">"#.len();
+    let end = start + html[start..].find("</script>").unwrap();
+    serde_json::from_str(&html[start..end]).unwrap()
+}
+
+#[test]
+fn a_simulated_fall_slip_and_self_contact_are_marked_at_their_moments() {
+    let robot = Robot::load("op3").unwrap();
+    let traj = arms(&robot, 6.0);
+    let mut report = check_builtin(&traj, &robot, &Thresholds::default()).unwrap();
+    report.fell = Some(true);
+    report.fell_at_s = Some(3.0);
+    report.self_collision_contacts = 1;
+    report.self_collision_events = vec!["l_el_link / body_link at 4.50 s".into()];
+    report.judge();
+    // The simulated robot slides 1.5 mm per frame along x from frame 60 on: both planted
+    // soles pass the 5-mm slip threshold at frame 63 (6 mm).
+    let mut poses = trajectory_poses(&traj);
+    for (k, p) in poses.iter_mut().enumerate().skip(60) {
+        p.0.translation.vector.x += 0.0015 * (k - 59) as f64;
+    }
+    let rec = Recording {
+        fps: 30.0,
+        qpos: Vec::new(),
+        poses,
+        xml: String::new(),
+        trace: Vec::new(),
+    };
+    let html = dancebot_sim::page_html(
+        &PageInput {
+            recording: Some(&rec),
+            ..PageInput::new("sim".into(), &traj, &robot, &report)
+        },
+        None,
+    )
+    .unwrap();
+    let d = page_data(&html);
+    let markers = d["timeline"]["markers"].as_array().unwrap();
+    let at = |kind: &str, label: &str| -> f64 {
+        let m = markers
+            .iter()
+            .find(|m| m["kind"] == kind && m["label"].as_str().unwrap().contains(label))
+            .unwrap_or_else(|| panic!("no {kind} marker {label:?} in {markers:?}"));
+        m["t_s"].as_f64().unwrap()
+    };
+    assert_eq!(at("check", "fell at 3.00 s"), 3.0);
+    assert_eq!(at("check", "self-collision contacts"), 4.5);
+    assert_eq!(at("sim", "fell"), 3.0);
+    assert_eq!(at("sim", "self-contact"), 4.5);
+    for foot in ["left foot slips", "right foot slips"] {
+        let t = at("sim", foot);
+        assert!((t - 63.0 / 30.0).abs() < 1e-9, "{foot} at {t} s");
+    }
+    // The ghost is there: the simulated poses ride along, one row per recorded frame.
+    assert_eq!(d["sim"]["poses"]["rows"], 180);
+    assert_eq!(d["audio"], serde_json::Value::Null);
 }

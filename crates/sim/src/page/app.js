@@ -452,7 +452,9 @@ function linkPositions() {
   return out;
 }
 const hook = { ready: false, t: 0, frame: 0, playing: false, audioTime: null, hasAudio: !!D.audio,
-  audioReady: () => audioOk, seek: (t) => { seek(t); }, play, pause, robotBox, linkPositions, markers: D.timeline.markers };
+  audioReady: () => audioOk, seek: (t) => { seek(t); }, play, pause, robotBox, linkPositions, markers: D.timeline.markers,
+  // What a shift-drag over the strips from a to b does.
+  setLoop: (a, b) => { state.loop = [a, b]; $('loop').checked = true; drawLoop(); } };
 window.__dancebot = hook;
 
 window.addEventListener('resize', resize);
