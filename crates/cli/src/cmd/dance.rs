@@ -448,6 +448,10 @@ fn print_summary(s: &DanceSummary, out: &Path) {
         println!("            - {f}");
     }
     println!(
+        "page:       {} (open it in a browser: the dance with its song)",
+        out.join("index.html").display()
+    );
+    println!(
         "wrote:      {} ({} files, {:.1} s)",
         out.display(),
         s.files.len(),
