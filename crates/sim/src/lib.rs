@@ -4,8 +4,10 @@
 //! check ([`check_mujoco`]; libmujoco loaded at run time, see [`mujoco`]), the shared
 //! [`Report`] with its configurable [`Thresholds`], the dance gate that folds the retarget
 //! report's hard constraints into a check's ([`verdict`]), the MJCF generated from a robot
-//! ([`robot_mjcf`]), the preview plot and animation ([`write_preview`]), and exact
-//! fingerprints of results for the bit-identity tests ([`fingerprint`]).
+//! ([`robot_mjcf`]), the preview plot and animation ([`write_preview`]), the dance page
+//! that plays the robot dancing to its song in a browser ([`write_page`]), the headless
+//! browser its tests use ([`browser`]), and exact fingerprints of results for the
+//! bit-identity tests ([`fingerprint`]).
 //!
 //! Everything about the robot comes from [`dancebot_retarget::Robot`] (its parsed URDF in
 //! `Robot::model`, its mass model and kinematics): this crate never reads a URDF file, so a
@@ -38,7 +40,7 @@ pub use fingerprint::{fingerprint, fingerprint_json, NOT_RESULTS};
 pub use imu::ImuNoise;
 pub use interp::{frame_at, sample_into};
 pub use mjcf::{robot_mjcf, MjcfOptions, RobotMjcf, SCENE_XML};
-pub use page::{page_html, write_page, Marker, PageAudio, PageInput};
+pub use page::{page_html, write_page, PageAudio, PageInput};
 pub use physics::{check_mujoco, run_mujoco, CheckOptions, Push, Recording, TraceRow};
 pub use preview::{
     trajectory_poses, write_side_by_side_gif, write_stick_gif, write_timeline, Pose,

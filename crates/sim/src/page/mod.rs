@@ -14,7 +14,6 @@ pub mod pack;
 mod timeline;
 
 pub use audio::PageAudio;
-pub use timeline::Marker;
 
 use std::path::{Path, PathBuf};
 
