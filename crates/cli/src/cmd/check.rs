@@ -21,7 +21,8 @@ pub struct CheckArgs {
     /// Which check to run.
     #[arg(long = "check", value_enum, default_value = "builtin")]
     kind: CheckKind,
-    /// Write timeline.png, timeline.svg and dance.gif into this folder.
+    /// Write index.html (the dance page), timeline.png, timeline.svg and dance.gif into this
+    /// folder.
     #[arg(long)]
     preview: Option<PathBuf>,
     /// JSON file overriding some pass/fail thresholds (the rest keep their defaults).
@@ -71,12 +72,16 @@ pub fn run(a: CheckArgs, json: bool) -> anyhow::Result<ExitCode> {
     }
     let (report, rec) = dancebot_sim::check(&traj, &robot, backend, &opts)?;
     let mut files = Vec::new();
-    let mut note = None;
     if let Some(dir) = &a.preview {
-        let (f, fallback) = dancebot_sim::write_preview(dir, &traj, &robot, rec.as_ref())?;
-        files = f;
-        note = fallback
-            .map(|why| format!("stick-figure animation instead of MuJoCo's renderer: {why}"));
+        files = dancebot_sim::write_preview(dir, &traj, &robot, rec.as_ref())?;
+        let title = format!("{} · {}", a.traj.display(), robot.name);
+        files.extend(dancebot_sim::write_page(
+            dir,
+            &dancebot_sim::PageInput {
+                recording: rec.as_ref(),
+                ..dancebot_sim::PageInput::new(title, &traj, &robot, &report)
+            },
+        )?);
     }
     if json {
         let mut v = serde_json::to_value(&report)?;
@@ -120,9 +125,6 @@ pub fn run(a: CheckArgs, json: bool) -> anyhow::Result<ExitCode> {
         }
         for f in &files {
             println!("  wrote {}", f.display());
-        }
-        if let Some(n) = &note {
-            println!("  note: {n}");
         }
     }
     Ok(if report.passed {
