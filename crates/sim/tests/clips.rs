@@ -143,7 +143,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x02e0ef6e597c4967,
             0x88e9a15466840a0d,
             0x8fead97b4da8cbdb,
-            0x957a1a3c17103ae5,
+            0xbec3a51613196b91,
         ],
     ),
     (
@@ -153,7 +153,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xa4f895629db60a5e,
             0x55af66c86157c785,
             0x4a898fe720ac2fec,
-            0x6be502286c4d4d4d,
+            0x33bd5d0a18842de1,
         ],
     ),
     (
@@ -163,7 +163,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xd8de5d2a8962f887,
             0xdc858798dec04ca0,
             0x8857ade56a4d4611,
-            0xfe64fe678559d066,
+            0x5df728ee93029b24,
         ],
     ),
     (
@@ -173,7 +173,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xf98088b4ae802dc8,
             0x27014d421988740f,
             0x50f4408acb92bf61,
-            0x4d9ce7addc446a15,
+            0xfd6c6138bab471aa,
         ],
     ),
     (
@@ -183,7 +183,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x4dc0cdc5dbc3ea0c,
             0xafdf83f4e7817602,
             0x88e9291782f91e64,
-            0x0c126d8def566d66,
+            0x769248bac1fee7b2,
         ],
     ),
     (
@@ -193,7 +193,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xe9a7b941cc19323b,
             0xec7c92d46f729480,
             0x9f006b9a94d7ef63,
-            0x0088ba927058d924,
+            0x301f8a9188ad75f6,
         ],
     ),
     (
@@ -203,7 +203,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x2dbb709c0555d1a1,
             0xd211e9309d19e6de,
             0xc7f1ff6d7d313ea5,
-            0xf918d50cf37a938a,
+            0x88a8b0433c020c3a,
         ],
     ),
     (
@@ -213,7 +213,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xe619b420a383226f,
             0x20607dc8b630ac99,
             0x9a23bf7d4b7c9492,
-            0x70231eb4c88cb5ed,
+            0x368675ef31166332,
         ],
     ),
     (
@@ -233,7 +233,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xf05c6665ace4e471,
             0xb74abbacc09bb7c1,
             0x6dcd11a440bfcb6b,
-            0xd006043e22d0aa27,
+            0x910a5f8f6a05b1bc,
         ],
     ),
     (
@@ -253,7 +253,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x52d24c43eb7a3b72,
             0x29d61744a4eb0106,
             0xbe7bb93c7ee0d8c4,
-            0xf16abc69d1aa5066,
+            0x66c63d66d6b6c601,
         ],
     ),
     (
@@ -283,7 +283,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x3f2d6424a7497fd3,
             0x0dbfe85215917fa7,
             0x62d267dafa70ab35,
-            0x44f1a2539d28baf5,
+            0xbe48a943a32e6bf7,
         ],
     ),
     (
@@ -293,7 +293,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xb68e2cf6da2aba94,
             0x171c95e307149069,
             0x7012c51040be7489,
-            0xe873c6685123106e,
+            0xd76233b13a8b72d8,
         ],
     ),
     (
@@ -313,7 +313,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0xa55c92179cbf5bb1,
             0xd59a8fe4951b3be5,
             0xf339ab2f7af96d0d,
-            0x99c6d56922896aa5,
+            0xf5d838c49f2fa3dd,
         ],
     ),
     (
@@ -323,7 +323,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x044115ba12ad0c09,
             0xeeb0bb0cacead9da,
             0x9368e15ab6890d9e,
-            0x7771b909a66ec497,
+            0x1cd5a0c451f67c14,
         ],
     ),
     (
@@ -333,7 +333,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x0ea836b68d0764f0,
             0x48dfcf1a6b7e54da,
             0x7f61a1ab1aac2fd8,
-            0x72c668dd0421a25a,
+            0x932f40c0a4250034,
         ],
     ),
     (
@@ -343,7 +343,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x10c61ab23eb0a0f7,
             0x2e917b15cff113fe,
             0x4ea236c50dc01b70,
-            0x325fd164e112bfe2,
+            0x4c6fa8115eaedd5b,
         ],
     ),
     (
@@ -353,7 +353,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
             0x050ef14fdb2662ef,
             0x92d8a890705b6a32,
             0xd5dcf38af89357eb,
-            0x8edb961f7d0a2e9a,
+            0x76695656901bdf29,
         ],
     ),
 ];
