@@ -214,8 +214,8 @@ fn main() {
             let r = cut(&ann.times_s);
             let rd = ann_down.as_ref().map(|d| cut(d));
             for (k, o) in methods.iter().enumerate() {
-                let song = Song::from_model_rate_samples_with(y[a..b].to_vec(), "window", o)
-                    .unwrap();
+                let song =
+                    Song::from_model_rate_samples_with(y[a..b].to_vec(), "window", o).unwrap();
                 let sc = score(
                     &r,
                     rd.as_deref(),

@@ -7,9 +7,21 @@
 //! strong off-beats supports τ/2 partly; a 3:2 confusion (the classic failure of a single
 //! autocorrelation peak) is penalised because only every other comb tooth of the wrong
 //! tempo lands on a peak. The prior, `exp(-½ (log2(bpm / centre) / σ)²)` (centre 120 BPM,
-//! σ half an octave: dance music, whose beat is rarely below 80 or above 170 BPM), settles what the evidence leaves tied. Every local maximum
-//! of the weighted score is a candidate; candidates' weights are their share of the
-//! total, so a listener (or the user, with `--bpm`) sees how close the alternatives were.
+//! σ 0.35 octave: dance music, whose beat is mostly 90–160 BPM), settles what the evidence
+//! leaves tied.
+//!
+//! On a short clip the autocorrelation has few products per lag, and a rhythm whose accents
+//! fall every three eighths or sixteenths (tresillo, 3+3+2) gives its strongest lag at 1.5
+//! or 0.75 beats: the comb alone then picks a 3:2 tempo. Each peak is therefore also
+//! weighted by how well the grid of its *metrical family* (the tempo, its half and its
+//! double) with half-beats covers the onsets at the best phase ([`grid_fit`]): the true
+//! beat's binary subdivisions (eighths, sixteenths) land on onsets, a 3:2 tempo's do not.
+//! The family's best fit is used, the same for T/2, T and 2T, so that this cue decides
+//! between families and leaves the octave to the comb and the prior.
+//!
+//! Every local maximum of the weighted score is a candidate; candidates' weights are their
+//! share of the total, so a listener (or the user, with `--bpm`) sees how close the
+//! alternatives were.
 
 use realfft::num_complex::Complex;
 use realfft::RealFftPlanner;
@@ -38,11 +50,16 @@ pub struct TempoPrior {
 }
 
 impl Default for TempoPrior {
-    /// Dance music: centred at 120 BPM, half an octave wide, 50–220 BPM.
+    /// Dance music: centred at 120 BPM, 0.35 octave wide, 50–220 BPM.
+    ///
+    /// SIGMA: half an octave was the width before; on the 3-s excerpt benchmark
+    /// (`examples/beat_eval.rs`) σ from 0.30 to 0.37 all raise the mean beat F (0.805 →
+    /// 0.818 at 0.35 by the prior alone: fewer half-tempo country and rock windows) and
+    /// leave the full files as they were; 0.35 is inside that range, not at its edge.
     fn default() -> Self {
         TempoPrior {
             centre_bpm: 120.0,
-            sigma_octaves: 0.5,
+            sigma_octaves: 0.35,
             min_bpm: 50.0,
             max_bpm: 220.0,
         }
@@ -68,6 +85,88 @@ const TOOTH_WEIGHTS: [f64; 4] = [1.0, 0.5, 0.33, 0.25];
 
 /// Exponent on the comb evidence: how much it outweighs the prior.
 const EVIDENCE_POWER: f64 = 2.0;
+
+/// Weight β of the metrical-family fit: a peak's score is multiplied by `exp(β · fit)`.
+/// The fits of rival families differ by 0.1–0.3, so β = 16 lets a clearly better grid
+/// (×5 per 0.1) overrule a comb peak up to a few times stronger; on the excerpt benchmark
+/// β from 12 to 24 gives the same choices.
+const FAMILY_FIT_WEIGHT: f64 = 16.0;
+
+/// Two peaks whose ratio is within this many octaves of a power of two are one family.
+const OCTAVE_TOL: f64 = 0.06;
+
+/// Length and hop, seconds, of the segments [`grid_fit`] is averaged over: a fixed grid
+/// drifts off a song whose tempo wanders, so it is fitted a few bars at a time.
+const FIT_SEGMENT_S: f64 = 8.0;
+const FIT_HOP_S: f64 = 4.0;
+
+/// Tolerance, ± frames, of a grid point in [`grid_fit`] (a 60-fps frame is 17 ms).
+const GRID_TOL: usize = 1;
+
+/// How well a beat grid at `bpm` with its half-beats fits an onset feature `odf` at `fps`:
+/// at the best phase, the share of the feature's mass within ±[`GRID_TOL`] frames of a grid
+/// point, minus the share of frames that are (what a grid at a random phase would get).
+/// 0 for a feature with no mass.
+/// Averaged over segments of [`FIT_SEGMENT_S`] (a short clip is one segment).
+pub(crate) fn grid_fit(odf: &[f32], fps: f64, bpm: f64) -> f64 {
+    let seg = (FIT_SEGMENT_S * fps).round() as usize;
+    let hop = (FIT_HOP_S * fps).round().max(1.0) as usize;
+    if odf.len() <= seg + hop {
+        return segment_fit(odf, fps, bpm);
+    }
+    let starts: Vec<usize> = (0..=odf.len() - seg).step_by(hop).collect();
+    starts
+        .iter()
+        .map(|&a| segment_fit(&odf[a..a + seg], fps, bpm))
+        .sum::<f64>()
+        / starts.len() as f64
+}
+
+/// [`grid_fit`] of one stretch of the feature.
+fn segment_fit(odf: &[f32], fps: f64, bpm: f64) -> f64 {
+    let n = odf.len();
+    let mut prefix = Vec::with_capacity(n + 1);
+    prefix.push(0f64);
+    for &v in odf {
+        prefix.push(prefix.last().unwrap() + v.max(0.0) as f64);
+    }
+    let total = prefix[n];
+    if total <= 0.0 || n < 4 || !(bpm > 0.0) {
+        return 0.0;
+    }
+    let step = 0.5 * 60.0 * fps / bpm;
+    let mut best = f64::NEG_INFINITY;
+    // Phases every half frame over one half-beat (the grid repeats after it).
+    let n_phases = (2.0 * step).ceil().max(1.0) as usize;
+    for p in 0..n_phases {
+        let (mut mass, mut covered, mut last_hi) = (0.0, 0usize, 0usize);
+        let mut g = 0.5 * p as f64;
+        while g < n as f64 + GRID_TOL as f64 {
+            let c = g.round() as usize;
+            let lo = c.saturating_sub(GRID_TOL).max(last_hi);
+            let hi = (c + GRID_TOL + 1).min(n);
+            if hi > lo {
+                mass += prefix[hi] - prefix[lo];
+                covered += hi - lo;
+                last_hi = hi;
+            }
+            g += step;
+        }
+        best = best.max(mass / total - covered as f64 / n as f64);
+    }
+    best
+}
+
+/// [`grid_fit`] of the metrical family of `bpm`: the best of `bpm / 2`, `bpm` and
+/// `2 · bpm` within the prior's range.
+fn family_fit(odf: &[f32], fps: f64, bpm: f64, prior: &TempoPrior) -> f64 {
+    [0.5, 1.0, 2.0]
+        .iter()
+        .map(|&k| k * bpm)
+        .filter(|&b| b >= prior.min_bpm && b <= prior.max_bpm)
+        .map(|b| grid_fit(odf, fps, b))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
 
 /// Normalised autocorrelation `r[l] = Σ x[t] x[t+l] / (n - l)`, divided by `r[0]`, of the
 /// mean-removed `x`, lags `0..max_lag`.
@@ -198,7 +297,33 @@ pub fn tempo_candidates(odf: &[f32], fps: f64, prior: &TempoPrior) -> Vec<TempoC
             kept.push(p);
         }
     }
-    let peaks = kept;
+    let mut peaks = kept;
+    // The metrical-family fit: every peak gets the best fit among the peaks an octave (or
+    // two) from it and its own family's, so that octave-related peaks are weighted alike;
+    // relative to the best family's, so that the scores keep their scale.
+    let own: Vec<f64> = peaks
+        .iter()
+        .map(|p| family_fit(odf, fps, p.0, prior))
+        .collect();
+    let fits: Vec<f64> = peaks
+        .iter()
+        .map(|p| {
+            peaks
+                .iter()
+                .zip(&own)
+                .filter(|(q, _)| {
+                    let r = (q.0 / p.0).log2();
+                    (r - r.round()).abs() < OCTAVE_TOL
+                })
+                .map(|(_, &f)| f)
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .collect();
+    let best_fit = fits.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    for (p, f) in peaks.iter_mut().zip(&fits) {
+        p.1 *= (FAMILY_FIT_WEIGHT * (f - best_fit)).exp();
+    }
+    peaks.sort_by(|a, b| b.1.total_cmp(&a.1));
     let total: f64 = peaks.iter().map(|p| p.1).sum();
     if total <= 0.0 {
         return Vec::new();
@@ -268,5 +393,53 @@ mod tests {
         assert!((slow[0].bpm - 85.0).abs() < 1.5, "{slow:?}");
         let fast = tempo_candidates(&x, 60.0, &p);
         assert!((fast[0].bpm - 170.0).abs() < 3.0, "{fast:?}");
+    }
+
+    /// Three seconds of a 3+3+3 accent pattern over a binary grid at 60 fps: sixteenths
+    /// every 10 frames (beat 40 frames, 90 BPM), every sixteenth a soft onset, every
+    /// eighth a medium one, and every third sixteenth a loud accent (the 3:2 lag, 30
+    /// frames, 120 BPM, is the strongest periodicity of the clip).
+    fn accents_every_three_sixteenths() -> Vec<f32> {
+        let mut x = vec![0f32; 180];
+        for k in 0..18 {
+            let t = 5 + 10 * k;
+            x[t] = if k % 3 == 0 {
+                1.0
+            } else if k % 2 == 0 {
+                0.6
+            } else {
+                0.15
+            };
+        }
+        x
+    }
+
+    #[test]
+    fn a_grid_fits_its_own_clicks_better_than_a_three_two_grid() {
+        let x = clicks(600, 30.0, |_| 1.0);
+        let own = grid_fit(&x, 60.0, 120.0);
+        let three_two = grid_fit(&x, 60.0, 80.0);
+        // All the mass on the grid, a fifth of the frames covered (±1 frame every 15).
+        assert!((own - 0.8).abs() < 0.01, "{own}");
+        assert!(three_two < own - 0.3, "{three_two} vs {own}");
+        // No onsets: no fit.
+        assert_eq!(grid_fit(&[0.0; 100], 60.0, 120.0), 0.0);
+    }
+
+    #[test]
+    fn accents_every_three_sixteenths_do_not_make_a_three_two_tempo() {
+        let x = accents_every_three_sixteenths();
+        // The comb's strongest lag is the accents' (the 3:2 tempo) ...
+        let r = smooth(&autocorrelation(&x, 100));
+        assert!(comb(&r, 30.0, x.len()) > comb(&r, 40.0, x.len()));
+        // ... but the binary family of the beat (90 BPM, or its eighths at 180) is chosen.
+        let c = tempo_candidates(&x, 60.0, &TempoPrior::default());
+        let first = c[0].bpm;
+        assert!(
+            (first - 90.0).abs() < 2.0 || (first - 180.0).abs() < 4.0,
+            "{c:?}"
+        );
+        let three_two = c.iter().find(|k| (k.bpm - 120.0).abs() < 3.0);
+        assert!(three_two.is_none_or(|k| k.weight < c[0].weight), "{c:?}");
     }
 }

@@ -2,6 +2,7 @@
 
 mod common;
 mod errors;
+mod excerpts;
 mod formats;
 mod golden_features;
 mod golden_metrics;
