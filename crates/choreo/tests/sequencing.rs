@@ -53,9 +53,17 @@ fn one_move_per_phrase_never_twice_in_a_row_from_the_genre_mix() {
             }
             // Moves change on the tracked phrase starts (a pickup shorter than two
             // beats is not danced: the dancer starts on the next phrase); a phrase whose
-            // first beat the tracker doubts starts where the steady groove puts it.
+            // first beat the tracker doubts starts where the steady groove puts it. A
+            // phrase needs two whole beats: one of two beats that ends the song, with less
+            // than a beat of audio after its last beat (madmom's 2.8-s sample at 88 BPM),
+            // is danced on by the move before it.
             let steady = steady_through_doubt(&s.beat_times_s, &s.beat_confidence);
-            for p in s.phrases.iter().filter(|p| p.n_beats >= 2) {
+            let n_tracked = s.beat_times_s.len();
+            for p in s
+                .phrases
+                .iter()
+                .filter(|p| p.n_beats > 2 || (p.n_beats == 2 && p.first_beat + 2 < n_tracked))
+            {
                 let start_s = steady[p.first_beat];
                 assert!(
                     c.iter().any(|m| (m.start_s - start_s).abs() < 1e-6),
