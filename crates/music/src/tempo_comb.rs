@@ -131,7 +131,8 @@ fn segment_fit(odf: &[f32], fps: f64, bpm: f64) -> f64 {
         prefix.push(prefix.last().unwrap() + v.max(0.0) as f64);
     }
     let total = prefix[n];
-    if total <= 0.0 || n < 4 || !(bpm > 0.0) {
+    // NaN-aware: a NaN tempo has no grid either.
+    if total <= 0.0 || n < 4 || bpm.is_nan() || bpm <= 0.0 {
         return 0.0;
     }
     let step = 0.5 * 60.0 * fps / bpm;
