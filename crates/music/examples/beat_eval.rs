@@ -71,6 +71,14 @@ fn means(rows: &[Scores]) -> [f64; 4] {
     ]
 }
 
+/// Table cells of four means.
+fn cells(m: &[f64; 4]) -> String {
+    m.iter()
+        .map(|v| format!("{v:.3}"))
+        .collect::<Vec<_>>()
+        .join(" | ")
+}
+
 fn annotated_bpm(ann: &UserBeats) -> f64 {
     let mut ibis: Vec<f64> = ann.times_s.windows(2).map(|w| w[1] - w[0]).collect();
     ibis.sort_by(|a, b| a.total_cmp(b));
@@ -162,16 +170,10 @@ fn main() {
         }
         let (a, b) = (means(&rows[0]), means(&rows[1]));
         println!(
-            "| **mean** ({} files) | | {:.3} | {:.3} | {:.3} | {:.3} | | {:.3} | {:.3} | {:.3} | {:.3} | |",
+            "| **mean** ({} files) | | {} | | {} | |",
             files.len(),
-            a[0],
-            a[1],
-            a[2],
-            a[3],
-            b[0],
-            b[1],
-            b[2],
-            b[3]
+            cells(&a),
+            cells(&b)
         );
         println!();
     }
@@ -243,17 +245,11 @@ fn main() {
         }
         let (a, b) = (means(&per_file[0]), means(&per_file[1]));
         println!(
-            "| {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
+            "| {} | {} | {} | {} |",
             wav.file_name().unwrap().to_string_lossy(),
             starts.len(),
-            a[0],
-            a[1],
-            a[2],
-            a[3],
-            b[0],
-            b[1],
-            b[2],
-            b[3]
+            cells(&a),
+            cells(&b)
         );
         for (k, v) in per_file.into_iter().enumerate() {
             all[k].extend(v);
@@ -261,15 +257,9 @@ fn main() {
     }
     let (a, b) = (means(&all[0]), means(&all[1]));
     println!(
-        "| **mean over windows** | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
+        "| **mean over windows** | {} | {} | {} |",
         all[0].len(),
-        a[0],
-        a[1],
-        a[2],
-        a[3],
-        b[0],
-        b[1],
-        b[2],
-        b[3]
+        cells(&a),
+        cells(&b)
     );
 }
