@@ -158,6 +158,12 @@ fn segment_fit(odf: &[f32], fps: f64, bpm: f64) -> f64 {
     best
 }
 
+// FAMILY_NOT_TEMPO: the fit of each tempo's own grid, not its family's, was tried first: a
+// grid with half-beats covers more onsets the slower it is (T/2's half-beats are T's
+// beats), so it halved country (164 → 82 BPM, F 1.00 → 0.67). Taken over the family it
+// only separates families. A ternary subdivision (τ/3) was not added: T's ternary grid is
+// (3/2)T's binary one, so it would tie the 3:2 families again (madmom's sample back to 117).
+
 /// [`grid_fit`] of the metrical family of `bpm`: the best of `bpm / 2`, `bpm` and
 /// `2 · bpm` within the prior's range.
 fn family_fit(odf: &[f32], fps: f64, bpm: f64, prior: &TempoPrior) -> f64 {

@@ -232,6 +232,13 @@ pub(crate) fn track_features(feats: &OnsetFeatures, sr: f64, opts: &TrackerOptio
         feats,
         (2.0 * 60.0 * fps / bpm).round() as usize,
     ));
+    // DOWNBEAT_CUES: measured on the six GTZAN excerpts (examples/beat_eval.rs). A low-band
+    // share of 0.5–1 fixes madmom's sample's downbeat, but any share from 0.3 lets the cue
+    // pull rock's beats off (F 0.94 → 0.33); a 4/4 prior of 0.9 puts rock in 4/4 with worse beats (0.94 → 0.81)
+    // and still no downbeats. Bar phase chosen after the beats from beat-synchronous cues
+    // (kick at the beat; spectral change between the beats before and after, over one or
+    // two beats) got four of six files right, like this joint model, but different ones
+    // (one beat: reggae right, country half a bar off; two beats: the reverse).
     let w = opts.downbeat_low_share;
     let obs = Observations {
         beat: act.iter().map(|&a| a.ln()).collect(),
