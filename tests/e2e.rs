@@ -156,9 +156,11 @@ fn demo_dance_passes_builtin_check_on_both_robots() {
 /// beats were used (`beat_source`, `beat_offset_ms`).
 /// Changed again for issue 16: quicker swings and double supports, the base height
 /// smoothed at 0.1 s, the IK to 1e-11 m, the identified servo's speed and torque line.
+/// Changed again for issue 16 (session 9): report.json's thresholds carry the slip window
+/// (`foot_slip_window_s`); the trajectories are unchanged.
 const DEMO_FINGERPRINTS: [(&str, [u64; 2]); 2] = [
-    ("op3", [0xf65a2dc2190ddccd, 0xfaf25ab3db455327]),
-    ("sts18", [0xfcd34b66106c8808, 0xc758221d9caeeead]),
+    ("op3", [0xf65a2dc2190ddccd, 0xbd676a8212cec3bf]),
+    ("sts18", [0xfcd34b66106c8808, 0x04bb17d6b9f8661d]),
 ];
 
 #[test]
