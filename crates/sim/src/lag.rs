@@ -87,13 +87,16 @@ fn velocity(x: &[f64], rate: f64) -> Vec<f64> {
 /// normalised correlation there; `None` without a clear peak inside the range.
 fn delay(x: &[f64], y: &[f64], rate: f64, max: usize) -> Option<(f64, f64)> {
     let n = x.len().min(y.len());
+    // The mean product over the overlap: a plain sum has fewer terms the larger |k| is,
+    // which pulls the peak towards 0.
     let corr = |k: isize| -> f64 {
-        (0..n)
+        let (sum, count) = (0..n)
             .filter_map(|i| {
                 let j = i as isize + k;
                 (j >= 0 && (j as usize) < n).then(|| x[i] * y[j as usize])
             })
-            .sum()
+            .fold((0.0, 0usize), |(s, c), v| (s + v, c + 1));
+        sum / count.max(1) as f64
     };
     let ks: Vec<isize> = (-(max as isize)..=max as isize).collect();
     let c: Vec<f64> = ks.iter().map(|&k| corr(k)).collect();
@@ -108,9 +111,8 @@ fn delay(x: &[f64], y: &[f64], rate: f64, max: usize) -> Option<(f64, f64)> {
     } else {
         0.0
     };
-    let norm = (x.iter().map(|v| v * v).sum::<f64>() * y.iter().map(|v| v * v).sum::<f64>())
-        .sqrt()
-        .max(1e-12);
+    let mean_sq = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>() / v.len().max(1) as f64;
+    let norm = (mean_sq(x) * mean_sq(y)).sqrt().max(1e-12);
     Some(((ks[b] as f64 + frac) / rate, peak / norm))
 }
 
@@ -121,7 +123,14 @@ mod tests {
     #[test]
     fn a_delayed_copy_is_found_to_a_fraction_of_a_sample() {
         let rate = 125.0;
-        let f = |t: f64| (2.0 * t).sin() + 0.5 * (5.3 * t).sin();
+        // Joint-velocity-like: several components across a dance's 1–7 Hz.
+        let tau = std::f64::consts::TAU;
+        let f = |t: f64| {
+            (tau * 1.3 * t).sin()
+                + 0.7 * (tau * 2.9 * t + 1.0).sin()
+                + 0.5 * (tau * 4.7 * t + 2.0).sin()
+                + 0.3 * (tau * 7.1 * t + 3.0).sin()
+        };
         let x: Vec<f64> = (0..2000).map(|k| f(k as f64 / rate)).collect();
         // 61.3 ms late: 7.66 samples.
         let y: Vec<f64> = (0..2000).map(|k| f(k as f64 / rate - 0.0613)).collect();
