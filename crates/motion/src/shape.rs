@@ -33,8 +33,11 @@ pub(crate) const LIMB_FRACTION: f64 = 0.25;
 /// degrees in any dance. An engineering choice between the two.
 pub(crate) const BEND_DEG: f64 = 10.0;
 /// A joint whose remaining reach is below this fraction of the diameter, and which splits,
-/// is the wrist (a hand is 0.04-0.08 of it; a forearm and hand 0.15 or more).
-const HAND_FRACTION: f64 = 0.1;
+/// is the wrist (a hand is 0.04-0.08 of it; a forearm and hand 0.15 or more). Where the
+/// hand is an end site its reach does not count, and the Perfume clip's forearm alone is
+/// 0.103 of the diameter, 0.0997 once leaves grow the tree (a property test's mutant with a
+/// helper leaf on the elbow, taken for the wrist at 0.1): midway between 0.08 and 0.10.
+const HAND_FRACTION: f64 = 0.09;
 /// Frames looked at for bends and sides (evenly spaced): enough for a dance's poses.
 const SAMPLE_FRAMES: usize = 240;
 

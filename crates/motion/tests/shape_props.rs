@@ -666,3 +666,11 @@ fn is_below(clip: &RigClip, j: usize, top: usize) -> bool {
     }
     false
 }
+
+/// A case the property test found in CI: Perfume's rig without its left collar, with a
+/// helper leaf on the left elbow (the forearm alone was 0.0997 of the grown tree, under the
+/// wrist threshold then).
+#[test]
+fn perfume_without_a_collar_and_a_leaf_on_the_elbow_keeps_its_left_arm() {
+    check_case(857, 6783932448842118082).unwrap();
+}
