@@ -18,9 +18,14 @@ pub fn sample_into(traj: &Trajectory, t_s: f64, out: &mut [f64]) {
 /// Each joint `i` at `t_s + lead_s[i]` (commands sent ahead of the plan by the servos' lag).
 pub fn sample_ahead(traj: &Trajectory, t_s: f64, lead_s: &[f64], out: &mut [f64]) {
     for (i, (o, lead)) in out.iter_mut().zip(lead_s).enumerate() {
-        let (a, b, w) = traj.bracket(t_s + lead);
-        *o = traj.angles[a][i] + w * (traj.angles[b][i] - traj.angles[a][i]);
+        *o = angle_at(traj, t_s + lead, i);
     }
+}
+
+/// Joint `j`'s angle at `t_s`, interpolated as [`sample_into`] does.
+pub(crate) fn angle_at(traj: &Trajectory, t_s: f64, j: usize) -> f64 {
+    let (a, b, w) = traj.bracket(t_s);
+    traj.angles[a][j] + w * (traj.angles[b][j] - traj.angles[a][j])
 }
 
 /// Frame index in force at time `t_s` (for per-frame flags like stance).
@@ -33,19 +38,25 @@ mod tests {
     use super::*;
     use dancebot_retarget::Provenance;
 
-    #[test]
-    fn interpolates_linearly_and_clamps() {
-        let t = Trajectory {
-            joint_names: vec!["a".into()],
+    /// A 10-fps trajectory of these joint columns, each row `angles[k]` for every joint.
+    fn traj(joints: &[&str], angles: &[f64]) -> Trajectory {
+        let n = angles.len();
+        Trajectory {
+            joint_names: joints.iter().map(|j| j.to_string()).collect(),
             fps: 10.0,
-            angles: vec![vec![0.0], vec![1.0], vec![3.0]],
-            base_position: vec![[0.0; 3]; 3],
-            base_orientation: vec![[1.0, 0.0, 0.0, 0.0]; 3],
-            stance: vec![[true; 2]; 3],
-            com_margin_m: vec![0.0; 3],
+            angles: angles.iter().map(|&a| vec![a; joints.len()]).collect(),
+            base_position: vec![[0.0; 3]; n],
+            base_orientation: vec![[1.0, 0.0, 0.0, 0.0]; n],
+            stance: vec![[true; 2]; n],
+            com_margin_m: vec![0.0; n],
             beats: vec![],
             provenance: Provenance::default(),
-        };
+        }
+    }
+
+    #[test]
+    fn interpolates_linearly_and_clamps() {
+        let t = traj(&["a"], &[0.0, 1.0, 3.0]);
         let mut o = [0.0];
         sample_into(&t, 0.05, &mut o);
         assert!((o[0] - 0.5).abs() < 1e-12);
@@ -61,17 +72,7 @@ mod tests {
 
     #[test]
     fn each_joint_is_sampled_its_own_lead_ahead() {
-        let t = Trajectory {
-            joint_names: vec!["arm".into(), "leg".into()],
-            fps: 10.0,
-            angles: vec![vec![0.0, 0.0], vec![1.0, 1.0], vec![3.0, 3.0]],
-            base_position: vec![[0.0; 3]; 3],
-            base_orientation: vec![[1.0, 0.0, 0.0, 0.0]; 3],
-            stance: vec![[true; 2]; 3],
-            com_margin_m: vec![0.0; 3],
-            beats: vec![],
-            provenance: Provenance::default(),
-        };
+        let t = traj(&["arm", "leg"], &[0.0, 1.0, 3.0]);
         let mut o = [0.0; 2];
         sample_ahead(&t, 0.05, &[0.1, 0.0], &mut o);
         assert!(

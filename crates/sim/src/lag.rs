@@ -4,6 +4,7 @@
 
 use dancebot_retarget::{Robot, Trajectory};
 
+use crate::interp::angle_at;
 use crate::mujoco::Mujoco;
 use crate::physics::{run_mujoco, CheckOptions};
 use crate::SimError;
@@ -46,10 +47,7 @@ pub fn measure_lag(
     for (j, spec) in robot.joints.iter().enumerate() {
         let sim: Vec<f64> = rec.poses.iter().map(|p| p.1[j]).collect();
         let plan: Vec<f64> = (0..sim.len())
-            .map(|k| {
-                let (a, b, w) = traj.bracket((k + 1) as f64 / rate);
-                traj.angles[a][j] + w * (traj.angles[b][j] - traj.angles[a][j])
-            })
+            .map(|k| angle_at(traj, (k + 1) as f64 / rate, j))
             .collect();
         let (vp, vs) = (velocity(&plan, rate), velocity(&sim, rate));
         let energy: f64 = vp.iter().map(|v| v * v).sum::<f64>() / vp.len().max(1) as f64;
