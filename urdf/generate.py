@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Writes op3.urdf and sts18.urdf (simple shapes, inertials from the shapes' masses).
+"""Writes op3.urdf, sts18.urdf and sts22.urdf (simple shapes, inertials from the shapes' masses).
 
 The URDFs in this folder are generated: edit the tables below and run
 `python3 urdf/generate.py` from the repo root. Every link frame is its parent joint's frame
@@ -7,7 +7,8 @@ at the zero pose (all joint origins have rpy = 0), x forward, y left, z up.
 
 OP3 facts (joint axes, soft-limit signs, child-link masses, dimensions) are from
 ../shared/docs/anchors-robotics.md section 4a; the shapes, centre-of-mass placements and
-head offset are our own approximations. sts18 is our own design (see robots/sts18.toml).
+head offset are our own approximations. sts18 is our own design (see robots/sts18.toml);
+sts22 is sts18 with a waist (yaw, pitch) and a neck (yaw, pitch), rooted at the pelvis.
 """
 import math
 import os
@@ -137,15 +138,11 @@ def op3():
     write("op3", p, "ROBOTIS OP3-class humanoid, 20 DoF, XM430-W350; facts from anchors-robotics.md 4a.")
 
 
-def sts18():
-    p = []
-    # Our design: 0.395 m tall, 1.81 kg, 18 x STS3215-12V. Torso holds the 3S battery,
-    # controller, 2 shoulder-pitch and 2 hip-yaw servos.
-    p.append(link("torso", 0.70, (0, 0, 0.05), ("box", (0.07, 0.10, 0.11), (0, 0, 0.055))))
-    p.append(joint("head_fixed", "torso", "head", (0, 0, 0.10)))
-    p.append(link("head", 0.06, (0, 0, 0.03), ("sphere", 0.03, (0, 0, 0.03))))
+def sts18_limbs(p, arms_from, legs_from, shoulder_z):
+    """sts18's arms (off `arms_from`, shoulders at height `shoulder_z` in its frame) and legs
+    (off `legs_from`, hips in its z = 0 plane)."""
     for side, s in (("left", 1), ("right", -1)):
-        p.append(joint(f"{side}_shoulder_pitch", "torso", f"{side}_shoulder", (0, s * 0.07, 0.095), (0, 1, 0), (-3.0, 1.0)))
+        p.append(joint(f"{side}_shoulder_pitch", arms_from, f"{side}_shoulder", (0, s * 0.07, shoulder_z), (0, 1, 0), (-3.0, 1.0)))
         p.append(link(f"{side}_shoulder", 0.03, (0, s * 0.011, 0), ("box", (0.025, 0.022, 0.025), (0, s * 0.011, 0)), collide=False))
         roll = (-0.2, 2.8) if s > 0 else (-2.8, 0.2)
         p.append(joint(f"{side}_shoulder_roll", f"{side}_shoulder", f"{side}_upper_arm", (0, s * 0.022, 0), (1, 0, 0), roll))
@@ -155,7 +152,7 @@ def sts18():
         p.append(joint(f"{side}_hand_fixed", f"{side}_forearm", f"{side}_hand", (0, 0, -0.085)))
         p.append(link(f"{side}_hand"))
     for side, s in (("left", 1), ("right", -1)):
-        p.append(joint(f"{side}_hip_yaw", "torso", f"{side}_hip_yaw_link", (0, s * 0.04, 0), (0, 0, 1), (-0.6, 0.6)))
+        p.append(joint(f"{side}_hip_yaw", legs_from, f"{side}_hip_yaw_link", (0, s * 0.04, 0), (0, 0, 1), (-0.6, 0.6)))
         p.append(link(f"{side}_hip_yaw_link", 0.03, (0, 0, -0.012), ("box", (0.03, 0.03, 0.012), (0, 0, -0.012)), collide=False))
         roll = (-0.5, 0.6) if s > 0 else (-0.6, 0.5)
         p.append(joint(f"{side}_hip_roll", f"{side}_hip_yaw_link", f"{side}_hip_roll_link", (0, 0, -0.025), (1, 0, 0), roll))
@@ -168,9 +165,42 @@ def sts18():
         p.append(link(f"{side}_ankle_link", 0.06, (0, 0, 0), ("box", (0.04, 0.03, 0.03), (0, 0, 0)), collide=False))
         p.append(joint(f"{side}_ankle_roll", f"{side}_ankle_link", f"{side}_foot", (0, 0, 0), (1, 0, 0), (-0.5, 0.5)))
         p.append(link(f"{side}_foot", 0.05, (0, s * 0.008, -0.02), ("box", (0.10, 0.06, 0.015), (0, s * 0.008, -0.0225))))
+
+
+def sts18():
+    p = []
+    # Our design: 0.395 m tall, 1.81 kg, 18 x STS3215-12V. Torso holds the 3S battery,
+    # controller, 2 shoulder-pitch and 2 hip-yaw servos.
+    p.append(link("torso", 0.70, (0, 0, 0.05), ("box", (0.07, 0.10, 0.11), (0, 0, 0.055))))
+    p.append(joint("head_fixed", "torso", "head", (0, 0, 0.10)))
+    p.append(link("head", 0.06, (0, 0, 0.03), ("sphere", 0.03, (0, 0, 0.03))))
+    sts18_limbs(p, "torso", "torso", 0.095)
     write("sts18", p, "sts18: our 18-DoF Feetech STS3215-12V humanoid design (see robots/sts18.toml).")
+
+
+def sts22():
+    p = []
+    # Our design: sts18's limbs on a pelvis, a 2-DoF waist and a chest, with a 2-DoF neck:
+    # 22 x STS3215-12V, 0.45 m, 1.9 kg. The URDF root is the pelvis (hips, IMU and the two
+    # hip-yaw servos); the waist yaw servo sits on it, the waist pitch servo on the yaw link,
+    # and the chest carries the battery, the controller and the shoulder and neck servos.
+    # The pelvis box starts at the hip-yaw plane, as sts18's torso does: lower, its edge
+    # met the thighs' tops in MuJoCo on a jazz kick.
+    p.append(link("pelvis", 0.28, (0, 0, 0.0175), ("box", (0.07, 0.10, 0.035), (0, 0, 0.0175))))
+    p.append(joint("waist_yaw", "pelvis", "waist_link", (0, 0, 0.04), (0, 0, 1), (-0.8, 0.8)))
+    p.append(link("waist_link", 0.055, (0, 0, 0.01), ("box", (0.03, 0.04, 0.02), (0, 0, 0.01)), collide=False))
+    # Positive pitch about +y leans the chest forward.
+    p.append(joint("waist_pitch", "waist_link", "chest", (0, 0, 0.02), (0, 1, 0), (-0.3, 0.6)))
+    p.append(link("chest", 0.42, (0, 0, 0.045), ("box", (0.07, 0.10, 0.075), (0, 0, 0.045))))
+    p.append(joint("neck_yaw", "chest", "neck_link", (0, 0, 0.085), (0, 0, 1), (-1.2, 1.2)))
+    p.append(link("neck_link", 0.03, (0, 0, 0.008), ("box", (0.02, 0.02, 0.015), (0, 0, 0.008)), collide=False))
+    p.append(joint("neck_pitch", "neck_link", "head", (0, 0, 0.015), (0, 1, 0), (-0.5, 0.7)))
+    p.append(link("head", 0.06, (0, 0, 0.03), ("sphere", 0.03, (0, 0, 0.03))))
+    sts18_limbs(p, "chest", "pelvis", 0.04)
+    write("sts22", p, "sts22: sts18 with a 2-DoF waist and a 2-DoF neck, rooted at the pelvis (see robots/sts22.toml).")
 
 
 if __name__ == "__main__":
     op3()
     sts18()
+    sts22()

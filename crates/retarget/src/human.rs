@@ -6,12 +6,19 @@ use crate::error::RetargetError;
 use dancebot_motion::{Segment, SegmentView};
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 
-/// One resampled human frame. Directions are unit vectors in the human torso frame.
+/// One resampled human frame. Directions are unit vectors in the human torso frame: the
+/// frame halfway between pelvis and chest for a robot without a spine (its one torso link
+/// stands for both), and after [`HFrame::for_spine`] the pelvis for the legs and the chest
+/// for the arms and head, as the robot's own links carry them.
 #[derive(Debug, Clone)]
 pub(crate) struct HFrame {
     pub pelvis: Point3<f64>,
+    /// World orientation of the frame the robot's base follows.
     pub torso: UnitQuaternion<f64>,
     pub head_in_torso: UnitQuaternion<f64>,
+    /// The human chest relative to `torso`: half the spine's bend in the halfway frame, the
+    /// whole of it (chest relative to pelvis) after [`HFrame::for_spine`].
+    pub chest_in_torso: UnitQuaternion<f64>,
     /// [side][upper, lower] arm directions in the torso frame.
     pub arm: [[Vector3<f64>; 2]; 2],
     /// [side][thigh, shin] leg directions in the torso frame.
@@ -22,6 +29,25 @@ pub(crate) struct HFrame {
     pub foot_yaw: [f64; 2],
     /// Weighted contact (0..1).
     pub contact: [f64; 2],
+}
+
+impl HFrame {
+    /// The same frame for a robot with a spine: the base follows the human pelvis, the legs
+    /// are in the pelvis frame, the arms and head in the chest frame, and `chest_in_torso`
+    /// is the chest relative to the pelvis (what the spine reproduces).
+    pub fn for_spine(&self) -> HFrame {
+        // torso = pelvis·h and chest = torso·h, with h = chest_in_torso (the halfway slerp).
+        let half = self.chest_in_torso;
+        let to_chest = half.inverse();
+        HFrame {
+            torso: self.torso * to_chest,
+            head_in_torso: to_chest * self.head_in_torso,
+            chest_in_torso: half * half,
+            arm: self.arm.map(|limb| limb.map(|d| to_chest * d)),
+            leg: self.leg.map(|limb| limb.map(|d| half * d)),
+            ..self.clone()
+        }
+    }
 }
 
 /// Measures of the clip, from the data.
@@ -101,6 +127,7 @@ fn raw_features(view: &SegmentView) -> Vec<HFrame> {
                 pelvis: segment_of(Segment::Pelvis).start,
                 torso,
                 head_in_torso: inv * segment_of(Segment::Head).rotation,
+                chest_in_torso: inv * chest_rot,
                 arm: [
                     [local(Segment::LeftUpperArm), local(Segment::LeftLowerArm)],
                     [local(Segment::RightUpperArm), local(Segment::RightLowerArm)],
@@ -237,12 +264,16 @@ pub(crate) fn resample(view: &SegmentView, fps: f64, sigma_s: f64) -> Vec<HFrame
             let mut contact = [0.0; 2];
             let mut torso_sum = nalgebra::Vector4::zeros();
             let mut head_sum = nalgebra::Vector4::zeros();
+            let mut chest_sum = nalgebra::Vector4::zeros();
             let mut yaw = [nalgebra::Vector2::zeros(); 2];
             let ref_torso = raw[nearest.clamp(0, n_in as isize - 1) as usize]
                 .torso
                 .coords;
             let ref_head = raw[nearest.clamp(0, n_in as isize - 1) as usize]
                 .head_in_torso
+                .coords;
+            let ref_chest = raw[nearest.clamp(0, n_in as isize - 1) as usize]
+                .chest_in_torso
                 .coords;
             for (i, frame) in raw.iter().enumerate().take(hi + 1).skip(lo) {
                 let weight = (-0.5 * ((i as f64 - centre) / sigma).powi(2)).exp();
@@ -274,6 +305,12 @@ pub(crate) fn resample(view: &SegmentView, fps: f64, sigma_s: f64) -> Vec<HFrame
                 } else {
                     head
                 } * weight;
+                let chest = frame.chest_in_torso.coords;
+                chest_sum += if chest.dot(&ref_chest) < 0.0 {
+                    -chest
+                } else {
+                    chest
+                } * weight;
             }
             let unit = |vec: Vector3<f64>| {
                 if vec.norm() > 1e-9 {
@@ -293,6 +330,7 @@ pub(crate) fn resample(view: &SegmentView, fps: f64, sigma_s: f64) -> Vec<HFrame
                 pelvis: Point3::from(pelvis / weight_sum),
                 torso: quat(torso_sum),
                 head_in_torso: quat(head_sum),
+                chest_in_torso: quat(chest_sum),
                 arm: [
                     [unit(arm[0][0]), unit(arm[0][1])],
                     [unit(arm[1][0]), unit(arm[1][1])],

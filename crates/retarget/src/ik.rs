@@ -7,20 +7,44 @@ use nalgebra::{Isometry3, Matrix6, Point3, SMatrix, UnitQuaternion, Vector3, Vec
 
 pub(crate) const MAX_DOF: usize = 8;
 
-/// A chain's joints from the torso outwards (all of them, fixed ones included).
+/// The most joints (fixed ones included) on a chain's path from the URDF root: a 5-joint
+/// spine, a 7-joint arm and the fixed joints a CAD export puts between them.
+pub(crate) const MAX_PATH: usize = 24;
+
+/// A chain's joints from the URDF root outwards (all of them, fixed ones included).
 #[derive(Debug, Clone)]
 pub(crate) struct ChainPath {
     /// Model joint indices root → end link.
     pub joints: Vec<usize>,
-    /// Profile index of each movable joint on the path, in path order.
+    /// Joints before this position on the path (a spine below an arm) place the chain but
+    /// are not the chain's to move: the IK reads their angles and leaves them.
+    pub free_from: usize,
+    /// Profile index of each movable joint the IK moves (from `free_from` on), in path order.
     pub dofs: Vec<usize>,
 }
 
 impl ChainPath {
     pub fn to_link(model: &Model, link: usize) -> ChainPath {
+        ChainPath::below(model, link, model.root)
+    }
+
+    /// The path root → `link` whose joints above `from` (a link on the path) stay as they
+    /// are: the arms and the head below the chest, whose spine is solved on its own.
+    pub fn below(model: &Model, link: usize, from: usize) -> ChainPath {
         let joints = model.path_to(link);
-        let dofs = joints.iter().filter_map(|&j| model.joints[j].dof).collect();
-        ChainPath { joints, dofs }
+        let free_from = joints
+            .iter()
+            .position(|&j| model.joints[j].child_link == from)
+            .map_or(0, |k| k + 1);
+        let dofs = joints[free_from..]
+            .iter()
+            .filter_map(|&j| model.joints[j].dof)
+            .collect();
+        ChainPath {
+            joints,
+            free_from,
+            dofs,
+        }
     }
 
     /// Position in `joints` of the joint whose child is `link` (the link must be on the path).
@@ -78,7 +102,7 @@ fn path_frames(
     model: &Model,
     path: &ChainPath,
     q: &[f64],
-    out: &mut [Isometry3<f64>; 16],
+    out: &mut [Isometry3<f64>; MAX_PATH],
 ) -> usize {
     let mut t = Isometry3::identity();
     for (k, &ji) in path.joints.iter().enumerate() {
@@ -107,7 +131,7 @@ pub(crate) fn solve(
     lim: &Limits,
     iters: usize,
 ) -> Residual {
-    let mut frames = [Isometry3::identity(); 16];
+    let mut frames = [Isometry3::identity(); MAX_PATH];
     let n = path.dofs.len().min(MAX_DOF);
     let lambda2 = 1e-6;
     let mut res = Residual::default();
@@ -125,9 +149,9 @@ pub(crate) fn solve(
             let e = target - x;
             r.fixed_rows_mut::<3>(row).copy_from(&e);
             let mut col = 0;
-            for (k, &ji) in path.joints.iter().enumerate() {
+            for (k, &ji) in path.joints.iter().enumerate().skip(path.free_from) {
                 let j = &model.joints[ji];
-                if let Some(axis) = j.axis {
+                if let (Some(axis), Some(_)) = (j.axis, j.dof) {
                     if col < MAX_DOF && k <= at {
                         let a = frames[k].rotation * axis.into_inner();
                         let p = Point3::from(frames[k].translation.vector);
@@ -148,9 +172,9 @@ pub(crate) fn solve(
             let e = (target * frames[at].rotation.inverse()).scaled_axis();
             r.fixed_rows_mut::<3>(row).copy_from(&(e * scale));
             let mut col = 0;
-            for (k, &ji) in path.joints.iter().enumerate() {
+            for (k, &ji) in path.joints.iter().enumerate().skip(path.free_from) {
                 let j = &model.joints[ji];
-                if let Some(axis) = j.axis {
+                if let (Some(axis), Some(_)) = (j.axis, j.dof) {
                     if col < MAX_DOF && k <= at {
                         let a = frames[k].rotation * axis.into_inner();
                         jac.fixed_slice_mut::<3, 1>(row, col)
@@ -234,7 +258,7 @@ pub(crate) fn solve(
 
 /// Torso-frame pose of the link after path element `at`, for the chain's values in `q`.
 pub(crate) fn frame_at(model: &Model, path: &ChainPath, q: &[f64], at: usize) -> Isometry3<f64> {
-    let mut frames = [Isometry3::identity(); 16];
+    let mut frames = [Isometry3::identity(); MAX_PATH];
     path_frames(model, path, q, &mut frames);
     frames[at]
 }

@@ -66,7 +66,7 @@ pub use report::{
     AttenuatedSpan, AttenuationCauses, Breakdown, CheckFigures, JointBreakdown, LowerBodyLimits,
     RetargetReport, Retiming, StageError, StepsDropped,
 };
-pub use robot::{shipped_robots, CommandLead, Robot};
+pub use robot::{shipped_robots, BodyChains, CommandLead, Robot};
 pub use servo::{servo_dynamics, BusKind, Rating, ServoDynamics, ServoModel, SERVO_TABLE};
 pub use solve::{retarget, Retargeted};
 pub use trajectory::{Provenance, Trajectory};

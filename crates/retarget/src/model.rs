@@ -198,6 +198,16 @@ impl Model {
             }
             links[child].parent_joint = Some(joints.len());
             let (kind, axis) = kind_of(j, path, &field)?;
+            if let (Some(mimic), Some(_)) = (&j.mimic, axis) {
+                return Err(RetargetError::field(
+                    path,
+                    format!("{field}: mimic"),
+                    format!(
+                        "follows joint {:?} by <mimic>: coupled joints are not supported (every movable joint is its own servo); make it a fixed joint, or drop the <mimic> and give it a [[joints]] entry",
+                        mimic.joint
+                    ),
+                ));
+            }
             let dof = axis.and_then(|_| dof_of(&j.name));
             if axis.is_some() && dof.is_none() {
                 unmapped.push(j.name.clone());

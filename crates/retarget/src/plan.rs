@@ -615,6 +615,7 @@ mod tests {
                     pelvis: Point3::new(0.0, 0.0, 0.9),
                     torso: UnitQuaternion::identity(),
                     head_in_torso: UnitQuaternion::identity(),
+                    chest_in_torso: UnitQuaternion::identity(),
                     arm: [[-Vector3::z(); 2]; 2],
                     leg: [[-Vector3::z(); 2]; 2],
                     ankle,

@@ -1,9 +1,10 @@
-//! Limb chains found from the tree structure (torso → foot, hand, head) and proportions
+//! Limb chains found from the tree structure (pelvis → foot, chest → hand and head, the
+//! spine pelvis → chest) and proportions
 //! measured from the URDF at the zero pose.
 
 use crate::model::Model;
 use crate::parts::Foot;
-use nalgebra::{Isometry3, Point3};
+use nalgebra::{Isometry3, Point3, UnitQuaternion};
 use serde::Serialize;
 
 /// Lengths measured from the URDF at the zero pose (m), plus mass (kg).
@@ -81,10 +82,19 @@ pub(crate) struct Limb {
 #[derive(Debug, Clone)]
 pub(crate) struct Chains {
     pub legs: [Limb; 2],
+    /// Arms below the chest: their `dofs` leave the spine out.
     pub arms: [Limb; 2],
-    /// Movable joints torso → head (may be empty) and the head link.
+    /// Movable joints chest → head (may be empty) and the head link.
     pub head: Option<(Vec<usize>, usize)>,
     pub feet: [Sole; 2],
+    /// The chest: the link the arms and the head hang off (the profile's `torso`); the URDF
+    /// root (the pelvis, where the legs hang off) when the robot has no spine.
+    pub chest: usize,
+    /// Profile indices of the spine's movable joints, pelvis (URDF root) → chest; empty
+    /// when the chest is the root.
+    pub spine: Vec<usize>,
+    /// The chest link's orientation in the root frame at the zero pose.
+    pub chest0: UnitQuaternion<f64>,
 }
 
 impl Chains {
@@ -96,25 +106,65 @@ impl Chains {
         head: Option<usize>,
         foot_specs: &[Foot; 2],
     ) -> Result<Chains, String> {
-        if torso != model.root {
-            return Err(format!(
-                "torso {:?} must be the URDF root link (the floating base), which is {:?}",
-                model.links[torso].name, model.links[model.root].name
-            ));
-        }
         let q0 = vec![0.0; model.joints.iter().filter(|j| j.dof.is_some()).count()];
         let poses = model.fk(&Isometry3::identity(), &q0);
-        let limb = |end: usize, what: &str| -> Result<Limb, String> {
-            let path = model.path_to(end);
-            let movable: Vec<usize> = path
-                .iter()
+        let movable_on = |path: &[usize]| -> Vec<usize> {
+            path.iter()
                 .copied()
                 .filter(|&j| model.joints[j].dof.is_some())
-                .collect();
+                .collect()
+        };
+        let spine_joints = movable_on(&model.path_to(torso));
+        let below_chest = model.subtree(torso);
+        let name = |l: usize| model.links[l].name.as_str();
+        let joint_name = |j: usize| model.joints[j].name.as_str();
+        // The legs hang off the pelvis (the URDF root), the arms and the head off the chest.
+        // A URDF rooted at the chest with the waist above the legs would move both legs with
+        // one joint, which the leg solve cannot plan.
+        for (side, &foot) in ["left_foot", "right_foot"].iter().zip(&feet) {
+            if torso != model.root && below_chest[foot] {
+                return Err(format!(
+                    "{side} {:?} hangs below the torso {:?}: with a spine the legs must hang off the URDF root (the pelvis) and the arms off the torso (the chest)",
+                    name(foot),
+                    name(torso)
+                ));
+            }
+        }
+        for (side, &hand) in ["left_hand", "right_hand"].iter().zip(&hands) {
+            if !below_chest[hand] {
+                return Err(format!(
+                    "{side} {:?} does not hang below the torso {:?}: name as torso the chest link both arms hang off",
+                    name(hand),
+                    name(torso)
+                ));
+            }
+        }
+        if let Some(h) = head {
+            if !below_chest[h] {
+                return Err(format!(
+                    "head {:?} does not hang below the torso {:?}",
+                    name(h),
+                    name(torso)
+                ));
+            }
+        }
+        let shared = |a: &[usize], b: &[usize]| a.iter().copied().find(|j| b.contains(j));
+        let leg_paths = feet.map(|f| movable_on(&model.path_to(f)));
+        if let Some(j) = shared(&leg_paths[0], &leg_paths[1]) {
+            return Err(format!(
+                "the left and right legs share joint {:?}: a joint above both hips (a waist below a chest-rooted URDF, a shared hip as on NAO) is not supported; root the URDF at the pelvis so the legs start at it",
+                joint_name(j)
+            ));
+        }
+        let limb = |end: usize, from: usize, what: &str| -> Result<Limb, String> {
+            let all = movable_on(&model.path_to(end));
+            let skip = movable_on(&model.path_to(from)).len();
+            let movable = all[skip..].to_vec();
             if movable.len() < 2 {
                 return Err(format!(
-                    "{what} {:?}: needs at least 2 movable joints from the torso, found {}",
-                    model.links[end].name,
+                    "{what} {:?}: needs at least 2 movable joints from {:?}, found {}",
+                    name(end),
+                    name(from),
                     movable.len()
                 ));
             }
@@ -155,23 +205,31 @@ impl Chains {
                 end0: pos(*movable.last().unwrap()),
             })
         };
-        let legs = [limb(feet[0], "left_foot")?, limb(feet[1], "right_foot")?];
-        let arms = [limb(hands[0], "left_hand")?, limb(hands[1], "right_hand")?];
-        for (a, b) in [(&legs[0], &legs[1]), (&arms[0], &arms[1])] {
-            if a.dofs.iter().any(|d| b.dofs.contains(d)) {
-                return Err("left and right chains share a joint".into());
-            }
+        let root = model.root;
+        let legs = [
+            limb(feet[0], root, "left_foot")?,
+            limb(feet[1], root, "right_foot")?,
+        ];
+        let arms = [
+            limb(hands[0], torso, "left_hand")?,
+            limb(hands[1], torso, "right_hand")?,
+        ];
+        let arm_joints =
+            |s: usize| movable_on(&model.path_to(hands[s]))[spine_joints.len()..].to_vec();
+        if let Some(j) = shared(&arm_joints(0), &arm_joints(1)) {
+            return Err(format!(
+                "the left and right arms share joint {:?} below the torso {:?}: name as torso the link where the arms part",
+                joint_name(j),
+                name(torso)
+            ));
         }
-        let head = match head {
-            Some(h) => {
-                let path = model.path_to(h);
-                Some((
-                    path.iter().filter_map(|&j| model.joints[j].dof).collect(),
-                    h,
-                ))
-            }
-            None => None,
-        };
+        let head = head.map(|h| {
+            let dofs = movable_on(&model.path_to(h))[spine_joints.len()..]
+                .iter()
+                .map(|&j| model.joints[j].dof.unwrap())
+                .collect();
+            (dofs, h)
+        });
         let sole = |side: usize| -> Sole {
             let link = feet[side];
             let rot0 = poses[link].rotation;
@@ -190,6 +248,12 @@ impl Chains {
             arms,
             head,
             feet: [sole(0), sole(1)],
+            chest: torso,
+            chest0: poses[torso].rotation,
+            spine: spine_joints
+                .iter()
+                .map(|&j| model.joints[j].dof.unwrap())
+                .collect(),
         })
     }
 }

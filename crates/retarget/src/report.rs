@@ -52,9 +52,14 @@ pub struct RetargetReport {
     /// options of the solve), flattened into the report.
     #[serde(flatten)]
     pub figures: CheckFigures,
-    /// Angle between human and robot limb directions (torso frame), over all limbs.
+    /// Angle between human and robot limb directions (arms in the chest frame, legs in the
+    /// pelvis frame; one torso frame for a robot without a spine), over all limbs.
     pub tracking_error_deg_mean: f64,
     pub tracking_error_deg_max: f64,
+    /// Angle between the human's and the robot's chest orientation relative to the pelvis:
+    /// the spine's tracking (for a robot without one, how far the dancer bends).
+    pub chest_tracking_deg_mean: f64,
+    pub chest_tracking_deg_max: f64,
     /// Frames where any part's amplitude was reduced.
     pub attenuated_frames: usize,
     pub attenuated_spans: Vec<AttenuatedSpan>,

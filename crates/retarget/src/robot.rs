@@ -24,6 +24,11 @@ const SHIPPED: &[(&str, &str, &str)] = &[
         include_str!("../../../robots/sts18.toml"),
         include_str!("../../../urdf/sts18.urdf"),
     ),
+    (
+        "sts22",
+        include_str!("../../../robots/sts22.toml"),
+        include_str!("../../../urdf/sts22.urdf"),
+    ),
 ];
 
 /// Names of the shipped robot profiles.
@@ -60,7 +65,8 @@ pub struct Robot {
     pub hands: [String; 2],
     /// Head link, if the robot has one.
     pub head: Option<String>,
-    /// Torso link (the URDF root is the floating base; the torso is usually the same).
+    /// Torso (chest) link: the arms and the head hang off it. Usually the URDF root (the
+    /// floating base); below it when the robot has a spine (the root is then the pelvis).
     pub torso: String,
     /// Measured at the zero pose.
     pub proportions: Proportions,
@@ -85,6 +91,22 @@ pub struct Robot {
     pub(crate) chains: Chains,
     /// Per model joint: which links hang below it (for the gravity torques, per frame).
     pub(crate) below: Vec<Vec<bool>>,
+}
+
+/// The body's chains as profile joint indices, root outwards.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct BodyChains {
+    /// The URDF root (the floating base; the pelvis, where the legs hang off).
+    pub base: String,
+    /// The link the arms and the head hang off (the profile's `torso`).
+    pub chest: String,
+    /// Base → chest; empty when the chest is the base.
+    pub spine: Vec<usize>,
+    /// Left, right.
+    pub legs: [Vec<usize>; 2],
+    pub arms: [Vec<usize>; 2],
+    /// Chest → head; empty without a head or a neck.
+    pub head: Vec<usize>,
 }
 
 /// The most a profile may command ahead (ms): a lag longer than this is not a servo's.
@@ -315,7 +337,8 @@ impl Robot {
         let proportions = measure(&model, &chains);
         let imu = match &p.imu {
             Some(t) => {
-                let spec = t.spec(&p.links.torso).map_err(|(f, m)| perr(f, m))?;
+                let root_link = model.links[model.root].name.clone();
+                let spec = t.spec(&root_link).map_err(|(f, m)| perr(f, m))?;
                 link_field("imu.link", &spec.link).map_err(|_| {
                     perr(
                         "imu.link".into(),
@@ -402,13 +425,25 @@ impl Robot {
         self.model.total_mass_kg
     }
 
-    /// Speed limit of joint `i` at the supply voltage (rad/s): the servo's no-load speed,
-    /// the lower of the datasheet's and the identified servo model's (the speed at which
-    /// its joint damping alone takes the stall torque; [`crate::servo::servo_dynamics`],
-    /// the model the MuJoCo check runs). For the XM430 at 12 V: (4.1 − 0.03) N·m /
-    /// 1.084 N·m·s/rad = 3.75 rad/s against the datasheet's 4.82. Judged against the
-    /// datasheet's, op3's arms were allowed 0.8 × 4.82 = 3.86 rad/s, more than the model's
-    /// servo can hold, and MuJoCo saturated its shoulders for over 10 % of three jazz dances.
+    /// Profile indices of the spine's joints, pelvis (the URDF root) → chest (the profile's
+    /// `torso`); empty when the torso is the root.
+    pub fn spine_joints(&self) -> &[usize] {
+        &self.chains.spine
+    }
+
+    /// Which joints (profile indices) make up each chain of the body.
+    pub fn body(&self) -> BodyChains {
+        let c = &self.chains;
+        BodyChains {
+            base: self.base_link().to_string(),
+            chest: self.model.links[c.chest].name.clone(),
+            spine: c.spine.clone(),
+            legs: [c.legs[0].dofs.clone(), c.legs[1].dofs.clone()],
+            arms: [c.arms[0].dofs.clone(), c.arms[1].dofs.clone()],
+            head: c.head.as_ref().map(|(d, _)| d.clone()).unwrap_or_default(),
+        }
+    }
+
     /// Whether joint `i` (profile order) is on a leg.
     pub fn is_leg_joint(&self, i: usize) -> bool {
         self.chains.legs.iter().any(|l| l.dofs.contains(&i))
@@ -424,6 +459,13 @@ impl Robot {
         }
     }
 
+    /// Speed limit of joint `i` at the supply voltage (rad/s): the servo's no-load speed,
+    /// the lower of the datasheet's and the identified servo model's (the speed at which
+    /// its joint damping alone takes the stall torque; [`crate::servo::servo_dynamics`],
+    /// the model the MuJoCo check runs). For the XM430 at 12 V: (4.1 − 0.03) N·m /
+    /// 1.084 N·m·s/rad = 3.75 rad/s against the datasheet's 4.82. Judged against the
+    /// datasheet's, op3's arms were allowed 0.8 × 4.82 = 3.86 rad/s, more than the model's
+    /// servo can hold, and MuJoCo saturated its shoulders for over 10 % of three jazz dances.
     pub fn no_load_speed_rad_s(&self, i: usize) -> f64 {
         let servo = &self.joints[i].servo;
         let model = crate::servo::servo_dynamics(servo, self.supply_voltage_v);

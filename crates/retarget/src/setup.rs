@@ -20,6 +20,11 @@ pub(crate) struct Setup<'r> {
     pub stance: Stance,
     pub arms: [ChainPath; 2],
     pub head: Option<(ChainPath, usize)>,
+    /// The spine (URDF root → chest) and the chest link's index on it; `None` when the
+    /// chest is the root.
+    pub spine: Option<(ChainPath, usize)>,
+    /// The chest link's pose in the root frame at the zero pose.
+    pub chest0: Isometry3<f64>,
     pub elbow_at: [usize; 2],
     pub hand_at: [usize; 2],
     pub vmax: Vec<f64>,
@@ -33,6 +38,7 @@ pub(crate) struct Setup<'r> {
     pub ankle_in_foot: [Point3<f64>; 2],
     pub reach: [f64; 2],
     pub has_yaw: bool,
+    /// The shoulders in the upright chest frame ([`Setup::chest_frame`]) at the zero pose.
     pub shoulder0: [Point3<f64>; 2],
     pub upper_len: [f64; 2],
     pub fore_len: [f64; 2],
@@ -42,6 +48,8 @@ pub(crate) struct Setup<'r> {
     pub arm_links: [Vec<bool>; 2],
     /// Links the head chain moves.
     pub head_links: Vec<bool>,
+    /// Links the spine moves (the chest and all that hangs off it).
+    pub spine_links: Vec<bool>,
     pub min_distance: f64,
 }
 
@@ -75,13 +83,25 @@ impl<'r> Setup<'r> {
             })
         });
         let hand0 = [0, 1].map(|s| poses0[chains.arms[s].end_link] * Point3::origin());
+        let chest0 = poses0[chains.chest];
         let head_rot0 = (paths.head.as_ref())
             .map(|(head, at)| ik::frame_at(model, head, &q0, *at).rotation)
             .unwrap_or_default();
         let leg_links = links_moved_by(model, legs.iter().flat_map(|leg| &leg.joints));
-        let arm_links = [0, 1].map(|s| links_moved_by(model, &paths.arms[s].joints));
-        let head_links =
-            links_moved_by(model, paths.head.iter().flat_map(|(head, _)| &head.joints));
+        let arm_links =
+            [0, 1].map(|s| links_moved_by(model, &paths.arms[s].joints[paths.arms[s].free_from..]));
+        let head_links = links_moved_by(
+            model,
+            paths
+                .head
+                .iter()
+                .flat_map(|(head, _)| &head.joints[head.free_from..]),
+        );
+        let spine_links = if paths.spine.is_some() {
+            model.subtree(chains.chest)
+        } else {
+            vec![false; model.links.len()]
+        };
         let collider = opts.self_collision.then(|| {
             let [zero_poses, nominal_poses] = stance.pose_samples(model);
             collide::robot_collider(
@@ -95,6 +115,8 @@ impl<'r> Setup<'r> {
             stance,
             arms: paths.arms,
             head: paths.head,
+            spine: paths.spine,
+            chest0,
             elbow_at: paths.elbow_at,
             hand_at: paths.hand_at,
             vmax,
@@ -109,7 +131,7 @@ impl<'r> Setup<'r> {
                 .map(|s| poses0[chains.legs[s].end_link].inverse() * chains.legs[s].end0),
             reach: [0, 1].map(|s| 0.97 * (chains.legs[s].end0 - chains.legs[s].hip0).norm()),
             has_yaw,
-            shoulder0: [chains.arms[0].root0, chains.arms[1].root0],
+            shoulder0: [0, 1].map(|s| chains.arms[s].root0 - chest0.translation.vector),
             upper_len: [0, 1].map(|s| (chains.arms[s].mid0 - chains.arms[s].root0).norm()),
             fore_len: [0, 1].map(|s| (hand0[s] - chains.arms[s].mid0).norm()),
             head_rot0,
@@ -117,8 +139,26 @@ impl<'r> Setup<'r> {
             leg_links,
             arm_links,
             head_links,
+            spine_links,
             min_distance: opts.min_link_distance_m,
         })
+    }
+
+    /// The chest's upright frame in the root frame for joint angles `q`: at the chest link's
+    /// origin, turned by what the spine turns (the identity at the zero pose, whatever the
+    /// chest link's own axes), so the human's directions in their chest frame map into it.
+    /// The root frame itself for a robot without a spine.
+    pub fn chest_frame(&self, q: &[f64]) -> Isometry3<f64> {
+        match &self.spine {
+            Some((path, at)) => {
+                let chest = ik::frame_at(&self.robot.model, path, q, *at);
+                Isometry3::from_parts(
+                    chest.translation,
+                    chest.rotation * self.chest0.rotation.inverse(),
+                )
+            }
+            None => Isometry3::identity(),
+        }
     }
 
     /// The leg chains.

@@ -68,8 +68,12 @@ pub fn retarget(
     opts.validate()?;
     human::validate(view, &what)?;
     let setup = Setup::new(robot, opts)?;
+    let mut human = human::resample(view, opts.fps, opts.smoothing_s);
+    if !robot.spine_joints().is_empty() {
+        human = human.iter().map(|frame| frame.for_spine()).collect();
+    }
     let clip = Clip::new(
-        human::resample(view, opts.fps, opts.smoothing_s),
+        human,
         human::measure(view),
         opts.fps,
         robot.proportions.leg_length_m,

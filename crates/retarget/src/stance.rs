@@ -6,7 +6,7 @@
 //! [`Setup`]: crate::setup::Setup
 
 use crate::error::RetargetError;
-use crate::ik::{self, ChainPath, Goal, Limits, MAX_DOF};
+use crate::ik::{self, ChainPath, Goal, Limits, MAX_DOF, MAX_PATH};
 use crate::model::Model;
 use crate::plan::FootPose;
 use crate::robot::Robot;
@@ -18,6 +18,9 @@ pub(crate) struct LimbPaths {
     pub arms: [ChainPath; 2],
     /// The head chain and the index of the head link on it.
     pub head: Option<(ChainPath, usize)>,
+    /// The spine (URDF root → chest) and the index of the chest link on it; `None` when
+    /// the chest is the root.
+    pub spine: Option<(ChainPath, usize)>,
     pub foot_at: [usize; 2],
     pub elbow_at: [usize; 2],
     pub hand_at: [usize; 2],
@@ -29,7 +32,7 @@ impl LimbPaths {
         let model = &robot.model;
         let chains = &robot.chains;
         let too_long = |path: &ChainPath, chain: &'static str| {
-            if path.joints.len() > 16 || path.dofs.len() > MAX_DOF {
+            if path.joints.len() > MAX_PATH || path.dofs.len() > MAX_DOF {
                 Err(RetargetError::ChainTooLong {
                     path: robot.profile_path.clone(),
                     chain,
@@ -44,9 +47,10 @@ impl LimbPaths {
             ChainPath::to_link(model, chains.legs[0].end_link),
             ChainPath::to_link(model, chains.legs[1].end_link),
         ];
+        let chest = chains.chest;
         let arms = [
-            ChainPath::to_link(model, chains.arms[0].end_link),
-            ChainPath::to_link(model, chains.arms[1].end_link),
+            ChainPath::below(model, chains.arms[0].end_link, chest),
+            ChainPath::below(model, chains.arms[1].end_link, chest),
         ];
         for path in legs.iter().chain(arms.iter()) {
             too_long(path, "limb")?;
@@ -72,17 +76,26 @@ impl LimbPaths {
         });
         let head = match &chains.head {
             Some((dofs, link)) if !dofs.is_empty() => {
-                let path = ChainPath::to_link(model, *link);
+                let path = ChainPath::below(model, *link, chest);
                 too_long(&path, "head")?;
                 let head_at = at(&path, *link);
                 Some((path, head_at))
             }
             _ => None,
         };
+        let spine = if chains.spine.is_empty() {
+            None
+        } else {
+            let path = ChainPath::to_link(model, chest);
+            too_long(&path, "spine")?;
+            let chest_at = at(&path, chest);
+            Some((path, chest_at))
+        };
         Ok(LimbPaths {
             legs,
             arms,
             head,
+            spine,
             foot_at,
             elbow_at,
             hand_at,

@@ -1,17 +1,25 @@
-//! Tracking error: the angle between the human's and the robot's limb directions, each in
-//! its torso frame.
+//! Tracking error: the angle between the human's and the robot's limb directions, the legs
+//! in the pelvis frame and the arms in the chest frame (one torso frame for a robot without
+//! a spine), and the chest's orientation relative to the pelvis.
 
 use crate::human::HFrame;
 use crate::robot::Robot;
 use crate::trajectory::Trajectory;
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 
-/// The robot's limb directions in its torso frame: upper arm, forearm (left, right), then
-/// thigh, shank (left, right); `None` for a zero-length limb.
+/// The robot's chest relative to its pelvis (the URDF root), upright at the zero pose.
+fn chest_turn(robot: &Robot, poses: &[Isometry3<f64>]) -> UnitQuaternion<f64> {
+    let chains = &robot.chains;
+    poses[chains.chest].rotation * chains.chest0.inverse()
+}
+
+/// The robot's limb directions: upper arm, forearm (left, right) in its chest frame, then
+/// thigh, shank (left, right) in its pelvis frame; `None` for a zero-length limb.
 pub(crate) fn limb_dirs(robot: &Robot, q: &[f64]) -> [Option<Vector3<f64>>; 8] {
     let model = &robot.model;
     let chains = &robot.chains;
     let poses = model.fk(&Isometry3::identity(), q);
+    let to_chest = chest_turn(robot, &poses).inverse();
     let joint_pos = |j: usize| poses[model.joints[j].child_link] * Point3::origin();
     let mut out = [None; 8];
     for s in 0..2 {
@@ -31,7 +39,11 @@ pub(crate) fn limb_dirs(robot: &Robot, q: &[f64]) -> [Option<Vector3<f64>>; 8] {
             .into_iter()
             .enumerate()
         {
-            let dir = to - from;
+            let dir = if k < 2 {
+                to_chest * (to - from)
+            } else {
+                to - from
+            };
             if dir.norm() > 1e-9 {
                 out[(k / 2) * 4 + s * 2 + k % 2] = Some(dir.normalize());
             }
@@ -86,4 +98,31 @@ pub(crate) fn tracking_error(traj: &Trajectory, robot: &Robot, human: &[HFrame])
     let robot_limbs: Vec<_> = (0..n).map(|i| limb_dirs(robot, &traj.angles[i])).collect();
     let human_limbs: Vec<_> = (0..n).map(|i| human_dirs(&human[i])).collect();
     dir_error(&robot_limbs, &human_limbs, 0..8)
+}
+
+/// The human's chest relative to the pelvis (the whole spine's turn, whichever frame the
+/// human frames are in).
+fn human_chest_turn(robot: &Robot, frame: &HFrame) -> UnitQuaternion<f64> {
+    if robot.spine_joints().is_empty() {
+        frame.chest_in_torso * frame.chest_in_torso
+    } else {
+        frame.chest_in_torso
+    }
+}
+
+/// Mean and max angle (deg) between the human's chest orientation relative to the pelvis
+/// and the robot's: what the spine reproduces (for a robot without one, how much the dancer
+/// bends the spine).
+pub(crate) fn chest_error(traj: &Trajectory, robot: &Robot, human: &[HFrame]) -> (f64, f64) {
+    let n = traj.frames().min(human.len());
+    let (mut sum, mut max) = (0.0, 0.0f64);
+    for t in 0..n {
+        let poses = robot.model.fk(&Isometry3::identity(), &traj.angles[t]);
+        let err = chest_turn(robot, &poses)
+            .angle_to(&human_chest_turn(robot, &human[t]))
+            .to_degrees();
+        sum += err;
+        max = max.max(err);
+    }
+    (if n > 0 { sum / n as f64 } else { 0.0 }, max)
 }

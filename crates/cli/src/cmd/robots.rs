@@ -33,6 +33,35 @@ struct Card {
     command_lead_ms: f64,
     /// Where that figure comes from: "profile" (measured) or "servo model" (a floor).
     command_lead_from: &'static str,
+    /// The chains, by joint name: base, chest, spine, legs, arms, head.
+    body: Body,
+}
+
+#[derive(serde::Serialize)]
+struct Body {
+    base: String,
+    chest: String,
+    spine: Vec<String>,
+    legs: [Vec<String>; 2],
+    arms: [Vec<String>; 2],
+    head: Vec<String>,
+}
+
+impl Body {
+    fn of(r: &Robot) -> Body {
+        let b = r.body();
+        let names = |dofs: &[usize]| -> Vec<String> {
+            dofs.iter().map(|&d| r.joints[d].name.clone()).collect()
+        };
+        Body {
+            spine: names(&b.spine),
+            legs: [names(&b.legs[0]), names(&b.legs[1])],
+            arms: [names(&b.arms[0]), names(&b.arms[1])],
+            head: names(&b.head),
+            base: b.base,
+            chest: b.chest,
+        }
+    }
 }
 
 pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
@@ -70,6 +99,7 @@ pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
             } else {
                 "servo model"
             },
+            body: Body::of(&r),
         });
     }
     if json {
@@ -97,6 +127,26 @@ pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
             "  arm: upper {:.4} m, forearm {:.4} m, shoulder width {:.4} m, torso {:.4} m",
             p.upper_arm_m, p.forearm_m, p.shoulder_width_m, p.torso_height_m
         );
+        let body = &c.body;
+        let spine = if body.spine.is_empty() {
+            format!("torso {} (no spine)", body.chest)
+        } else {
+            format!(
+                "pelvis {}, spine {} ({} DoF), chest {}",
+                body.base,
+                body.spine.join(" → "),
+                body.spine.len(),
+                body.chest
+            )
+        };
+        println!(
+            "  body: {spine}; legs {}+{} DoF, arms {}+{} DoF, neck {} DoF",
+            body.legs[0].len(),
+            body.legs[1].len(),
+            body.arms[0].len(),
+            body.arms[1].len(),
+            body.head.len()
+        );
         let b = &c.balance;
         match &c.imu {
             Some(imu) => println!(
@@ -114,7 +164,7 @@ pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
             None => println!("  balance: no IMU in the profile, so both feet stay planted"),
         }
         println!(
-            "  servo lag: arms and head commanded {:.0} ms ahead ({}), legs on the plan's time",
+            "  servo lag: arms, head and spine commanded {:.0} ms ahead ({}), legs on the plan's time",
             c.command_lead_ms,
             if c.command_lead_from == "profile" {
                 "the profile's command_lead_ms"

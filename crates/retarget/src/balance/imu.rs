@@ -32,15 +32,16 @@ pub struct ImuToml {
     pub board: String,
     /// Bus id (OpenCR only; the OP3 uses 200).
     pub id: Option<u8>,
-    /// Defaults to the torso link.
+    /// Defaults to the URDF root link (the base the stabilizer compares the tilt with).
     pub link: Option<String>,
     /// Defaults to 8 ms (one OP3 control cycle).
     pub latency_ms: Option<f64>,
 }
 
 impl ImuToml {
-    /// Checks the table; `torso` is the default link. Errors name the field.
-    pub(crate) fn spec(&self, torso: &str) -> Result<ImuSpec, (String, String)> {
+    /// Checks the table; `root` (the URDF root link) is the default link. Errors name the
+    /// field.
+    pub(crate) fn spec(&self, root: &str) -> Result<ImuSpec, (String, String)> {
         let board = match self.board.as_str() {
             "opencr" => ImuBoard::OpenCr {
                 id: self.id.ok_or_else(|| {
@@ -75,7 +76,7 @@ impl ImuToml {
         }
         Ok(ImuSpec {
             board,
-            link: self.link.clone().unwrap_or_else(|| torso.to_string()),
+            link: self.link.clone().unwrap_or_else(|| root.to_string()),
             latency_s: latency_ms / 1000.0,
         })
     }

@@ -14,7 +14,7 @@ use nalgebra::Isometry3;
 pub(crate) struct Amplitude {
     /// Joint angles per frame.
     pub out: Vec<Vec<f64>>,
-    /// Per chain (`left arm`, `right arm`, `head`), its amplitude factor per frame.
+    /// Per chain (`left arm`, `right arm`, `head`, `spine`), its amplitude factor per frame.
     pub upper_alpha: Vec<(String, Vec<f64>)>,
     /// Which bound asked for each reduction.
     pub dip_log: DipLog,
@@ -38,6 +38,9 @@ pub(crate) fn reduce(setup: &Setup, clip: &Clip, raw: &[Vec<f64>]) -> Amplitude 
     ];
     if let Some((head, _)) = &setup.head {
         chains_upper.push(("head".into(), head.dofs.clone()));
+    }
+    if let Some((spine, _)) = &setup.spine {
+        chains_upper.push(("spine".into(), spine.dofs.clone()));
     }
     let mut dip_log = DipLog::new(n, setup.robot.joints.len());
     for (name, dofs) in &chains_upper {

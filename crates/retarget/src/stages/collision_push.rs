@@ -183,11 +183,28 @@ fn close_frames(setup: &Setup, qs: &[Vec<f64>]) -> usize {
 /// afterwards, but nothing else moves a head that nods into the body (the Perfume clip
 /// did on op3). Bisection on the fraction kept; the nominal head is clear.
 pub(crate) fn keep_head_clear(setup: &Setup, q: &mut [f64]) {
-    let (Some(collider), Some((path, _))) = (&setup.collider, &setup.head) else {
+    if let Some((path, _)) = &setup.head {
+        keep_chain_clear(setup, q, &path.dofs, &setup.head_links);
+    }
+}
+
+/// The same for the spine: its bend shrinks towards the nominal pose until the chest (and
+/// the head on it) keeps the minimum distance from the pelvis and the legs. A waist that
+/// pitches the chest into the pelvis has nothing else to stop it (sts22's hip-hop did).
+pub(crate) fn keep_spine_clear(setup: &Setup, q: &mut [f64]) {
+    if let Some((path, _)) = &setup.spine {
+        keep_chain_clear(setup, q, &path.dofs, &setup.spine_links);
+    }
+}
+
+/// Bisection on the fraction of the chain's (`dofs`) move away from the nominal pose that
+/// is kept, until no capsule of the links it moves (`moved`, arms aside) comes closer than
+/// the minimum distance (+1 mm) to one it does not move.
+fn keep_chain_clear(setup: &Setup, q: &mut [f64], dofs: &[usize], moved: &[bool]) {
+    let Some(collider) = &setup.collider else {
         return;
     };
     let model = &setup.robot.model;
-    let head_link = &setup.head_links;
     let arm = |link: usize| setup.arm_links[0][link] || setup.arm_links[1][link];
     let want = setup.min_distance + 0.001;
     let clear = |q: &[f64]| {
@@ -195,7 +212,7 @@ pub(crate) fn keep_head_clear(setup: &Setup, q: &mut [f64]) {
         let at = collider.at(&poses);
         !collider.pairs.iter().any(|&(i, j)| {
             let (link_i, link_j) = (collider.caps[i].link, collider.caps[j].link);
-            head_link[link_i] != head_link[link_j]
+            moved[link_i] != moved[link_j]
                 && !arm(link_i)
                 && !arm(link_j)
                 && at.distance_below(i, j, want).is_some()
@@ -205,9 +222,9 @@ pub(crate) fn keep_head_clear(setup: &Setup, q: &mut [f64]) {
         return;
     }
     let nominal = &setup.stance.q_nominal;
-    let full: Vec<f64> = path.dofs.iter().map(|&d| q[d]).collect();
+    let full: Vec<f64> = dofs.iter().map(|&d| q[d]).collect();
     let set = |q: &mut [f64], kept: f64| {
-        for (k, &d) in path.dofs.iter().enumerate() {
+        for (k, &d) in dofs.iter().enumerate() {
             q[d] = nominal[d] + kept * (full[k] - nominal[d]);
         }
     };

@@ -18,7 +18,7 @@ use crate::report::StepsDropped;
 use crate::report::{AttenuatedSpan, AttenuationCauses, RetargetReport};
 use crate::robot::Robot;
 use crate::setup::Setup;
-use crate::tracking::tracking_error;
+use crate::tracking::{chest_error, tracking_error};
 use crate::trajectory::{Provenance, Trajectory};
 
 /// What the stages produced, for the report.
@@ -53,6 +53,7 @@ pub(crate) fn finish(
     let figures = check(&trajectory, robot, opts);
     trajectory.com_margin_m = figures.com_margin_per_frame.clone();
     let tracking = tracking_error(&trajectory, robot, &clip.human);
+    let chest = chest_error(&trajectory, robot, &clip.human);
     let (sum, count) = (0..n)
         .filter(|&t| clip.ramp[t] >= 1.0)
         .flat_map(|t| {
@@ -98,6 +99,8 @@ pub(crate) fn finish(
         figures,
         tracking_error_deg_mean: tracking.0,
         tracking_error_deg_max: tracking.1,
+        chest_tracking_deg_mean: chest.0,
+        chest_tracking_deg_max: chest.1,
         attenuated_frames: att.frames,
         attenuated_spans: att.spans,
         steps_detected: outputs.contacts.detected_steps,

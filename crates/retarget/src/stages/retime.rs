@@ -59,6 +59,7 @@ pub(crate) fn retime(setup: &Setup, clip: &Clip, beats: &[usize], raw: &[Vec<f64
     if let Some((head, _)) = &setup.head {
         dofs.extend(&head.dofs);
     }
+    dofs.extend(setup.robot.spine_joints());
     let mut source_frame: Vec<f64> = (0..n).map(|t| t as f64).collect();
     let (mut intervals, mut intervals_short) = (0, 0);
     // Only where the robot is at full amplitude: the start and end fades are the

@@ -1,8 +1,9 @@
-//! Upper body: arm IK of the human's arm directions, warm-started forwards and backwards
-//! through the clip (per frame the better pass where switching makes no jump), the head
-//! orientation, and the arms pushed clear of the body.
+//! Upper body: the spine's orientation IK of the human's chest (relative to the pelvis),
+//! arm IK of the human's arm directions in the chest frame, warm-started forwards and
+//! backwards through the clip (per frame the better pass where switching makes no jump),
+//! the head orientation, and the arms pushed clear of the body.
 
-use super::collision_push::{keep_head_clear, push_arms_clear};
+use super::collision_push::{keep_head_clear, keep_spine_clear, push_arms_clear};
 use super::Clip;
 use crate::human::HFrame;
 use crate::ik::{self, Goal, Limits};
@@ -22,15 +23,16 @@ type Pass = Vec<(Vec<f64>, [f64; 2])>;
 
 pub(crate) fn solve(setup: &Setup, clip: &Clip) -> UpperBody {
     let n = clip.n;
+    let spine = spine_pass(setup, &clip.human);
     // Arms: warm-started IK forwards through the clip and again backwards, then per arm
     // the cheaper of the two at every frame, switching only where both agree (a greedy
     // warm start stays on whatever branch the past left it on; the backward pass comes
     // from the other side).
     let passes: [Pass; 2] = [
-        arm_pass(setup, &clip.human, false),
-        arm_pass(setup, &clip.human, true),
+        arm_pass(setup, &clip.human, &spine, false),
+        arm_pass(setup, &clip.human, &spine, true),
     ];
-    let mut reach_q = vec![setup.stance.q_nominal.clone(); n];
+    let mut reach_q = spine;
     for s in 0..2 {
         let pick = pick_passes(&passes, s, &setup.arms[s].dofs);
         for t in 0..n {
@@ -52,19 +54,53 @@ fn limits<'a>(setup: &'a Setup) -> Limits<'a> {
     }
 }
 
-/// Elbow and hand targets of arm `s` from the human's arm directions.
-fn arm_goal(setup: &Setup, frame: &HFrame, s: usize) -> Goal {
+/// The nominal pose per frame with the spine turning the chest as the human's turns
+/// relative to the pelvis, warm-started through the clip. The spine's joints share the
+/// turn by the damped least-squares step (the least total joint motion that reaches it),
+/// each within its limits; what they cannot reach stays off. Without a spine, the nominal
+/// pose.
+fn spine_pass(setup: &Setup, human: &[HFrame]) -> Vec<Vec<f64>> {
+    let mut q = setup.stance.q_nominal.clone();
+    let Some((path, chest_at)) = &setup.spine else {
+        return vec![q; human.len()];
+    };
+    let lim = limits(setup);
+    let mut out = Vec::with_capacity(human.len());
+    for (t, frame) in human.iter().enumerate() {
+        let goal = Goal::Orientation {
+            at: *chest_at,
+            rot: frame.chest_in_torso * setup.chest0.rotation,
+        };
+        ik::solve(
+            &setup.robot.model,
+            path,
+            &goal,
+            &mut q,
+            &lim,
+            if t == 0 { 60 } else { 10 },
+        );
+        let mut kept = q.clone();
+        keep_spine_clear(setup, &mut kept);
+        out.push(kept);
+    }
+    out
+}
+
+/// Elbow and hand targets of arm `s` from the human's arm directions in the chest frame,
+/// placed on the robot's chest as the spine angles in `q` turn it.
+fn arm_goal(setup: &Setup, frame: &HFrame, s: usize, q: &[f64]) -> Goal {
+    let chest = setup.chest_frame(q);
     let elbow = setup.shoulder0[s] + frame.arm[s][0] * setup.upper_len[s];
     let hand = elbow + frame.arm[s][1] * setup.fore_len[s];
     Goal::Points {
-        a: (setup.elbow_at[s], elbow),
-        b: (setup.hand_at[s], hand),
+        a: (setup.elbow_at[s], chest * elbow),
+        b: (setup.hand_at[s], chest * hand),
     }
 }
 
 /// Both arms' IK through the clip, forwards or backwards, each frame warm-started from the
-/// one before it.
-fn arm_pass(setup: &Setup, human: &[HFrame], backwards: bool) -> Pass {
+/// one before it, on the spine angles of `spine`.
+fn arm_pass(setup: &Setup, human: &[HFrame], spine: &[Vec<f64>], backwards: bool) -> Pass {
     let n = human.len();
     let model = &setup.robot.model;
     let lim = limits(setup);
@@ -75,11 +111,16 @@ fn arm_pass(setup: &Setup, human: &[HFrame], backwards: bool) -> Pass {
         (0..n).collect()
     };
     let mut rows = vec![(Vec::new(), [0.0; 2]); n];
+    let spine_dofs = setup.robot.spine_joints();
     for (i, &t) in order.iter().enumerate() {
+        for &d in spine_dofs {
+            q[d] = spine[t][d];
+        }
+        let chest = setup.chest_frame(&q);
         let mut residuals = [0.0; 2];
         for s in 0..2 {
             let iters = if i == 0 { 60 } else { 12 };
-            let goal = arm_goal(setup, &human[t], s);
+            let goal = arm_goal(setup, &human[t], s, &q);
             residuals[s] = solve_arm(setup, s, &goal, &mut q, &lim, iters, i == 0).pos_m;
             // Once more with the hand target taken from where the elbow actually got to
             // (its direction from there as the human's forearm): an upper arm the
@@ -93,7 +134,7 @@ fn arm_pass(setup: &Setup, human: &[HFrame], backwards: bool) -> Pass {
                     a: elbow_goal,
                     b: (
                         setup.hand_at[s],
-                        elbow + human[t].arm[s][1] * setup.fore_len[s],
+                        elbow + chest.rotation * human[t].arm[s][1] * setup.fore_len[s],
                     ),
                 };
                 residuals[s] = ik::solve(model, &setup.arms[s], &goal, &mut q, &lim, 8).pos_m;
@@ -115,10 +156,13 @@ fn head_and_push(setup: &Setup, human: &[HFrame], reach_q: &mut [Vec<f64>], raw:
                 q[d] = reach_q[t][d];
             }
         }
+        for &d in setup.robot.spine_joints() {
+            q[d] = reach_q[t][d];
+        }
         if let Some((head_chain, at)) = &setup.head {
             let goal = Goal::Orientation {
                 at: *at,
-                rot: human[t].head_in_torso * setup.head_rot0,
+                rot: setup.chest_frame(&q).rotation * human[t].head_in_torso * setup.head_rot0,
             };
             ik::solve(
                 &setup.robot.model,
