@@ -138,9 +138,9 @@ def op3():
     write("op3", p, "ROBOTIS OP3-class humanoid, 20 DoF, XM430-W350; facts from anchors-robotics.md 4a.")
 
 
-def sts18_limbs(p, arms_from, legs_from, shoulder_z):
+def sts18_limbs(p, arms_from, legs_from, shoulder_z, sole=(0.10, 0.06)):
     """sts18's arms (off `arms_from`, shoulders at height `shoulder_z` in its frame) and legs
-    (off `legs_from`, hips in its z = 0 plane)."""
+    (off `legs_from`, hips in its z = 0 plane), soles `sole` (length, width)."""
     for side, s in (("left", 1), ("right", -1)):
         p.append(joint(f"{side}_shoulder_pitch", arms_from, f"{side}_shoulder", (0, s * 0.07, shoulder_z), (0, 1, 0), (-3.0, 1.0)))
         p.append(link(f"{side}_shoulder", 0.03, (0, s * 0.011, 0), ("box", (0.025, 0.022, 0.025), (0, s * 0.011, 0)), collide=False))
@@ -164,7 +164,7 @@ def sts18_limbs(p, arms_from, legs_from, shoulder_z):
         p.append(joint(f"{side}_ankle_pitch", f"{side}_shank", f"{side}_ankle_link", (0, 0, -0.09), (0, 1, 0), (-0.9, 0.9)))
         p.append(link(f"{side}_ankle_link", 0.06, (0, 0, 0), ("box", (0.04, 0.03, 0.03), (0, 0, 0)), collide=False))
         p.append(joint(f"{side}_ankle_roll", f"{side}_ankle_link", f"{side}_foot", (0, 0, 0), (1, 0, 0), (-0.5, 0.5)))
-        p.append(link(f"{side}_foot", 0.05, (0, s * 0.008, -0.02), ("box", (0.10, 0.06, 0.015), (0, s * 0.008, -0.0225))))
+        p.append(link(f"{side}_foot", 0.05, (0, s * 0.008, -0.02), ("box", (sole[0], sole[1], 0.015), (0, s * 0.008, -0.0225))))
 
 
 def sts18():
@@ -181,22 +181,25 @@ def sts18():
 def sts22():
     p = []
     # Our design: sts18's limbs on a pelvis, a 2-DoF waist and a chest, with a 2-DoF neck:
-    # 22 x STS3215-12V, 0.45 m, 1.9 kg. The URDF root is the pelvis (hips, IMU and the two
-    # hip-yaw servos); the waist yaw servo sits on it, the waist pitch servo on the yaw link,
-    # and the chest carries the battery, the controller and the shoulder and neck servos.
+    # 22 x STS3215-12V, 0.45 m, 1.9 kg. The URDF root is the pelvis (hips, IMU, the 3S battery
+    # and the two hip-yaw servos); the waist yaw servo sits on it, the waist pitch servo on
+    # the yaw link, and the chest carries the controller and the shoulder and neck servos.
+    # With the battery in the chest (0.42 kg up there) the COM sat 11 mm higher and the
+    # quick Odissi steps fell in MuJoCo, with the waist held still too.
     # The pelvis box starts at the hip-yaw plane, as sts18's torso does: lower, its edge
     # met the thighs' tops in MuJoCo on a jazz kick.
-    p.append(link("pelvis", 0.28, (0, 0, 0.0175), ("box", (0.07, 0.10, 0.035), (0, 0, 0.0175))))
+    p.append(link("pelvis", 0.45, (0, 0, 0.0175), ("box", (0.07, 0.10, 0.035), (0, 0, 0.0175))))
     p.append(joint("waist_yaw", "pelvis", "waist_link", (0, 0, 0.04), (0, 0, 1), (-0.8, 0.8)))
     p.append(link("waist_link", 0.055, (0, 0, 0.01), ("box", (0.03, 0.04, 0.02), (0, 0, 0.01)), collide=False))
     # Positive pitch about +y leans the chest forward.
     p.append(joint("waist_pitch", "waist_link", "chest", (0, 0, 0.02), (0, 1, 0), (-0.3, 0.6)))
-    p.append(link("chest", 0.42, (0, 0, 0.045), ("box", (0.07, 0.10, 0.075), (0, 0, 0.045))))
+    p.append(link("chest", 0.25, (0, 0, 0.045), ("box", (0.07, 0.10, 0.075), (0, 0, 0.045))))
     p.append(joint("neck_yaw", "chest", "neck_link", (0, 0, 0.085), (0, 0, 1), (-1.2, 1.2)))
     p.append(link("neck_link", 0.03, (0, 0, 0.008), ("box", (0.02, 0.02, 0.015), (0, 0, 0.008)), collide=False))
     p.append(joint("neck_pitch", "neck_link", "head", (0, 0, 0.015), (0, 1, 0), (-0.5, 0.7)))
     p.append(link("head", 0.06, (0, 0, 0.03), ("sphere", 0.03, (0, 0, 0.03))))
-    sts18_limbs(p, "chest", "pelvis", 0.04)
+    # Soles 10 % longer and wider than sts18's for the heavier, taller body.
+    sts18_limbs(p, "chest", "pelvis", 0.04, sole=(0.11, 0.066))
     write("sts22", p, "sts22: sts18 with a 2-DoF waist and a 2-DoF neck, rooted at the pelvis (see robots/sts22.toml).")
 
 

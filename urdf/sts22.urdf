@@ -4,8 +4,8 @@
   <link name="pelvis">
     <inertial>
       <origin xyz="0 0 0.0175" rpy="0 0 0"/>
-      <mass value="0.28"/>
-      <inertia ixx="0.000261917" ixy="0" ixz="0" iyy="0.000142917" iyz="0" izz="0.000347667"/>
+      <mass value="0.45"/>
+      <inertia ixx="0.000420938" ixy="0" ixz="0" iyy="0.000229688" iyz="0" izz="0.00055875"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0175" rpy="0 0 0"/>
@@ -44,8 +44,8 @@
   <link name="chest">
     <inertial>
       <origin xyz="0 0 0.045" rpy="0 0 0"/>
-      <mass value="0.42"/>
-      <inertia ixx="0.000546875" ixy="0" ixz="0" iyy="0.000368375" iyz="0" izz="0.0005215"/>
+      <mass value="0.25"/>
+      <inertia ixx="0.000325521" ixy="0" ixz="0" iyy="0.000219271" iyz="0" izz="0.000310417"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.045" rpy="0 0 0"/>
@@ -343,15 +343,15 @@
     <inertial>
       <origin xyz="0 0.008 -0.02" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="1.59375e-05" ixy="0" ixz="0" iyy="4.26042e-05" iyz="0" izz="5.66667e-05"/>
+      <inertia ixx="1.90875e-05" ixy="0" ixz="0" iyy="5.13542e-05" iyz="0" izz="6.85667e-05"/>
     </inertial>
     <visual>
       <origin xyz="0 0.008 -0.0225" rpy="0 0 0"/>
-      <geometry><box size="0.1 0.06 0.015"/></geometry>
+      <geometry><box size="0.11 0.066 0.015"/></geometry>
     </visual>
     <collision>
       <origin xyz="0 0.008 -0.0225" rpy="0 0 0"/>
-      <geometry><box size="0.1 0.06 0.015"/></geometry>
+      <geometry><box size="0.11 0.066 0.015"/></geometry>
     </collision>
   </link>
   <joint name="right_hip_yaw" type="revolute">
@@ -463,15 +463,15 @@
     <inertial>
       <origin xyz="0 -0.008 -0.02" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="1.59375e-05" ixy="0" ixz="0" iyy="4.26042e-05" iyz="0" izz="5.66667e-05"/>
+      <inertia ixx="1.90875e-05" ixy="0" ixz="0" iyy="5.13542e-05" iyz="0" izz="6.85667e-05"/>
     </inertial>
     <visual>
       <origin xyz="0 -0.008 -0.0225" rpy="0 0 0"/>
-      <geometry><box size="0.1 0.06 0.015"/></geometry>
+      <geometry><box size="0.11 0.066 0.015"/></geometry>
     </visual>
     <collision>
       <origin xyz="0 -0.008 -0.0225" rpy="0 0 0"/>
-      <geometry><box size="0.1 0.06 0.015"/></geometry>
+      <geometry><box size="0.11 0.066 0.015"/></geometry>
     </collision>
   </link>
 </robot>

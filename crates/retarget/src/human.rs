@@ -32,21 +32,54 @@ pub(crate) struct HFrame {
 }
 
 impl HFrame {
+    /// The chest relative to the pelvis, as the segment rotations give it.
+    pub fn spine_turn(&self) -> UnitQuaternion<f64> {
+        self.chest_in_torso * self.chest_in_torso
+    }
+
     /// The same frame for a robot with a spine: the base follows the human pelvis, the legs
     /// are in the pelvis frame, the arms and head in the chest frame, and `chest_in_torso`
-    /// is the chest relative to the pelvis (what the spine reproduces).
-    pub fn for_spine(&self) -> HFrame {
+    /// is the chest relative to the pelvis (what the spine reproduces). `bias` is the clip's
+    /// mean spine turn ([`spine_bias`]), taken as the pelvis's: the spine follows the
+    /// dancer's bend around their own mean posture.
+    pub fn for_spine(&self, bias: &UnitQuaternion<f64>) -> HFrame {
         // torso = pelvis·h and chest = torso·h, with h = chest_in_torso (the halfway slerp).
         let half = self.chest_in_torso;
         let to_chest = half.inverse();
+        // The pelvis with the bias taken out: pelvis·bias.
+        let pelvis_in_torso = to_chest * bias;
+        let to_pelvis = pelvis_in_torso.inverse();
         HFrame {
-            torso: self.torso * to_chest,
+            torso: self.torso * pelvis_in_torso,
             head_in_torso: to_chest * self.head_in_torso,
-            chest_in_torso: half * half,
+            chest_in_torso: to_pelvis * half,
             arm: self.arm.map(|limb| limb.map(|d| to_chest * d)),
-            leg: self.leg.map(|limb| limb.map(|d| half * d)),
+            leg: self.leg.map(|limb| limb.map(|d| to_pelvis * d)),
             ..self.clone()
         }
+    }
+}
+
+/// The clip's mean chest-relative-to-pelvis turn (a sign-aligned quaternion mean). The
+/// segment rotations of the sources' pelvis and chest carry each rig's own rest twist, which
+/// no data fixes: a constant 54–63° pitch on the CMU dance, 25–30° roll on the AMP clip, a
+/// 20° yaw on jesse_dance, against a few degrees for the SMPL-X and Perception Neuron
+/// clips (`cargo run --release -p dancebot-retarget --example chest_bend -- CLIP`). The
+/// spine follows the bend around it.
+pub(crate) fn spine_bias(frames: &[HFrame]) -> UnitQuaternion<f64> {
+    let Some(first) = frames.first() else {
+        return UnitQuaternion::identity();
+    };
+    let reference = first.spine_turn().coords;
+    let mut sum = nalgebra::Vector4::zeros();
+    for frame in frames {
+        let q = frame.spine_turn().coords;
+        sum += if q.dot(&reference) < 0.0 { -q } else { q };
+    }
+    if sum.norm() > 1e-12 {
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::from(sum))
+    } else {
+        UnitQuaternion::identity()
     }
 }
 

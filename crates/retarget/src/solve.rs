@@ -70,7 +70,8 @@ pub fn retarget(
     let setup = Setup::new(robot, opts)?;
     let mut human = human::resample(view, opts.fps, opts.smoothing_s);
     if !robot.spine_joints().is_empty() {
-        human = human.iter().map(|frame| frame.for_spine()).collect();
+        let bias = human::spine_bias(&human);
+        human = human.iter().map(|frame| frame.for_spine(&bias)).collect();
     }
     let clip = Clip::new(
         human,

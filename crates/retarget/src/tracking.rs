@@ -100,27 +100,27 @@ pub(crate) fn tracking_error(traj: &Trajectory, robot: &Robot, human: &[HFrame])
     dir_error(&robot_limbs, &human_limbs, 0..8)
 }
 
-/// The human's chest relative to the pelvis (the whole spine's turn, whichever frame the
-/// human frames are in).
-fn human_chest_turn(robot: &Robot, frame: &HFrame) -> UnitQuaternion<f64> {
-    if robot.spine_joints().is_empty() {
-        frame.chest_in_torso * frame.chest_in_torso
-    } else {
-        frame.chest_in_torso
-    }
-}
-
 /// Mean and max angle (deg) between the human's chest orientation relative to the pelvis
-/// and the robot's: what the spine reproduces (for a robot without one, how much the dancer
-/// bends the spine).
+/// (around the dancer's mean posture, [`crate::human::spine_bias`]) and the robot's: what
+/// the spine reproduces (for a robot without one, how far the dancer bends).
 pub(crate) fn chest_error(traj: &Trajectory, robot: &Robot, human: &[HFrame]) -> (f64, f64) {
     let n = traj.frames().min(human.len());
+    let spine = !robot.spine_joints().is_empty();
+    // A robot with a spine has the human frames with the bias out already (HFrame::for_spine).
+    let bias_out = if spine {
+        UnitQuaternion::identity()
+    } else {
+        crate::human::spine_bias(human).inverse()
+    };
     let (mut sum, mut max) = (0.0, 0.0f64);
     for t in 0..n {
         let poses = robot.model.fk(&Isometry3::identity(), &traj.angles[t]);
-        let err = chest_turn(robot, &poses)
-            .angle_to(&human_chest_turn(robot, &human[t]))
-            .to_degrees();
+        let human_turn = if spine {
+            human[t].chest_in_torso
+        } else {
+            bias_out * human[t].spine_turn()
+        };
+        let err = chest_turn(robot, &poses).angle_to(&human_turn).to_degrees();
         sum += err;
         max = max.max(err);
     }

@@ -1,4 +1,4 @@
-//! Every real clip in ../shared/data/motion on both shipped robots.
+//! Every real clip in ../shared/data/motion on the shipped robots.
 
 use dancebot_retarget::{retarget, RetargetOptions, Robot};
 use std::path::{Path, PathBuf};
@@ -32,14 +32,17 @@ fn clips() -> Vec<PathBuf> {
 }
 
 #[test]
-fn every_real_clip_on_both_robots_is_safe() {
+fn every_real_clip_on_every_shipped_robot_is_safe() {
     let clips = clips();
     assert!(
         clips.len() >= 6,
         "expected the shared clips, found {clips:?}"
     );
     let mut failures: Vec<String> = Vec::new();
-    for robot in ["op3", "sts18"] {
+    // Per clip, the chest's error on sts18 (no spine: how far the dancer turns the chest
+    // relative to the pelvis) and on sts22 (its waist reproduces the turn).
+    let mut chest: std::collections::BTreeMap<String, [f64; 2]> = Default::default();
+    for robot in ["op3", "sts18", "sts22"] {
         let r = Robot::load(robot).unwrap();
         let mut tracking = Vec::new();
         let mut steps = [0usize; 2];
@@ -52,12 +55,12 @@ fn every_real_clip_on_both_robots_is_safe() {
             let out = retarget(&view, &r, &o).unwrap();
             let rep = &out.report;
             eprintln!(
-                "{robot} {}: frames {} lim {} spd {} acc {} spd_ratio {:.2} slip {:.2} mm pen {:.2} mm flat {:.2} mm com_min {:.1} mm zmp_min {:.1} mm coll {} (min {:.1} mm {:?}) track {:.1}/{:.1} att {} steps {}/{} net {} ik {:.2} mm pfc {:.3}/{:.3} why {:?} passes {}",
+                "{robot} {}: frames {} lim {} spd {} acc {} spd_ratio {:.2} slip {:.2} mm pen {:.2} mm flat {:.2} mm com_min {:.1} mm zmp_min {:.1} mm coll {} (min {:.1} mm {:?}) track {:.1}/{:.1} chest {:.1}/{:.1} att {} steps {}/{} net {} ik {:.2} mm pfc {:.3}/{:.3} why {:?} passes {}",
                 clip.file_name().unwrap().to_string_lossy(),
                 rep.frames, rep.figures.joint_limit_violations, rep.figures.speed_violations, rep.figures.accel_violations, rep.figures.speed_fraction_max,
                 rep.figures.foot_slip_mm_max, rep.figures.penetration_mm_max, rep.figures.stance_height_mm_max, rep.figures.com_margin_mm_min, rep.figures.zmp_margin_mm_min,
                 rep.figures.self_collision_frames, rep.figures.link_distance_mm_min, rep.figures.closest_links, rep.tracking_error_deg_mean, rep.tracking_error_deg_max,
-                rep.attenuated_frames, rep.steps_kept, rep.steps_detected, rep.safety_net_frames, rep.leg_ik_error_mm_max,
+                rep.chest_tracking_deg_mean, rep.chest_tracking_deg_max, rep.attenuated_frames, rep.steps_kept, rep.steps_detected, rep.safety_net_frames, rep.leg_ik_error_mm_max,
                 rep.pfc_human, rep.pfc_robot, rep.lower_body_limits, rep.lower_body_passes
             );
             let what = format!("{robot} {}", clip.file_name().unwrap().to_string_lossy());
@@ -133,6 +136,12 @@ fn every_real_clip_on_both_robots_is_safe() {
                 }
             }
             tracking.push(rep.tracking_error_deg_mean);
+            let name = clip.file_name().unwrap().to_string_lossy().to_string();
+            match robot {
+                "sts18" => chest.entry(name).or_default()[0] = rep.chest_tracking_deg_mean,
+                "sts22" => chest.entry(name).or_default()[1] = rep.chest_tracking_deg_mean,
+                _ => {}
+            }
             steps[0] += rep.steps_kept;
             steps[1] += rep.human_steps;
             out.trajectory.validate(&what).unwrap();
@@ -153,11 +162,35 @@ fn every_real_clip_on_both_robots_is_safe() {
         // 27.6° with its arms hanging at the zero pose and a plain projected IK).
         let mean = tracking.iter().sum::<f64>() / tracking.len() as f64;
         let bound = if robot == "op3" { 25.0 } else { 21.0 };
+        // sts22 has sts18's limbs.
         if mean > bound {
             failures.push(format!(
                 "{robot}: mean tracking {mean:.1} deg > {bound} over the clips"
             ));
         }
+    }
+    // The waist turns sts22's chest as the dancer turns theirs, around the dancer's mean
+    // posture: never further off than the spineless sts18 (whose error is the dancer's bend
+    // itself), and over the clips that bend at least 2° on average, at most 0.65 of it.
+    // The waist has yaw and pitch but no roll, so a sideways bend stays (AMP: 13.5° →
+    // 12.2°). Measured: 51.5° over 90.9° summed over the ten clips that bend (0.57).
+    let (mut bent, mut kept) = (0.0, 0.0);
+    for (clip, [bend, left]) in &chest {
+        eprintln!("{clip}: chest vs pelvis, sts18 {bend:.1} deg, sts22 {left:.1} deg");
+        if !(bend.is_finite() && *left <= bend + 0.5) {
+            failures.push(format!(
+                "{clip}: sts22's chest {left:.1} deg off the dancer's, sts18's {bend:.1} deg"
+            ));
+        }
+        if *bend >= 2.0 {
+            bent += bend;
+            kept += left;
+        }
+    }
+    if !(bent > 20.0 && kept <= 0.65 * bent) {
+        failures.push(format!(
+            "sts22's chest {kept:.1} deg off the dancer's over the bending clips, sts18's {bent:.1} deg"
+        ));
     }
     assert!(failures.is_empty(), "{failures:#?}");
 }

@@ -1,4 +1,4 @@
-//! Every real clip in ../shared/data/motion, retargeted to both robots: both checks pass,
+//! Every real clip in ../shared/data/motion, retargeted to every shipped robot: both checks pass,
 //! and every trajectory and report is bit-identical to its recorded fingerprint.
 use crate::common::mujoco;
 use dancebot_retarget::{retarget, RetargetOptions, RetargetReport, Robot, Trajectory};
@@ -37,7 +37,7 @@ struct Run {
     mujoco: Report,
 }
 
-/// Every clip on both robots, computed once for the tests below.
+/// Every clip on every shipped robot, computed once for the tests below.
 fn runs() -> &'static [Run] {
     static RUNS: OnceLock<Vec<Run>> = OnceLock::new();
     RUNS.get_or_init(|| {
@@ -46,7 +46,7 @@ fn runs() -> &'static [Run] {
         for clip in clips() {
             let view = dancebot_motion::load_segments(&clip).unwrap_or_else(|e| panic!("{e}"));
             let name = clip.file_name().unwrap().to_string_lossy().to_string();
-            for robot_name in ["op3", "sts18"] {
+            for robot_name in ["op3", "sts18", "sts22"] {
                 let robot = Robot::load(robot_name).unwrap();
                 // The source label is the file name, so fingerprints do not depend on where
                 // the checkout lives.
@@ -73,11 +73,11 @@ fn runs() -> &'static [Run] {
 }
 
 // The retargeter's acceptance bar in physics: no fall, stance slip <= 5 mm, no self-contact
-// (the MuJoCo report fails on any), on every shared clip and both robots.
+// (the MuJoCo report fails on any), on every shared clip and every shipped robot.
 // `cargo test --release -p dancebot-sim --test main clips -- --nocapture` prints one line
 // per run.
 #[test]
-fn every_real_clip_on_both_robots_passes_both_checks() {
+fn every_real_clip_on_every_shipped_robot_passes_both_checks() {
     let mut failures = Vec::new();
     for run in runs() {
         let (clip_name, name, b, r) = (&run.clip, run.robot, &run.builtin, &run.mujoco);
@@ -135,14 +135,16 @@ fn every_real_clip_on_both_robots_passes_both_checks() {
 /// soles' stiff contact, slip over at most 5 minutes of a stance, the creep rate, friction
 /// use and the arms' and head's command lead (the servos' lag) in the MuJoCo report, and
 /// the slip window in every report's thresholds; then issue 22: the torque line and the
-/// acceleration bounds from inverse dynamics on the URDF, and `retimed` in the report).
+/// acceleration bounds from inverse dynamics on the URDF, and `retimed` in the report; then
+/// issue 23: sts22, the robot with a waist, joined the table and every retarget report
+/// gained the chest's tracking, the trajectories and both checks unchanged).
 const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
     (
         "jesse_dance.bvh",
         "op3",
         [
             0x566f478a7adc8738,
-            0xbcdb43c53f894d1c,
+            0x6a23be415990694f,
             0xe864deec59284774,
             0xae09bfc9ce15502c,
         ],
@@ -152,9 +154,19 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0xcc66652bae25e7e1,
-            0x8a50d26b8b76342e,
+            0x5175684f3fa26fb3,
             0xb5937d2396871e49,
             0x124e3393972c43dd,
+        ],
+    ),
+    (
+        "jesse_dance.bvh",
+        "sts22",
+        [
+            0x5cbd86dde3044d2e,
+            0x5365983a2f604d0f,
+            0xc6c94840dc1829af,
+            0x8d370a04bbc19e79,
         ],
     ),
     (
@@ -162,7 +174,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x57784df05340db4c,
-            0x5ec8b6c3e0eb99b9,
+            0xa54c4bbc9262f0df,
             0xcc4a1f2215100fba,
             0x9cdf6d9945e3ab43,
         ],
@@ -172,9 +184,19 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0x6273a22ccd7c5af1,
-            0xcd3c3140a86b305b,
+            0x5d568c27d451be81,
             0x36ef498105d9513b,
             0xcc90c41ee5ffc0e0,
+        ],
+    ),
+    (
+        "cmu_1006_dance.bvh",
+        "sts22",
+        [
+            0xab7570849a7973b2,
+            0x418426bc4b05655d,
+            0x96da37b4f59a596e,
+            0x751ab18c05fa2a0d,
         ],
     ),
     (
@@ -182,7 +204,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x076f42dfe7919aa2,
-            0x91c1205e3eff2fea,
+            0x36b4250a3311cf8b,
             0x4c6d4e2a4c1efef9,
             0x98f8c3d0c2f3beab,
         ],
@@ -192,9 +214,19 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0xc80bfc8f6ecc840d,
-            0x68a1e83de5db8911,
+            0xa45339441f9875b2,
             0x564910a07538b76d,
             0x4b19a86ab9a6ec98,
+        ],
+    ),
+    (
+        "cmu_1006_dance_ballet.bvh",
+        "sts22",
+        [
+            0x62882d9a452a2c4f,
+            0x93f444623e503a37,
+            0xfcdf32673331232c,
+            0xd98a8069a0bed00e,
         ],
     ),
     (
@@ -202,7 +234,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x7995310429d2ae98,
-            0x998206da4dd60d4d,
+            0xe49bec966262c187,
             0x301271cce4d0d2ea,
             0x1f59f784b4781379,
         ],
@@ -212,9 +244,19 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0x4f6d6967064f9e66,
-            0x74a07200b10ba1d7,
+            0xf20f0db0c9a45b97,
             0x611c79adfbce1c4b,
             0xdeae99604b11da9a,
+        ],
+    ),
+    (
+        "cmu_new2_Indian_Dance_Odissi005.bvh",
+        "sts22",
+        [
+            0x4ee0a483fe7c925b,
+            0xab283a5e7df58b02,
+            0x566cf5053a4b4b4f,
+            0x63bc6c54e386f82c,
         ],
     ),
     (
@@ -222,7 +264,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x70ddf9001270c9ad,
-            0x8137aaa6bc49ec15,
+            0xa836d2c94a2db11d,
             0x08436a62dc22ab35,
             0x38d5ad4ae168a65f,
         ],
@@ -232,9 +274,19 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0xb737cd4e802837e0,
-            0xfe8460ba82fab511,
+            0xe89ff8662a2fb2c9,
             0xf1523d519c48ee84,
             0x70300c79e56aff8d,
+        ],
+    ),
+    (
+        "cmu_new2_dance.bvh",
+        "sts22",
+        [
+            0xbe866a7d3cb51e7e,
+            0x20f45c1cbe44bdf5,
+            0xcf576eebdf1c7f38,
+            0xef7c95fb5ff802af,
         ],
     ),
     (
@@ -242,7 +294,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x38f5874ec48a986f,
-            0x822f869dd2afbb6e,
+            0xe6951da6f9dce68b,
             0x2c86435d049b3b98,
             0x6c32c7e796b5fd7c,
         ],
@@ -252,9 +304,19 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0x73b4cf7cae1955dc,
-            0x92288536b89bb938,
+            0xe463b42d19a2d195,
             0xc70a7b154d4d82ae,
             0xb316f0534d1d4ad6,
+        ],
+    ),
+    (
+        "amp_humanoid_dance.npy",
+        "sts22",
+        [
+            0x986c8ce8da0d731f,
+            0x31c2e6ff28450d16,
+            0xa5017cea5057ff7e,
+            0x0cd67c2ce73595ff,
         ],
     ),
     (
@@ -262,7 +324,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x422227f630805eb3,
-            0xc78f1811dc9fd260,
+            0x2b3ad81f00aa0e9d,
             0x524b60842f525349,
             0x80d0978ef0d3fb92,
         ],
@@ -272,9 +334,19 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0x1862d0d75f96421d,
-            0xf39a669fc4140bc5,
+            0x790203fc5f97079a,
             0x99b1f06aeb931e7c,
             0xb36282253360dd3c,
+        ],
+    ),
+    (
+        "MCPM_20230806_154429.BVH",
+        "sts22",
+        [
+            0xc7a630d8c6ed699c,
+            0xd632e42037b05832,
+            0xa8e33e6b23812a38,
+            0xbab30360472e8d46,
         ],
     ),
     (
@@ -282,7 +354,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0x53a31bcd032aa8b1,
-            0xc0ad8825a1cd3268,
+            0xf2d1a129081f68f7,
             0x76b3eabd1d7dd50a,
             0x6dea38100570dc60,
         ],
@@ -292,9 +364,19 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0xb6cdbedb49571fcd,
-            0x63122f18bbeef7b6,
+            0xf3fb7e5558bd2c2d,
             0x4b14459a0ffc96b0,
             0x90f9b1d888b38e83,
+        ],
+    ),
+    (
+        "Tristan.bvh",
+        "sts22",
+        [
+            0x9f2838831d159725,
+            0xd2c36db7fbb88163,
+            0x02d207db555ca308,
+            0x048270562381b4b5,
         ],
     ),
     (
@@ -302,7 +384,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0xafbc4edfb0a8d307,
-            0xc4860b7fe9f626b4,
+            0x19a6553ff9cb5ec6,
             0x65e73b4de70c5218,
             0x4b9ef8a68b858615,
         ],
@@ -312,9 +394,19 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0xd1847cd34dfc9428,
-            0x906c39b11a152a79,
+            0x1b48af2016e0cf5f,
             0xfca054f10ebb41fa,
             0x907ecde79c8960ec,
+        ],
+    ),
+    (
+        "A_test.bvh",
+        "sts22",
+        [
+            0x668fc660b5482f99,
+            0xef99b70c2865b024,
+            0x44ebc3c7ad723674,
+            0x8adf40c6ecc3e16b,
         ],
     ),
     (
@@ -322,7 +414,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0xf65fe87910f0487e,
-            0x028ab0f05fcff71f,
+            0xed7679a03440f265,
             0xecd80fac629706d7,
             0xa04f38e6b6c5666f,
         ],
@@ -332,9 +424,19 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0x4ee22ecdc06468e3,
-            0xa11cbf6e5313452a,
+            0xcce95f9cd5951e92,
             0xb5d47b733026b6af,
             0x0517d97b77b681d9,
+        ],
+    ),
+    (
+        "hiplet_99.bvh",
+        "sts22",
+        [
+            0x060c57ecf3a79bb7,
+            0x30db898137466acf,
+            0xaccf4ed6cf008f9d,
+            0x550984f7a24c2792,
         ],
     ),
     (
@@ -342,7 +444,7 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "op3",
         [
             0xccc5470df99dbebd,
-            0xf00d9ef997047859,
+            0x179a16d9a9d4e734,
             0x15b6ae56ecb3e881,
             0xa25780e70e58c180,
         ],
@@ -352,9 +454,19 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "sts18",
         [
             0x85a2c82189e9380b,
-            0x0caca975cfa98130,
+            0x0badac958eb6ae77,
             0x7b691c91f4df5417,
             0x848dc1a7e2932a45,
+        ],
+    ),
+    (
+        "S02-Trial-Walk-1.bvh",
+        "sts22",
+        [
+            0x0ff40a039b3747d2,
+            0xcb8bc1d8b38a787d,
+            0x48145e0c38c1183a,
+            0x99c0d0e112bc1307,
         ],
     ),
 ];
