@@ -87,10 +87,10 @@ fn goals_within_limits(robot: &Robot, emu: &Emulator, context: &str) -> Vec<Vec<
 }
 
 #[test]
-fn demo_dance_passes_builtin_check_on_both_robots() {
+fn demo_dance_passes_builtin_check_on_every_shipped_robot() {
     let dir = scratch("demo");
     let mut fingerprints = Vec::new();
-    for robot in ["op3", "sts18"] {
+    for robot in ["op3", "sts18", "sts22"] {
         let o = dancebot(
             &[
                 "dance", "--demo", "--genre", "popping", "--robot", robot, "--out", robot,
@@ -161,9 +161,12 @@ fn demo_dance_passes_builtin_check_on_both_robots() {
 /// Changed for issue 22: the torque line and the acceleration bounds come from inverse
 /// dynamics on the URDF (the arms keep more of their amplitude); the retarget report
 /// gains `retimed` (re-timing itself is off by default).
-const DEMO_FINGERPRINTS: [(&str, [u64; 2]); 2] = [
-    ("op3", [0x796b63e9670a7549, 0xfcb2b2c8dd1591e1]),
-    ("sts18", [0x78b0e8dc8ea2ed01, 0x81c34a3f8eebe200]),
+/// Changed for issue 23: the retarget report gains the chest's tracking (the trajectories
+/// are unchanged), and sts22 (the shipped robot with a waist) joins.
+const DEMO_FINGERPRINTS: [(&str, [u64; 2]); 3] = [
+    ("op3", [0x796b63e9670a7549, 0xfe64fa5bf6572c45]),
+    ("sts18", [0x78b0e8dc8ea2ed01, 0x7040e2deb832665e]),
+    ("sts22", [0xf8f37693439f3da0, 0x328c650592ee921c]),
 ];
 
 #[test]

@@ -67,10 +67,12 @@ pub(crate) enum Goal {
         rot: UnitQuaternion<f64>,
         rot_scale_m: f64,
     },
-    /// Two points (each on the link after its path element) at two positions.
+    /// Two points (the origin of the link after path element `a.0`, and the point
+    /// `b_offset` in the frame of the link after `b.0`) at two positions.
     Points {
         a: (usize, Point3<f64>),
         b: (usize, Point3<f64>),
+        b_offset: Vector3<f64>,
     },
     /// Only the orientation of the link after `at`.
     Orientation { at: usize, rot: UnitQuaternion<f64> },
@@ -197,9 +199,9 @@ pub(crate) fn solve(
                 res.pos_m = point_rows(0, at, x, pos, &mut r, &mut jac);
                 res.rot_rad = rot_rows(3, at, &rot, rot_scale_m, &mut r, &mut jac);
             }
-            Goal::Points { a, b } => {
+            Goal::Points { a, b, b_offset } => {
                 let xa = frames[a.0] * Point3::origin();
-                let xb = frames[b.0] * Point3::origin();
+                let xb = frames[b.0] * Point3::from(b_offset);
                 let ea = point_rows(0, a.0, xa, a.1, &mut r, &mut jac);
                 let eb = point_rows(3, b.0, xb, b.1, &mut r, &mut jac);
                 res.pos_m = ea.max(eb);

@@ -61,7 +61,7 @@ pub use check::{check, zmp_margins};
 pub use error::RetargetError;
 pub use options::RetargetOptions;
 pub use parts::{Foot, JointSpec, SafeStop};
-pub use proportions::Proportions;
+pub use proportions::{Proportions, TipFrom};
 pub use report::{
     AttenuatedSpan, AttenuationCauses, Breakdown, CheckFigures, JointBreakdown, LowerBodyLimits,
     RetargetReport, Retiming, StageError, StepsDropped,

@@ -72,11 +72,67 @@ pub(crate) struct Limb {
     pub end_joint: usize,
     /// The end link (foot, hand).
     pub end_link: usize,
+    /// The point at the end link that the chain reaches with (the fingertips, the ankle
+    /// for a foot), in the end link's frame.
+    pub tip: Point3<f64>,
+    pub tip_from: TipFrom,
     /// Zero-pose points in the torso frame.
     pub root0: Point3<f64>,
     pub hip0: Point3<f64>,
     pub mid0: Point3<f64>,
     pub end0: Point3<f64>,
+}
+
+/// Where a hand's tip comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TipFrom {
+    /// The end link's origin (a link at the fingertips, as op3 and sts18 have).
+    LinkOrigin,
+    /// The profile's `tip`.
+    Profile,
+    /// The far end of the end link's collision shapes (a URDF whose arm ends in a forearm
+    /// or wrist link with geometry and no link beyond it).
+    CollisionShape,
+    /// Twice the end link's centre of mass from its origin (no collision shape to go by):
+    /// the end of a uniform link hung from its joint.
+    Inertial,
+}
+
+/// The tip of a child-less end link with geometry, in its frame: the capsule point farthest
+/// from the link's origin (its joint) pushed out by the capsule's radius; without capsules,
+/// twice its centre of mass. A link without geometry or with children: its origin.
+fn inferred_tip(model: &Model, link: usize) -> (Point3<f64>, TipFrom) {
+    let l = &model.links[link];
+    let has_child = model.joints.iter().any(|j| j.parent_link == link);
+    if has_child {
+        return (Point3::origin(), TipFrom::LinkOrigin);
+    }
+    let mut best: Option<(f64, Point3<f64>)> = None;
+    for cap in &l.capsules {
+        for end in [cap.a, cap.b] {
+            let out = end.coords.norm();
+            let dir = if out > 1e-9 {
+                end.coords / out
+            } else {
+                (cap.b - cap.a).try_normalize(1e-12).unwrap_or_default()
+            };
+            let tip = end + dir * cap.radius;
+            let reach = tip.coords.norm();
+            if best.map_or(true, |(r, _)| reach > r) {
+                best = Some((reach, tip));
+            }
+        }
+    }
+    if let Some((reach, tip)) = best {
+        if reach > 1e-6 {
+            return (tip, TipFrom::CollisionShape);
+        }
+    }
+    if l.mass_kg > 0.0 && l.com_in_link.coords.norm() > 1e-6 {
+        return (Point3::from(l.com_in_link.coords * 2.0), TipFrom::Inertial);
+    }
+    (Point3::origin(), TipFrom::LinkOrigin)
 }
 
 #[derive(Debug, Clone)]
@@ -103,6 +159,7 @@ impl Chains {
         torso: usize,
         feet: [usize; 2],
         hands: [usize; 2],
+        hand_tips: [Option<Point3<f64>>; 2],
         head: Option<usize>,
         foot_specs: &[Foot; 2],
     ) -> Result<Chains, String> {
@@ -190,6 +247,8 @@ impl Chains {
                 movable[movable.len() / 2]
             };
             Ok(Limb {
+                tip: Point3::origin(),
+                tip_from: TipFrom::LinkOrigin,
                 dofs: movable
                     .iter()
                     .map(|&j| model.joints[j].dof.unwrap())
@@ -210,10 +269,16 @@ impl Chains {
             limb(feet[0], root, "left_foot")?,
             limb(feet[1], root, "right_foot")?,
         ];
-        let arms = [
+        let mut arms = [
             limb(hands[0], torso, "left_hand")?,
             limb(hands[1], torso, "right_hand")?,
         ];
+        for (s, arm) in arms.iter_mut().enumerate() {
+            (arm.tip, arm.tip_from) = match hand_tips[s] {
+                Some(tip) => (tip, TipFrom::Profile),
+                None => inferred_tip(model, hands[s]),
+            };
+        }
         let arm_joints =
             |s: usize| movable_on(&model.path_to(hands[s]))[spine_joints.len()..].to_vec();
         if let Some(j) = shared(&arm_joints(0), &arm_joints(1)) {
@@ -269,7 +334,7 @@ pub(crate) fn measure(model: &Model, c: &Chains) -> Proportions {
         w.translation.z
     };
     let sole_z0 = sole_z(0).min(sole_z(1));
-    let end_point = |l: &crate::proportions::Limb| poses[l.end_link] * Point3::origin();
+    let end_point = |l: &crate::proportions::Limb| poses[l.end_link] * l.tip;
     let mut top = f64::MIN;
     for (l, p) in model.links.iter().zip(&poses) {
         for cap in &l.capsules {

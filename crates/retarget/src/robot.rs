@@ -5,7 +5,7 @@ use crate::balance::{BalanceGains, BalanceToml, ImuSpec, ImuToml};
 use crate::error::RetargetError;
 use crate::model::Model;
 use crate::parts::{Foot, JointSpec, SafeStop};
-use crate::proportions::{measure, Chains, Proportions};
+use crate::proportions::{measure, Chains, Proportions, TipFrom};
 use crate::servo::{servo_dynamics, BusKind, ServoModel};
 use nalgebra::{Isometry3, Point3, Vector3};
 use serde::Deserialize;
@@ -61,7 +61,7 @@ pub struct Robot {
     pub rest_pose: Vec<f64>,
     /// Left and right foot.
     pub feet: [Foot; 2],
-    /// Left and right hand links.
+    /// Left and right hand links (see [`Robot::hand_tip`] for the point on them).
     pub hands: [String; 2],
     /// Head link, if the robot has one.
     pub head: Option<String>,
@@ -163,10 +163,34 @@ struct ProfileToml {
 struct LinksToml {
     torso: String,
     head: Option<String>,
-    left_hand: String,
-    right_hand: String,
+    left_hand: HandToml,
+    right_hand: HandToml,
     left_foot: String,
     right_foot: String,
+}
+
+/// A hand: a link name, or a link and the tip's place in its frame (for a URDF whose arm
+/// ends in a forearm or a wrist link with no link at the fingertips).
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum HandToml {
+    Link(String),
+    Tip { link: String, tip: Option<[f64; 3]> },
+}
+
+impl HandToml {
+    fn link(&self) -> &str {
+        match self {
+            HandToml::Link(link) | HandToml::Tip { link, .. } => link,
+        }
+    }
+
+    fn tip(&self) -> Option<[f64; 3]> {
+        match self {
+            HandToml::Link(_) => None,
+            HandToml::Tip { tip, .. } => *tip,
+        }
+    }
 }
 
 #[derive(Deserialize)]
@@ -314,8 +338,26 @@ impl Robot {
         let torso = link_field("torso", &p.links.torso)?;
         let lf = link_field("left_foot", &p.links.left_foot)?;
         let rf = link_field("right_foot", &p.links.right_foot)?;
-        let lh = link_field("left_hand", &p.links.left_hand)?;
-        let rh = link_field("right_hand", &p.links.right_hand)?;
+        let lh = link_field("left_hand", p.links.left_hand.link())?;
+        let rh = link_field("right_hand", p.links.right_hand.link())?;
+        let mut hand_tips = [None; 2];
+        for (s, (field, hand)) in [
+            ("left_hand", &p.links.left_hand),
+            ("right_hand", &p.links.right_hand),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if let Some(tip) = hand.tip() {
+                if tip.iter().any(|v| !v.is_finite() || v.abs() > 1.0) {
+                    return Err(perr(
+                        format!("links.{field}.tip"),
+                        format!("{tip:?} is not a point within 1 m of the link (x, y, z in m)"),
+                    ));
+                }
+                hand_tips[s] = Some(Point3::from(tip));
+            }
+        }
         let head = match &p.links.head {
             Some(h) => Some(link_field("head", h)?),
             None => None,
@@ -332,7 +374,7 @@ impl Robot {
                 sole_size_m: (a, b),
             },
         ];
-        let chains = Chains::build(&model, torso, [lf, rf], [lh, rh], head, &feet)
+        let chains = Chains::build(&model, torso, [lf, rf], [lh, rh], hand_tips, head, &feet)
             .map_err(|problem| perr("links".into(), problem))?;
         let proportions = measure(&model, &chains);
         let imu = match &p.imu {
@@ -384,7 +426,10 @@ impl Robot {
             safe_stop: p.safe_stop,
             rest_pose,
             feet,
-            hands: [p.links.left_hand, p.links.right_hand],
+            hands: [
+                p.links.left_hand.link().to_string(),
+                p.links.right_hand.link().to_string(),
+            ],
             head: p.links.head,
             torso: p.links.torso,
             proportions,
@@ -429,6 +474,12 @@ impl Robot {
     /// `torso`); empty when the torso is the root.
     pub fn spine_joints(&self) -> &[usize] {
         &self.chains.spine
+    }
+
+    /// Hand `side`'s tip (0 left, 1 right) in its link's frame, and where it comes from.
+    pub fn hand_tip(&self, side: usize) -> (Point3<f64>, TipFrom) {
+        let arm = &self.chains.arms[side];
+        (arm.tip, arm.tip_from)
     }
 
     /// Which joints (profile indices) make up each chain of the body.

@@ -27,6 +27,8 @@ pub(crate) struct Setup<'r> {
     pub chest0: Isometry3<f64>,
     pub elbow_at: [usize; 2],
     pub hand_at: [usize; 2],
+    /// The hands' tips in their links' frames.
+    pub hand_tip: [nalgebra::Vector3<f64>; 2],
     pub vmax: Vec<f64>,
     pub amax: Vec<f64>,
     pub v_noload: Vec<f64>,
@@ -82,7 +84,7 @@ impl<'r> Setup<'r> {
                     .unwrap_or(false)
             })
         });
-        let hand0 = [0, 1].map(|s| poses0[chains.arms[s].end_link] * Point3::origin());
+        let hand0 = [0, 1].map(|s| poses0[chains.arms[s].end_link] * chains.arms[s].tip);
         let chest0 = poses0[chains.chest];
         let head_rot0 = (paths.head.as_ref())
             .map(|(head, at)| ik::frame_at(model, head, &q0, *at).rotation)
@@ -119,6 +121,7 @@ impl<'r> Setup<'r> {
             chest0,
             elbow_at: paths.elbow_at,
             hand_at: paths.hand_at,
+            hand_tip: [0, 1].map(|s| chains.arms[s].tip.coords),
             vmax,
             amax,
             v_noload,

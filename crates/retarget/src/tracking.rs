@@ -28,7 +28,7 @@ pub(crate) fn limb_dirs(robot: &Robot, q: &[f64]) -> [Option<Vector3<f64>>; 8] {
         let (shoulder, elbow, hand) = (
             joint_pos(arm.root_joint),
             joint_pos(arm.mid_joint),
-            poses[arm.end_link] * Point3::origin(),
+            poses[arm.end_link] * arm.tip,
         );
         let (hip, knee, ankle) = (
             joint_pos(leg.hip_joint),

@@ -95,6 +95,7 @@ fn arm_goal(setup: &Setup, frame: &HFrame, s: usize, q: &[f64]) -> Goal {
     Goal::Points {
         a: (setup.elbow_at[s], chest * elbow),
         b: (setup.hand_at[s], chest * hand),
+        b_offset: setup.hand_tip[s],
     }
 }
 
@@ -136,6 +137,7 @@ fn arm_pass(setup: &Setup, human: &[HFrame], spine: &[Vec<f64>], backwards: bool
                         setup.hand_at[s],
                         elbow + chest.rotation * human[t].arm[s][1] * setup.fore_len[s],
                     ),
+                    b_offset: setup.hand_tip[s],
                 };
                 residuals[s] = ik::solve(model, &setup.arms[s], &goal, &mut q, &lim, 8).pos_m;
             }
