@@ -19,6 +19,10 @@ pub(crate) struct HFrame {
     /// The human chest relative to `torso`: half the spine's bend in the halfway frame, the
     /// whole of it (chest relative to pelvis) after [`HFrame::for_spine`].
     pub chest_in_torso: UnitQuaternion<f64>,
+    /// [side] the hand's rotation relative to the upper arm (both relative to the T-pose,
+    /// so the identity with the arm straight in the T-pose): what a forearm twist and a
+    /// wrist follow. Frame-free, so [`HFrame::for_spine`] leaves it.
+    pub hand_in_upper: [UnitQuaternion<f64>; 2],
     /// [side][upper, lower] arm directions in the torso frame.
     pub arm: [[Vector3<f64>; 2]; 2],
     /// [side][thigh, shin] leg directions in the torso frame.
@@ -161,6 +165,12 @@ fn raw_features(view: &SegmentView) -> Vec<HFrame> {
                 torso,
                 head_in_torso: inv * segment_of(Segment::Head).rotation,
                 chest_in_torso: inv * chest_rot,
+                hand_in_upper: [
+                    segment_of(Segment::LeftUpperArm).rotation.inverse()
+                        * segment_of(Segment::LeftHand).rotation,
+                    segment_of(Segment::RightUpperArm).rotation.inverse()
+                        * segment_of(Segment::RightHand).rotation,
+                ],
                 arm: [
                     [local(Segment::LeftUpperArm), local(Segment::LeftLowerArm)],
                     [local(Segment::RightUpperArm), local(Segment::RightLowerArm)],
@@ -298,6 +308,7 @@ pub(crate) fn resample(view: &SegmentView, fps: f64, sigma_s: f64) -> Vec<HFrame
             let mut torso_sum = nalgebra::Vector4::zeros();
             let mut head_sum = nalgebra::Vector4::zeros();
             let mut chest_sum = nalgebra::Vector4::zeros();
+            let mut hand_sum = [nalgebra::Vector4::zeros(); 2];
             let mut yaw = [nalgebra::Vector2::zeros(); 2];
             let ref_torso = raw[nearest.clamp(0, n_in as isize - 1) as usize]
                 .torso
@@ -308,6 +319,9 @@ pub(crate) fn resample(view: &SegmentView, fps: f64, sigma_s: f64) -> Vec<HFrame
             let ref_chest = raw[nearest.clamp(0, n_in as isize - 1) as usize]
                 .chest_in_torso
                 .coords;
+            let ref_hand = raw[nearest.clamp(0, n_in as isize - 1) as usize]
+                .hand_in_upper
+                .map(|q| q.coords);
             for (i, frame) in raw.iter().enumerate().take(hi + 1).skip(lo) {
                 let weight = (-0.5 * ((i as f64 - centre) / sigma).powi(2)).exp();
                 weight_sum += weight;
@@ -338,6 +352,14 @@ pub(crate) fn resample(view: &SegmentView, fps: f64, sigma_s: f64) -> Vec<HFrame
                 } else {
                     head
                 } * weight;
+                for side in 0..2 {
+                    let hand = frame.hand_in_upper[side].coords;
+                    hand_sum[side] += if hand.dot(&ref_hand[side]) < 0.0 {
+                        -hand
+                    } else {
+                        hand
+                    } * weight;
+                }
                 let chest = frame.chest_in_torso.coords;
                 chest_sum += if chest.dot(&ref_chest) < 0.0 {
                     -chest
@@ -364,6 +386,7 @@ pub(crate) fn resample(view: &SegmentView, fps: f64, sigma_s: f64) -> Vec<HFrame
                 torso: quat(torso_sum),
                 head_in_torso: quat(head_sum),
                 chest_in_torso: quat(chest_sum),
+                hand_in_upper: hand_sum.map(quat),
                 arm: [
                     [unit(arm[0][0]), unit(arm[0][1])],
                     [unit(arm[1][0]), unit(arm[1][1])],

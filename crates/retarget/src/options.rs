@@ -134,6 +134,11 @@ impl Default for RetargetOptions {
 impl RetargetOptions {
     /// Whether `robot` copies steps under these options, and why (for the report).
     pub fn steps_for(&self, robot: &crate::Robot) -> (bool, String) {
+        if !robot.legs_roll() {
+            // A weight shift onto one foot leans the legs over it; a leg without an ankle
+            // roll then tilts its foot off the floor.
+            return (false, format!("off ({}'s legs have no ankle roll: a foot stays flat only with its leg upright in the frontal plane, so the weight cannot shift onto one foot and both feet stay planted)", robot.name));
+        }
         match (self.steps, &robot.imu) {
             (Some(true), Some(_)) => (true, "on (asked for; the stabilizer balances in the loop)".into()),
             (Some(true), None) => (true, format!("on (asked for; {} has no IMU, so nothing balances single support in the loop)", robot.name)),

@@ -616,6 +616,7 @@ mod tests {
                     torso: UnitQuaternion::identity(),
                     head_in_torso: UnitQuaternion::identity(),
                     chest_in_torso: UnitQuaternion::identity(),
+                    hand_in_upper: [UnitQuaternion::identity(); 2],
                     arm: [[-Vector3::z(); 2]; 2],
                     leg: [[-Vector3::z(); 2]; 2],
                     ankle,

@@ -151,6 +151,11 @@ pub(crate) struct Chains {
     pub spine: Vec<usize>,
     /// The chest link's orientation in the root frame at the zero pose.
     pub chest0: UnitQuaternion<f64>,
+    /// Both legs have an ankle roll (a joint past the knee with its axis along x at the zero
+    /// pose). Without one a foot stays flat only with its leg upright in the frontal plane
+    /// (a hip roll alone tilts the foot with the leg): the base neither sways sideways nor
+    /// rolls, and the feet stay planted.
+    pub leg_roll: bool,
 }
 
 impl Chains {
@@ -241,11 +246,25 @@ impl Chains {
             }
             let root_joint = clusters[0][0];
             let hip_joint = *clusters[0].last().unwrap();
-            let mid_joint = if clusters.len() >= 2 {
-                clusters[1][0]
-            } else {
-                movable[movable.len() / 2]
+            // The middle joint (knee, elbow) bends the limb: the first joint past the
+            // proximal cluster whose axis is not along the limb (an upper-arm yaw or a
+            // forearm twist turns the limb about itself and bends nothing).
+            let along_limb = |j: usize| {
+                let joint = &model.joints[j];
+                let axis = poses[joint.child_link].rotation * joint.axis.unwrap().into_inner();
+                let limb = pos(j) - pos(hip_joint);
+                limb.norm() > 1e-6 && axis.dot(&limb).abs() > 0.9 * limb.norm()
             };
+            let mid_joint = clusters[1..]
+                .iter()
+                .flatten()
+                .copied()
+                .find(|&j| !along_limb(j))
+                .unwrap_or(if clusters.len() >= 2 {
+                    clusters[1][0]
+                } else {
+                    movable[movable.len() / 2]
+                });
             Ok(Limb {
                 tip: Point3::origin(),
                 tip_from: TipFrom::LinkOrigin,
@@ -308,7 +327,22 @@ impl Chains {
                 half_width: foot_specs[side].sole_size_m.1 / 2.0,
             }
         };
+        let rolls = |leg: &Limb| {
+            let knee = model.joints[leg.mid_joint].dof.unwrap();
+            let past_knee = leg.dofs.iter().skip_while(|&&d| d != knee).skip(1);
+            past_knee.into_iter().any(|&d| {
+                model.joints.iter().any(|j| {
+                    j.dof == Some(d)
+                        && (poses[j.child_link].rotation * j.axis.unwrap().into_inner())
+                            .x
+                            .abs()
+                            > 0.9
+                })
+            })
+        };
+        let leg_roll = legs.iter().all(rolls);
         Ok(Chains {
+            leg_roll,
             legs,
             arms,
             head,

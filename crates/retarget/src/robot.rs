@@ -495,6 +495,12 @@ impl Robot {
         }
     }
 
+    /// Whether both legs have an ankle roll. Without one the robot keeps both feet planted,
+    /// its hips over its ankles and its base upright in the frontal plane.
+    pub fn legs_roll(&self) -> bool {
+        self.chains.leg_roll
+    }
+
     /// Whether joint `i` (profile order) is on a leg.
     pub fn is_leg_joint(&self, i: usize) -> bool {
         self.chains.legs.iter().any(|l| l.dofs.contains(&i))

@@ -11,7 +11,16 @@ use crate::options::RetargetOptions;
 use crate::plan::FootPose;
 use crate::robot::Robot;
 use crate::stance::{LimbPaths, Stance};
-use nalgebra::{Isometry3, Point3, UnitQuaternion};
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+
+/// What the hand's orientation goal is relative to (see [`Setup::wrist_rest`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct WristRest {
+    pub upper_link: usize,
+    pub upper0: UnitQuaternion<f64>,
+    pub hand0: UnitQuaternion<f64>,
+    pub tpose_to_zero: UnitQuaternion<f64>,
+}
 
 /// Everything about the robot the solve needs, derived once.
 pub(crate) struct Setup<'r> {
@@ -25,6 +34,12 @@ pub(crate) struct Setup<'r> {
     pub spine: Option<(ChainPath, usize)>,
     /// The chest link's pose in the root frame at the zero pose.
     pub chest0: Isometry3<f64>,
+    /// Per arm, the joints past its elbow and the hand's index on them (see [`LimbPaths`]).
+    pub wrist: [Option<(ChainPath, usize)>; 2],
+    /// Per arm: the upper-arm link (the elbow's parent), its and the hand link's rotations
+    /// at the zero pose, and the rotation taking the human's T-pose arm direction to the
+    /// robot's zero-pose upper arm, for the hand's orientation relative to the upper arm.
+    pub wrist_rest: [WristRest; 2],
     pub elbow_at: [usize; 2],
     pub hand_at: [usize; 2],
     /// The hands' tips in their links' frames.
@@ -40,6 +55,8 @@ pub(crate) struct Setup<'r> {
     pub ankle_in_foot: [Point3<f64>; 2],
     pub reach: [f64; 2],
     pub has_yaw: bool,
+    /// The legs can roll the feet (see [`crate::Robot::legs_roll`]).
+    pub has_roll: bool,
     /// The shoulders in the upright chest frame ([`Setup::chest_frame`]) at the zero pose.
     pub shoulder0: [Point3<f64>; 2],
     pub upper_len: [f64; 2],
@@ -86,6 +103,21 @@ impl<'r> Setup<'r> {
         });
         let hand0 = [0, 1].map(|s| poses0[chains.arms[s].end_link] * chains.arms[s].tip);
         let chest0 = poses0[chains.chest];
+        let wrist_rest = [0, 1].map(|s| {
+            let arm = &chains.arms[s];
+            let upper_link = model.joints[arm.mid_joint].parent_link;
+            // The SMPL-X T-pose holds the arms straight out sideways.
+            let tpose = if s == 0 { Vector3::y() } else { -Vector3::y() };
+            let zero = arm.mid0 - arm.root0;
+            WristRest {
+                upper_link,
+                upper0: poses0[upper_link].rotation,
+                hand0: poses0[arm.end_link].rotation,
+                tpose_to_zero: UnitQuaternion::rotation_between(&tpose, &zero).unwrap_or_else(
+                    || UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI),
+                ),
+            }
+        });
         let head_rot0 = (paths.head.as_ref())
             .map(|(head, at)| ik::frame_at(model, head, &q0, *at).rotation)
             .unwrap_or_default();
@@ -119,6 +151,8 @@ impl<'r> Setup<'r> {
             head: paths.head,
             spine: paths.spine,
             chest0,
+            wrist: paths.wrist,
+            wrist_rest,
             elbow_at: paths.elbow_at,
             hand_at: paths.hand_at,
             hand_tip: [0, 1].map(|s| chains.arms[s].tip.coords),
@@ -134,6 +168,7 @@ impl<'r> Setup<'r> {
                 .map(|s| poses0[chains.legs[s].end_link].inverse() * chains.legs[s].end0),
             reach: [0, 1].map(|s| 0.97 * (chains.legs[s].end0 - chains.legs[s].hip0).norm()),
             has_yaw,
+            has_roll: robot.legs_roll(),
             shoulder0: [0, 1].map(|s| chains.arms[s].root0 - chest0.translation.vector),
             upper_len: [0, 1].map(|s| (chains.arms[s].mid0 - chains.arms[s].root0).norm()),
             fore_len: [0, 1].map(|s| (hand0[s] - chains.arms[s].mid0).norm()),
@@ -162,6 +197,22 @@ impl<'r> Setup<'r> {
             }
             None => Isometry3::identity(),
         }
+    }
+
+    /// The hand's orientation (root frame) that puts it relative to arm `s`'s upper arm, at
+    /// the angles in `q`, as the human's hand is relative to theirs (`hand_in_upper`,
+    /// relative to the T-pose, turned into the robot's zero-pose axes): with the robot's
+    /// upper arm at `U` now, `U · U0⁻¹ · A·rel·A⁻¹ · K0`.
+    pub fn hand_goal(
+        &self,
+        s: usize,
+        q: &[f64],
+        hand_in_upper: &UnitQuaternion<f64>,
+    ) -> UnitQuaternion<f64> {
+        let rest = &self.wrist_rest[s];
+        let upper = self.robot.model.fk(&Isometry3::identity(), q)[rest.upper_link].rotation;
+        let rel = rest.tpose_to_zero * hand_in_upper * rest.tpose_to_zero.inverse();
+        upper * rest.upper0.inverse() * rel * rest.hand0
     }
 
     /// The leg chains.

@@ -21,6 +21,9 @@ pub(crate) struct LimbPaths {
     /// The spine (URDF root → chest) and the index of the chest link on it; `None` when
     /// the chest is the root.
     pub spine: Option<(ChainPath, usize)>,
+    /// Per arm, its joints past the elbow (a forearm twist, a wrist) as a chain below the
+    /// elbow, and the hand link's index on it; `None` for an arm that ends at its elbow.
+    pub wrist: [Option<(ChainPath, usize)>; 2],
     pub foot_at: [usize; 2],
     pub elbow_at: [usize; 2],
     pub hand_at: [usize; 2],
@@ -91,11 +94,22 @@ impl LimbPaths {
             let chest_at = at(&path, chest);
             Some((path, chest_at))
         };
+        let wrist = [0, 1].map(|s| {
+            let arm = &chains.arms[s];
+            let elbow_link = model.joints[arm.mid_joint].child_link;
+            let path = ChainPath::below(model, arm.end_link, elbow_link);
+            if path.dofs.is_empty() {
+                return None;
+            }
+            let hand_at = at(&path, arm.end_link);
+            Some((path, hand_at))
+        });
         Ok(LimbPaths {
             legs,
             arms,
             head,
             spine,
+            wrist,
             foot_at,
             elbow_at,
             hand_at,

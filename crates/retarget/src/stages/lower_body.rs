@@ -233,7 +233,21 @@ fn base_targets(
             (clip.measures.stand_pelvis_height - contacts.pelvis_h[t]).max(0.0) * clip.leg_scale;
         let mut z =
             (setup.stance.z_nominal - alpha_t * drop).max(setup.stance.z_straight - 0.35 * leg_len);
-        let xy = targets[t].coords + offsets[t];
+        let mut xy = targets[t].coords + offsets[t];
+        if !setup.has_roll {
+            // Legs without a roll joint keep their feet flat only upright in the frontal
+            // plane: the hips stay over the ankles sideways (the base neither sways
+            // sideways nor rolls; the feet stay planted, see `steps_for`).
+            let over_ankles = (0..2)
+                .map(|s| {
+                    let foot = setup.foot_link_pose(s, &foot_plan.feet[t][s]);
+                    let ankle = foot * setup.ankle_in_foot[s];
+                    ankle.y - (rot * setup.hip0[s]).y
+                })
+                .sum::<f64>()
+                / 2.0;
+            xy.y = over_ankles;
+        }
         // Keep both legs within reach: cap the base height over each foot's ankle.
         for s in 0..2 {
             let foot = setup.foot_link_pose(s, &foot_plan.feet[t][s]);
@@ -301,6 +315,7 @@ fn com_targets(
             foot_plan.heading[t],
             alpha_t,
             setup.has_yaw,
+            setup.has_roll,
         );
         let poly = support_polygon(setup, &foot_plan.feet[t], foot_plan.stance[t]);
         let sway = Vector2::new(sway_x[t], sway_y[t]);
@@ -639,6 +654,7 @@ fn base_rotation(
     psi_r: f64,
     alpha: f64,
     has_yaw: bool,
+    has_roll: bool,
 ) -> UnitQuaternion<f64> {
     let rel = rz(-psi_h) * torso;
     let up = rel * Vector3::z();
@@ -646,6 +662,10 @@ fn base_rotation(
     let yaw_part = tilt.inverse() * rel;
     let yaw = yaw_part.scaled_axis().z;
     let mut tilt_axis = tilt.scaled_axis() * alpha;
+    if !has_roll {
+        // No roll about the forward axis (in the feet's heading frame): see `base_targets`.
+        tilt_axis.x = 0.0;
+    }
     let ang = tilt_axis.norm();
     if ang > 0.0 {
         tilt_axis *= soft_clamp(ang, MAX_TILT_RAD) / ang;

@@ -141,6 +141,22 @@ fn arm_pass(setup: &Setup, human: &[HFrame], spine: &[Vec<f64>], backwards: bool
                 };
                 residuals[s] = ik::solve(model, &setup.arms[s], &goal, &mut q, &lim, 8).pos_m;
             }
+            // The joints past the elbow (a forearm twist, a wrist) turn the hand as the
+            // human's turns relative to the upper arm; they barely move the hand's point.
+            if let Some((wrist, hand_at)) = &setup.wrist[s] {
+                let goal = Goal::Orientation {
+                    at: *hand_at,
+                    rot: setup.hand_goal(s, &q, &human[t].hand_in_upper[s]),
+                };
+                ik::solve(
+                    model,
+                    wrist,
+                    &goal,
+                    &mut q,
+                    &lim,
+                    if i == 0 { 40 } else { 8 },
+                );
+            }
         }
         rows[t] = (q.clone(), residuals);
     }
