@@ -1,4 +1,5 @@
 //! Integration tests of dancebot-retarget, one binary.
+mod any_shape;
 mod balance;
 mod clips;
 mod props;
