@@ -173,11 +173,19 @@ impl Stabilizer {
             roles.knee = model.joints[leg.mid_joint]
                 .dof
                 .filter(|d| pitch.contains(d) && Some(*d) != roles.ankle_pitch);
-            roles.ankle_roll = roll.last().copied();
+            // Roll joints past the knee roll the ankle; one above it is the hip's. A leg
+            // without an ankle roll gets no roll correction: its hip roll would tilt the
+            // foot off the floor (such a robot keeps both feet planted, on a wide support).
+            let knee_at = model.joints[leg.mid_joint]
+                .dof
+                .and_then(|k| leg.dofs.iter().position(|&d| d == k))
+                .unwrap_or(0);
+            let past_knee = |d: &usize| leg.dofs.iter().position(|x| x == d).unwrap_or(0) > knee_at;
+            roles.ankle_roll = roll.iter().copied().filter(past_knee).last();
             roles.hip_roll = roll
                 .first()
                 .copied()
-                .filter(|d| Some(*d) != roles.ankle_roll);
+                .filter(|d| Some(*d) != roles.ankle_roll && roles.ankle_roll.is_some());
             if roles.ankle_pitch.is_none() {
                 return Err(RetargetError::field(
                     &robot.profile_path,

@@ -23,7 +23,7 @@ type Pass = Vec<(Vec<f64>, [f64; 2])>;
 
 pub(crate) fn solve(setup: &Setup, clip: &Clip) -> UpperBody {
     let n = clip.n;
-    let spine = spine_pass(setup, &clip.human);
+    let spine = spine_pass(setup, &clip.human, clip.fps);
     // Arms: warm-started IK forwards through the clip and again backwards, then per arm
     // the cheaper of the two at every frame, switching only where both agree (a greedy
     // warm start stays on whatever branch the past left it on; the backward pass comes
@@ -59,7 +59,7 @@ fn limits<'a>(setup: &'a Setup) -> Limits<'a> {
 /// turn by the damped least-squares step (the least total joint motion that reaches it),
 /// each within its limits; what they cannot reach stays off. Without a spine, the nominal
 /// pose.
-fn spine_pass(setup: &Setup, human: &[HFrame]) -> Vec<Vec<f64>> {
+fn spine_pass(setup: &Setup, human: &[HFrame], fps: f64) -> Vec<Vec<f64>> {
     let mut q = setup.stance.q_nominal.clone();
     let Some((path, chest_at)) = &setup.spine else {
         return vec![q; human.len()];
@@ -79,12 +79,26 @@ fn spine_pass(setup: &Setup, human: &[HFrame]) -> Vec<Vec<f64>> {
             &lim,
             if t == 0 { 60 } else { 10 },
         );
-        let mut kept = q.clone();
-        keep_spine_clear(setup, &mut kept);
-        out.push(kept);
+        out.push(q.clone());
+    }
+    // The spine carries the chest, the arms and the head: its quick turns push the feet
+    // round on the floor (cad25's Odissi slipped 5.2 mm in MuJoCo, 3.6 with the spine held
+    // still). A dancer's chest turns slower than their arms: low-pass it at 0.1 s.
+    let sigma = SPINE_SIGMA_S * fps;
+    for &d in &path.dofs {
+        let smoothed = crate::plan::smooth(&out.iter().map(|q| q[d]).collect::<Vec<_>>(), sigma);
+        for (q, v) in out.iter_mut().zip(smoothed) {
+            q[d] = v;
+        }
+    }
+    for q in out.iter_mut() {
+        keep_spine_clear(setup, q);
     }
     out
 }
+
+/// Low-pass of the spine's angles (Gaussian σ, s).
+const SPINE_SIGMA_S: f64 = 0.1;
 
 /// Elbow and hand targets of arm `s` from the human's arm directions in the chest frame,
 /// placed on the robot's chest as the spine angles in `q` turn it.
