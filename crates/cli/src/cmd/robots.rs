@@ -45,6 +45,10 @@ struct Body {
     legs: [Vec<String>; 2],
     arms: [Vec<String>; 2],
     head: Vec<String>,
+    /// Per hand: its link, the tip in the link's frame (m) and where the tip comes from.
+    hand_tips: [(String, [f64; 3], dancebot_retarget::TipFrom); 2],
+    /// Both legs have an ankle roll (without one the feet stay planted).
+    ankle_roll: bool,
 }
 
 impl Body {
@@ -60,6 +64,11 @@ impl Body {
             head: names(&b.head),
             base: b.base,
             chest: b.chest,
+            hand_tips: [0, 1].map(|s| {
+                let (tip, from) = r.hand_tip(s);
+                (r.hands[s].clone(), [tip.x, tip.y, tip.z], from)
+            }),
+            ankle_roll: r.legs_roll(),
         }
     }
 }
@@ -147,16 +156,35 @@ pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
             body.arms[1].len(),
             body.head.len()
         );
+        for (side, (link, tip, from)) in ["left", "right"].iter().zip(&body.hand_tips) {
+            use dancebot_retarget::TipFrom;
+            let how = match from {
+                TipFrom::LinkOrigin => continue,
+                TipFrom::Profile => "the profile's tip",
+                TipFrom::CollisionShape => "inferred: the far end of its collision shapes",
+                TipFrom::Inertial => "inferred: twice its centre of mass (no collision shape)",
+            };
+            println!(
+                "  {side} hand: {link} at [{:.3}, {:.3}, {:.3}] m ({how})",
+                tip[0], tip[1], tip[2]
+            );
+        }
+        if !body.ankle_roll {
+            println!(
+                "  legs without an ankle roll: both feet stay planted, the hips over the ankles"
+            );
+        }
         let b = &c.balance;
         match &c.imu {
             Some(imu) => println!(
-                "  balance: IMU {} on {} ({:.0} ms old), steps; gyro {:.3} rad per rad/s, tilt {:.3}, COM height {:.3} m",
+                "  balance: IMU {} on {} ({:.0} ms old), {}; gyro {:.3} rad per rad/s, tilt {:.3}, COM height {:.3} m",
                 match imu.board {
                     ImuBoard::OpenCr { id } => format!("OpenCR (id {id})"),
                     ImuBoard::Host => "read by the host".to_string(),
                 },
                 imu.link,
                 imu.latency_s * 1000.0,
+                if body.ankle_roll { "steps" } else { "feet planted" },
                 b.gyro_gain,
                 b.tilt_gain,
                 b.com_height_m
