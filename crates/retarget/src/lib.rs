@@ -47,6 +47,7 @@ mod pfc;
 mod plan;
 pub mod preview;
 mod proportions;
+mod reframe;
 mod report;
 mod robot;
 mod servo;
