@@ -23,7 +23,7 @@
 //! ```
 
 // Layers, each module using only those above it:
-// error, geometry, servo, model, parts, proportions, balance (gains, IMU, stabilizer), robot:
+// error, geometry, servo, mesh (mesh files, their URIs, shapes fitted to them), model, parts, proportions, balance (gains, IMU, stabilizer), robot:
 //   the robot model;
 // preview (ZMP preview control);
 // trajectory, human, plan, filter, ik: data and numerics;
@@ -40,6 +40,7 @@ mod filter;
 pub mod geometry;
 mod human;
 mod ik;
+pub mod mesh;
 pub mod model;
 mod options;
 mod parts;
@@ -59,6 +60,7 @@ mod trajectory;
 
 pub use check::{check, zmp_margins};
 pub use error::RetargetError;
+pub use mesh::resolve::LoadOptions;
 pub use options::RetargetOptions;
 pub use parts::{Foot, JointSpec, SafeStop};
 pub use proportions::Proportions;

@@ -6,8 +6,15 @@
 //! several threads; `k` is used in the tests as an independent check of this FK.
 
 use crate::error::RetargetError;
-use nalgebra::{Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
-use std::path::Path;
+use crate::mesh::fit::{fit, Fitted};
+use crate::mesh::resolve::{LoadOptions, MeshFiles};
+use crate::mesh::MeshData;
+use nalgebra::{
+    Isometry3, Matrix3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3,
+};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// A capsule in a link's frame: segment `a`–`b` swept by `radius`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,14 +62,32 @@ pub struct Shape {
 /// URDF geometry (sizes in m, as in the URDF: full box sizes, full cylinder lengths).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Geometry {
-    Box { size: [f64; 3] },
-    Cylinder { radius: f64, length: f64 },
-    Capsule { radius: f64, length: f64 },
-    Sphere { radius: f64 },
-    Mesh { filename: String, scale: [f64; 3] },
+    Box {
+        size: [f64; 3],
+    },
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
+    Capsule {
+        radius: f64,
+        length: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
+    /// A mesh file: its URI as the URDF writes it, the URDF `scale`, and its vertices and
+    /// triangles in the shape frame with the scale applied (`None` when the file was not
+    /// found: the link then collides as a box from its inertial, see [`Model::warnings`]).
+    Mesh {
+        filename: String,
+        scale: [f64; 3],
+        mesh: Option<Arc<MeshData>>,
+    },
 }
 
 impl Geometry {
+    /// The geometry without mesh data (meshes are read by [`Meshes::geometry`]).
     fn of(g: &urdf_rs::Geometry) -> Geometry {
         match g {
             urdf_rs::Geometry::Box { size } => Geometry::Box { size: size.0 },
@@ -78,6 +103,7 @@ impl Geometry {
             urdf_rs::Geometry::Mesh { filename, scale } => Geometry::Mesh {
                 filename: filename.clone(),
                 scale: scale.map(|s| s.0).unwrap_or([1.0; 3]),
+                mesh: None,
             },
         }
     }
@@ -146,6 +172,9 @@ pub struct Model {
     /// Movable URDF joints the profile does not list (an error once the profile's own
     /// names have been checked, so a typo is reported at the profile entry).
     pub unmapped: Vec<String>,
+    /// What loaded but not as written: mesh files not found (each link with one names
+    /// them and says what stands in for them).
+    pub warnings: Vec<String>,
 }
 
 fn pose_iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
@@ -154,12 +183,28 @@ fn pose_iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
 
 impl Model {
     /// Builds the tree from URDF text. `dof_of` maps a movable joint name to its index in
-    /// the profile; every revolute/continuous joint must have one.
+    /// the profile; every revolute/continuous joint must have one. Mesh files are looked
+    /// for beside `path` and in `ROS_PACKAGE_PATH` ([`Model::from_urdf_with`]).
     pub fn from_urdf(
         xml: &str,
         path: &Path,
         dof_of: &dyn Fn(&str) -> Option<usize>,
     ) -> Result<Model, RetargetError> {
+        let files = MeshFiles::new(path.parent(), &LoadOptions::default());
+        Model::from_urdf_with(xml, path, dof_of, &files)
+    }
+
+    /// [`Model::from_urdf`] with mesh files found (or not read) as `files` says. A mesh
+    /// that is found must read; one that is not found becomes a warning and, for a
+    /// collision, a box from the link's inertial. A xacro file is refused, saying how to
+    /// expand it.
+    pub fn from_urdf_with(
+        xml: &str,
+        path: &Path,
+        dof_of: &dyn Fn(&str) -> Option<usize>,
+        files: &MeshFiles,
+    ) -> Result<Model, RetargetError> {
+        refuse_xacro(xml, path)?;
         let urdf = urdf_rs::read_from_string(xml).map_err(|e| RetargetError::Parse {
             path: path.to_path_buf(),
             problem: format!("not a valid URDF: {e}"),
@@ -173,6 +218,12 @@ impl Model {
                 })
         };
         let mut links = Vec::with_capacity(urdf.links.len());
+        let mut meshes = Meshes {
+            files,
+            urdf: path,
+            read: HashMap::new(),
+            warnings: Vec::new(),
+        };
         for (i, l) in urdf.links.iter().enumerate() {
             if urdf.links[..i].iter().any(|o| o.name == l.name) {
                 return Err(RetargetError::field(
@@ -181,7 +232,7 @@ impl Model {
                     "defined twice",
                 ));
             }
-            links.push(link_of(l, path)?);
+            links.push(link_of(l, path, &mut meshes)?);
         }
         let mut joints = Vec::with_capacity(urdf.joints.len());
         let mut unmapped = Vec::new();
@@ -260,6 +311,7 @@ impl Model {
             root,
             total_mass_kg,
             unmapped,
+            warnings: meshes.warnings,
         })
     }
 
@@ -371,16 +423,18 @@ fn check_inertia(i: &Matrix3<f64>) -> Result<(), String> {
 /// capsule; a box becomes one capsule along its longest side (radius: the larger
 /// remaining half-extent) plus four thin ones along its long edges, so its corners stick
 /// out by at most a fifth of its thickness; a flat plate like a sole (width more than
-/// twice its thickness) becomes two thin capsules along its long edges. Meshes are
-/// skipped (this project ships simple shapes).
-fn capsules_of(g: &urdf_rs::Geometry, link_from_shape: &Isometry3<f64>) -> Vec<Capsule> {
+/// twice its thickness) becomes two thin capsules along its long edges. A mesh gets the
+/// capsules of the box, cylinder or sphere fitted around its vertices
+/// ([`crate::mesh::fit`]); a mesh not found gets none here (its link has the inertial box
+/// among its collisions instead).
+pub(crate) fn capsules_of(g: &Geometry, link_from_shape: &Isometry3<f64>) -> Vec<Capsule> {
     let cap = |axis: Vector3<f64>, half: f64, center: Vector3<f64>, radius: f64| Capsule {
         a: link_from_shape * Point3::from(center - axis * half),
         b: link_from_shape * Point3::from(center + axis * half),
         radius,
     };
     match g {
-        urdf_rs::Geometry::Capsule { radius, length } => {
+        Geometry::Capsule { radius, length } => {
             vec![cap(
                 Vector3::z(),
                 (length / 2.0 - radius).max(0.0),
@@ -388,7 +442,7 @@ fn capsules_of(g: &urdf_rs::Geometry, link_from_shape: &Isometry3<f64>) -> Vec<C
                 *radius,
             )]
         }
-        urdf_rs::Geometry::Cylinder { radius, length } => {
+        Geometry::Cylinder { radius, length } => {
             vec![cap(
                 Vector3::z(),
                 (length / 2.0 - radius / 2.0).max(0.0),
@@ -396,11 +450,11 @@ fn capsules_of(g: &urdf_rs::Geometry, link_from_shape: &Isometry3<f64>) -> Vec<C
                 *radius,
             )]
         }
-        urdf_rs::Geometry::Sphere { radius } => {
+        Geometry::Sphere { radius } => {
             vec![cap(Vector3::z(), 0.0, Vector3::zeros(), *radius)]
         }
-        urdf_rs::Geometry::Box { size } => {
-            let s = size.0;
+        Geometry::Box { size } => {
+            let s = *size;
             let mut idx = [0usize, 1, 2];
             idx.sort_by(|&a, &b| s[b].total_cmp(&s[a]));
             let [l, w, h] = idx;
@@ -429,12 +483,31 @@ fn capsules_of(g: &urdf_rs::Geometry, link_from_shape: &Isometry3<f64>) -> Vec<C
                 out
             }
         }
-        urdf_rs::Geometry::Mesh { .. } => Vec::new(),
+        Geometry::Mesh { mesh: None, .. } => Vec::new(),
+        Geometry::Mesh {
+            mesh: Some(mesh), ..
+        } => match fit(&mesh.vertices) {
+            Fitted::Box { frame, size } => {
+                capsules_of(&Geometry::Box { size }, &(link_from_shape * frame))
+            }
+            Fitted::Cylinder {
+                frame,
+                radius,
+                length,
+            } => capsules_of(
+                &Geometry::Cylinder { radius, length },
+                &(link_from_shape * frame),
+            ),
+            Fitted::Sphere { center, radius } => capsules_of(
+                &Geometry::Sphere { radius },
+                &(link_from_shape * Translation3::from(center.coords)),
+            ),
+        },
     }
 }
 
 /// One URDF link with its mass properties checked, its shapes and its capsules.
-fn link_of(l: &urdf_rs::Link, path: &Path) -> Result<Link, RetargetError> {
+fn link_of(l: &urdf_rs::Link, path: &Path, meshes: &mut Meshes) -> Result<Link, RetargetError> {
     let field = format!("link {}: inertial", l.name);
     let mass = l.inertial.mass.value;
     let has_geometry = !l.visual.is_empty() || !l.collision.is_empty();
@@ -454,31 +527,204 @@ fn link_of(l: &urdf_rs::Link, path: &Path) -> Result<Link, RetargetError> {
             .map_err(|p| RetargetError::field(path, format!("{field}: inertia"), p))?;
     }
     let com = pose_iso(&l.inertial.origin) * Point3::origin();
-    let mut capsules = Vec::new();
-    for c in &l.collision {
-        capsules.extend(capsules_of(&c.geometry, &pose_iso(&c.origin)));
-    }
-    let shapes = |v: &mut dyn Iterator<Item = (&urdf_rs::Pose, &urdf_rs::Geometry)>| {
-        v.map(|(o, g)| Shape {
-            origin: Origin::of(o),
-            geometry: Geometry::of(g),
-        })
-        .collect::<Vec<_>>()
+    let inertial = Inertial {
+        origin: Origin::of(&l.inertial.origin),
+        mass_kg: mass,
+        inertia,
     };
+    let mut missing = Vec::new();
+    let mut shapes = |v: &mut dyn Iterator<Item = (&urdf_rs::Pose, &urdf_rs::Geometry)>,
+                      missing: &mut Vec<String>|
+     -> Result<Vec<Shape>, RetargetError> {
+        v.map(|(o, g)| {
+            Ok(Shape {
+                origin: Origin::of(o),
+                geometry: meshes.geometry(g, &l.name, missing)?,
+            })
+        })
+        .collect()
+    };
+    let visuals = shapes(
+        &mut l.visual.iter().map(|v| (&v.origin, &v.geometry)),
+        &mut missing,
+    )?;
+    let mut missing_collisions = Vec::new();
+    let mut collisions = shapes(
+        &mut l.collision.iter().map(|c| (&c.origin, &c.geometry)),
+        &mut missing_collisions,
+    )?;
+    if !missing.is_empty() || !missing_collisions.is_empty() {
+        let mut all = missing_collisions.clone();
+        all.extend(
+            missing
+                .into_iter()
+                .filter(|m| !missing_collisions.contains(m)),
+        );
+        let stand_in = if missing_collisions.is_empty() {
+            "its visual is not drawn".to_string()
+        } else {
+            // The link still collides: as the box with its mass and principal moments.
+            collisions.retain(|c| !matches!(c.geometry, Geometry::Mesh { mesh: None, .. }));
+            let (origin, size) = inertia_box(&inertial);
+            let msg = format!(
+                "it collides as the box of its inertial, {:.0} × {:.0} × {:.0} mm",
+                size[0] * 1e3,
+                size[1] * 1e3,
+                size[2] * 1e3
+            );
+            collisions.push(Shape {
+                origin,
+                geometry: Geometry::Box { size },
+            });
+            msg
+        };
+        meshes.warnings.push(format!(
+            "link {}: mesh not found: {}; {stand_in}",
+            l.name,
+            all.join("; ")
+        ));
+    }
+    let mut capsules = Vec::new();
+    for c in &collisions {
+        capsules.extend(capsules_of(&c.geometry, &c.origin.iso()));
+    }
     Ok(Link {
         name: l.name.clone(),
         parent_joint: None,
         mass_kg: mass,
         com_in_link: com,
-        inertial: Inertial {
-            origin: Origin::of(&l.inertial.origin),
-            mass_kg: mass,
-            inertia,
-        },
-        visuals: shapes(&mut l.visual.iter().map(|v| (&v.origin, &v.geometry))),
-        collisions: shapes(&mut l.collision.iter().map(|c| (&c.origin, &c.geometry))),
+        inertial,
+        visuals,
+        collisions,
         capsules,
     })
+}
+
+/// The mesh files of one URDF as they are read: where to find them, each file read once.
+struct Meshes<'a> {
+    files: &'a MeshFiles,
+    urdf: &'a Path,
+    read: HashMap<PathBuf, Arc<MeshData>>,
+    warnings: Vec<String>,
+}
+
+impl Meshes<'_> {
+    /// `g` as a [`Geometry`], a mesh with its file read and scaled. A mesh not found is
+    /// `mesh: None` with "URI (why)" pushed to `missing`; one found that does not read is
+    /// an error naming the URDF, the link and the file.
+    fn geometry(
+        &mut self,
+        g: &urdf_rs::Geometry,
+        link: &str,
+        missing: &mut Vec<String>,
+    ) -> Result<Geometry, RetargetError> {
+        let geometry = Geometry::of(g);
+        let Geometry::Mesh {
+            filename, scale, ..
+        } = geometry
+        else {
+            return Ok(geometry);
+        };
+        let file = match self.files.locate(&filename) {
+            Ok(f) => f,
+            Err(why) => {
+                missing.push(format!("{filename} ({why})"));
+                return Ok(Geometry::Mesh {
+                    filename,
+                    scale,
+                    mesh: None,
+                });
+            }
+        };
+        if scale.iter().any(|s| !s.is_finite() || *s == 0.0) {
+            return Err(RetargetError::field(
+                self.urdf,
+                format!("link {link}: mesh {filename}: scale"),
+                format!("{scale:?} must be finite and non-zero"),
+            ));
+        }
+        let data = match self.read.get(&file) {
+            Some(d) => d.clone(),
+            None => {
+                let d = Arc::new(crate::mesh::read(&file).map_err(|e| {
+                    RetargetError::field(
+                        self.urdf,
+                        format!("link {link}: mesh {filename}"),
+                        e.to_string(),
+                    )
+                })?);
+                self.read.insert(file, d.clone());
+                d
+            }
+        };
+        let mesh = if scale == [1.0; 3] {
+            data
+        } else {
+            Arc::new((*data).clone().scaled(scale))
+        };
+        Ok(Geometry::Mesh {
+            filename,
+            scale,
+            mesh: Some(mesh),
+        })
+    }
+}
+
+/// The box with a link's mass and principal moments, on its principal axes in the
+/// inertial frame: what a link whose collision mesh is missing collides as. A solid box of
+/// sides a, b, c has I_a = m (b² + c²) / 12, so a² = 6 (I_b + I_c − I_a) / m. Sides are at
+/// least 1 mm (a rod-like inertia leaves one near zero).
+pub(crate) fn inertia_box(inertial: &Inertial) -> (Origin, [f64; 3]) {
+    let eig = inertial.inertia.symmetric_eigen();
+    let mut r = eig.eigenvectors;
+    if r.determinant() < 0.0 {
+        r.set_column(2, &(-r.column(2)));
+    }
+    let m = inertial.mass_kg.max(f64::MIN_POSITIVE);
+    let i = eig.eigenvalues;
+    let side = |k: usize| {
+        let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+        (6.0 * (i[a] + i[b] - i[k]) / m).max(1e-6).sqrt()
+    };
+    let link_from_box = inertial.origin.iso()
+        * UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
+    let (roll, pitch, yaw) = link_from_box.rotation.euler_angles();
+    let t = link_from_box.translation.vector;
+    let origin = Origin {
+        xyz: [t.x, t.y, t.z],
+        rpy: [roll, pitch, yaw],
+    };
+    (origin, [side(0), side(1), side(2)])
+}
+
+/// A xacro file is a macro source, not a URDF: refused (by its name, its `xacro`
+/// namespace or a `<xacro:` element) with the command that expands it.
+fn refuse_xacro(xml: &str, path: &Path) -> Result<(), RetargetError> {
+    let named = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .is_some_and(|n| n.to_ascii_lowercase().ends_with(".xacro"));
+    if named || xml.contains("xmlns:xacro") || xml.contains("<xacro:") {
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+        let name = name.unwrap_or_else(|| "robot.urdf.xacro".into());
+        let out = name
+            .strip_suffix(".xacro")
+            .filter(|s| !s.is_empty())
+            .unwrap_or("robot.urdf")
+            .to_string();
+        let out = if out.ends_with(".urdf") {
+            out
+        } else {
+            format!("{out}.urdf")
+        };
+        return Err(RetargetError::Parse {
+            path: path.to_path_buf(),
+            problem: format!(
+                "a xacro file, not a URDF: expand it first with ROS's xacro (`pip install xacro`): xacro {name} > {out}, and point the profile's urdf at {out}"
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// A movable joint's unit axis (`None` for a fixed joint).
