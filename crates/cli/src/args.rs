@@ -251,3 +251,34 @@ impl MappingArgs {
         Ok(opts)
     }
 }
+
+/// How a robot's URDF finds its mesh files (every verb that loads a robot).
+#[derive(Args, Debug, Clone, Default)]
+pub struct RobotLoadArgs {
+    /// A folder searched for the URDF's `package://PKG/...` meshes: the package itself
+    /// (named PKG) or a folder holding PKG/. Repeatable; searched in order, then
+    /// ROS_PACKAGE_PATH. Relative mesh paths are taken from the URDF's folder.
+    #[arg(long, value_name = "DIR")]
+    pub package_path: Vec<PathBuf>,
+}
+
+impl RobotLoadArgs {
+    pub fn options(&self) -> dancebot_retarget::LoadOptions {
+        dancebot_retarget::LoadOptions {
+            package_paths: self.package_path.clone(),
+            ..Default::default()
+        }
+    }
+
+    /// Loads a robot (shipped name or profile path), printing its load warnings (mesh files
+    /// not found and what stands in for them) on stderr, where `--json` output is not.
+    pub fn load(&self, name_or_path: &str) -> Result<dancebot_retarget::Robot> {
+        use anyhow::Context;
+        let robot = dancebot_retarget::Robot::load_with(name_or_path, &self.options())
+            .with_context(|| format!("loading robot {name_or_path}"))?;
+        for w in &robot.warnings {
+            eprintln!("warning: robot {}: {w}", robot.name);
+        }
+        Ok(robot)
+    }
+}

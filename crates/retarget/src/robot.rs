@@ -3,6 +3,7 @@
 
 use crate::balance::{BalanceGains, BalanceToml, ImuSpec, ImuToml};
 use crate::error::RetargetError;
+use crate::mesh::resolve::{LoadOptions, MeshFiles};
 use crate::model::Model;
 use crate::parts::{Foot, JointSpec, SafeStop};
 use crate::proportions::{measure, Chains, Proportions};
@@ -82,6 +83,9 @@ pub struct Robot {
     /// the commanded time) kept every clip up but doubled the stance slip on most (tried,
     /// sim/README.md); see [`Robot::command_lead_s`].
     pub command_lead: CommandLead,
+    /// What loaded but not as written (mesh files not found and what stands in for them);
+    /// the CLI prints them.
+    pub warnings: Vec<String>,
     pub(crate) chains: Chains,
     /// Per model joint: which links hang below it (for the gravity torques, per frame).
     pub(crate) below: Vec<Vec<bool>>,
@@ -178,6 +182,12 @@ impl Robot {
     /// Loads a shipped profile by name (`op3`, `sts18`) or a profile file by path (its
     /// `urdf` is resolved relative to the profile's folder).
     pub fn load(name_or_path: &str) -> Result<Robot, RetargetError> {
+        Robot::load_with(name_or_path, &LoadOptions::default())
+    }
+
+    /// [`Robot::load`], with the URDF's mesh files found as `opts` says (`package://`
+    /// URIs in its package paths, then `ROS_PACKAGE_PATH`).
+    pub fn load_with(name_or_path: &str, opts: &LoadOptions) -> Result<Robot, RetargetError> {
         if let Some((name, profile, urdf)) = SHIPPED.iter().find(|s| s.0 == name_or_path) {
             let ppath = PathBuf::from(format!("<shipped>/robots/{name}.toml"));
             return Robot::from_strs(profile, &ppath, |rel| {
@@ -191,7 +201,7 @@ impl Robot {
         }
         let path = Path::new(name_or_path);
         if path.is_file() {
-            return Robot::from_file(path);
+            return Robot::from_file_with(path, opts);
         }
         Err(RetargetError::UnknownRobot {
             name: name_or_path.to_string(),
@@ -201,27 +211,49 @@ impl Robot {
 
     /// Loads a profile file and the URDF it names.
     pub fn from_file(path: &Path) -> Result<Robot, RetargetError> {
+        Robot::from_file_with(path, &LoadOptions::default())
+    }
+
+    /// [`Robot::from_file`] with mesh files found as `opts` says.
+    pub fn from_file_with(path: &Path, opts: &LoadOptions) -> Result<Robot, RetargetError> {
         let text = std::fs::read_to_string(path).map_err(|source| RetargetError::Io {
             path: path.to_path_buf(),
             source,
         })?;
         let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        Robot::from_strs(&text, path, |rel| {
+        let read = |rel: &str| {
             let upath = dir.join(rel);
             let xml = std::fs::read_to_string(&upath).map_err(|source| RetargetError::Io {
                 path: upath.clone(),
                 source,
             })?;
             Ok((xml, upath))
+        };
+        Robot::from_strs_with(&text, path, read, |upath| {
+            MeshFiles::new(Some(upath.parent().unwrap_or(Path::new("."))), opts)
         })
     }
 
     /// Builds a robot from profile text and a URDF resolver (given the profile's `urdf`
     /// field, returns the URDF text and its path for messages).
+    /// Mesh files are looked for beside the URDF path it returns and in `ROS_PACKAGE_PATH`.
     pub fn from_strs(
         profile: &str,
         profile_path: &Path,
         urdf_for: impl FnOnce(&str) -> Result<(String, PathBuf), RetargetError>,
+    ) -> Result<Robot, RetargetError> {
+        Robot::from_strs_with(profile, profile_path, urdf_for, |upath| {
+            MeshFiles::new(upath.parent(), &LoadOptions::default())
+        })
+    }
+
+    /// [`Robot::from_strs`] with the mesh files found where `meshes_for` (given the URDF's
+    /// path) says.
+    pub fn from_strs_with(
+        profile: &str,
+        profile_path: &Path,
+        urdf_for: impl FnOnce(&str) -> Result<(String, PathBuf), RetargetError>,
+        meshes_for: impl FnOnce(&Path) -> MeshFiles,
     ) -> Result<Robot, RetargetError> {
         let p: ProfileToml = toml::from_str(profile).map_err(|e| RetargetError::Parse {
             path: profile_path.to_path_buf(),
@@ -262,7 +294,13 @@ impl Robot {
 
         let (xml, urdf_path) = urdf_for(&p.urdf)?;
         let names: Vec<String> = joints.iter().map(|j| j.name.clone()).collect();
-        let model = Model::from_urdf(&xml, &urdf_path, &|n| names.iter().position(|m| m == n))?;
+        let files = meshes_for(&urdf_path);
+        let model = Model::from_urdf_with(
+            &xml,
+            &urdf_path,
+            &|n| names.iter().position(|m| m == n),
+            &files,
+        )?;
         for (i, j) in joints.iter().enumerate() {
             if !model.joints.iter().any(|mj| mj.dof == Some(i)) {
                 return Err(perr(
@@ -349,6 +387,7 @@ impl Robot {
                 from_profile: false,
             },
         };
+        let warnings = model.warnings.clone();
         Ok(Robot {
             name: p.name,
             description: p.description,
@@ -375,16 +414,21 @@ impl Robot {
             imu,
             balance,
             command_lead,
+            warnings,
             chains,
         })
     }
 
     /// Builds a robot from a profile's text and its URDF's text alone (no file is read;
     /// the profile's `urdf` field only names the URDF in messages).
+    /// A URDF with meshes loads with them missing (see [`Robot::warnings`]).
     pub fn from_texts(profile: &str, urdf: &str) -> Result<Robot, RetargetError> {
-        Robot::from_strs(profile, Path::new("<text>/profile.toml"), |rel| {
-            Ok((urdf.to_string(), Path::new("<text>").join(rel)))
-        })
+        Robot::from_strs_with(
+            profile,
+            Path::new("<text>/profile.toml"),
+            |rel| Ok((urdf.to_string(), Path::new("<text>").join(rel))),
+            |_| MeshFiles::None("the robot was built from texts, so no mesh file is read".into()),
+        )
     }
 
     /// Joint names in trajectory column order.

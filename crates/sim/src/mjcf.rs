@@ -3,10 +3,14 @@
 //! Bodies and joints keep their URDF names; each profile joint gets a position actuator
 //! named after it with gains, force range, damping, armature and friction loss matched to
 //! its servo. Feet get a thin box on the profile's sole rectangle, with sites at its centre
-//! and corners so slip can be measured.
+//! and corners so slip can be measured. Mesh collisions (CAD-exported URDFs) become mesh
+//! geoms whose vertices are written inline in `<asset>`, so no file path reaches MuJoCo (and
+//! a COLLADA mesh works like an STL): MuJoCo collides their convex hulls.
 
 use std::fmt::Write as _;
 
+use dancebot_retarget::mesh::fit::{hull_points, obb};
+use dancebot_retarget::mesh::MeshData;
 use dancebot_retarget::model::{Geometry, JointKind, Link, Model, Origin};
 use dancebot_retarget::{servo_dynamics, Robot, ServoDynamics};
 use nalgebra::{Isometry3, Point3, UnitQuaternion};
@@ -138,6 +142,7 @@ pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimErr
     let free_joint = format!("{root}_free");
 
     let mut hinge_order = Vec::new();
+    let mut assets = String::new();
     {
         let mut ctx = Ctx {
             out: &mut body,
@@ -149,6 +154,7 @@ pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimErr
             sole_sites: &mut sole_sites,
             foot_side: &foot_side,
             hinges: &mut hinge_order,
+            assets: &mut assets,
             what: robot.urdf_path.display().to_string(),
         };
         let free = format!(r#"<freejoint name="{}"/>"#, esc(&free_joint));
@@ -208,8 +214,13 @@ pub fn robot_mjcf(robot: &Robot, opts: &MjcfOptions) -> Result<RobotMjcf, SimErr
         );
     }
 
+    let assets = if assets.is_empty() {
+        String::new()
+    } else {
+        format!("  <asset>\n{assets}  </asset>\n")
+    };
     let robot_xml = format!(
-        "  <default>\n    <default class=\"link\"><geom contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"0.8 0.02 0.001\" rgba=\"0.55 0.6 0.7 1\"/></default>\n    <default class=\"sole\"><geom contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"{} 0.02 0.001\" solref=\"{} 1\" rgba=\"0.2 0.2 0.25 1\"/></default>\n  </default>\n  <worldbody>\n{track}\n{body}  </worldbody>\n  <contact>\n{excludes}  </contact>\n  <actuator>\n{actuators}  </actuator>\n",
+        "{assets}  <default>\n    <default class=\"link\"><geom contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"0.8 0.02 0.001\" rgba=\"0.55 0.6 0.7 1\"/></default>\n    <default class=\"sole\"><geom contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"{} 0.02 0.001\" solref=\"{} 1\" rgba=\"0.2 0.2 0.25 1\"/></default>\n  </default>\n  <worldbody>\n{track}\n{body}  </worldbody>\n  <contact>\n{excludes}  </contact>\n  <actuator>\n{actuators}  </actuator>\n",
         sole_friction(opts.floor_friction),
         f(opts.sole_timeconst_s.max(2.0 * opts.timestep_s))
     );
@@ -267,6 +278,8 @@ struct Ctx<'a> {
     sole_sites: &'a mut [[String; 5]; 2],
     foot_side: &'a dyn Fn(&str) -> Option<usize>,
     hinges: &'a mut Vec<usize>,
+    /// `<mesh>` assets of the mesh collisions.
+    assets: &'a mut String,
     what: String,
 }
 
@@ -384,9 +397,55 @@ fn write_sole(ctx: &mut Ctx, link_name: &str, s: usize, ind: &str) {
     ctx.sole_sites[s] = names;
 }
 
-/// The link's collision shapes (meshes are skipped: the shipped robots use primitives).
+/// A mesh with more vertices than this goes to MuJoCo as the farthest vertex along each of
+/// [`HULL_DIRECTIONS`] directions: MuJoCo only uses the convex hull, and a CAD part's
+/// 100 000 vertices would make the model text megabytes long and slow to compile.
+const MAX_MESH_VERTICES: usize = 2000;
+const HULL_DIRECTIONS: usize = 1024;
+
+/// A mesh thinner than this (m) is a sheet MuJoCo cannot take the hull of (qhull needs a
+/// volume); it goes as its bounding box, this thick.
+const MIN_MESH_THICKNESS_M: f64 = 1e-4;
+
+/// A mesh collision as MuJoCo takes it: a `<mesh>` asset of its (hull) vertices, or the
+/// box around a flat one. Returns the geom's shape attributes and, for the box, its pose in
+/// the shape frame.
+fn mesh_shape(ctx: &mut Ctx, name: &str, mesh: &MeshData) -> (String, Option<Isometry3<f64>>) {
+    let (frame, size) = obb(&mesh.vertices);
+    if size.iter().any(|&s| s < MIN_MESH_THICKNESS_M) {
+        let half = size.map(|s| s.max(MIN_MESH_THICKNESS_M) / 2.0);
+        return (
+            format!(r#"type="box" size="{}""#, v3(half)),
+            Some(frame),
+        );
+    }
+    let pts = if mesh.vertices.len() > MAX_MESH_VERTICES {
+        hull_points(&mesh.vertices, HULL_DIRECTIONS)
+    } else {
+        mesh.vertices.clone()
+    };
+    let mut vertex = String::with_capacity(pts.len() * 30);
+    for (i, p) in pts.iter().enumerate() {
+        if i > 0 {
+            vertex.push(' ');
+        }
+        // f32 digits: a mesh file's own precision (STL stores f32), micrometres at 1 m.
+        let _ = write!(vertex, "{} {} {}", p[0] as f32, p[1] as f32, p[2] as f32);
+    }
+    let asset = format!("{name}_mesh");
+    let _ = writeln!(
+        ctx.assets,
+        r#"    <mesh name="{}" vertex="{vertex}"/>"#,
+        esc(&asset)
+    );
+    (format!(r#"type="mesh" mesh="{}""#, esc(&asset)), None)
+}
+
+/// The link's collision shapes; a mesh not found was replaced at load by its inertial box.
 fn write_collisions(ctx: &mut Ctx, link: &Link, link_name: &str, ind: &str) {
     for (k, col) in link.collisions.iter().enumerate() {
+        let name = format!("{link_name}_col{k}");
+        let mut origin = col.origin;
         let shape = match &col.geometry {
             Geometry::Box { size } => {
                 format!(
@@ -413,15 +472,29 @@ fn write_collisions(ctx: &mut Ctx, link: &Link, link_name: &str, ind: &str) {
             Geometry::Sphere { radius } => {
                 format!(r#"type="sphere" size="{}""#, f(*radius))
             }
-            // Meshes would need the files; the shipped robots use primitives.
-            Geometry::Mesh { .. } => continue,
+            Geometry::Mesh {
+                mesh: Some(mesh), ..
+            } => {
+                let (shape, box_frame) = mesh_shape(ctx, &name, mesh);
+                if let Some(b) = box_frame {
+                    let w = col.origin.iso() * b;
+                    let t = w.translation.vector;
+                    let (roll, pitch, yaw) = w.rotation.euler_angles();
+                    origin = Origin {
+                        xyz: [t.x, t.y, t.z],
+                        rpy: [roll, pitch, yaw],
+                    };
+                }
+                shape
+            }
+            // Not found: the model put the inertial box among the collisions instead.
+            Geometry::Mesh { mesh: None, .. } => continue,
         };
-        let name = format!("{link_name}_col{k}");
         let _ = writeln!(
             ctx.out,
             r#"{ind}  <geom name="{}" {shape} {} class="link"/>"#,
             esc(&name),
-            pose_attrs(&col.origin)
+            pose_attrs(&origin)
         );
         ctx.geoms.push((name, link_name.to_string()));
     }

@@ -2,7 +2,6 @@
 //! its changes file (the checks and writes are `dancebot_servo::restore`'s).
 use anyhow::Context;
 use clap::Subcommand;
-use dancebot_retarget::Robot;
 use dancebot_servo::restore::{self, ChangesFile};
 use dancebot_servo::{bus, player, preflight, BusOptions};
 use std::path::PathBuf;
@@ -20,6 +19,8 @@ pub enum BusCmd {
         /// Robot profile: a shipped name (op3, sts18) or a profile file.
         #[arg(long)]
         robot: String,
+        #[command(flatten)]
+        load: crate::args::RobotLoadArgs,
         /// Serial device of the servo bus.
         #[arg(long)]
         port: PathBuf,
@@ -39,8 +40,9 @@ pub fn run(cmd: BusCmd, json: bool) -> anyhow::Result<ExitCode> {
         port,
         file,
         timeout_ms,
+        load,
     } = cmd;
-    let robot = Robot::load(&robot)?;
+    let robot = load.load(&robot)?;
     let path = file.unwrap_or_else(|| restore::default_path(&robot.name));
     let changes = ChangesFile::load(&path)?;
     // Replies wait for the adapter as it is now (an FTDI timer --configure set to 1 ms is

@@ -1,7 +1,6 @@
 //! `dancebot calibrate`: record the zero pose and check joint directions, interactively.
 use anyhow::Context;
 use clap::Args;
-use dancebot_retarget::Robot;
 use dancebot_servo::calibration::{calibrate, Operator};
 use dancebot_servo::ServoError;
 use dancebot_servo::{bus, player, BusOptions, Calibration};
@@ -17,6 +16,8 @@ pub struct CalibrateArgs {
     /// Robot profile: a shipped name (op3, sts18) or a profile file.
     #[arg(long)]
     robot: String,
+    #[command(flatten)]
+    load: crate::args::RobotLoadArgs,
     /// Serial device of the servo bus.
     #[arg(long)]
     port: PathBuf,
@@ -47,7 +48,7 @@ impl Operator for Terminal {
 }
 
 pub fn run(a: CalibrateArgs, json: bool) -> anyhow::Result<ExitCode> {
-    let robot = Robot::load(&a.robot)?;
+    let robot = a.load.load(&a.robot)?;
     let mut bus = bus::open(
         player::protocol_of(robot.bus),
         &a.port,

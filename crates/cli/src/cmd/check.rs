@@ -18,6 +18,8 @@ pub struct CheckArgs {
     /// Robot: a shipped name (op3, sts18) or a profile TOML.
     #[arg(long)]
     robot: String,
+    #[command(flatten)]
+    load: crate::args::RobotLoadArgs,
     /// Which check to run.
     #[arg(long = "check", value_enum, default_value = "builtin")]
     kind: CheckKind,
@@ -43,7 +45,7 @@ pub struct CheckArgs {
 }
 
 pub fn run(a: CheckArgs, json: bool) -> anyhow::Result<ExitCode> {
-    let robot = Robot::load(&a.robot).with_context(|| format!("loading robot {}", a.robot))?;
+    let robot = a.load.load(&a.robot)?;
     let traj =
         Trajectory::load_json(&a.traj).with_context(|| format!("reading {}", a.traj.display()))?;
     let mut opts = CheckOptions {

@@ -29,6 +29,8 @@ pub struct DanceArgs {
     #[arg(long)]
     pub robot: String,
     #[command(flatten)]
+    pub load: crate::args::RobotLoadArgs,
+    #[command(flatten)]
     pub model: ModelArgs,
     /// Which simulation check gates the dance.
     #[arg(long = "check", value_enum, default_value = "builtin")]
@@ -353,7 +355,7 @@ pub fn run(a: DanceArgs, json: bool) -> Result<ExitCode> {
         }
     }
     pipeline::resolve_genre(&a.genre.genre)?; // fail fast, before any work
-    let robot = Robot::load(&a.robot).with_context(|| format!("loading robot {}", a.robot))?;
+    let robot = a.load.load(&a.robot)?;
     let gen = a.model.options(a.seed);
     let job = Job {
         source: &source,

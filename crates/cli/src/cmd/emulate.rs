@@ -2,7 +2,6 @@
 //! `calibrate` and `play` without hardware.
 use anyhow::Context;
 use clap::Args;
-use dancebot_retarget::Robot;
 use dancebot_servo::emulator::{Emulator, FaultSpec, Timing};
 use dancebot_servo::RealClock;
 use std::io::Write;
@@ -17,6 +16,8 @@ pub struct EmulateArgs {
     /// Robot profile: a shipped name (op3, sts18) or a profile file.
     #[arg(long)]
     robot: String,
+    #[command(flatten)]
+    load: crate::args::RobotLoadArgs,
     /// Inject a fault: KIND[=VALUE][:ID][@SECONDS], e.g. drop:3@5, error=overload:2@10,
     /// delay=30:4@2, overheat=85:1@3, corrupt:5@1, unplug@20, tilt=60@5 (the emulated
     /// OpenCR reports a 60° forward lean) (seconds from the first goal).
@@ -37,7 +38,7 @@ pub struct EmulateArgs {
 }
 
 pub fn run(a: EmulateArgs, json: bool) -> anyhow::Result<ExitCode> {
-    let robot = Robot::load(&a.robot)?;
+    let robot = a.load.load(&a.robot)?;
     let faults = a
         .fault
         .iter()

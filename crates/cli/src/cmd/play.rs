@@ -23,6 +23,8 @@ pub struct PlayArgs {
     /// Robot profile: a shipped name (op3, sts18) or a profile file.
     #[arg(long)]
     robot: String,
+    #[command(flatten)]
+    load: crate::args::RobotLoadArgs,
     /// Serial device of the servo bus.
     #[arg(long)]
     port: PathBuf,
@@ -35,7 +37,7 @@ pub struct PlayArgs {
 }
 
 pub fn run(a: PlayArgs, json: bool) -> anyhow::Result<ExitCode> {
-    let robot = calibrated(Robot::load(&a.robot)?, &a.player, json)?;
+    let robot = calibrated(a.load.load(&a.robot)?, &a.player, json)?;
     let traj = Trajectory::load_json(&a.traj)?;
     play(&traj, &robot, &a.port, a.music.as_deref(), &a.player, json)
 }

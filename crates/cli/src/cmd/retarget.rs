@@ -1,7 +1,7 @@
 //! `dancebot retarget`: a motion file → a robot trajectory (JSON, optional CSV) + report.
 use anyhow::Context;
 use clap::Args;
-use dancebot_retarget::{retarget, RetargetOptions, Robot};
+use dancebot_retarget::{retarget, RetargetOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -16,6 +16,8 @@ pub struct RetargetArgs {
     /// Robot: a shipped name (op3, sts18) or a profile TOML.
     #[arg(long)]
     robot: String,
+    #[command(flatten)]
+    load: crate::args::RobotLoadArgs,
     /// Output trajectory JSON.
     #[arg(long)]
     out: PathBuf,
@@ -38,7 +40,7 @@ pub struct RetargetArgs {
 }
 
 pub fn run(a: RetargetArgs, json: bool) -> anyhow::Result<ExitCode> {
-    let robot = Robot::load(&a.robot).with_context(|| format!("loading robot {}", a.robot))?;
+    let robot = a.load.load(&a.robot)?;
     let rig = a.mapping.options()?;
     let (view, _) = dancebot_motion::load_segments_with(&a.motion, &rig)
         .with_context(|| format!("reading {}", a.motion.display()))?;

@@ -2,14 +2,18 @@
 use anyhow::Context;
 use clap::Args;
 use dancebot_retarget::balance::ImuBoard;
-use dancebot_retarget::{shipped_robots, Robot};
+use dancebot_retarget::shipped_robots;
 use std::process::ExitCode;
 
 #[derive(Args)]
-#[command(after_help = "Examples:\n  dancebot robots\n  dancebot robots --json")]
+#[command(
+    after_help = "Examples:\n  dancebot robots\n  dancebot robots --json\n  dancebot robots my_robot.toml --package-path ~/catkin_ws/src"
+)]
 pub struct RobotsArgs {
     /// Show only these (shipped names or profile paths); all shipped ones by default.
     robots: Vec<String>,
+    #[command(flatten)]
+    load: crate::args::RobotLoadArgs,
 }
 
 #[derive(serde::Serialize)]
@@ -33,6 +37,8 @@ struct Card {
     command_lead_ms: f64,
     /// Where that figure comes from: "profile" (measured) or "servo model" (a floor).
     command_lead_from: &'static str,
+    /// What loaded but not as written (mesh files not found and what stands in for them).
+    warnings: Vec<String>,
 }
 
 pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
@@ -43,7 +49,9 @@ pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
     };
     let mut cards = Vec::new();
     for n in &names {
-        let r = Robot::load(n).with_context(|| format!("loading robot {n}"))?;
+        // The card prints the load warnings itself (in the JSON too), so not via load().
+        let r = dancebot_retarget::Robot::load_with(n, &a.load.options())
+            .with_context(|| format!("loading robot {n}"))?;
         let mut servos: Vec<String> = r.joints.iter().map(|j| j.servo.name.to_string()).collect();
         servos.sort();
         servos.dedup();
@@ -70,6 +78,7 @@ pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
             } else {
                 "servo model"
             },
+            warnings: r.warnings.clone(),
         });
     }
     if json {
@@ -79,6 +88,9 @@ pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
     for c in &cards {
         let p = &c.proportions;
         println!("{}: {}", c.name, c.description);
+        for w in &c.warnings {
+            println!("  warning: {w}");
+        }
         println!(
             "  {} DoF, {} on {} at {} baud, {} V (no-load {:.2} rad/s)",
             c.dof,

@@ -31,6 +31,8 @@ pub struct ValidateArgs {
     #[arg(long, num_args = 1.., required = true)]
     pub robot: Vec<String>,
     #[command(flatten)]
+    pub load: crate::args::RobotLoadArgs,
+    #[command(flatten)]
     pub model: ModelArgs,
     #[command(flatten)]
     pub beats: BeatArgs,
@@ -156,7 +158,7 @@ pub fn run(a: ValidateArgs, json: bool) -> Result<ExitCode> {
     let robots: Vec<Robot> = a
         .robot
         .iter()
-        .map(|r| Robot::load(r).with_context(|| format!("loading robot {r}")))
+        .map(|r| a.load.load(r))
         .collect::<Result<_>>()?;
     let gen = a.model.options(a.seed);
     let total = songs.len() * a.genre.len() * robots.len();
