@@ -1,6 +1,7 @@
 //! Integration tests of dancebot-retarget, one binary.
 mod balance;
 mod clips;
+mod meshes;
 mod props;
 mod robots;
 mod synth;

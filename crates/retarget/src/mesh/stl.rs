@@ -29,9 +29,17 @@ pub fn parse(bytes: &[u8]) -> Result<MeshData, String> {
         if need == len || (!starts_solid && need <= len) {
             return binary(bytes, count as usize);
         }
+        let mismatch = format!(
+            "binary STL declares {count} triangles ({need} bytes with the header), but the file has {len} bytes"
+        );
         if !starts_solid {
+            return Err(mismatch);
+        }
+        // "solid" and the wrong size: ASCII, or a binary file cut short whose header says
+        // "solid" (then the size is the problem to report, not the encoding).
+        if std::str::from_utf8(bytes).is_err() {
             return Err(format!(
-                "binary STL declares {count} triangles ({need} bytes with the header), but the file has {len} bytes"
+                "{mismatch} (its header says \"solid\", but it is not text)"
             ));
         }
     } else if !starts_solid {
@@ -191,6 +199,12 @@ mod tests {
         b[80..84].copy_from_slice(&u32::MAX.to_le_bytes());
         let e = parse(&b).unwrap_err();
         assert!(e.contains("declares 4294967295 triangles"), "{e}");
+        let cut = binary_stl(b"solid part", &TWO);
+        let e = parse(&cut[..cut.len() - 7]).unwrap_err();
+        assert!(
+            e.starts_with("binary STL declares 2 triangles (184 bytes"),
+            "{e}"
+        );
         assert!(parse(b"tiny").unwrap_err().contains("too short"));
     }
 
