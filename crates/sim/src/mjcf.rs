@@ -414,10 +414,7 @@ fn mesh_shape(ctx: &mut Ctx, name: &str, mesh: &MeshData) -> (String, Option<Iso
     let (frame, size) = obb(&mesh.vertices);
     if size.iter().any(|&s| s < MIN_MESH_THICKNESS_M) {
         let half = size.map(|s| s.max(MIN_MESH_THICKNESS_M) / 2.0);
-        return (
-            format!(r#"type="box" size="{}""#, v3(half)),
-            Some(frame),
-        );
+        return (format!(r#"type="box" size="{}""#, v3(half)), Some(frame));
     }
     let pts = if mesh.vertices.len() > MAX_MESH_VERTICES {
         hull_points(&mesh.vertices, HULL_DIRECTIONS)

@@ -6,6 +6,7 @@ mod builtin;
 mod cdp;
 mod clips;
 mod common;
+mod meshes;
 mod mjcf;
 mod page;
 mod physics;
