@@ -7,5 +7,6 @@
 
 mod conventions;
 mod e2e;
+mod meshes;
 mod support;
 mod train;
