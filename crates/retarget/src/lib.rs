@@ -11,7 +11,8 @@
 //! [`CheckFigures`] that [`check`] computes from the robot and the trajectory alone.
 //!
 //! Boundary types: [`Robot`] (immutable once loaded; [`Robot::load`] takes a shipped name
-//! or a profile path, [`Robot::from_texts`] the two texts; it owns the whole parsed URDF,
+//! or a profile path, [`Robot::load_with`] also where its URDF's mesh files are
+//! ([`LoadOptions`], [`mesh`]), [`Robot::from_texts`] the two texts; it owns the whole parsed URDF,
 //! [`model::Model`], and the URDF text, with pure `fk`, `com` and `gravity_torques`), [`ServoModel`] (the servo table), [`JointSpec`] (the one place
 //! ticks ↔ radians lives) and [`Trajectory`] (JSON/CSV).
 //!

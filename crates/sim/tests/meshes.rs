@@ -123,3 +123,44 @@ fn mesh_collisions_are_mujoco_mesh_geoms_that_touch_where_the_primitives_touch()
         "contacts agree in {agree} of {n} poses"
     );
 }
+
+/// The page draws the mesh visuals (their triangles ride in the page data), and names the
+/// ones it cannot draw.
+#[test]
+fn the_dance_page_draws_mesh_visuals_and_names_missing_ones() {
+    let data = |robot: &Robot| {
+        let traj = crate::common::rest(robot, 1.0);
+        let report = dancebot_sim::check_builtin(&traj, robot, &Default::default()).unwrap();
+        let html = dancebot_sim::page_html(
+            &dancebot_sim::PageInput::new("mesh".into(), &traj, robot, &report),
+            None,
+        )
+        .unwrap();
+        let start = html.find(r#"id="dancebot-data">"#).unwrap() + r#"id="dancebot-data">"#.len();
+        let end = start + html[start..].find("</script>").unwrap();
+        serde_json::from_str::<serde_json::Value>(&html[start..end]).unwrap()["robot"].clone()
+    };
+    let d = data(&mesh_robot());
+    assert_eq!(d["meshes_skipped"], serde_json::json!([]));
+    let torso = &d["links"][0];
+    assert_eq!(torso["name"], "torso");
+    let v = &torso["visuals"][0];
+    assert_eq!(v["kind"], "mesh");
+    // The OBJ box: 8 corners, 12 triangles.
+    assert_eq!(v["vertices"].as_array().unwrap().len(), 24);
+    assert_eq!(v["triangles"].as_array().unwrap().len(), 36);
+    // Without the files: the page says which it could not draw.
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let toml = repo.join("tests/fixtures/sts18_meshes/sts18_meshes.toml");
+    let none = LoadOptions {
+        package_paths: vec![],
+        ignore_ros_package_path: true,
+    };
+    let missing = Robot::load_with(toml.to_str().unwrap(), &none).unwrap();
+    let skipped = data(&missing)["meshes_skipped"].clone();
+    assert_eq!(skipped.as_array().unwrap().len(), 19, "{skipped}");
+    assert_eq!(
+        skipped[0],
+        "torso: package://sts18_meshes/meshes/torso.obj (not found)"
+    );
+}

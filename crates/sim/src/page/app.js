@@ -66,6 +66,16 @@ function geometry(v) {
     // URDF cylinders and capsules run along z; three.js builds them along y.
     case 'cylinder': return new THREE.CylinderGeometry(a, a, b, 20).rotateX(Math.PI / 2);
     case 'capsule': return new THREE.CapsuleGeometry(a, b, 4, 14).rotateX(Math.PI / 2);
+    case 'mesh': {
+      // A URDF mesh (STL/OBJ/DAE, read by the retargeter): unwelded so every face is flat
+      // shaded, as CAD parts look.
+      const g = new THREE.BufferGeometry();
+      g.setAttribute('position', new THREE.Float32BufferAttribute(v.vertices, 3));
+      g.setIndex(v.triangles);
+      const flat = g.toNonIndexed();
+      flat.computeVertexNormals();
+      return flat;
+    }
     default: return new THREE.SphereGeometry(a, 20, 14);
   }
 }
