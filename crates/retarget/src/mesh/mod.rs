@@ -141,3 +141,55 @@ pub fn parse(bytes: &[u8], format: Format) -> Result<MeshData, String> {
     };
     mesh.validated()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small in-process fuzz: valid files of each format cut short, bit-flipped and with
+    /// bytes spliced in never panic the readers, and what reads is valid (and fits).
+    #[test]
+    fn mutated_files_never_panic_the_readers() {
+        let root =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/sts18_meshes/meshes");
+        let seeds = [
+            ("left_foot.STL", Format::Stl),
+            ("left_forearm.stl", Format::Stl),
+            ("torso.obj", Format::Obj),
+            ("left_thigh.dae", Format::Dae),
+        ];
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut read = 0;
+        for (file, format) in seeds {
+            let good = std::fs::read(root.join(file)).unwrap();
+            assert!(parse(&good, format).is_ok(), "{file}");
+            for _ in 0..1500 {
+                let mut b = good.clone();
+                for _ in 0..1 + next() % 4 {
+                    let at = (next() as usize) % b.len().max(1);
+                    match next() % 4 {
+                        0 => b.truncate(at),
+                        1 if !b.is_empty() => b[at] ^= 1 << (next() % 8),
+                        2 if !b.is_empty() => {
+                            b[at] = b"0123456789-.e \n<>/\"#"[(next() % 20) as usize]
+                        }
+                        _ => b.insert(at.min(b.len()), next() as u8),
+                    }
+                }
+                if let Ok(m) = parse(&b, format) {
+                    read += 1;
+                    let _ = fit::fit(&m.vertices);
+                    let _ = fit::hull_points(&m.vertices, 64);
+                }
+            }
+        }
+        // Many mutations (a digit changed in a coordinate) still read.
+        assert!(read > 500, "{read}");
+    }
+}
