@@ -13,7 +13,7 @@ secs=${2:-3600}
 shift $(( $# < 2 ? $# : 2 ))
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-    targets=(dynamixel_packet feetech_frame state_block bvh pickle npy robot_profile robot_urdf)
+    targets=(dynamixel_packet feetech_frame state_block bvh pickle npy robot_profile robot_urdf mesh_stl mesh_obj mesh_dae)
 fi
 cargo afl build --release --quiet
 out=target/fuzz-out
@@ -26,6 +26,9 @@ for t in "${targets[@]}"; do
         npy) cp ../../motion/tests/fixtures/*.npy "$in"/ ;;
         robot_profile) cp ../../../robots/*.toml "$in"/ ;;
         robot_urdf) cp seeds/robot_urdf/* ../../../urdf/*.urdf "$in"/ ;;
+        mesh_stl) cp ../../../tests/fixtures/sts18_meshes/meshes/{left_foot.STL,left_forearm.stl} "$in"/ ;;
+        mesh_obj) cp ../../../tests/fixtures/sts18_meshes/meshes/torso.obj "$in"/ ;;
+        mesh_dae) cp ../../../tests/fixtures/sts18_meshes/meshes/left_thigh.dae "$in"/ ;;
         *) cp seeds/"$t"/* "$in"/ ;;
     esac
     # No UI; no core-dump or CPU-governor checks (a container has neither to set). The

@@ -164,3 +164,139 @@ fn the_dance_page_draws_mesh_visuals_and_names_missing_ones() {
         "torso: package://sts18_meshes/meshes/torso.obj (not found)"
     );
 }
+
+/// A binary STL of `tris` (f32 corners).
+fn stl(tris: &[[[f64; 3]; 3]]) -> Vec<u8> {
+    let mut b = vec![b' '; 80];
+    b.extend((tris.len() as u32).to_le_bytes());
+    for t in tris {
+        b.extend([0u8; 12]);
+        for c in t.iter().flatten() {
+            b.extend((*c as f32).to_le_bytes());
+        }
+        b.extend([0u8; 2]);
+    }
+    b
+}
+
+/// A CAD-sized part (a finely tessellated thigh, 6000 vertices) goes to MuJoCo as its
+/// hull's extreme points, and a flat one (a sheet) as a thin box; both compile and keep
+/// their place.
+#[test]
+fn a_huge_mesh_is_thinned_to_its_hull_and_a_flat_one_becomes_a_box() {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = std::env::temp_dir().join(format!("dancebot-sim-meshes-{}", std::process::id()));
+    let pkg = root.join("sts18_meshes");
+    let _ = std::fs::remove_dir_all(&root);
+    std::fs::create_dir_all(pkg.join("meshes")).unwrap();
+    let src = repo.join("tests/fixtures/sts18_meshes");
+    std::fs::copy(src.join("sts18_meshes.toml"), pkg.join("sts18_meshes.toml")).unwrap();
+    let urdf = std::fs::read_to_string(src.join("sts18_meshes.urdf")).unwrap();
+    let urdf = urdf.replace("meshes/left_thigh.dae", "meshes/left_thigh_fine.stl");
+    std::fs::write(pkg.join("sts18_meshes.urdf"), urdf).unwrap();
+    for e in std::fs::read_dir(src.join("meshes")).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, pkg.join("meshes").join(p.file_name().unwrap())).unwrap();
+    }
+    // The left thigh: a 3000-sided cylinder (r 20 mm, 90 mm), as sts18's.
+    let (r, l, n) = (0.02, 0.09, 3000);
+    let at = |k: usize, z: f64| {
+        let a = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+        [r * a.cos(), r * a.sin(), z]
+    };
+    let side: Vec<[[f64; 3]; 3]> = (0..n)
+        .flat_map(|k| {
+            let (a0, a1, b0, b1) = (
+                at(k, -l / 2.0),
+                at(k, l / 2.0),
+                at(k + 1, -l / 2.0),
+                at(k + 1, l / 2.0),
+            );
+            [[a0, b0, b1], [a0, b1, a1]]
+        })
+        .collect();
+    std::fs::write(pkg.join("meshes/left_thigh_fine.stl"), stl(&side)).unwrap();
+    // The right forearm: a sheet 1 µm thick where the cylinder was.
+    let sheet = [
+        [
+            [-0.013, 0.0, -0.085],
+            [0.013, 0.0, -0.085],
+            [0.013, 1e-6, 0.0],
+        ],
+        [
+            [-0.013, 0.0, -0.085],
+            [0.013, 1e-6, 0.0],
+            [-0.013, 0.0, 0.0],
+        ],
+    ];
+    std::fs::write(pkg.join("meshes/right_forearm.stl"), stl(&sheet)).unwrap();
+    let opts = LoadOptions {
+        package_paths: vec![root.clone()],
+        ignore_ros_package_path: true,
+    };
+    let robot = Robot::load_with(pkg.join("sts18_meshes.toml").to_str().unwrap(), &opts).unwrap();
+    let m = robot_mjcf(&robot, &MjcfOptions::default()).unwrap();
+    let asset = m
+        .xml
+        .find(r#"<mesh name="left_thigh_col0_mesh" vertex=""#)
+        .unwrap();
+    let end = asset + m.xml[asset..].find("/>").unwrap();
+    let numbers = m.xml[asset..end]
+        .split('"')
+        .nth(3)
+        .unwrap()
+        .split_whitespace()
+        .count();
+    assert!(
+        numbers % 3 == 0 && numbers / 3 <= 1024 && numbers / 3 > 500,
+        "{} vertices",
+        numbers / 3
+    );
+    assert!(
+        m.xml
+            .contains(r#"<geom name="right_forearm_col0" type="box""#),
+        "{}",
+        m.xml
+    );
+    let mj = mujoco();
+    let mut sim =
+        Simulation::from_xml(&mj, &m.xml, Path::new(""), "huge").unwrap_or_else(|e| panic!("{e}"));
+    // The thinned hull touches where sts18's cylinder does: the same contacts of the left
+    // thigh over poses spread over the soft limits.
+    let plain = Robot::load("sts18").unwrap();
+    let pm = robot_mjcf(&plain, &MjcfOptions::default()).unwrap();
+    let mut ps = Simulation::from_xml(&mj, &pm.xml, Path::new(""), "sts18").unwrap();
+    let mut buf = Vec::new();
+    let (mut same, mut touching, n) = (0, 0, 300);
+    let mut seed = 0x5851_f42d_4c95_7f2du64;
+    let mut unit = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for _ in 0..n {
+        let q: Vec<f64> = plain
+            .joints
+            .iter()
+            .map(|j| j.limits_rad.0 + unit() * (j.limits_rad.1 - j.limits_rad.0))
+            .collect();
+        let arm = |c: &BTreeMap<(String, String), f64>| {
+            c.keys()
+                .filter(|(a, b)| a == "left_thigh" || b == "left_thigh")
+                .cloned()
+                .collect::<Vec<_>>()
+        };
+        let a = arm(&self_contacts(&mut sim, &m, &q, &mut buf));
+        let b = arm(&self_contacts(&mut ps, &pm, &q, &mut buf));
+        touching += usize::from(!b.is_empty());
+        same += usize::from(a == b);
+    }
+    eprintln!("left thigh: {touching} of {n} poses touching, the thinned hull agrees in {same}");
+    assert!(
+        touching >= n / 20,
+        "{touching} of {n} poses touch: too few to compare"
+    );
+    assert!(same * 100 >= n * 95, "{same} of {n}");
+    std::fs::remove_dir_all(&root).unwrap();
+}

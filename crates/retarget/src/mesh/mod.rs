@@ -27,11 +27,24 @@ pub const MAX_VERTICES: usize = 1 << 24;
 
 /// A triangle mesh in its own frame, in metres (the file's unit and the URDF `scale`
 /// applied).
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Clone, PartialEq, Default)]
 pub struct MeshData {
     pub vertices: Vec<[f64; 3]>,
     /// Indices into `vertices`, each checked in range.
     pub triangles: Vec<[u32; 3]>,
+}
+
+/// The counts, not the numbers: a `Robot` printed with `{:?}` (in a test failure, say)
+/// would otherwise spell out every vertex of every part.
+impl std::fmt::Debug for MeshData {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "MeshData {{ {} vertices, {} triangles }}",
+            self.vertices.len(),
+            self.triangles.len()
+        )
+    }
 }
 
 impl MeshData {

@@ -16,6 +16,9 @@ pub const TARGETS: &[(&str, fn(&[u8]))] = &[
     ("bvh", bvh),
     ("robot_profile", robot_profile),
     ("robot_urdf", robot_urdf),
+    ("mesh_stl", mesh_stl),
+    ("mesh_obj", mesh_obj),
+    ("mesh_dae", mesh_dae),
 ];
 
 /// Garbage on a Dynamixel 2.0 line: the packet finder and unstuffing never panic and the
@@ -109,4 +112,28 @@ pub fn robot_profile(data: &[u8]) {
 pub fn robot_urdf(data: &[u8]) {
     let text = String::from_utf8_lossy(data);
     let _ = dancebot_retarget::Robot::from_texts(OP3_PROFILE, &text);
+}
+
+/// A mesh file of a CAD-exported URDF, read and then fitted (the primitive for its
+/// capsules, the hull points MuJoCo gets) as loading a robot does.
+fn mesh(data: &[u8], format: dancebot_retarget::mesh::Format) {
+    if let Ok(m) = dancebot_retarget::mesh::parse(data, format) {
+        let _ = dancebot_retarget::mesh::fit::fit(&m.vertices);
+        let _ = dancebot_retarget::mesh::fit::hull_points(&m.vertices, 64);
+    }
+}
+
+/// STL, binary or ASCII.
+pub fn mesh_stl(data: &[u8]) {
+    mesh(data, dancebot_retarget::mesh::Format::Stl)
+}
+
+/// Wavefront OBJ.
+pub fn mesh_obj(data: &[u8]) {
+    mesh(data, dancebot_retarget::mesh::Format::Obj)
+}
+
+/// COLLADA .dae.
+pub fn mesh_dae(data: &[u8]) {
+    mesh(data, dancebot_retarget::mesh::Format::Dae)
 }
