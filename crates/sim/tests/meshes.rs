@@ -248,7 +248,7 @@ fn a_huge_mesh_is_thinned_to_its_hull_and_a_flat_one_becomes_a_box() {
         .split_whitespace()
         .count();
     assert!(
-        numbers % 3 == 0 && numbers / 3 <= 1024 && numbers / 3 > 500,
+        numbers.is_multiple_of(3) && numbers / 3 <= 1024 && numbers / 3 > 500,
         "{} vertices",
         numbers / 3
     );
