@@ -11,7 +11,8 @@
 //! [`CheckFigures`] that [`check`] computes from the robot and the trajectory alone.
 //!
 //! Boundary types: [`Robot`] (immutable once loaded; [`Robot::load`] takes a shipped name
-//! or a profile path, [`Robot::from_texts`] the two texts; it owns the whole parsed URDF,
+//! or a profile path, [`Robot::load_with`] also where its URDF's mesh files are
+//! ([`LoadOptions`], [`mesh`]), [`Robot::from_texts`] the two texts; it owns the whole parsed URDF,
 //! [`model::Model`], and the URDF text, with pure `fk`, `com` and `gravity_torques`), [`ServoModel`] (the servo table), [`JointSpec`] (the one place
 //! ticks ↔ radians lives) and [`Trajectory`] (JSON/CSV).
 //!
@@ -23,7 +24,7 @@
 //! ```
 
 // Layers, each module using only those above it:
-// error, geometry, servo, model, parts, proportions, balance (gains, IMU, stabilizer), robot:
+// error, geometry, servo, mesh (mesh files, their URIs, shapes fitted to them), model, parts, proportions, balance (gains, IMU, stabilizer), robot:
 //   the robot model;
 // preview (ZMP preview control);
 // trajectory, human, plan, filter, ik: data and numerics;
@@ -40,6 +41,7 @@ mod filter;
 pub mod geometry;
 mod human;
 mod ik;
+pub mod mesh;
 pub mod model;
 mod options;
 mod parts;
@@ -60,6 +62,7 @@ mod trajectory;
 
 pub use check::{check, zmp_margins};
 pub use error::RetargetError;
+pub use mesh::resolve::LoadOptions;
 pub use options::RetargetOptions;
 pub use parts::{Foot, JointSpec, SafeStop};
 pub use proportions::{Proportions, TipFrom};

@@ -2,6 +2,7 @@
 mod any_shape;
 mod balance;
 mod clips;
+mod meshes;
 mod props;
 mod robots;
 mod synth;

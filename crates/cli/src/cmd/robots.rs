@@ -2,14 +2,18 @@
 use anyhow::Context;
 use clap::Args;
 use dancebot_retarget::balance::ImuBoard;
-use dancebot_retarget::{shipped_robots, Robot};
+use dancebot_retarget::shipped_robots;
 use std::process::ExitCode;
 
 #[derive(Args)]
-#[command(after_help = "Examples:\n  dancebot robots\n  dancebot robots --json")]
+#[command(
+    after_help = "Examples:\n  dancebot robots\n  dancebot robots --json\n  dancebot robots my_robot.toml --package-path ~/catkin_ws/src"
+)]
 pub struct RobotsArgs {
     /// Show only these (shipped names or profile paths); all shipped ones by default.
     robots: Vec<String>,
+    #[command(flatten)]
+    load: crate::args::RobotLoadArgs,
 }
 
 #[derive(serde::Serialize)]
@@ -35,6 +39,8 @@ struct Card {
     command_lead_from: &'static str,
     /// The chains, by joint name: base, chest, spine, legs, arms, head.
     body: Body,
+    /// What loaded but not as written (mesh files not found and what stands in for them).
+    warnings: Vec<String>,
 }
 
 #[derive(serde::Serialize)]
@@ -81,7 +87,9 @@ pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
     };
     let mut cards = Vec::new();
     for n in &names {
-        let r = Robot::load(n).with_context(|| format!("loading robot {n}"))?;
+        // The card prints the load warnings itself (in the JSON too), so not via load().
+        let r = dancebot_retarget::Robot::load_with(n, &a.load.options())
+            .with_context(|| format!("loading robot {n}"))?;
         let mut servos: Vec<String> = r.joints.iter().map(|j| j.servo.name.to_string()).collect();
         servos.sort();
         servos.dedup();
@@ -109,6 +117,7 @@ pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
                 "servo model"
             },
             body: Body::of(&r),
+            warnings: r.warnings.clone(),
         });
     }
     if json {
@@ -118,6 +127,9 @@ pub fn run(a: RobotsArgs, json: bool) -> anyhow::Result<ExitCode> {
     for c in &cards {
         let p = &c.proportions;
         println!("{}: {}", c.name, c.description);
+        for w in &c.warnings {
+            println!("  warning: {w}");
+        }
         println!(
             "  {} DoF, {} on {} at {} baud, {} V (no-load {:.2} rad/s)",
             c.dof,
