@@ -32,7 +32,7 @@ fn run(name: &str, args: &[&str], mujoco: Option<&Path>) -> Output {
 }
 
 #[test]
-fn robots_finds_the_meshes_with_package_path_and_warns_without() {
+fn robots_finds_the_meshes_with_package_path_or_ros_package_path_and_warns_without() {
     let fixtures = repo().join("tests/fixtures");
     let o = run(
         "meshes-robots",
@@ -48,6 +48,22 @@ fn robots_finds_the_meshes_with_package_path_and_warns_without() {
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(
         out.starts_with("sts18_meshes:") && !out.contains("warning"),
+        "{}",
+        text(&o)
+    );
+    // ROS_PACKAGE_PATH is searched too (a ROS workspace's src folder, say).
+    let o = Command::new(env!("CARGO_BIN_EXE_dancebot"))
+        .args(["robots", &profile()])
+        .current_dir(scratch("meshes-robots-ros"))
+        .env(
+            "ROS_PACKAGE_PATH",
+            format!("/nonexistent:{}", fixtures.display()),
+        )
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        !String::from_utf8_lossy(&o.stdout).contains("warning"),
         "{}",
         text(&o)
     );
