@@ -204,11 +204,25 @@ impl Model {
         dof_of: &dyn Fn(&str) -> Option<usize>,
         files: &MeshFiles,
     ) -> Result<Model, RetargetError> {
+        Model::from_parsed(&Model::parse_urdf(xml, path)?, path, dof_of, files)
+    }
+
+    /// The URDF text parsed (a `.xacro` refused with the command that expands it).
+    pub(crate) fn parse_urdf(xml: &str, path: &Path) -> Result<urdf_rs::Robot, RetargetError> {
         refuse_xacro(xml, path)?;
-        let urdf = urdf_rs::read_from_string(xml).map_err(|e| RetargetError::Parse {
+        urdf_rs::read_from_string(xml).map_err(|e| RetargetError::Parse {
             path: path.to_path_buf(),
             problem: format!("not a valid URDF: {e}"),
-        })?;
+        })
+    }
+
+    /// Builds the tree from a parsed URDF (see [`Model::from_urdf_with`]).
+    pub(crate) fn from_parsed(
+        urdf: &urdf_rs::Robot,
+        path: &Path,
+        dof_of: &dyn Fn(&str) -> Option<usize>,
+        files: &MeshFiles,
+    ) -> Result<Model, RetargetError> {
         let link_index = |name: &str, field: &str| {
             urdf.links
                 .iter()

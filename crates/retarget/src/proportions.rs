@@ -99,34 +99,30 @@ pub enum TipFrom {
     Inertial,
 }
 
-/// The tip of a child-less end link with geometry, in its frame: the capsule point farthest
-/// from the link's origin (its joint) pushed out by the capsule's radius; without capsules,
-/// twice its centre of mass. A link without geometry or with children: its origin.
+/// The tip of a child-less end link with geometry, in its frame: along the link's own
+/// direction (from its origin, the joint, to the middle of its collision capsules) as far
+/// as the capsules reach, radius included, so a box-shaped hand ends at the middle of its
+/// far face; without capsules, twice its centre of mass. A link without geometry or with
+/// children: its origin.
 fn inferred_tip(model: &Model, link: usize) -> (Point3<f64>, TipFrom) {
     let l = &model.links[link];
     let has_child = model.joints.iter().any(|j| j.parent_link == link);
     if has_child {
         return (Point3::origin(), TipFrom::LinkOrigin);
     }
-    let mut best: Option<(f64, Point3<f64>)> = None;
-    for cap in &l.capsules {
-        for end in [cap.a, cap.b] {
-            let out = end.coords.norm();
-            let dir = if out > 1e-9 {
-                end.coords / out
-            } else {
-                (cap.b - cap.a).try_normalize(1e-12).unwrap_or_default()
-            };
-            let tip = end + dir * cap.radius;
-            let reach = tip.coords.norm();
-            if best.map_or(true, |(r, _)| reach > r) {
-                best = Some((reach, tip));
-            }
-        }
-    }
-    if let Some((reach, tip)) = best {
+    let middle = l
+        .capsules
+        .iter()
+        .map(|c| (c.a.coords + c.b.coords) / 2.0)
+        .sum::<nalgebra::Vector3<f64>>();
+    if let Some(dir) = middle.try_normalize(1e-9) {
+        let reach = l
+            .capsules
+            .iter()
+            .flat_map(|c| [c.a, c.b].map(|end| end.coords.dot(&dir) + c.radius))
+            .fold(0.0, f64::max);
         if reach > 1e-6 {
-            return (tip, TipFrom::CollisionShape);
+            return (Point3::from(dir * reach), TipFrom::CollisionShape);
         }
     }
     if l.mass_kg > 0.0 && l.com_in_link.coords.norm() > 1e-6 {

@@ -201,6 +201,131 @@ mod tests {
         assert!(reroot(&mut same, "nowhere").is_err());
     }
 
+    /// sts22 as a URDF rooted at the chest, and with its pelvis frame turned a quarter turn
+    /// (written out and read back, as a user's file would be), loads as sts22 does: the
+    /// same chains, proportions, link geometry for any angles, and the same dance.
+    #[test]
+    fn a_chest_rooted_or_turned_urdf_loads_as_the_pelvis_rooted_one() {
+        use crate::{retarget, RetargetOptions, Robot};
+        use dancebot_motion::{Motion, MotionFormat};
+        let profile = include_str!("../../../robots/sts22.toml");
+        let text = include_str!("../../../urdf/sts22.urdf");
+        let original = Robot::from_texts(profile, text).unwrap();
+        assert!(original.warnings.is_empty(), "{:?}", original.warnings);
+        let mut chest_rooted: urdf_rs::Robot = urdf_rs::read_from_string(text).unwrap();
+        assert_eq!(
+            reroot(&mut chest_rooted, "chest").unwrap(),
+            vec!["waist_yaw", "waist_pitch"]
+        );
+        let mut turned: urdf_rs::Robot = urdf_rs::read_from_string(text).unwrap();
+        let quarter = UnitQuaternion::from_euler_angles(
+            std::f64::consts::FRAC_PI_2,
+            0.0,
+            std::f64::consts::PI,
+        );
+        turn_root(&mut turned, "pelvis", &quarter);
+        let motion = Motion {
+            fps: 30.0,
+            poses: (0..45)
+                .map(|t| {
+                    let mut pose = [[0.0; 3]; 52];
+                    // Bend the spine (SMPL-X spine1..3) and lift an arm.
+                    for j in [3, 6, 9] {
+                        pose[j] = [0.15 * (t as f64 / 7.0).sin(), 0.0, 0.1];
+                    }
+                    pose[16] = [0.0, 0.0, -0.6 * (t as f64 / 9.0).sin()];
+                    pose
+                })
+                .collect(),
+            trans: vec![[0.0, 0.9, 0.0]; 45],
+            contacts: Vec::new(),
+            format: MotionFormat::Generated {
+                generator: "reframe test".into(),
+            },
+        };
+        let view = motion.segment_view();
+        let want = retarget(&view, &original, &RetargetOptions::default())
+            .unwrap()
+            .trajectory;
+        for (what, urdf, note) in [
+            ("chest-rooted", chest_rooted, "rooted at \"pelvis\""),
+            ("turned", turned, "frame is turned"),
+        ] {
+            let xml = urdf_rs::write_to_string(&urdf).unwrap();
+            let robot = Robot::from_texts(profile, &xml).unwrap();
+            assert!(
+                robot.warnings.iter().any(|w| w.contains(note)),
+                "{what}: {:?}",
+                robot.warnings
+            );
+            assert_eq!(robot.body(), original.body(), "{what}");
+            assert_eq!(robot.base_link(), "pelvis", "{what}");
+            let (p, o) = (&robot.proportions, &original.proportions);
+            for (a, b) in [
+                (p.leg_length_m, o.leg_length_m),
+                (p.height_m, o.height_m),
+                (p.torso_height_m, o.torso_height_m),
+                (p.shoulder_width_m, o.shoulder_width_m),
+            ] {
+                assert!((a - b).abs() < 1e-9, "{what}: {a} vs {b}");
+            }
+            let q: Vec<f64> = (0..original.joints.len())
+                .map(|i| 0.3 * ((i * 7) as f64).sin())
+                .collect();
+            // Compared in the left foot's frame, which neither change moves (the root's
+            // may: re-rooted, the pelvis keeps the frame the chest-rooted file gave it).
+            let in_foot = |r: &Robot| {
+                let poses = r.fk(&Isometry3::identity(), &q);
+                let foot = poses[r.model.link("left_foot").unwrap()].inverse();
+                poses.iter().map(|p| foot * p).collect::<Vec<_>>()
+            };
+            let (pa, pb) = (in_foot(&original), in_foot(&robot));
+            for (l, link) in original.model.links.iter().enumerate() {
+                let k = robot.model.link(&link.name).unwrap();
+                let (ca, cb) = (
+                    pa[l] * link.com_in_link,
+                    pb[k] * robot.model.links[k].com_in_link,
+                );
+                assert!(
+                    (ca - cb).norm() < 1e-9,
+                    "{what}: {} COM {ca} vs {cb}",
+                    link.name
+                );
+            }
+            let got = retarget(&view, &robot, &RetargetOptions::default())
+                .unwrap()
+                .trajectory;
+            // The same dance. The turned root is the same frame, read back through text
+            // rounded at 1e-12: the solve's discrete choices (which IK pass, bisection
+            // steps) make that up to 1.7e-6 rad on the legs and 2.9e-4 on the arms. The
+            // re-rooted pelvis has its frame 40 mm higher (at the waist joint, as the
+            // chest-rooted file gives it) and the base tilts about that point: the legs
+            // differ by up to 0.036 rad, the upper body by 3.5e-4.
+            let worst = |legs: bool| {
+                (0..original.joints.len())
+                    .filter(|&d| original.is_leg_joint(d) == legs)
+                    .flat_map(|d| {
+                        want.angles
+                            .iter()
+                            .zip(&got.angles)
+                            .map(move |(a, b)| (a[d] - b[d]).abs())
+                    })
+                    .fold(0.0, f64::max)
+            };
+            let (legs, upper) = (worst(true), worst(false));
+            eprintln!("{what}: legs within {legs:.2e} rad, upper body {upper:.2e}");
+            let (leg_bound, upper_bound) = if what == "turned" {
+                (1e-5, 1e-3)
+            } else {
+                (0.05, 1e-3)
+            };
+            assert!(
+                upper < upper_bound && legs < leg_bound,
+                "{what}: legs {legs:.2e}, upper {upper:.2e} rad apart"
+            );
+        }
+    }
+
     #[test]
     fn turning_the_root_turns_only_its_frame() {
         let names = ["shoulder", "waist_yaw", "hip"];
@@ -225,4 +350,81 @@ mod tests {
             assert!((ca - cb).norm() < 1e-9, "{}: {ca} vs {cb}", l.name);
         }
     }
+}
+
+/// The link where the legs part (the deepest link both feet hang below), if both feet are
+/// in the model.
+pub(crate) fn pelvis_of(model: &crate::model::Model, feet: [&str; 2]) -> Option<usize> {
+    let [l, r] = feet.map(|f| model.link(f));
+    let (pl, pr) = (model.path_to(l?), model.path_to(r?));
+    let common = pl.iter().zip(&pr).take_while(|(a, b)| a == b).count();
+    Some(if common == 0 {
+        model.root
+    } else {
+        model.joints[pl[common - 1]].child_link
+    })
+}
+
+/// How far the root link's axes are turned from the body's, as the rotation taking
+/// root-frame vectors to body-frame ones; `None` when they are the body's. The body's axes
+/// at the zero pose: up from between the feet to the torso, left from the right foot to
+/// the left one, forward their cross product, snapped to the nearest quarter-turn frame (a
+/// CAD exporter turns frames by quarter turns; a robot whose chest is a little ahead of
+/// its feet is not turned). Errors where no quarter-turn frame is within 25°.
+pub(crate) fn body_turn(
+    model: &crate::model::Model,
+    feet: [&str; 2],
+    torso: &str,
+) -> Result<Option<UnitQuaternion<f64>>, String> {
+    use nalgebra::{Matrix3, Rotation3, Vector3};
+    let (Some(l), Some(r), Some(t)) = (model.link(feet[0]), model.link(feet[1]), model.link(torso))
+    else {
+        return Ok(None);
+    };
+    let q0 = vec![0.0; model.joints.iter().filter(|j| j.dof.is_some()).count()];
+    let poses = model.fk(&Isometry3::identity(), &q0);
+    let at = |i: usize| poses[i].translation.vector;
+    let up = at(t) - (at(l) + at(r)) / 2.0;
+    let left = at(l) - at(r);
+    let Some(up) = up.try_normalize(1e-6) else {
+        return Ok(None);
+    };
+    let Some(left) = (left - up * left.dot(&up)).try_normalize(1e-6) else {
+        return Ok(None);
+    };
+    let forward = left.cross(&up);
+    // Columns: the body's axes in the root frame.
+    let root_from_body =
+        Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[forward, left, up]));
+    let mut best: Option<(f64, Rotation3<f64>)> = None;
+    let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
+    for fx in 0..3 {
+        for fy in 0..3 {
+            if fy == fx {
+                continue;
+            }
+            for (sx, sy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                let (x, y) = (axes[fx] * sx, axes[fy] * sy);
+                let s =
+                    Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, x.cross(&y)]));
+                let angle = s.angle_to(&root_from_body);
+                if best.map_or(true, |(a, _)| angle < a) {
+                    best = Some((angle, s));
+                }
+            }
+        }
+    }
+    let (angle, snapped) = best.expect("24 frames");
+    if angle > 25f64.to_radians() {
+        return Err(format!(
+            "the URDF root link's axes are {:.0}° from any quarter-turn frame of the body (at the zero pose, up from the feet to {torso:?}, left from the right foot to the left): the zero pose must stand upright with the feet side by side",
+            angle.to_degrees()
+        ));
+    }
+    if snapped.angle() < 1e-9 {
+        return Ok(None);
+    }
+    Ok(Some(UnitQuaternion::from_rotation_matrix(
+        &snapped.inverse(),
+    )))
 }

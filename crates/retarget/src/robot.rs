@@ -89,8 +89,9 @@ pub struct Robot {
     /// the commanded time) kept every clip up but doubled the stance slip on most (tried,
     /// sim/README.md); see [`Robot::command_lead_s`].
     pub command_lead: CommandLead,
-    /// What loaded but not as written (mesh files not found and what stands in for them);
-    /// the CLI prints them.
+    /// What loaded but not as written (mesh files not found and what stands in for them; a
+    /// URDF re-rooted at the pelvis or its root frame turned to the body's axes); the CLI
+    /// prints them.
     pub warnings: Vec<String>,
     pub(crate) chains: Chains,
     /// Per model joint: which links hang below it (for the gravity torques, per frame).
@@ -341,12 +342,41 @@ impl Robot {
         let (xml, urdf_path) = urdf_for(&p.urdf)?;
         let names: Vec<String> = joints.iter().map(|j| j.name.clone()).collect();
         let files = meshes_for(&urdf_path);
-        let model = Model::from_urdf_with(
-            &xml,
-            &urdf_path,
-            &|n| names.iter().position(|m| m == n),
-            &files,
-        )?;
+        let dof_of = |n: &str| names.iter().position(|m| m == n);
+        let mut urdf = Model::parse_urdf(&xml, &urdf_path)?;
+        let mut model = Model::from_parsed(&urdf, &urdf_path, &dof_of, &files)?;
+        // The solver wants the tree rooted where the legs part and the root's axes the
+        // body's; a URDF rooted at the chest, or exported with a turned root frame, is
+        // re-expressed so (crate::reframe), and says so.
+        let mut reframed = Vec::new();
+        let feet_names = [p.links.left_foot.as_str(), p.links.right_foot.as_str()];
+        if let Some(pelvis) = crate::reframe::pelvis_of(&model, feet_names) {
+            if pelvis != model.root {
+                let (from, to) = (
+                    model.links[model.root].name.clone(),
+                    model.links[pelvis].name.clone(),
+                );
+                let reversed = crate::reframe::reroot(&mut urdf, &to)
+                    .map_err(|m| RetargetError::field(&urdf_path, "robot", m))?;
+                reframed.push(format!(
+                    "rooted at {to:?} (where the legs part) instead of {from:?}: joints {} reversed, their angles unchanged; the trajectory's base pose is {to:?}'s",
+                    reversed.join(", ")
+                ));
+                model = Model::from_parsed(&urdf, &urdf_path, &dof_of, &files)?;
+            }
+        }
+        if let Some(turn) = crate::reframe::body_turn(&model, feet_names, &p.links.torso)
+            .map_err(|m| RetargetError::field(&urdf_path, "robot", m))?
+        {
+            let root = model.links[model.root].name.clone();
+            crate::reframe::turn_root(&mut urdf, &root, &turn);
+            let (r, pi, y) = turn.inverse().euler_angles();
+            reframed.push(format!(
+                "the root link {root:?}'s frame is turned from the body's (x forward, y left, z up): used turned back by rpy [{:.4}, {:.4}, {:.4}]; the trajectory's base pose is that frame's",
+                r, pi, y
+            ));
+            model = Model::from_parsed(&urdf, &urdf_path, &dof_of, &files)?;
+        }
         for (i, j) in joints.iter().enumerate() {
             if !model.joints.iter().any(|mj| mj.dof == Some(i)) {
                 return Err(perr(
@@ -452,7 +482,8 @@ impl Robot {
                 from_profile: false,
             },
         };
-        let warnings = model.warnings.clone();
+        let mut warnings = model.warnings.clone();
+        warnings.extend(reframed);
         Ok(Robot {
             name: p.name,
             description: p.description,

@@ -58,7 +58,7 @@ struct Body {
 }
 
 impl Body {
-    fn of(r: &Robot) -> Body {
+    fn of(r: &dancebot_retarget::Robot) -> Body {
         let b = r.body();
         let names = |dofs: &[usize]| -> Vec<String> {
             dofs.iter().map(|&d| r.joints[d].name.clone()).collect()
