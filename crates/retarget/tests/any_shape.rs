@@ -15,8 +15,15 @@ fn fixture(rel: &str) -> PathBuf {
         .join(rel)
 }
 
+/// cad25 with its meshes, found through the package path as `--package-path` finds them.
 fn cad25() -> Robot {
-    Robot::load(fixture("cad25/cad25.toml").to_str().unwrap()).unwrap()
+    let opts = dancebot_retarget::LoadOptions {
+        package_paths: vec![fixture("")],
+        ignore_ros_package_path: true,
+    };
+    let r = Robot::load_with(fixture("cad25/cad25.toml").to_str().unwrap(), &opts).unwrap();
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+    r
 }
 
 /// A dancer standing still, arms hanging a little forward, for `seconds`.
@@ -168,17 +175,17 @@ fn a_hand_without_a_link_at_the_fingertips_gets_a_tip() {
     let robot = cad25();
     for side in 0..2 {
         let (tip, from) = robot.hand_tip(side);
-        assert_ne!(from, TipFrom::LinkOrigin, "side {side}");
+        assert_eq!(from, TipFrom::CollisionShape, "side {side}");
         // The forearm link starts at the wrist twist, 30 mm below the elbow; the hand's end
         // is 130 mm below the elbow.
         let from_elbow = tip.coords.norm() + 0.03;
         assert!(
-            (from_elbow - 0.13).abs() < 0.02,
+            (from_elbow - 0.13).abs() < 0.002,
             "side {side}: tip {from_elbow:.3} m from the elbow"
         );
     }
     assert!(
-        (robot.proportions.forearm_m - 0.13).abs() < 0.02,
+        (robot.proportions.forearm_m - 0.13).abs() < 0.002,
         "{}",
         robot.proportions.forearm_m
     );

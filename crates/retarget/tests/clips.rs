@@ -1,4 +1,5 @@
-//! Every real clip in ../shared/data/motion on the shipped robots.
+//! Every real clip in ../shared/data/motion on the shipped robots and cad25 (a robot in the
+//! style of a CAD export, tests/fixtures/cad25).
 
 use dancebot_retarget::{retarget, RetargetOptions, Robot};
 use std::path::{Path, PathBuf};
@@ -31,6 +32,22 @@ fn clips() -> Vec<PathBuf> {
     out
 }
 
+/// A shipped robot, or `cad25`, the test robot in the style of a CAD export (its meshes
+/// found through the package path).
+fn load(robot: &str) -> Robot {
+    if robot != "cad25" {
+        return Robot::load(robot).unwrap();
+    }
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures");
+    let opts = dancebot_retarget::LoadOptions {
+        package_paths: vec![fixtures.clone()],
+        ignore_ros_package_path: true,
+    };
+    let r = Robot::load_with(fixtures.join("cad25/cad25.toml").to_str().unwrap(), &opts).unwrap();
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+    r
+}
+
 #[test]
 fn every_real_clip_on_every_shipped_robot_is_safe() {
     let clips = clips();
@@ -42,8 +59,8 @@ fn every_real_clip_on_every_shipped_robot_is_safe() {
     // Per clip, the chest's error on sts18 (no spine: how far the dancer turns the chest
     // relative to the pelvis) and on sts22 (its waist reproduces the turn).
     let mut chest: std::collections::BTreeMap<String, [f64; 2]> = Default::default();
-    for robot in ["op3", "sts18", "sts22"] {
-        let r = Robot::load(robot).unwrap();
+    for robot in ["op3", "sts18", "sts22", "cad25"] {
+        let r = load(robot);
         let mut tracking = Vec::new();
         let mut steps = [0usize; 2];
         for clip in &clips {
@@ -114,9 +131,12 @@ fn every_real_clip_on_every_shipped_robot_is_safe() {
                 ),
                 (b.stages.len() == 5, "breakdown stages missing"),
                 // Every foot lift of the dancer is accounted for: copied, or left out for
-                // a stated reason.
+                // a stated reason (a robot that keeps its feet planted, cad25 without an
+                // ankle roll, copies none and says why in its steps policy).
                 (
-                    {
+                    if !r.legs_roll() {
+                        rep.steps_kept == 0 && rep.steps_policy.contains("no ankle roll")
+                    } else {
                         let d = &rep.steps_dropped;
                         rep.steps_kept
                             + d.merged
@@ -152,7 +172,7 @@ fn every_real_clip_on_every_shipped_robot_is_safe() {
         // with quasi-static steps); most of the rest are quicker than the leg servos can
         // lift and set down a foot.
         let share = steps[0] as f64 / steps[1].max(1) as f64;
-        if share < 0.75 {
+        if share < 0.75 && r.legs_roll() {
             failures.push(format!(
                 "{robot}: copies {} of the dancers' {} steps",
                 steps[0], steps[1]

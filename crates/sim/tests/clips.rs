@@ -27,6 +27,21 @@ fn clips() -> Vec<PathBuf> {
     out
 }
 
+/// A shipped robot, or `cad25`, the test robot in the style of a CAD export
+/// (tests/fixtures/cad25: a spine, no hand links, no ankle roll, STL meshes found through
+/// the package path).
+fn load(robot: &str) -> Robot {
+    if robot != "cad25" {
+        return Robot::load(robot).unwrap();
+    }
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures");
+    let opts = dancebot_retarget::LoadOptions {
+        package_paths: vec![fixtures.clone()],
+        ignore_ros_package_path: true,
+    };
+    Robot::load_with(fixtures.join("cad25/cad25.toml").to_str().unwrap(), &opts).unwrap()
+}
+
 /// One clip on one robot: the retargeted trajectory, its report and both checks.
 struct Run {
     clip: String,
@@ -46,8 +61,8 @@ fn runs() -> &'static [Run] {
         for clip in clips() {
             let view = dancebot_motion::load_segments(&clip).unwrap_or_else(|e| panic!("{e}"));
             let name = clip.file_name().unwrap().to_string_lossy().to_string();
-            for robot_name in ["op3", "sts18", "sts22"] {
-                let robot = Robot::load(robot_name).unwrap();
+            for robot_name in ["op3", "sts18", "sts22", "cad25"] {
+                let robot = load(robot_name);
                 // The source label is the file name, so fingerprints do not depend on where
                 // the checkout lives.
                 let o = RetargetOptions {
@@ -136,8 +151,9 @@ fn every_real_clip_on_every_shipped_robot_passes_both_checks() {
 /// use and the arms' and head's command lead (the servos' lag) in the MuJoCo report, and
 /// the slip window in every report's thresholds; then issue 22: the torque line and the
 /// acceleration bounds from inverse dynamics on the URDF, and `retimed` in the report; then
-/// issue 23: sts22, the robot with a waist, joined the table and every retarget report
-/// gained the chest's tracking, the trajectories and both checks unchanged).
+/// issue 23: sts22, the robot with a waist, and cad25, the robot in the style of a CAD
+/// export, joined the table and every retarget report gained the chest's tracking, the
+/// trajectories and both checks of op3 and sts18 unchanged).
 const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
     (
         "jesse_dance.bvh",
@@ -163,10 +179,20 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "jesse_dance.bvh",
         "sts22",
         [
-            0x5cbd86dde3044d2e,
-            0x5365983a2f604d0f,
-            0xc6c94840dc1829af,
-            0x8d370a04bbc19e79,
+            0x6f11a0a314c2d40e,
+            0x8be4e9ad6f7563a2,
+            0x4b74f12924cac894,
+            0xddafcb56a461a443,
+        ],
+    ),
+    (
+        "jesse_dance.bvh",
+        "cad25",
+        [
+            0x21900bc04f019540,
+            0x955f447878d06ecb,
+            0xa1b897c73d2d656f,
+            0x4c8a08bafb5435e0,
         ],
     ),
     (
@@ -193,10 +219,20 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "cmu_1006_dance.bvh",
         "sts22",
         [
-            0xab7570849a7973b2,
-            0x418426bc4b05655d,
-            0x96da37b4f59a596e,
-            0x751ab18c05fa2a0d,
+            0xf1c2a43aa0f5d62a,
+            0x1ce3ed2f2d6d6987,
+            0x3f322ac875d9ecd8,
+            0x738800500b38e94b,
+        ],
+    ),
+    (
+        "cmu_1006_dance.bvh",
+        "cad25",
+        [
+            0x84b89dfe4ba54c5d,
+            0x121d1253e549d133,
+            0x4caaa66b639a3690,
+            0x3739a48123c9640a,
         ],
     ),
     (
@@ -223,10 +259,20 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "cmu_1006_dance_ballet.bvh",
         "sts22",
         [
-            0x62882d9a452a2c4f,
-            0x93f444623e503a37,
-            0xfcdf32673331232c,
-            0xd98a8069a0bed00e,
+            0xd47230a703862861,
+            0xc63d26ca2bcdbffc,
+            0x74faa6f433f7732c,
+            0x558937ddb0eac11e,
+        ],
+    ),
+    (
+        "cmu_1006_dance_ballet.bvh",
+        "cad25",
+        [
+            0x0e9fcf09d90eb01c,
+            0x54753521192fe5fa,
+            0xea986ee1268f91b0,
+            0x2998598ece83564b,
         ],
     ),
     (
@@ -253,10 +299,20 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "cmu_new2_Indian_Dance_Odissi005.bvh",
         "sts22",
         [
-            0x4ee0a483fe7c925b,
-            0xab283a5e7df58b02,
-            0x566cf5053a4b4b4f,
-            0x63bc6c54e386f82c,
+            0xdedf9365b5a8cd7f,
+            0xc056c29125dfd585,
+            0x0c476b68b0828cc9,
+            0xbb68229b2eaed85d,
+        ],
+    ),
+    (
+        "cmu_new2_Indian_Dance_Odissi005.bvh",
+        "cad25",
+        [
+            0x5c6cfc0ce56c3f98,
+            0xc54fb8591ac8da83,
+            0xb1b93d45767e5445,
+            0x6f61925169f7a112,
         ],
     ),
     (
@@ -283,10 +339,20 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "cmu_new2_dance.bvh",
         "sts22",
         [
-            0xbe866a7d3cb51e7e,
-            0x20f45c1cbe44bdf5,
-            0xcf576eebdf1c7f38,
-            0xef7c95fb5ff802af,
+            0xfc5000cf40e0f3ca,
+            0x52c8f0cee220051b,
+            0x234735e01aaaf5e8,
+            0xea7471ac7f61a3f9,
+        ],
+    ),
+    (
+        "cmu_new2_dance.bvh",
+        "cad25",
+        [
+            0x4be7534891db690f,
+            0x663190d90a96374f,
+            0xf894db83b10d7427,
+            0xe81667ca0badffdf,
         ],
     ),
     (
@@ -313,10 +379,20 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "amp_humanoid_dance.npy",
         "sts22",
         [
-            0x986c8ce8da0d731f,
-            0x31c2e6ff28450d16,
-            0xa5017cea5057ff7e,
-            0x0cd67c2ce73595ff,
+            0x0f6b1988df56098d,
+            0xb395135e4cc4ec63,
+            0xf7c937cd6d91e3c8,
+            0xdd2a66817fcdbd6a,
+        ],
+    ),
+    (
+        "amp_humanoid_dance.npy",
+        "cad25",
+        [
+            0x64922c114c402c0a,
+            0x54faeddd53d7f0da,
+            0xf0f8c5d29ce1d30b,
+            0x01e1bc7fd6a6750f,
         ],
     ),
     (
@@ -343,10 +419,20 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "MCPM_20230806_154429.BVH",
         "sts22",
         [
-            0xc7a630d8c6ed699c,
-            0xd632e42037b05832,
-            0xa8e33e6b23812a38,
-            0xbab30360472e8d46,
+            0x5191758a06f550e3,
+            0x65793b814ea55099,
+            0x3c398d4ca1f3fd66,
+            0xf41af7493eea9170,
+        ],
+    ),
+    (
+        "MCPM_20230806_154429.BVH",
+        "cad25",
+        [
+            0xb97daf80f6f496b5,
+            0x666313637f1d4dd1,
+            0xa228cc7431f0b6b8,
+            0x3e2794e9fb7b5ce5,
         ],
     ),
     (
@@ -373,10 +459,20 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "Tristan.bvh",
         "sts22",
         [
-            0x9f2838831d159725,
-            0xd2c36db7fbb88163,
-            0x02d207db555ca308,
-            0x048270562381b4b5,
+            0xeb2a13320c72b4f1,
+            0xdd2a2ec00c9f0249,
+            0x49b343d449b64121,
+            0x4243bdbe6ddb692b,
+        ],
+    ),
+    (
+        "Tristan.bvh",
+        "cad25",
+        [
+            0xac9049353c998112,
+            0x82d7036ab26c91d3,
+            0x936ee2811c38840c,
+            0xfde25557343d098d,
         ],
     ),
     (
@@ -403,10 +499,20 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "A_test.bvh",
         "sts22",
         [
-            0x668fc660b5482f99,
-            0xef99b70c2865b024,
-            0x44ebc3c7ad723674,
-            0x8adf40c6ecc3e16b,
+            0x00995cd41799bbba,
+            0xfac1e4631d4b0955,
+            0xc4008cc397b021fa,
+            0xc71f87d0fc4cc02a,
+        ],
+    ),
+    (
+        "A_test.bvh",
+        "cad25",
+        [
+            0xce298a538c30ed98,
+            0x60542d1aea59d2e6,
+            0x7d05a6b65619d4db,
+            0x68748ad84df43ea1,
         ],
     ),
     (
@@ -433,10 +539,20 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "hiplet_99.bvh",
         "sts22",
         [
-            0x060c57ecf3a79bb7,
-            0x30db898137466acf,
-            0xaccf4ed6cf008f9d,
-            0x550984f7a24c2792,
+            0x12360a014a21fe9e,
+            0x6f18d2d2275b1c16,
+            0x3d13d168f212b31a,
+            0x4cca735bae7cb54a,
+        ],
+    ),
+    (
+        "hiplet_99.bvh",
+        "cad25",
+        [
+            0xe83ddad65624b285,
+            0xefcc988e14e68baa,
+            0x967eb0ff3aacace2,
+            0x7e43a96e405cefbe,
         ],
     ),
     (
@@ -463,10 +579,20 @@ const FINGERPRINTS: &[(&str, &str, [u64; 4])] = &[
         "S02-Trial-Walk-1.bvh",
         "sts22",
         [
-            0x0ff40a039b3747d2,
-            0xcb8bc1d8b38a787d,
-            0x48145e0c38c1183a,
-            0x99c0d0e112bc1307,
+            0x95cc62cd0c5c0ef9,
+            0xb05c9afe970f2d86,
+            0xde0bc74388e33224,
+            0x5f389c3ff540d868,
+        ],
+    ),
+    (
+        "S02-Trial-Walk-1.bvh",
+        "cad25",
+        [
+            0x2a3aff8e34e64041,
+            0x76ccd00e7f29cb94,
+            0xe2a9eada1a7345be,
+            0x222000c1fb9f0cf2,
         ],
     ),
 ];
