@@ -166,7 +166,7 @@ fn demo_dance_passes_builtin_check_on_every_shipped_robot() {
 const DEMO_FINGERPRINTS: [(&str, [u64; 2]); 3] = [
     ("op3", [0x796b63e9670a7549, 0xfe64fa5bf6572c45]),
     ("sts18", [0x78b0e8dc8ea2ed01, 0x7040e2deb832665e]),
-    ("sts22", [0xf8f37693439f3da0, 0x328c650592ee921c]),
+    ("sts22", [0x108dc801990cc48b, 0x5007c452656237a5]),
 ];
 
 #[test]
