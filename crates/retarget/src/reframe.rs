@@ -110,6 +110,88 @@ pub(crate) fn turn_root(urdf: &mut urdf_rs::Robot, root: &str, new_from_old: &Un
     reframe_link(urdf, root, &turn, &[]);
 }
 
+/// The link where the legs part (the deepest link both feet hang below), if both feet are
+/// in the model.
+pub(crate) fn pelvis_of(model: &crate::model::Model, feet: [&str; 2]) -> Option<usize> {
+    let [l, r] = feet.map(|f| model.link(f));
+    let (pl, pr) = (model.path_to(l?), model.path_to(r?));
+    let common = pl.iter().zip(&pr).take_while(|(a, b)| a == b).count();
+    Some(if common == 0 {
+        model.root
+    } else {
+        model.joints[pl[common - 1]].child_link
+    })
+}
+
+/// How far the root link's axes are turned from the body's, as the rotation taking
+/// root-frame vectors to body-frame ones; `None` when they are the body's. The body's axes
+/// at the zero pose: up from between the feet to the torso, left from the right foot to
+/// the left one, forward their cross product, snapped to the nearest quarter-turn frame (a
+/// CAD exporter turns frames by quarter turns; a robot whose chest is a little ahead of
+/// its feet is not turned). Errors where no quarter-turn frame is within 25°.
+pub(crate) fn body_turn(
+    model: &crate::model::Model,
+    feet: [&str; 2],
+    torso: &str,
+) -> Result<Option<UnitQuaternion<f64>>, String> {
+    use nalgebra::{Matrix3, Rotation3, Vector3};
+    let (Some(l), Some(r), Some(t)) = (model.link(feet[0]), model.link(feet[1]), model.link(torso))
+    else {
+        return Ok(None);
+    };
+    let dofs = model
+        .joints
+        .iter()
+        .filter_map(|j| j.dof)
+        .max()
+        .map_or(0, |d| d + 1);
+    let poses = model.fk(&Isometry3::identity(), &vec![0.0; dofs]);
+    let at = |i: usize| poses[i].translation.vector;
+    let up = at(t) - (at(l) + at(r)) / 2.0;
+    let left = at(l) - at(r);
+    let Some(up) = up.try_normalize(1e-6) else {
+        return Ok(None);
+    };
+    let Some(left) = (left - up * left.dot(&up)).try_normalize(1e-6) else {
+        return Ok(None);
+    };
+    let forward = left.cross(&up);
+    // Columns: the body's axes in the root frame.
+    let root_from_body =
+        Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[forward, left, up]));
+    let mut best: Option<(f64, Rotation3<f64>)> = None;
+    let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
+    for fx in 0..3 {
+        for fy in 0..3 {
+            if fy == fx {
+                continue;
+            }
+            for (sx, sy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                let (x, y) = (axes[fx] * sx, axes[fy] * sy);
+                let s =
+                    Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, x.cross(&y)]));
+                let angle = s.angle_to(&root_from_body);
+                if best.is_none_or(|(a, _)| angle < a) {
+                    best = Some((angle, s));
+                }
+            }
+        }
+    }
+    let (angle, snapped) = best.expect("24 frames");
+    if angle > 25f64.to_radians() {
+        return Err(format!(
+            "the URDF root link's axes are {:.0}° from any quarter-turn frame of the body (at the zero pose, up from the feet to {torso:?}, left from the right foot to the left): the zero pose must stand upright with the feet side by side",
+            angle.to_degrees()
+        ));
+    }
+    if snapped.angle() < 1e-9 {
+        return Ok(None);
+    }
+    Ok(Some(UnitQuaternion::from_rotation_matrix(
+        &snapped.inverse(),
+    )))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -350,81 +432,4 @@ mod tests {
             assert!((ca - cb).norm() < 1e-9, "{}: {ca} vs {cb}", l.name);
         }
     }
-}
-
-/// The link where the legs part (the deepest link both feet hang below), if both feet are
-/// in the model.
-pub(crate) fn pelvis_of(model: &crate::model::Model, feet: [&str; 2]) -> Option<usize> {
-    let [l, r] = feet.map(|f| model.link(f));
-    let (pl, pr) = (model.path_to(l?), model.path_to(r?));
-    let common = pl.iter().zip(&pr).take_while(|(a, b)| a == b).count();
-    Some(if common == 0 {
-        model.root
-    } else {
-        model.joints[pl[common - 1]].child_link
-    })
-}
-
-/// How far the root link's axes are turned from the body's, as the rotation taking
-/// root-frame vectors to body-frame ones; `None` when they are the body's. The body's axes
-/// at the zero pose: up from between the feet to the torso, left from the right foot to
-/// the left one, forward their cross product, snapped to the nearest quarter-turn frame (a
-/// CAD exporter turns frames by quarter turns; a robot whose chest is a little ahead of
-/// its feet is not turned). Errors where no quarter-turn frame is within 25°.
-pub(crate) fn body_turn(
-    model: &crate::model::Model,
-    feet: [&str; 2],
-    torso: &str,
-) -> Result<Option<UnitQuaternion<f64>>, String> {
-    use nalgebra::{Matrix3, Rotation3, Vector3};
-    let (Some(l), Some(r), Some(t)) = (model.link(feet[0]), model.link(feet[1]), model.link(torso))
-    else {
-        return Ok(None);
-    };
-    let q0 = vec![0.0; model.joints.iter().filter(|j| j.dof.is_some()).count()];
-    let poses = model.fk(&Isometry3::identity(), &q0);
-    let at = |i: usize| poses[i].translation.vector;
-    let up = at(t) - (at(l) + at(r)) / 2.0;
-    let left = at(l) - at(r);
-    let Some(up) = up.try_normalize(1e-6) else {
-        return Ok(None);
-    };
-    let Some(left) = (left - up * left.dot(&up)).try_normalize(1e-6) else {
-        return Ok(None);
-    };
-    let forward = left.cross(&up);
-    // Columns: the body's axes in the root frame.
-    let root_from_body =
-        Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[forward, left, up]));
-    let mut best: Option<(f64, Rotation3<f64>)> = None;
-    let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
-    for fx in 0..3 {
-        for fy in 0..3 {
-            if fy == fx {
-                continue;
-            }
-            for (sx, sy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
-                let (x, y) = (axes[fx] * sx, axes[fy] * sy);
-                let s =
-                    Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, x.cross(&y)]));
-                let angle = s.angle_to(&root_from_body);
-                if best.map_or(true, |(a, _)| angle < a) {
-                    best = Some((angle, s));
-                }
-            }
-        }
-    }
-    let (angle, snapped) = best.expect("24 frames");
-    if angle > 25f64.to_radians() {
-        return Err(format!(
-            "the URDF root link's axes are {:.0}° from any quarter-turn frame of the body (at the zero pose, up from the feet to {torso:?}, left from the right foot to the left): the zero pose must stand upright with the feet side by side",
-            angle.to_degrees()
-        ));
-    }
-    if snapped.angle() < 1e-9 {
-        return Ok(None);
-    }
-    Ok(Some(UnitQuaternion::from_rotation_matrix(
-        &snapped.inverse(),
-    )))
 }

@@ -345,6 +345,24 @@ impl Robot {
         let dof_of = |n: &str| names.iter().position(|m| m == n);
         let mut urdf = Model::parse_urdf(&xml, &urdf_path)?;
         let mut model = Model::from_parsed(&urdf, &urdf_path, &dof_of, &files)?;
+        for (i, j) in joints.iter().enumerate() {
+            if !model.joints.iter().any(|mj| mj.dof == Some(i)) {
+                return Err(perr(
+                    format!("joints[{i}] ({}).name", j.name),
+                    format!(
+                        "unknown joint: not a movable joint in {}",
+                        urdf_path.display()
+                    ),
+                ));
+            }
+        }
+        if let Some(u) = model.unmapped.first() {
+            return Err(RetargetError::field(
+                &urdf_path,
+                format!("joint {u}"),
+                "movable joint has no entry in the profile's [[joints]]",
+            ));
+        }
         // The solver wants the tree rooted where the legs part and the root's axes the
         // body's; a URDF rooted at the chest, or exported with a turned root frame, is
         // re-expressed so (crate::reframe), and says so.
@@ -376,24 +394,6 @@ impl Robot {
                 r, pi, y
             ));
             model = Model::from_parsed(&urdf, &urdf_path, &dof_of, &files)?;
-        }
-        for (i, j) in joints.iter().enumerate() {
-            if !model.joints.iter().any(|mj| mj.dof == Some(i)) {
-                return Err(perr(
-                    format!("joints[{i}] ({}).name", j.name),
-                    format!(
-                        "unknown joint: not a movable joint in {}",
-                        urdf_path.display()
-                    ),
-                ));
-            }
-        }
-        if let Some(u) = model.unmapped.first() {
-            return Err(RetargetError::field(
-                &urdf_path,
-                format!("joint {u}"),
-                "movable joint has no entry in the profile's [[joints]]",
-            ));
         }
         let link_field = |field: &str, name: &str| -> Result<usize, RetargetError> {
             model.link(name).ok_or_else(|| {

@@ -181,7 +181,7 @@ impl Stabilizer {
                 .and_then(|k| leg.dofs.iter().position(|&d| d == k))
                 .unwrap_or(0);
             let past_knee = |d: &usize| leg.dofs.iter().position(|x| x == d).unwrap_or(0) > knee_at;
-            roles.ankle_roll = roll.iter().copied().filter(past_knee).last();
+            roles.ankle_roll = roll.iter().copied().rfind(past_knee);
             roles.hip_roll = roll
                 .first()
                 .copied()
