@@ -193,7 +193,8 @@ fn every_real_clip_on_every_shipped_robot_is_safe() {
     // posture: never further off than the spineless sts18 (whose error is the dancer's bend
     // itself), and over the clips that bend at least 2° on average, at most 0.65 of it.
     // The waist has yaw and pitch but no roll, so a sideways bend stays (AMP: 13.5° →
-    // 12.2°). Measured: 51.5° over 90.9° summed over the ten clips that bend (0.57).
+    // 12.3°). Measured: 53.9° over 90.9° summed over the ten clips that bend (0.59;
+    // cad25, whose spine also rolls, keeps 1.7° per clip on average).
     let (mut bent, mut kept) = (0.0, 0.0);
     for (clip, [bend, left]) in &chest {
         eprintln!("{clip}: chest vs pelvis, sts18 {bend:.1} deg, sts22 {left:.1} deg");
