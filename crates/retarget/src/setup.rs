@@ -69,6 +69,10 @@ pub(crate) struct Setup<'r> {
     pub head_links: Vec<bool>,
     /// Links the spine moves (the chest and all that hangs off it).
     pub spine_links: Vec<bool>,
+    /// Per arm: the links its elbow moves (the forearm and the hand) and the joints from
+    /// the elbow on, for keeping a folded forearm clear of its own upper arm.
+    pub fold_links: [Vec<bool>; 2],
+    pub fold_dofs: [Vec<usize>; 2],
     pub min_distance: f64,
 }
 
@@ -178,6 +182,17 @@ impl<'r> Setup<'r> {
             arm_links,
             head_links,
             spine_links,
+            fold_links: [0, 1]
+                .map(|s| model.subtree(model.joints[chains.arms[s].mid_joint].child_link)),
+            fold_dofs: [0, 1].map(|s| {
+                let elbow = model.joints[chains.arms[s].mid_joint].dof;
+                let dofs = &chains.arms[s].dofs;
+                let from = dofs
+                    .iter()
+                    .position(|&d| Some(d) == elbow)
+                    .unwrap_or(dofs.len());
+                dofs[from..].to_vec()
+            }),
             min_distance: opts.min_link_distance_m,
         })
     }
@@ -213,6 +228,11 @@ impl<'r> Setup<'r> {
         let upper = self.robot.model.fk(&Isometry3::identity(), q)[rest.upper_link].rotation;
         let rel = rest.tpose_to_zero * hand_in_upper * rest.tpose_to_zero.inverse();
         upper * rest.upper0.inverse() * rel * rest.hand0
+    }
+
+    /// Whether link `l` is on either arm.
+    pub fn is_arm_link(&self, l: usize) -> bool {
+        self.arm_links[0][l] || self.arm_links[1][l]
     }
 
     /// The leg chains.

@@ -291,3 +291,50 @@ fn spines_report_their_chains_and_unsupported_shapes_are_refused_by_name() {
         .to_string();
     assert!(e.contains("left_hand") || e.contains("left_foot"), "{e}");
 }
+
+#[test]
+fn an_elbow_that_folds_the_forearm_onto_the_upper_arm_is_opened() {
+    // cad25 with its elbows allowed to 126° (its own stop at 92° keeps the forearm off the
+    // upper arm by itself): the forearm, two links past the upper arm, came within 1.8 mm
+    // of it on 341 frames of the MCPM clip before folded elbows were opened; now 11.0 mm.
+    let opts = dancebot_retarget::LoadOptions {
+        package_paths: vec![fixture("")],
+        ignore_ros_package_path: true,
+    };
+    let profile = std::fs::read_to_string(fixture("cad25/cad25.toml"))
+        .unwrap()
+        .replace("limits = [-1.6, 0.05]", "limits = [-2.2, 0.05]");
+    let urdf = std::fs::read_to_string(fixture("cad25/cad25.urdf"))
+        .unwrap()
+        .replace(
+            r#"lower="-1.6" upper="0.05""#,
+            r#"lower="-2.2" upper="0.05""#,
+        );
+    let dir = std::env::temp_dir().join(format!("dancebot-fold-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("cad25.toml"), profile).unwrap();
+    std::fs::write(dir.join("cad25.urdf"), urdf).unwrap();
+    let robot = Robot::load_with(dir.join("cad25.toml").to_str().unwrap(), &opts).unwrap();
+    assert!(robot.warnings.is_empty(), "{:?}", robot.warnings);
+    let elbow = robot.joint_index("l_elbow").unwrap();
+    assert_eq!(robot.joints[elbow].limits_rad.0, -2.2);
+    let clip = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/motion/mocopi/MCPM_20230806_154429.BVH");
+    let view = dancebot_motion::load_segments(&clip).unwrap();
+    let rep = retarget(&view, &robot, &RetargetOptions::default())
+        .unwrap()
+        .report;
+    std::fs::remove_dir_all(&dir).ok();
+    eprintln!(
+        "folding cad25 on MCPM: {} frames too close, nearest {:.1} mm {:?}",
+        rep.figures.self_collision_frames,
+        rep.figures.link_distance_mm_min,
+        rep.figures.closest_links
+    );
+    assert_eq!(
+        rep.figures.self_collision_frames, 0,
+        "{:?}",
+        rep.figures.closest_links
+    );
+    assert!(rep.figures.link_distance_mm_min >= 9.9);
+}

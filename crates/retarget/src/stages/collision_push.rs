@@ -43,6 +43,7 @@ pub(crate) fn push_rounds(setup: &Setup, clip: &Clip, assembled: &Assembled) -> 
                 row,
                 0.006 + 0.001 * round as f64,
             );
+            unfold_elbows(setup, row);
         }
         let moved = spread_pushes(setup, clip, &mut qs, &pushed);
         let net_frames = safety_net(&mut qs, &bounds);
@@ -184,7 +185,10 @@ fn close_frames(setup: &Setup, qs: &[Vec<f64>]) -> usize {
 /// did on op3). Bisection on the fraction kept; the nominal head is clear.
 pub(crate) fn keep_head_clear(setup: &Setup, q: &mut [f64]) {
     if let Some((path, _)) = &setup.head {
-        keep_chain_clear(setup, q, &path.dofs, &setup.head_links);
+        let moved = &setup.head_links;
+        keep_chain_clear(setup, q, &path.dofs, &|i, j| {
+            moved[i] != moved[j] && !setup.is_arm_link(i) && !setup.is_arm_link(j)
+        });
     }
 }
 
@@ -193,29 +197,48 @@ pub(crate) fn keep_head_clear(setup: &Setup, q: &mut [f64]) {
 /// pitches the chest into the pelvis has nothing else to stop it (sts22's hip-hop did).
 pub(crate) fn keep_spine_clear(setup: &Setup, q: &mut [f64]) {
     if let Some((path, _)) = &setup.spine {
-        keep_chain_clear(setup, q, &path.dofs, &setup.spine_links);
+        let moved = &setup.spine_links;
+        keep_chain_clear(setup, q, &path.dofs, &|i, j| {
+            moved[i] != moved[j] && !setup.is_arm_link(i) && !setup.is_arm_link(j)
+        });
+    }
+}
+
+/// Opens an elbow that folds its forearm (and hand) to within the minimum distance of its
+/// own upper arm: a pair two or more links apart across the elbow, which the push of the
+/// arms clear of the body leaves alone (cad25 with its elbow allowed past 92°).
+pub(crate) fn unfold_elbows(setup: &Setup, q: &mut [f64]) {
+    for s in 0..2 {
+        let (below, arm) = (&setup.fold_links[s], &setup.arm_links[s]);
+        keep_chain_clear(setup, q, &setup.fold_dofs[s], &|i, j| {
+            arm[i] && arm[j] && below[i] != below[j]
+        });
     }
 }
 
 /// Bisection on the fraction of the chain's (`dofs`) move away from the nominal pose that
-/// is kept, until no capsule of the links it moves (`moved`, arms aside) comes closer than
-/// the minimum distance (+1 mm) to one it does not move.
-fn keep_chain_clear(setup: &Setup, q: &mut [f64], dofs: &[usize], moved: &[bool]) {
+/// is kept, until no pair of links that `counts` (link indices) comes closer than the
+/// minimum distance (+1 mm).
+fn keep_chain_clear(
+    setup: &Setup,
+    q: &mut [f64],
+    dofs: &[usize],
+    counts: &dyn Fn(usize, usize) -> bool,
+) {
     let Some(collider) = &setup.collider else {
         return;
     };
+    if dofs.is_empty() {
+        return;
+    }
     let model = &setup.robot.model;
-    let arm = |link: usize| setup.arm_links[0][link] || setup.arm_links[1][link];
     let want = setup.min_distance + 0.001;
     let clear = |q: &[f64]| {
         let poses = model.fk(&Isometry3::identity(), q);
         let at = collider.at(&poses);
         !collider.pairs.iter().any(|&(i, j)| {
             let (link_i, link_j) = (collider.caps[i].link, collider.caps[j].link);
-            moved[link_i] != moved[link_j]
-                && !arm(link_i)
-                && !arm(link_j)
-                && at.distance_below(i, j, want).is_some()
+            counts(link_i, link_j) && at.distance_below(i, j, want).is_some()
         })
     };
     if clear(q) {

@@ -3,7 +3,7 @@
 //! backwards through the clip (per frame the better pass where switching makes no jump),
 //! the head orientation, and the arms pushed clear of the body.
 
-use super::collision_push::{keep_head_clear, keep_spine_clear, push_arms_clear};
+use super::collision_push::{keep_head_clear, keep_spine_clear, push_arms_clear, unfold_elbows};
 use super::Clip;
 use crate::human::HFrame;
 use crate::ik::{self, Goal, Limits};
@@ -208,6 +208,7 @@ fn head_and_push(setup: &Setup, human: &[HFrame], reach_q: &mut [Vec<f64>], raw:
         }
         reach_q[t].copy_from_slice(&q);
         push_arms_clear(setup, &Isometry3::identity(), &mut q, 0.006);
+        unfold_elbows(setup, &mut q);
         raw[t].copy_from_slice(&q);
     }
 }
