@@ -83,7 +83,7 @@ fn spine_pass(setup: &Setup, human: &[HFrame], fps: f64) -> Vec<Vec<f64>> {
     }
     // The spine carries the chest, the arms and the head: its quick turns push the feet
     // round on the floor (cad25's Odissi slipped 5.2 mm in MuJoCo, 3.6 with the spine held
-    // still). A dancer's chest turns slower than their arms: low-pass it at 0.1 s.
+    // still, 2.4 with this low-pass). A dancer's chest turns slower than their arms.
     let sigma = SPINE_SIGMA_S * fps;
     for &d in &path.dofs {
         let smoothed = crate::plan::smooth(&out.iter().map(|q| q[d]).collect::<Vec<_>>(), sigma);
