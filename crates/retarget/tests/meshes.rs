@@ -193,7 +193,8 @@ fn malformed_stl_obj_and_dae_files_are_errors_naming_the_file_and_the_problem() 
     std::fs::write(&obj, text.replace("f 1 3 7", "f 1 3 70")).unwrap();
     let e = load_err(&pkg);
     assert!(
-        e.contains("meshes/torso.obj: not a valid OBJ") && e.contains("out of bounds"),
+        e.contains("meshes/torso.obj: not a valid OBJ")
+            && e.contains("face index 70, with 8 vertices before it"),
         "{e}"
     );
     std::fs::write(&obj, text).unwrap();

@@ -10,7 +10,8 @@ pub fn parse(bytes: &[u8]) -> Result<MeshData, String> {
         ignore_lines: true,
         ..Default::default()
     };
-    let mut reader = std::io::BufReader::new(bytes);
+    let text = positions_and_faces(bytes)?;
+    let mut reader = std::io::BufReader::new(text.as_bytes());
     // A material library would be another file to find; the geometry is all we use.
     let (models, _materials) =
         tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
@@ -60,6 +61,51 @@ pub fn parse(bytes: &[u8]) -> Result<MeshData, String> {
     Ok(mesh)
 }
 
+/// The lines tobj is given: vertices, faces with their texture and normal indices dropped
+/// (only positions are used), objects and groups; every face index checked against the
+/// vertices before it. tobj turns a relative index past the start (`f 1/-4/1` with two
+/// `vt`) into a huge one and multiplies it unchecked (`vt * 2 + 1`), which overflows in a
+/// checked build and wraps in release (the AFL++ mesh_obj target: 12 crash inputs, all
+/// that).
+fn positions_and_faces(bytes: &[u8]) -> Result<String, String> {
+    let text = String::from_utf8_lossy(bytes);
+    let mut out = String::with_capacity(text.len());
+    let mut vertices: i64 = 0;
+    for (n, line) in text.lines().enumerate() {
+        let mut tokens = line.split_whitespace();
+        match tokens.next() {
+            Some("v") => {
+                vertices += 1;
+                out.push_str(line);
+            }
+            Some("f") => {
+                out.push('f');
+                for corner in tokens {
+                    let index = corner.split('/').next().unwrap_or("");
+                    let i: i64 = index.parse().map_err(|_| {
+                        format!(
+                            "not a valid OBJ: line {}: face corner {corner:?} has no vertex index",
+                            n + 1
+                        )
+                    })?;
+                    if i == 0 || i.unsigned_abs() > vertices as u64 {
+                        return Err(format!(
+                            "not a valid OBJ: line {}: face index {i}, with {vertices} vertices before it",
+                            n + 1
+                        ));
+                    }
+                    out.push(' ');
+                    out.push_str(index);
+                }
+            }
+            Some("o" | "g") => out.push_str(line),
+            _ => continue,
+        }
+        out.push('\n');
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -70,7 +116,24 @@ mod tests {
         assert_eq!(m.vertices.len(), 4);
         assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
         let e = parse(b"v 0 0 0\nv 1 0 0\nf 1 2 9\n").unwrap_err();
-        assert!(e.contains("out of bounds"), "{e}");
+        assert!(e.contains("face index 9, with 2 vertices"), "{e}");
         assert!(parse(b"\x00\x01garbage").unwrap_err().contains("no faces"));
+    }
+
+    #[test]
+    fn relative_indices_past_the_start_are_refused_not_overflowed() {
+        // From the AFL++ mesh_obj crashes: a relative texture index past the first `vt`.
+        let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nf 1/1 2/-4 3/1\n";
+        let mesh = parse(obj.as_bytes()).unwrap();
+        assert_eq!(mesh.triangles.len(), 1, "texture indices are not used");
+        let e = parse(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -9\n").unwrap_err();
+        assert!(e.contains("line 4") && e.contains("-9"), "{e}");
+        let e = parse(b"v 0 0 0\nf 1 2 99999999999999999999\n").unwrap_err();
+        assert!(e.contains("line 2"), "{e}");
+        let e = parse(b"f 1 2 3\nv 0 0 0\nv 1 0 0\nv 0 1 0\n").unwrap_err();
+        assert!(e.contains("0 vertices before it"), "{e}");
+        // Relative indices within range are fine.
+        let mesh = parse(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n").unwrap();
+        assert_eq!(mesh.triangles, vec![[0, 1, 2]]);
     }
 }
